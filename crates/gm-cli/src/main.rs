@@ -1,0 +1,295 @@
+//! `gm`: plan graspless manipulation from scene files.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use gm_core::contact::Axis;
+use gm_core::math::{Real, Twist, vector};
+use gm_core::stability::assess;
+use gm_core::{Error, Scene};
+
+/// `writeln!` into a `String`, which cannot fail.
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {{
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// Exit codes, documented in `gm --help`.
+mod exit {
+    /// A plan was found, or the command succeeded.
+    pub const OK: u8 = 0;
+    /// Something failed that is not the input's fault (e.g. writing a file).
+    pub const FAILURE: u8 = 1;
+    /// Bad input: the scene, a plan file or an argument.
+    pub const BAD_INPUT: u8 = 2;
+}
+
+#[derive(Parser)]
+#[command(
+    name = "gm",
+    version,
+    about = "Plan graspless manipulation (pushing, tumbling, sliding) by multiple robot fingers",
+    long_about = "Plan graspless manipulation by multiple robot fingers: a planar object is pushed, \
+tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
+(Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
+    after_help = "Exit codes: 0 success (a plan was found), 1 failure, 2 bad input (scene, plan file or argument)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a scene and print each state's degrees of freedom and lattice size.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// The stability margin d at one configuration, with every contact force.
+    Stability(StabilityArgs),
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Override a scene value, e.g. `--set friction.environment=0.2` or
+    /// `--set state.0.slide=1.5` (values in TOML syntax); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<Scene, Error> {
+        let overrides = self
+            .overrides
+            .iter()
+            .map(|o| {
+                o.split_once('=')
+                    .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                    .ok_or_else(|| Error::argument("--set", format!("`{o}` is not KEY=VALUE")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Scene::from_toml_file_with(&self.scene, &overrides)
+    }
+}
+
+#[derive(Args)]
+struct StabilityArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The contact state.
+    #[arg(long)]
+    state: String,
+    /// The state's coordinates, e.g. `theta=-30,slide=2` (θ in degrees); fixed
+    /// coordinates may be left out.
+    #[arg(long, default_value = "")]
+    coords: String,
+    /// Finger positions: arc lengths along the boundary from vertex 0,
+    /// counter-clockwise, one per finger, e.g. `13.5,9.75` (taken modulo the perimeter).
+    #[arg(long, allow_hyphen_values = true)]
+    fingers: String,
+    /// Object velocity `dx,dy,dtheta` (origin velocity; turning rate in degrees):
+    /// environment contacts whose points move along their edge slide.
+    #[arg(long, allow_hyphen_values = true)]
+    velocity: Option<String>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn numbers(name: &str, text: &str) -> Result<Vec<Real>, Error> {
+    text.split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| {
+            s.trim()
+                .parse::<Real>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::argument(name, format!("`{}` is not a finite number", s.trim()))
+                })
+        })
+        .collect()
+}
+
+fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
+    let scene = args.load()?;
+    let cells = gm_core::lattice::finger_cells(&scene.object, scene.fingers.spacing);
+    let placements = (cells.len() as u64).pow(scene.fingers.count as u32);
+    outln!(out, "{}: ok", args.scene.display());
+    outln!(
+        out,
+        "object: {} vertices, perimeter {}, weight {}; {} finger(s) of radius {}, {} boundary cells",
+        scene.object.vertices.len(),
+        scene.object.perimeter(),
+        scene.object.weight,
+        scene.fingers.count,
+        scene.fingers.radius,
+        cells.len()
+    );
+    let mut total = 0u64;
+    for st in &scene.states {
+        let describe = |axis: Axis| {
+            use gm_core::contact::Coordinate::*;
+            match st.coordinate(axis) {
+                Range(r) => format!(
+                    "{} {} values from {} to {}",
+                    axis.name(),
+                    r.count,
+                    r.from,
+                    r.value(r.count - 1)
+                ),
+                Fixed(v) => format!("{} fixed at {v}", axis.name()),
+                Determined(v) => format!("{} = {v} (fixed by a face contact)", axis.name()),
+                Unused => format!("{} determined by the contacts", axis.name()),
+            }
+        };
+        let candidates = st.lattice_size() as u64 * placements;
+        total += candidates;
+        outln!(
+            out,
+            "state {}: {} DOF ({}; {}), {} lattice points x {} finger placements = {} candidates",
+            st.name,
+            st.degrees_of_freedom(),
+            describe(Axis::Theta),
+            describe(Axis::Slide),
+            st.lattice_size(),
+            placements,
+            candidates
+        );
+    }
+    outln!(out, "total: {total} candidates");
+    Ok(())
+}
+
+fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
+    let scene = args.scene.load()?;
+    let state = scene.state_index(&args.state)?;
+    let (mut theta, mut slide) = (None, None);
+    for part in args.coords.split(',').filter(|s| !s.trim().is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| Error::argument("--coords", format!("`{part}` is not NAME=VALUE")))?;
+        let v = numbers("--coords", v)?
+            .first()
+            .copied()
+            .ok_or_else(|| Error::argument("--coords", "empty value"))?;
+        match k.trim() {
+            "theta" => theta = Some(v),
+            "slide" => slide = Some(v),
+            other => {
+                return Err(Error::argument(
+                    "--coords",
+                    format!("unknown coordinate `{other}` (theta, slide)"),
+                ));
+            }
+        }
+    }
+    let coords = scene.states[state]
+        .coords_from(theta, slide)
+        .map_err(|e| Error::argument("--coords", e))?;
+    let fingers = numbers("--fingers", &args.fingers)?;
+    if fingers.len() != scene.fingers.count {
+        return Err(Error::argument(
+            "--fingers",
+            format!(
+                "the scene has {} fingers; {} positions given",
+                scene.fingers.count,
+                fingers.len()
+            ),
+        ));
+    }
+    let twist = match &args.velocity {
+        Some(v) => {
+            let v = numbers("--velocity", v)?;
+            if v.len() != 3 {
+                return Err(Error::argument(
+                    "--velocity",
+                    "give dx,dy,dtheta (dtheta in degrees)",
+                ));
+            }
+            Some(Twist {
+                linear: vector(v[0], v[1]),
+                angular: v[2].to_radians(),
+            })
+        }
+        None => None,
+    };
+    let report = assess(&scene, state, &coords, &fingers, twist.as_ref());
+    if args.json {
+        outln!(
+            out,
+            "{}",
+            serde_json::to_string(&report).expect("reports serialise")
+        );
+        return Ok(());
+    }
+    let status = serde_json::to_value(report.status).expect("statuses serialise");
+    outln!(out, "status: {}", status.as_str().unwrap_or_default());
+    match report.d {
+        Some(d) => outln!(out, "d: {d:.6}"),
+        None => outln!(out, "d: none"),
+    }
+    if let Some(reason) = &report.reason {
+        outln!(out, "reason: {reason}");
+    }
+    outln!(
+        out,
+        "pose: x {:.6}, y {:.6}, theta {:.3} deg; centroid ({:.6}, {:.6})",
+        report.pose[0],
+        report.pose[1],
+        report.pose[2],
+        report.centroid[0],
+        report.centroid[1]
+    );
+    for c in &report.contacts {
+        let who = c
+            .element
+            .clone()
+            .unwrap_or_else(|| format!("finger {}", c.finger.unwrap_or(0)));
+        let force = c
+            .force
+            .map_or("-".to_string(), |f| format!("({:.6}, {:.6})", f[0], f[1]));
+        outln!(
+            out,
+            "  {:<12} at ({:.4}, {:.4}) normal ({:.4}, {:.4}) {}  force {force}",
+            who,
+            c.point[0],
+            c.point[1],
+            c.normal[0],
+            c.normal[1],
+            c.mode
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let mut out = String::new();
+    let result = match &cli.command {
+        Command::Check { scene } => check(scene, &mut out),
+        Command::Stability(args) => stability(args, &mut out),
+    };
+    // A closed pipe (`gm ... | head`) is not an error worth a panic.
+    let _ = std::io::stdout().write_all(out.as_bytes());
+    match result {
+        Ok(()) => ExitCode::from(exit::OK),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                Error::Scene(_) | Error::Argument { .. } | Error::PlanFile { .. } => {
+                    exit::BAD_INPUT
+                }
+                Error::Io { .. } => exit::BAD_INPUT,
+                Error::Cancelled => exit::FAILURE,
+            })
+        }
+    }
+}

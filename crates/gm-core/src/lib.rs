@@ -1,0 +1,23 @@
+//! Planning of graspless manipulation by multiple robot fingers, after Maeda,
+//! Kijimoto, Aiyama and Arai (ICRA 2001).
+//!
+//! A planar convex object rests on a polygonal environment under gravity with
+//! Coulomb friction, and N disk fingers push it. The pipeline:
+//!
+//! 1. [`scene`]: read and validate a scene file.
+//! 2. [`contact`]: each contact state's coordinates, the object's pose in it,
+//!    its contact points, and the geometry of a configuration.
+//! 3. [`stability`]: the LP of eq. 1-10, its margin d and the contact forces.
+//! 4. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
+//!
+//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
+
+pub mod contact;
+pub mod error;
+pub mod lattice;
+pub mod math;
+pub mod scene;
+pub mod stability;
+
+pub use error::{Error, Result, SceneError};
+pub use scene::Scene;
