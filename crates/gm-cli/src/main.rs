@@ -1,15 +1,16 @@
 //! `gm`: plan graspless manipulation from scene files.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use gm_core::contact::Axis;
+use gm_core::lattice::Progress;
 use gm_core::math::{Real, Twist, vector};
 use gm_core::stability::assess;
-use gm_core::{Error, Scene};
+use gm_core::{Error, PlanSettings, PlanStatus, Scene};
 
 /// `writeln!` into a `String`, which cannot fail.
 macro_rules! outln {
@@ -26,6 +27,12 @@ mod exit {
     pub const FAILURE: u8 = 1;
     /// Bad input: the scene, a plan file or an argument.
     pub const BAD_INPUT: u8 = 2;
+    /// `gm plan`: no usable node has the start pose.
+    pub const INVALID_START: u8 = 3;
+    /// `gm plan`: no usable node has the goal pose.
+    pub const INVALID_GOAL: u8 = 4;
+    /// `gm plan`: the graph does not join start and goal.
+    pub const NO_PATH: u8 = 5;
 }
 
 #[derive(Parser)]
@@ -36,7 +43,8 @@ mod exit {
     long_about = "Plan graspless manipulation by multiple robot fingers: a planar object is pushed, \
 tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
 (Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
-    after_help = "Exit codes: 0 success (a plan was found), 1 failure, 2 bad input (scene, plan file or argument)."
+    after_help = "Exit codes: 0 success (a plan was found), 1 failure, 2 bad input (scene, plan file or argument), \
+3 invalid start, 4 invalid goal, 5 no path."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -52,6 +60,23 @@ enum Command {
     },
     /// The stability margin d at one configuration, with every contact force.
     Stability(StabilityArgs),
+    /// Plan a manipulation from the scene's start pose to its goal pose.
+    Plan(PlanArgs),
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Write the plan as JSON to this file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core). The plan does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -221,7 +246,14 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
         }
         None => None,
     };
-    let report = assess(&scene, state, &coords, &fingers, twist.as_ref());
+    let report = assess(
+        &scene,
+        state,
+        &coords,
+        &fingers,
+        twist.as_ref(),
+        &Default::default(),
+    );
     if args.json {
         outln!(
             out,
@@ -270,17 +302,129 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
     Ok(())
 }
 
+/// A progress bar on stderr, hidden when stderr is not a terminal or with `--quiet`.
+struct Bar {
+    bar: indicatif::ProgressBar,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        let bar = if quiet || !std::io::stderr().is_terminal() {
+            indicatif::ProgressBar::hidden()
+        } else {
+            indicatif::ProgressBar::new(0)
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{prefix:>9} [{bar:40}] {pos}/{len} ({eta})")
+                .expect("the template is valid")
+                .progress_chars("=> "),
+        );
+        Self { bar }
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, phase: &str, total: u64) {
+        self.bar.reset();
+        self.bar.set_length(total);
+        self.bar.set_prefix(phase.to_string());
+    }
+    fn advance(&self, n: u64) {
+        self.bar.inc(n);
+    }
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
+    let scene = args.scene.load()?;
+    let bar = Bar::new(args.quiet);
+    let settings = PlanSettings {
+        threads: args.threads,
+        ..Default::default()
+    };
+    let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
+    if let Some(path) = &args.out {
+        std::fs::write(path, plan.to_json()).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
+    let st = &plan.stats;
+    outln!(out, "status: {}", plan.status.as_str());
+    if let Some(reason) = &plan.reason {
+        outln!(out, "reason: {reason}");
+    }
+    if plan.status == PlanStatus::Found {
+        outln!(
+            out,
+            "plan: {} regrasps, {} steps, cost {:.6}",
+            plan.summary.regrasps,
+            plan.summary.steps,
+            plan.summary.cost.unwrap_or(Real::NAN)
+        );
+    }
+    for s in &st.states {
+        outln!(
+            out,
+            "state {}: {} valid nodes of {} candidates",
+            s.name,
+            s.valid_nodes,
+            s.candidates
+        );
+    }
+    outln!(
+        out,
+        "nodes: {} valid of {} candidates ({} with d > d_min)",
+        st.valid_nodes,
+        st.candidates,
+        st.usable_nodes
+    );
+    outln!(
+        out,
+        "arcs: {} displace, {} regrasp ({} groups), {} transition",
+        st.arcs.displace,
+        st.arcs.regrasp,
+        st.arcs.regrasp_groups,
+        st.arcs.transition
+    );
+    let secs: Vec<String> = st
+        .seconds
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3}"))
+        .collect();
+    outln!(
+        out,
+        "LP solves: {} ({} solver, {} threads)",
+        st.lp_solves,
+        st.solver,
+        st.threads
+    );
+    outln!(out, "seconds: {}", secs.join(", "));
+    if let Some(path) = &args.out {
+        outln!(out, "wrote {}", path.display());
+    }
+    Ok(match plan.status {
+        PlanStatus::Found => exit::OK,
+        PlanStatus::InvalidStart => exit::INVALID_START,
+        PlanStatus::InvalidGoal => exit::INVALID_GOAL,
+        PlanStatus::NoPath => exit::NO_PATH,
+    })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut out = String::new();
     let result = match &cli.command {
-        Command::Check { scene } => check(scene, &mut out),
-        Command::Stability(args) => stability(args, &mut out),
+        Command::Check { scene } => check(scene, &mut out).map(|()| exit::OK),
+        Command::Stability(args) => stability(args, &mut out).map(|()| exit::OK),
+        Command::Plan(args) => plan(args, &mut out),
     };
     // A closed pipe (`gm ... | head`) is not an error worth a panic.
     let _ = std::io::stdout().write_all(out.as_bytes());
     match result {
-        Ok(()) => ExitCode::from(exit::OK),
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(match e {

@@ -5,9 +5,13 @@
 //! finger placement) and keeps those whose geometry is valid and whose static
 //! margin d > 0.
 
-use crate::contact::FingerPoint;
-use crate::math::Real;
-use crate::scene::Object;
+use rayon::prelude::*;
+
+use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, PlacedFinger};
+use crate::error::{Error, Result};
+use crate::math::{Pose, Real};
+use crate::scene::{Object, Scene};
+use crate::stability::{Contact, Solver};
 
 /// The finger lattice: each edge split into `round(length / spacing)` equal
 /// cells (at least one), a finger at each cell centre, so never on a vertex.
@@ -29,4 +33,327 @@ pub fn finger_cells(object: &Object, spacing: Real) -> Vec<FingerPoint> {
         }
     }
     cells
+}
+
+/// What one object lattice point of a state looks like: its pose, its
+/// environment contacts and where each finger cell lands in the world.
+#[derive(Clone, Debug)]
+pub struct PoseSample {
+    /// The state's coordinates at this lattice point.
+    pub coords: Coords,
+    /// The object's pose, or why the object cannot be there.
+    pub pose: Result<Pose, GeometryFault>,
+    /// Static (sticking) environment contacts at the pose.
+    pub contacts: Vec<Contact>,
+    /// Each finger cell placed at the pose; `None` where the disk penetrates
+    /// the environment.
+    pub fingers: Vec<Option<PlacedFinger>>,
+}
+
+/// Samples one lattice point: pose, contacts, object and finger geometry.
+pub fn sample_pose(
+    scene: &Scene,
+    state: &ContactState,
+    index: usize,
+    cells: &[FingerPoint],
+) -> PoseSample {
+    let coords = state.lattice_coords(index);
+    let pose = state
+        .pose(&scene.object, &coords)
+        .ok_or(GeometryFault::Undetermined);
+    let checked = pose.clone().and_then(|pose| {
+        let contacts = state.environment_contacts(scene, &pose, None)?;
+        contact::check_object(scene, &pose)?;
+        Ok((pose, contacts))
+    });
+    match checked {
+        Ok((pose, contacts)) => {
+            let fingers = cells
+                .iter()
+                .map(|c| {
+                    let placed = c.placed(&pose, scene.fingers.radius);
+                    contact::check_finger(scene, 0, &placed)
+                        .ok()
+                        .map(|_| placed)
+                })
+                .collect();
+            PoseSample {
+                coords,
+                pose: Ok(pose),
+                contacts,
+                fingers,
+            }
+        }
+        Err(fault) => PoseSample {
+            coords,
+            pose: Err(fault),
+            contacts: Vec::new(),
+            fingers: Vec::new(),
+        },
+    }
+}
+
+/// The valid nodes of all states, in (state, lattice point, finger cells)
+/// order. Fields are parallel arrays indexed by node.
+#[derive(Clone, Debug, Default)]
+pub struct Nodes {
+    /// Number of fingers N (the stride of `cells` and `finger_force`).
+    pub fingers: usize,
+    /// State of each node.
+    pub state: Vec<u16>,
+    /// Object lattice index of each node within its state.
+    pub pose: Vec<u32>,
+    /// Finger cells, N per node.
+    pub cells: Vec<u16>,
+    /// Static stability margin d (> 0 for every node).
+    pub d: Vec<Real>,
+    /// |f_j| of each finger's static force by the force rule, N per node.
+    pub finger_force: Vec<Real>,
+    /// Candidate index within the state (lattice point × placement), for lookup.
+    key: Vec<u64>,
+    /// Nodes of state s are `state_start[s] .. state_start[s + 1]`.
+    pub state_start: Vec<usize>,
+}
+
+impl Nodes {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.d.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.d.is_empty()
+    }
+
+    /// Finger cells of node `i`.
+    pub fn cells_of(&self, i: usize) -> &[u16] {
+        &self.cells[i * self.fingers..(i + 1) * self.fingers]
+    }
+
+    /// Finger force magnitudes of node `i`.
+    pub fn forces_of(&self, i: usize) -> &[Real] {
+        &self.finger_force[i * self.fingers..(i + 1) * self.fingers]
+    }
+
+    /// The node of `state` at lattice point `pose` with fingers at `cells`, if valid.
+    pub fn find(
+        &self,
+        state: usize,
+        pose: usize,
+        cells: &[u16],
+        cell_count: usize,
+    ) -> Option<usize> {
+        let key = candidate_key(pose, cells, cell_count);
+        let range = self.state_start[state]..self.state_start[state + 1];
+        self.key[range.clone()]
+            .binary_search(&key)
+            .ok()
+            .map(|k| k + range.start)
+    }
+}
+
+/// Candidate index: lattice point × placement, fingers as base-C digits.
+fn candidate_key(pose: usize, cells: &[u16], cell_count: usize) -> u64 {
+    cells
+        .iter()
+        .fold(pose as u64, |k, &c| k * cell_count as u64 + c as u64)
+}
+
+/// Counts per state, for statistics.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StateCounts {
+    /// Lattice points × finger placements.
+    pub candidates: u64,
+    /// Candidates with valid geometry and d > 0.
+    pub valid: u64,
+    /// Candidates whose geometry passed, so an LP was solved.
+    pub geometry_ok: u64,
+}
+
+/// The result of [`sample_nodes`].
+#[derive(Clone, Debug)]
+pub struct Sampling {
+    /// Every state's lattice points.
+    pub poses: Vec<Vec<PoseSample>>,
+    /// The valid nodes.
+    pub nodes: Nodes,
+    /// Counts per state.
+    pub counts: Vec<StateCounts>,
+}
+
+/// The number of candidates of a scene: Σ over states of lattice points × C^N.
+pub fn candidate_count(scene: &Scene, cells: usize) -> u64 {
+    let placements = (cells as u64).saturating_pow(scene.fingers.count as u32);
+    scene
+        .states
+        .iter()
+        .map(|s| (s.lattice_size() as u64).saturating_mul(placements))
+        .fold(0, u64::saturating_add)
+}
+
+/// Evaluates every candidate of every state (section 5.2) in parallel: a node
+/// is kept when its geometry is valid and its static margin d > 0. The order
+/// of the result does not depend on the number of threads.
+pub fn sample_nodes(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    solver: &Solver,
+    progress: &dyn Progress,
+) -> Result<Sampling> {
+    let n = scene.fingers.count;
+    let c = cells.len();
+    let placements = c.pow(n as u32 - 1);
+    let mut nodes = Nodes {
+        fingers: n,
+        state_start: vec![0],
+        ..Default::default()
+    };
+    let mut all_poses = Vec::new();
+    let mut counts = Vec::new();
+    let total: u64 = scene
+        .states
+        .iter()
+        .map(|s| (s.lattice_size() * c) as u64)
+        .sum();
+    progress.start("nodes", total);
+    for (s, state) in scene.states.iter().enumerate() {
+        let poses: Vec<PoseSample> = (0..state.lattice_size())
+            .into_par_iter()
+            .map(|i| sample_pose(scene, state, i, cells))
+            .collect();
+        // One task per (lattice point, first finger cell).
+        let tasks: Vec<(usize, usize)> = (0..poses.len())
+            .flat_map(|p| (0..c).map(move |f| (p, f)))
+            .collect();
+        let results: Vec<Result<(Vec<Candidate>, u64)>> = tasks
+            .par_iter()
+            .map(|&(p, first)| {
+                if progress.cancelled() {
+                    return Err(Error::Cancelled);
+                }
+                let out = sample_task(scene, &poses[p], p, first, cells, placements, solver);
+                progress.advance(1);
+                Ok(out)
+            })
+            .collect();
+        let mut count = StateCounts {
+            candidates: (poses.len() * c * placements) as u64,
+            ..Default::default()
+        };
+        for r in results {
+            let (found, lps) = r?;
+            count.geometry_ok += lps;
+            for cand in found {
+                nodes.state.push(s as u16);
+                nodes.pose.push(cand.pose as u32);
+                nodes.key.push(candidate_key(cand.pose, &cand.cells, c));
+                nodes.cells.extend_from_slice(&cand.cells);
+                nodes.d.push(cand.d);
+                nodes.finger_force.extend_from_slice(&cand.forces);
+                count.valid += 1;
+            }
+        }
+        nodes.state_start.push(nodes.len());
+        counts.push(count);
+        all_poses.push(poses);
+    }
+    progress.finish();
+    Ok(Sampling {
+        poses: all_poses,
+        nodes,
+        counts,
+    })
+}
+
+struct Candidate {
+    pose: usize,
+    cells: Vec<u16>,
+    d: Real,
+    forces: Vec<Real>,
+}
+
+/// All placements whose first finger is at cell `first`, at lattice point `p`.
+fn sample_task(
+    scene: &Scene,
+    sample: &PoseSample,
+    p: usize,
+    first: usize,
+    cells: &[FingerPoint],
+    placements: usize,
+    solver: &Solver,
+) -> (Vec<Candidate>, u64) {
+    let mut found = Vec::new();
+    let mut lps = 0;
+    let Ok(pose) = &sample.pose else {
+        return (found, 0);
+    };
+    if sample.fingers[first].is_none() {
+        return (found, 0);
+    }
+    let n = scene.fingers.count;
+    let c = cells.len();
+    let centroid = pose.transform_point(scene.object.centroid);
+    let mut chosen = vec![0u16; n];
+    'placement: for rest in 0..placements {
+        chosen[0] = first as u16;
+        let mut r = rest;
+        for k in (1..n).rev() {
+            chosen[k] = (r % c) as u16;
+            r /= c;
+        }
+        let mut contacts = sample.contacts.clone();
+        for (k, &cell) in chosen.iter().enumerate() {
+            let Some(f) = &sample.fingers[cell as usize] else {
+                continue 'placement;
+            };
+            for (l, &other) in chosen[..k].iter().enumerate() {
+                let g = sample.fingers[other as usize]
+                    .as_ref()
+                    .expect("checked above");
+                if contact::check_finger_pair(scene, (l, g), (k, f)).is_err() {
+                    continue 'placement;
+                }
+            }
+            contacts.push(f.contact(k, scene));
+        }
+        lps += 1;
+        let margin = solver.margin(&contacts, centroid, scene.object.weight, true);
+        if let Some(d) = margin.d.filter(|&d| d > 0.0) {
+            let forces = margin.forces[sample.contacts.len()..]
+                .iter()
+                .map(|f| f.length())
+                .collect();
+            found.push(Candidate {
+                pose: p,
+                cells: chosen.clone(),
+                d,
+                forces,
+            });
+        }
+    }
+    (found, lps)
+}
+
+/// Reports the progress of long phases and asks whether to stop.
+pub trait Progress: Sync {
+    /// A phase of `total` work units begins.
+    fn start(&self, phase: &str, total: u64);
+    /// `n` more units are done.
+    fn advance(&self, n: u64);
+    /// The phase is over.
+    fn finish(&self);
+    /// Whether the caller wants planning to stop.
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// Progress that reports nothing and never cancels.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
 }

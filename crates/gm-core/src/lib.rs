@@ -9,15 +9,27 @@
 //!    its contact points, and the geometry of a configuration.
 //! 3. [`stability`]: the LP of eq. 1-10, its margin d and the contact forces.
 //! 4. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
+//! 5. [`graph`]: displacement and regrasp arcs, and transitions between states
+//!    (sections 5.3 and 6).
+//! 6. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
+//! 7. [`plan`]: the result, its steps and statistics.
+//!
+//! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade.
 //!
 //! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
 
 pub mod contact;
 pub mod error;
+pub mod graph;
 pub mod lattice;
 pub mod math;
+pub mod plan;
+pub mod planner;
 pub mod scene;
+pub mod search;
 pub mod stability;
 
 pub use error::{Error, Result, SceneError};
+pub use plan::{Plan, PlanStatus};
+pub use planner::{PlanSettings, Planner};
 pub use scene::Scene;

@@ -343,6 +343,30 @@ pub fn stability_margin(
     }
 }
 
+/// Which LP solver computes margins.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Clarabel's interior-point method (the reference).
+    #[default]
+    Clarabel,
+}
+
+impl Solver {
+    /// [`stability_margin`] with this solver.
+    pub fn margin(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        with_forces: bool,
+    ) -> Margin {
+        match self {
+            Solver::Clarabel => stability_margin(contacts, centroid, weight, with_forces),
+        }
+    }
+}
+
 /// A configuration's full stability report: what `gm stability --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Assessment {
@@ -415,6 +439,7 @@ pub fn assess(
     coords: &Coords,
     fingers: &[Real],
     twist: Option<&Twist>,
+    solver: &Solver,
 ) -> Assessment {
     let st = &scene.states[state];
     let object = &scene.object;
@@ -470,7 +495,7 @@ pub fn assess(
     }
     contacts.extend(placed.iter().enumerate().map(|(i, f)| f.contact(i, scene)));
     let centroid = pose.transform_point(object.centroid);
-    let margin = stability_margin(&contacts, centroid, object.weight, true);
+    let margin = solver.margin(&contacts, centroid, object.weight, true);
     let reason = match margin.status {
         StabilityStatus::NoEquilibrium => Some(
             "no contact forces balance gravity (force and moment balance is infeasible)"

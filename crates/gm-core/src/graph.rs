@@ -1,0 +1,454 @@
+//! The manipulation-feasibility graph: displacement and regrasp arcs within a
+//! state (section 5.3) and transitions between states (section 6).
+//!
+//! Entry point: [`build_graph`]. Node indices `0..V` are the valid nodes of
+//! [`Nodes`]; indices from `V` on are regrasp hubs.
+//!
+//! Costs follow section 7.1: an arc whose end has d ≤ d_min is left out
+//! (infinite cost); a displacement arc costs c_disp = Σ_j |f_j| |Δp_j| (eq. 11)
+//! and a regrasp X_regr (eq. 12).
+//!
+//! **Displacement cost.** c_disp integrates |f_j| |dp_j| along the arc by the
+//! trapezoidal rule over its sample points: f_j is finger j's force by the force
+//! rule (see [`crate::stability`]) at each sample point under the arc's own
+//! motion (sliding contacts included), and Δp_j the world distance finger j's
+//! contact point moves between consecutive samples.
+//!
+//! **Regrasps through hubs.** Every node of a regrasp group (same state, pose and
+//! other fingers; finger j anywhere) may reach every other one at cost X_regr.
+//! Instead of a clique, each member has an arc to the group's hub and back, each
+//! costing X_regr / 2: memory grows linearly with the nodes, and a regrasp path
+//! costs exactly X_regr.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+
+use crate::contact::{self, Axis, Coordinate, FingerPoint, PlacedFinger};
+use crate::error::{Error, Result};
+use crate::lattice::{Nodes, PoseSample, Progress, Sampling};
+use crate::math::{Pose, Real};
+use crate::scene::Scene;
+use crate::stability::{Contact, Mode, Solver};
+
+/// A directed arc `(from, to, cost)`.
+pub type Arc = (u32, u32, Real);
+
+/// A regrasp hub: the group of nodes among which finger `finger` moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hub {
+    /// The finger that moves.
+    pub finger: u8,
+    /// The margin d with that finger removed (> d_min).
+    pub d_hold: Real,
+}
+
+/// Arc counts by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ArcCounts {
+    /// Directed displacement arcs.
+    pub displace: u64,
+    /// Directed arcs to and from regrasp hubs.
+    pub regrasp: u64,
+    /// Directed transition arcs between states.
+    pub transition: u64,
+    /// Regrasp groups (hubs).
+    pub regrasp_groups: u64,
+}
+
+/// The graph's arcs, before the search adds its virtual start and goal.
+#[derive(Clone, Debug, Default)]
+pub struct Arcs {
+    /// Every arc, sorted by (from, to).
+    pub arcs: Vec<Arc>,
+    /// Regrasp hubs; hub `h` is graph node `V + h`.
+    pub hubs: Vec<Hub>,
+    /// Counts by kind.
+    pub counts: ArcCounts,
+    /// LPs solved while building arcs.
+    pub lp_solves: u64,
+}
+
+/// A pose key that matches equal poses computed by different states.
+pub fn pose_key(pose: &Pose, scale: Real) -> (i64, i64, i64) {
+    let q = 1e-6 * scale;
+    let theta = (pose.theta_deg + 180.0).rem_euclid(360.0) - 180.0;
+    (
+        (pose.position.x / q).round() as i64,
+        (pose.position.y / q).round() as i64,
+        (theta * 1e6).round() as i64,
+    )
+}
+
+/// Builds every arc of the manipulation-feasibility graph.
+pub fn build_graph(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    sampling: &Sampling,
+    solver: &Solver,
+    progress: &dyn Progress,
+) -> Result<Arcs> {
+    let nodes = &sampling.nodes;
+    let d_min = scene.planner.d_min;
+    let usable: Vec<bool> = nodes.d.iter().map(|&d| d > d_min).collect();
+
+    progress.start("arcs", nodes.len() as u64);
+    let per_node: Vec<Result<(Vec<Arc>, u64)>> = (0..nodes.len())
+        .into_par_iter()
+        .map(|i| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let out = if usable[i] {
+                displacement_arcs(scene, cells, sampling, &usable, i, solver)
+            } else {
+                (vec![], 0)
+            };
+            progress.advance(1);
+            Ok(out)
+        })
+        .collect();
+    progress.finish();
+    let mut arcs = Vec::new();
+    let mut lp_solves = 0;
+    for r in per_node {
+        let (a, lps) = r?;
+        arcs.extend(a);
+        lp_solves += lps;
+    }
+    let mut counts = ArcCounts {
+        displace: arcs.len() as u64,
+        ..Default::default()
+    };
+
+    let (hubs, regrasp, lps) = regrasp_arcs(scene, sampling, &usable, solver, progress)?;
+    lp_solves += lps;
+    counts.regrasp = regrasp.len() as u64;
+    counts.regrasp_groups = hubs.len() as u64;
+    arcs.extend(regrasp);
+
+    let transitions = transition_arcs(scene, sampling, &usable);
+    counts.transition = transitions.len() as u64;
+    arcs.extend(transitions);
+
+    arcs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+    Ok(Arcs {
+        arcs,
+        hubs,
+        counts,
+        lp_solves,
+    })
+}
+
+/// Displacement arcs from node `i` to its forward lattice neighbour along each
+/// axis, in both directions (each tested on its own where a contact slides).
+fn displacement_arcs(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    sampling: &Sampling,
+    usable: &[bool],
+    i: usize,
+    solver: &Solver,
+) -> (Vec<Arc>, u64) {
+    let nodes = &sampling.nodes;
+    let s = nodes.state[i] as usize;
+    let state = &scene.states[s];
+    let mut out = Vec::new();
+    let mut lps = 0;
+    for axis in state.axes() {
+        let p = nodes.pose[i] as usize;
+        let Some(q) = state.neighbour(p, axis, true) else {
+            continue;
+        };
+        let Some(j) = nodes.find(s, q, nodes.cells_of(i), cells.len()) else {
+            continue;
+        };
+        if !usable[j] {
+            continue;
+        }
+        let arc = test_arc(scene, cells, sampling, i, j, axis, solver);
+        lps += arc.lp_solves;
+        if let Some(c) = arc.forward {
+            out.push((i as u32, j as u32, c));
+        }
+        if let Some(c) = arc.backward {
+            out.push((j as u32, i as u32, c));
+        }
+    }
+    (out, lps)
+}
+
+/// The outcome of testing one displacement arc.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArcTest {
+    /// c_disp from the first node to the second, if feasible.
+    pub forward: Option<Real>,
+    /// c_disp from the second node to the first, if feasible.
+    pub backward: Option<Real>,
+    /// Whether any environment contact slides along the arc.
+    pub sliding: bool,
+    /// LPs solved.
+    pub lp_solves: u64,
+}
+
+/// One sample point of an arc.
+struct ArcPoint {
+    pose: Pose,
+    fingers: Vec<PlacedFinger>,
+    /// Environment contacts under the forward motion.
+    contacts: Vec<Contact>,
+}
+
+/// Tests the displacement arc between nodes `a` and `b`, lattice neighbours
+/// along `axis` (b one step forward), at its end points and `arc_samples`
+/// interior points: geometry must hold and d > d_min under the motion.
+pub fn test_arc(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    sampling: &Sampling,
+    a: usize,
+    b: usize,
+    axis: Axis,
+    solver: &Solver,
+) -> ArcTest {
+    let nodes = &sampling.nodes;
+    let s = nodes.state[a] as usize;
+    let state = &scene.states[s];
+    let object = &scene.object;
+    let d_min = scene.planner.d_min;
+    let step = match state.coordinate(axis) {
+        Coordinate::Range(r) => r.step,
+        _ => unreachable!("arcs run along lattice axes"),
+    };
+    let fail = |lp_solves| ArcTest {
+        forward: None,
+        backward: None,
+        sliding: false,
+        lp_solves,
+    };
+    let pa: &PoseSample = &sampling.poses[s][nodes.pose[a] as usize];
+    let pb: &PoseSample = &sampling.poses[s][nodes.pose[b] as usize];
+    let m = scene.planner.arc_samples;
+    let finger_cells = nodes.cells_of(a);
+
+    let mut points = Vec::with_capacity(m + 2);
+    for k in 0..m + 2 {
+        let t = k as Real / (m + 1) as Real;
+        let coords = pa.coords.lerp(&pb.coords, t);
+        let Some(pose) = state.pose(object, &coords) else {
+            return fail(0);
+        };
+        let twist = state.twist(object, &coords, &pose, axis).scaled(step);
+        let Ok(contacts) = state.environment_contacts(scene, &pose, Some(&twist)) else {
+            return fail(0);
+        };
+        let fingers: Vec<PlacedFinger> = finger_cells
+            .iter()
+            .map(|&c| cells[c as usize].placed(&pose, scene.fingers.radius))
+            .collect();
+        if k > 0 && k < m + 1 && contact::check_geometry(scene, &pose, &fingers).is_err() {
+            return fail(0);
+        }
+        points.push(ArcPoint {
+            pose,
+            fingers,
+            contacts,
+        });
+    }
+    let sliding = points
+        .iter()
+        .any(|p| p.contacts.iter().any(|c| c.mode != Mode::Stick));
+    let mut lp_solves = 0;
+    let mut run = |flip: bool| -> Option<Real> {
+        let mut magnitudes = Vec::with_capacity(points.len());
+        for (k, p) in points.iter().enumerate() {
+            let stick = p.contacts.iter().all(|c| c.mode == Mode::Stick);
+            let end = if k == 0 {
+                Some(a)
+            } else if k == m + 1 {
+                Some(b)
+            } else {
+                None
+            };
+            if let (Some(node), true) = (end, stick) {
+                // The same LP as the node's own: reuse it.
+                magnitudes.push(nodes.forces_of(node).to_vec());
+                continue;
+            }
+            let mut contacts: Vec<Contact> = p
+                .contacts
+                .iter()
+                .map(|c| match (c.mode, flip) {
+                    (Mode::Slide { sigma }, true) => Contact {
+                        mode: Mode::Slide { sigma: -sigma },
+                        ..*c
+                    },
+                    _ => *c,
+                })
+                .collect();
+            let env = contacts.len();
+            contacts.extend(
+                p.fingers
+                    .iter()
+                    .enumerate()
+                    .map(|(j, f)| f.contact(j, scene)),
+            );
+            lp_solves += 1;
+            let margin = solver.margin(
+                &contacts,
+                p.pose.transform_point(object.centroid),
+                object.weight,
+                true,
+            );
+            if margin.value() <= d_min {
+                return None;
+            }
+            magnitudes.push(margin.forces[env..].iter().map(|f| f.length()).collect());
+        }
+        let mut cost = 0.0;
+        for k in 0..points.len() - 1 {
+            for j in 0..scene.fingers.count {
+                let dp = (points[k + 1].fingers[j].point - points[k].fingers[j].point).length();
+                cost += 0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * dp;
+            }
+        }
+        Some(cost)
+    };
+    let forward = run(false);
+    let backward = if sliding { run(true) } else { forward };
+    ArcTest {
+        forward,
+        backward,
+        sliding,
+        lp_solves,
+    }
+}
+
+/// Regrasp groups, their hubs and arcs. The margin with finger j removed
+/// depends only on the pose and the other fingers' cells, so it is solved once
+/// per such configuration, whichever finger was removed.
+fn regrasp_arcs(
+    scene: &Scene,
+    sampling: &Sampling,
+    usable: &[bool],
+    solver: &Solver,
+    progress: &dyn Progress,
+) -> Result<(Vec<Hub>, Vec<Arc>, u64)> {
+    let nodes = &sampling.nodes;
+    let n = nodes.fingers;
+    let v = nodes.len();
+    // Group key: (state, pose, removed finger, the other fingers' cells in order).
+    let mut groups: BTreeMap<(u16, u32, u8, Vec<u16>), Vec<u32>> = BTreeMap::new();
+    for i in (0..v).filter(|&i| usable[i]) {
+        let cells = nodes.cells_of(i);
+        for j in 0..n {
+            let mut others = cells.to_vec();
+            others.remove(j);
+            groups
+                .entry((nodes.state[i], nodes.pose[i], j as u8, others))
+                .or_default()
+                .push(i as u32);
+        }
+    }
+    groups.retain(|_, members| members.len() >= 2);
+    // The physical holding configurations: (state, pose, sorted remaining cells).
+    let mut holds: Vec<(u16, u32, Vec<u16>)> = groups
+        .keys()
+        .map(|(s, p, _, others)| {
+            let mut o = others.clone();
+            o.sort_unstable();
+            (*s, *p, o)
+        })
+        .collect();
+    holds.sort_unstable();
+    holds.dedup();
+    progress.start("regrasps", holds.len() as u64);
+    let margins: Vec<Result<Real>> = holds
+        .par_iter()
+        .map(|(s, p, others)| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let sample = &sampling.poses[*s as usize][*p as usize];
+            let pose = sample.pose.as_ref().expect("nodes have valid poses");
+            let mut contacts = sample.contacts.clone();
+            for (k, &c) in others.iter().enumerate() {
+                let f = sample.fingers[c as usize]
+                    .as_ref()
+                    .expect("nodes have valid fingers");
+                contacts.push(f.contact(k, scene));
+            }
+            let margin = solver.margin(
+                &contacts,
+                pose.transform_point(scene.object.centroid),
+                scene.object.weight,
+                false,
+            );
+            progress.advance(1);
+            Ok(margin.value())
+        })
+        .collect();
+    progress.finish();
+    let margins: Vec<Real> = margins.into_iter().collect::<Result<_>>()?;
+    let lp_solves = holds.len() as u64;
+
+    let half = scene.planner.regrasp_cost / 2.0;
+    let mut hubs = Vec::new();
+    let mut arcs = Vec::new();
+    for ((s, p, j, others), members) in groups {
+        let mut sorted = others;
+        sorted.sort_unstable();
+        let k = holds
+            .binary_search(&(s, p, sorted))
+            .expect("every group has a hold");
+        let d_hold = margins[k];
+        if d_hold <= scene.planner.d_min {
+            continue;
+        }
+        let hub = (v + hubs.len()) as u32;
+        hubs.push(Hub { finger: j, d_hold });
+        for m in members {
+            arcs.push((m, hub, half));
+            arcs.push((hub, m, half));
+        }
+    }
+    Ok((hubs, arcs, lp_solves))
+}
+
+/// Zero-cost arcs both ways between nodes of different states with the same
+/// pose and finger cells: an instant of contact-state transition.
+fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
+    let nodes = &sampling.nodes;
+    let scale = scene.length_scale();
+    let mut keyed: Vec<((i64, i64, i64), &[u16], u16, u32)> = (0..nodes.len())
+        .filter(|&i| usable[i])
+        .map(|i| {
+            let s = nodes.state[i];
+            let pose = sampling.poses[s as usize][nodes.pose[i] as usize]
+                .pose
+                .as_ref()
+                .expect("nodes have valid poses");
+            (pose_key(pose, scale), nodes.cells_of(i), s, i as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    let mut arcs = Vec::new();
+    for group in keyed.chunk_by(|a, b| a.0 == b.0 && a.1 == b.1) {
+        for x in group {
+            for y in group {
+                if x.2 != y.2 {
+                    arcs.push((x.3, y.3, 0.0));
+                }
+            }
+        }
+    }
+    arcs
+}
+
+/// The pose of node `i`.
+pub fn node_pose<'a>(sampling: &'a Sampling, nodes: &Nodes, i: usize) -> &'a Pose {
+    sampling.poses[nodes.state[i] as usize][nodes.pose[i] as usize]
+        .pose
+        .as_ref()
+        .expect("nodes have valid poses")
+}

@@ -1,0 +1,440 @@
+//! The whole pipeline in one call: [`plan`], and the [`Planner`] facade.
+//!
+//! [`plan`] runs, in order: [`lattice::sample_nodes`], [`graph::build_graph`],
+//! [`search::endpoint_nodes`] for start and goal, [`search::search`], and the
+//! report of each step.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use crate::contact::{Axis, Coordinate};
+use crate::error::{Error, Result, SceneError};
+use crate::graph::{self, Arcs};
+use crate::lattice::{self, Progress, Sampling, Silent};
+use crate::math::{Pose, Real};
+use crate::plan::{ArcStats, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
+use crate::scene::Scene;
+use crate::search::{self, SearchOutcome};
+use crate::stability::{Solver, assess};
+
+/// How to run the planner.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlanSettings {
+    /// Worker threads; `None` uses rayon's default (one per core).
+    pub threads: Option<usize>,
+    /// The LP solver.
+    pub solver: Solver,
+}
+
+/// Plans the scene's manipulation from its start to its goal pose.
+///
+/// Bad input (a lattice over the node budget, a thread pool that cannot start)
+/// is an error; every planning outcome, found or not, is a [`Plan`].
+pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = settings.threads {
+        if n == 0 {
+            return Err(Error::argument("threads", "must be at least 1"));
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| Error::argument("threads", e.to_string()))?;
+    pool.install(|| plan_in_pool(scene, settings, progress, pool.current_num_threads()))
+}
+
+fn plan_in_pool(
+    scene: &Scene,
+    settings: &PlanSettings,
+    progress: &dyn Progress,
+    threads: usize,
+) -> Result<Plan> {
+    let total = Instant::now();
+    let mut seconds = BTreeMap::new();
+    let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
+    let candidates = lattice::candidate_count(scene, cells.len());
+    if candidates > scene.planner.max_candidates {
+        return Err(SceneError::new(
+            "planner.max_candidates",
+            format!(
+                "the lattice has {candidates} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
+                scene.planner.max_candidates
+            ),
+        )
+        .into());
+    }
+    let solver = &settings.solver;
+
+    let t = Instant::now();
+    let sampling = lattice::sample_nodes(scene, &cells, solver, progress)?;
+    seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
+
+    let t = Instant::now();
+    let arcs = graph::build_graph(scene, &cells, &sampling, solver, progress)?;
+    seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
+
+    let nodes = &sampling.nodes;
+    let d_min = scene.planner.d_min;
+    let mut stats = Stats {
+        candidates,
+        valid_nodes: nodes.len() as u64,
+        usable_nodes: nodes.d.iter().filter(|&&d| d > d_min).count() as u64,
+        states: scene
+            .states
+            .iter()
+            .zip(&sampling.counts)
+            .map(|(s, c)| StateStats {
+                name: s.name.clone(),
+                candidates: c.candidates,
+                valid_nodes: c.valid,
+            })
+            .collect(),
+        arcs: ArcStats {
+            displace: arcs.counts.displace,
+            regrasp: arcs.counts.regrasp,
+            transition: arcs.counts.transition,
+            regrasp_groups: arcs.counts.regrasp_groups,
+        },
+        lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
+        threads,
+        solver: serde_json::to_value(solver)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
+        seconds: BTreeMap::new(),
+    };
+
+    let t = Instant::now();
+    let starts = search::endpoint_nodes(scene, &sampling, &scene.start);
+    let goals = search::endpoint_nodes(scene, &sampling, &scene.goal);
+    let mut plan = if starts.is_empty() {
+        no_plan(
+            scene,
+            PlanStatus::InvalidStart,
+            endpoint_reason(scene, &sampling, &scene.start, "start"),
+        )
+    } else if goals.is_empty() {
+        no_plan(
+            scene,
+            PlanStatus::InvalidGoal,
+            endpoint_reason(scene, &sampling, &scene.goal, "goal"),
+        )
+    } else {
+        let graph_nodes = nodes.len() + arcs.hubs.len();
+        let hubs = arcs.hubs.clone();
+        let outcome = search::search(graph_nodes, arcs.arcs, &starts, &goals);
+        seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let plan = match outcome {
+            SearchOutcome::Found { cost, path } => report(
+                scene,
+                &cells,
+                &sampling,
+                &Arcs {
+                    hubs,
+                    ..Default::default()
+                },
+                &path,
+                cost,
+                solver,
+            ),
+            SearchOutcome::NoPath { reached } => no_plan(
+                scene,
+                PlanStatus::NoPath,
+                no_path_reason(scene, &sampling, &reached, goals.len()),
+            ),
+        };
+        seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
+        plan
+    };
+    seconds
+        .entry("search".to_string())
+        .or_insert_with(|| t.elapsed().as_secs_f64());
+    seconds.insert("total".to_string(), total.elapsed().as_secs_f64());
+    stats.seconds = seconds;
+    plan.stats = stats;
+    Ok(plan)
+}
+
+fn empty_stats() -> Stats {
+    Stats {
+        candidates: 0,
+        valid_nodes: 0,
+        usable_nodes: 0,
+        states: Vec::new(),
+        arcs: ArcStats {
+            displace: 0,
+            regrasp: 0,
+            transition: 0,
+            regrasp_groups: 0,
+        },
+        lp_solves: 0,
+        threads: 0,
+        solver: String::new(),
+        seconds: BTreeMap::new(),
+    }
+}
+
+fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
+    Plan {
+        scene: scene.spec.clone(),
+        status,
+        reason: Some(reason),
+        summary: Summary {
+            regrasps: 0,
+            steps: 0,
+            cost: None,
+        },
+        stats: empty_stats(),
+        steps: Vec::new(),
+    }
+}
+
+/// The coordinates of lattice point `pose` of state `s`, as reported.
+fn coords_map(scene: &Scene, s: usize, pose: usize) -> BTreeMap<String, Real> {
+    let st = &scene.states[s];
+    let q = st.lattice_coords(pose);
+    let mut m = BTreeMap::new();
+    for axis in [Axis::Theta, Axis::Slide] {
+        if matches!(
+            st.coordinate(axis),
+            Coordinate::Range(_) | Coordinate::Fixed(_)
+        ) {
+            m.insert(axis.name().to_string(), q.get(axis));
+        }
+    }
+    m
+}
+
+/// Turns a path of graph nodes into steps.
+fn report(
+    scene: &Scene,
+    cells: &[crate::contact::FingerPoint],
+    sampling: &Sampling,
+    arcs: &Arcs,
+    path: &[u32],
+    cost: Real,
+    solver: &Solver,
+) -> Plan {
+    let nodes = &sampling.nodes;
+    let v = nodes.len();
+    let mut steps: Vec<Step> = Vec::new();
+    let mut previous: Option<usize> = None;
+    let mut hub: Option<usize> = None;
+    for &g in path {
+        let g = g as usize;
+        if g >= v {
+            hub = Some(g - v);
+            continue;
+        }
+        let s = nodes.state[g] as usize;
+        let (kind, finger_moved, step_cost) = match (previous, hub.take()) {
+            (None, _) => (StepKind::Start, None, 0.0),
+            (Some(_), Some(h)) => (
+                StepKind::Regrasp,
+                Some(arcs.hubs[h].finger as usize),
+                scene.planner.regrasp_cost,
+            ),
+            (Some(p), None) if nodes.state[p] as usize != s => (StepKind::Transition, None, 0.0),
+            (Some(p), None) => (
+                StepKind::Displace,
+                None,
+                displacement_cost(scene, cells, sampling, p, g, solver),
+            ),
+        };
+        let coords = scene.states[s].lattice_coords(nodes.pose[g] as usize);
+        let us: Vec<Real> = nodes
+            .cells_of(g)
+            .iter()
+            .map(|&c| cells[c as usize].u)
+            .collect();
+        let stability = assess(scene, s, &coords, &us, None, solver);
+        steps.push(Step {
+            kind,
+            state: scene.states[s].name.clone(),
+            coords: coords_map(scene, s, nodes.pose[g] as usize),
+            finger_moved,
+            cost: step_cost,
+            stability,
+        });
+        previous = Some(g);
+    }
+    let regrasps = steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
+    Plan {
+        scene: scene.spec.clone(),
+        status: PlanStatus::Found,
+        reason: None,
+        summary: Summary {
+            regrasps,
+            steps: steps.len().saturating_sub(1),
+            cost: Some(cost),
+        },
+        stats: empty_stats(),
+        steps,
+    }
+}
+
+/// c_disp of the displacement arc from node `a` to node `b` (the graph keeps
+/// only costs without their arcs' kinds, so the path's arcs are tested again).
+fn displacement_cost(
+    scene: &Scene,
+    cells: &[crate::contact::FingerPoint],
+    sampling: &Sampling,
+    a: usize,
+    b: usize,
+    solver: &Solver,
+) -> Real {
+    let nodes = &sampling.nodes;
+    let st = &scene.states[nodes.state[a] as usize];
+    for axis in st.axes() {
+        if st.neighbour(nodes.pose[a] as usize, axis, true) == Some(nodes.pose[b] as usize) {
+            return graph::test_arc(scene, cells, sampling, a, b, axis, solver)
+                .forward
+                .unwrap_or(Real::NAN);
+        }
+        if st.neighbour(nodes.pose[b] as usize, axis, true) == Some(nodes.pose[a] as usize) {
+            return graph::test_arc(scene, cells, sampling, b, a, axis, solver)
+                .backward
+                .unwrap_or(Real::NAN);
+        }
+    }
+    Real::NAN
+}
+
+/// Why no node has `pose`: which states have it on their lattice and how many
+/// nodes there are, or the nearest lattice pose.
+fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str) -> String {
+    let scale = scene.length_scale();
+    let key = graph::pose_key(pose, scale);
+    let nodes = &sampling.nodes;
+    let mut on_lattice = Vec::new();
+    let mut nearest: Option<(Real, [Real; 3], &str)> = None;
+    for (s, st) in scene.states.iter().enumerate() {
+        for (p, sample) in sampling.poses[s].iter().enumerate() {
+            let Some(lp) = st.pose(&scene.object, &sample.coords) else {
+                continue;
+            };
+            if graph::pose_key(&lp, scale) == key {
+                let range = nodes.state_start[s]..nodes.state_start[s + 1];
+                let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
+                let usable = here
+                    .iter()
+                    .filter(|&&i| nodes.d[i] > scene.planner.d_min)
+                    .count();
+                let why = match &sample.pose {
+                    Err(fault) => format!("the object cannot be there: {}", fault.describe(scene)),
+                    Ok(_) => format!(
+                        "{} valid nodes (d > 0), {usable} with d > d_min = {}",
+                        here.len(),
+                        scene.planner.d_min
+                    ),
+                };
+                on_lattice.push(format!("state `{}`: {why}", st.name));
+            }
+            let dist = (lp.position - pose.position).length()
+                + scale
+                    * ((lp.theta_deg - pose.theta_deg + 180.0).rem_euclid(360.0) - 180.0)
+                        .abs()
+                        .to_radians();
+            if nearest.is_none_or(|(d, _, _)| dist < d) {
+                nearest = Some((dist, lp.to_array(), st.name.as_str()));
+            }
+        }
+    }
+    let tried: Vec<&str> = scene.states.iter().map(|s| s.name.as_str()).collect();
+    let [x, y, t] = pose.to_array();
+    if on_lattice.is_empty() {
+        let near = nearest.map_or(String::new(), |(_, p, s)| {
+            format!(
+                "; the nearest lattice pose is [{}, {}, {}] in state `{s}`",
+                p[0], p[1], p[2]
+            )
+        });
+        format!(
+            "no lattice point of any state (tried {}) has the {which} pose [{x}, {y}, {t}]{near}",
+            tried.join(", ")
+        )
+    } else {
+        format!(
+            "no node with d > d_min has the {which} pose [{x}, {y}, {t}]: {}",
+            on_lattice.join("; ")
+        )
+    }
+}
+
+fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: usize) -> String {
+    let nodes = &sampling.nodes;
+    let mut per_state = vec![0u64; scene.states.len()];
+    for &g in reached {
+        if (g as usize) < nodes.len() {
+            per_state[nodes.state[g as usize] as usize] += 1;
+        }
+    }
+    let total: u64 = per_state.iter().sum();
+    let parts: Vec<String> = scene
+        .states
+        .iter()
+        .zip(&per_state)
+        .filter(|(_, n)| **n > 0)
+        .map(|(s, n)| format!("{}: {n}", s.name))
+        .collect();
+    format!(
+        "the start reaches {total} nodes ({}) but none of the {goals} goal nodes",
+        if parts.is_empty() {
+            "none".to_string()
+        } else {
+            parts.join(", ")
+        }
+    )
+}
+
+/// The planner for the common case: a scene and its settings.
+///
+/// ```no_run
+/// # fn main() -> gm_core::Result<()> {
+/// let scene = gm_core::Scene::from_toml_file("examples/tumbling.toml")?;
+/// let plan = gm_core::Planner::new(&scene).threads(2).plan()?;
+/// println!("{:?}: {} regrasps", plan.status, plan.summary.regrasps);
+/// # Ok(())
+/// # }
+/// ```
+pub struct Planner<'a> {
+    scene: &'a Scene,
+    settings: PlanSettings,
+    progress: &'a dyn Progress,
+}
+
+impl<'a> Planner<'a> {
+    /// A planner for `scene` with default settings.
+    pub fn new(scene: &'a Scene) -> Self {
+        Self {
+            scene,
+            settings: PlanSettings::default(),
+            progress: &Silent,
+        }
+    }
+
+    /// Uses `n` worker threads.
+    pub fn threads(mut self, n: usize) -> Self {
+        self.settings.threads = Some(n);
+        self
+    }
+
+    /// Uses `solver` for the stability LPs.
+    pub fn solver(mut self, solver: Solver) -> Self {
+        self.settings.solver = solver;
+        self
+    }
+
+    /// Reports progress to `progress`, which may also cancel.
+    pub fn progress(mut self, progress: &'a dyn Progress) -> Self {
+        self.progress = progress;
+        self
+    }
+
+    /// Plans.
+    pub fn plan(&self) -> Result<Plan> {
+        plan(self.scene, &self.settings, self.progress)
+    }
+}
