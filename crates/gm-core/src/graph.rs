@@ -59,7 +59,7 @@ pub struct ArcCounts {
 /// The graph's arcs, before the search adds its virtual start and goal.
 #[derive(Clone, Debug, Default)]
 pub struct Arcs {
-    /// Every arc, sorted by (from, to).
+    /// Every arc, in a deterministic order.
     pub arcs: Vec<Arc>,
     /// Regrasp hubs; hub `h` is graph node `V + h`.
     pub hubs: Vec<Hub>,
@@ -131,7 +131,6 @@ pub fn build_graph(
     counts.transition = transitions.len() as u64;
     arcs.extend(transitions);
 
-    arcs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
     Ok(Arcs {
         arcs,
         hubs,
@@ -307,9 +306,14 @@ pub fn test_arc(
         }
         let mut cost = 0.0;
         for k in 0..points.len() - 1 {
-            for j in 0..scene.fingers.count {
-                let dp = (points[k + 1].fingers[j].point - points[k].fingers[j].point).length();
-                cost += 0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * dp;
+            for (j, (a, b)) in points[k]
+                .fingers
+                .iter()
+                .zip(&points[k + 1].fingers)
+                .enumerate()
+            {
+                cost +=
+                    0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * (b.point - a.point).length();
             }
         }
         Some(cost)
@@ -420,7 +424,9 @@ fn regrasp_arcs(
 fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
     let nodes = &sampling.nodes;
     let scale = scene.length_scale();
-    let mut keyed: Vec<((i64, i64, i64), &[u16], u16, u32)> = (0..nodes.len())
+    // (pose key, finger cells, state, node)
+    type Keyed<'a> = ((i64, i64, i64), &'a [u16], u16, u32);
+    let mut keyed: Vec<Keyed> = (0..nodes.len())
         .filter(|&i| usable[i])
         .map(|i| {
             let s = nodes.state[i];

@@ -191,6 +191,22 @@ impl Constraints {
     }
 }
 
+/// Whether the equalities (balance and sliding) have a solution. With d free
+/// the inequalities can always be met, so this alone decides feasibility; it
+/// is settled here by least squares (nalgebra's SVD) rather than left to the
+/// interior-point method, which reports infeasibility less reliably.
+fn balance_possible(cons: &Constraints) -> bool {
+    let (m, n) = (cons.equalities, cons.columns - 1);
+    let e = nalgebra::DMatrix::from_fn(m, n, |r, c| cons.rows[r][c]);
+    let g = nalgebra::DVector::from_fn(m, |r, _| cons.b[r]);
+    let svd = e.clone().svd(true, true);
+    let scale = e.amax().max(1.0);
+    let Ok(x) = svd.solve(&g, 1e-12 * scale) else {
+        return false;
+    };
+    (&e * x - &g).amax() <= 1e-9 * g.amax().max(1.0) * scale
+}
+
 /// Builds the LP of section 4.2 over z = [f_1x, f_1y, ..., f_nx, f_ny, d].
 fn constraints(contacts: &[Contact], centroid: Vector, weight: Real) -> Constraints {
     let n = contacts.len();
@@ -273,6 +289,9 @@ pub fn stability_margin(
     }
     let n = contacts.len();
     let cons = constraints(contacts, centroid, weight);
+    if !balance_possible(&cons) {
+        return failed(StabilityStatus::NoEquilibrium);
+    }
     let a = cons.matrix();
     let mut q = vec![0.0; 2 * n + 1];
     q[2 * n] = -1.0;
