@@ -116,7 +116,9 @@ struct StabilityArgs {
     #[arg(long, default_value = "")]
     coords: String,
     /// Finger positions: arc lengths along the boundary from vertex 0,
-    /// counter-clockwise, one per finger, e.g. `13.5,9.75` (taken modulo the perimeter).
+    /// counter-clockwise, e.g. `13.5,9.75` (taken modulo the perimeter). Give
+    /// fewer than the scene's fingers to test a hold with the others lifted,
+    /// as during a regrasp.
     #[arg(long, allow_hyphen_values = true)]
     fingers: String,
     /// Object velocity `dx,dy,dtheta` (origin velocity; turning rate in degrees):
@@ -220,11 +222,11 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
         .coords_from(theta, slide)
         .map_err(|e| Error::argument("--coords", e))?;
     let fingers = numbers("--fingers", &args.fingers)?;
-    if fingers.len() != scene.fingers.count {
+    if fingers.len() > scene.fingers.count {
         return Err(Error::argument(
             "--fingers",
             format!(
-                "the scene has {} fingers; {} positions given",
+                "the scene has {} fingers; {} positions given (give at most one per finger)",
                 scene.fingers.count,
                 fingers.len()
             ),

@@ -363,28 +363,52 @@ fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str)
     }
 }
 
+/// How far the start got: reached nodes per state, with the span of each
+/// sampled coordinate among them.
 fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: usize) -> String {
     let nodes = &sampling.nodes;
-    let mut per_state = vec![0u64; scene.states.len()];
-    for &g in reached {
-        if (g as usize) < nodes.len() {
-            per_state[nodes.state[g as usize] as usize] += 1;
+    let mut parts = Vec::new();
+    let mut total = 0;
+    for (s, st) in scene.states.iter().enumerate() {
+        let here: Vec<usize> = reached
+            .iter()
+            .map(|&g| g as usize)
+            .filter(|&g| g < nodes.len() && nodes.state[g] as usize == s)
+            .collect();
+        if here.is_empty() {
+            continue;
         }
+        total += here.len();
+        let spans: Vec<String> = st
+            .axes()
+            .into_iter()
+            .map(|axis| {
+                let values = here
+                    .iter()
+                    .map(|&g| st.lattice_coords(nodes.pose[g] as usize).get(axis));
+                let (lo, hi) = values.fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+                format!("{} {lo} to {hi}", axis.name())
+            })
+            .collect();
+        parts.push(format!(
+            "{}: {} nodes{}",
+            st.name,
+            here.len(),
+            if spans.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", spans.join(", "))
+            }
+        ));
     }
-    let total: u64 = per_state.iter().sum();
-    let parts: Vec<String> = scene
-        .states
-        .iter()
-        .zip(&per_state)
-        .filter(|(_, n)| **n > 0)
-        .map(|(s, n)| format!("{}: {n}", s.name))
-        .collect();
     format!(
         "the start reaches {total} nodes ({}) but none of the {goals} goal nodes",
         if parts.is_empty() {
             "none".to_string()
         } else {
-            parts.join(", ")
+            parts.join("; ")
         }
     )
 }
