@@ -131,16 +131,6 @@ impl Range {
     pub fn value(&self, k: usize) -> Real {
         self.from + k as Real * self.step
     }
-
-    /// The lattice index of `v`, if `v` is a lattice value (within a
-    /// millionth of a step).
-    pub fn index_of(&self, v: Real) -> Option<usize> {
-        let k = ((v - self.from) / self.step).round();
-        (k >= 0.0
-            && (k as usize) < self.count
-            && (self.value(k as usize) - v).abs() <= 1e-6 * self.step.abs())
-        .then_some(k as usize)
-    }
 }
 
 /// A coordinate axis of a state.

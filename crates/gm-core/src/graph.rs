@@ -92,29 +92,52 @@ pub fn build_graph(
     let d_min = scene.planner.d_min;
     let usable: Vec<bool> = nodes.d.iter().map(|&d| d > d_min).collect();
 
+    // Arcs are tested for each finger set once, in its increasing-cell
+    // labelling; every other labelling has the same arcs (fingers are
+    // identical disks), so it reuses them.
+    let canonical = |i: usize| nodes.cells_of(i).is_sorted();
     progress.start("arcs", nodes.len() as u64);
-    let per_node: Vec<Result<(Vec<Arc>, u64)>> = (0..nodes.len())
+    let tests: Vec<Result<Vec<(Axis, ArcTest)>>> = (0..nodes.len())
         .into_par_iter()
         .map(|i| {
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
-            let out = if usable[i] {
-                displacement_arcs(scene, cells, sampling, &usable, i, solver)
+            let out = if usable[i] && canonical(i) {
+                displacement_tests(scene, cells, sampling, &usable, i, solver)
             } else {
-                (vec![], 0)
+                Vec::new()
             };
             progress.advance(1);
             Ok(out)
         })
         .collect();
     progress.finish();
+    let tests: Vec<Vec<(Axis, ArcTest)>> = tests.into_iter().collect::<Result<_>>()?;
+    let mut lp_solves: u64 = tests.iter().flatten().map(|(_, t)| t.lp_solves).sum();
     let mut arcs = Vec::new();
-    let mut lp_solves = 0;
-    for r in per_node {
-        let (a, lps) = r?;
-        arcs.extend(a);
-        lp_solves += lps;
+    for i in (0..nodes.len()).filter(|&i| usable[i]) {
+        let s = nodes.state[i] as usize;
+        let p = nodes.pose[i] as usize;
+        let mut sorted = nodes.cells_of(i).to_vec();
+        sorted.sort_unstable();
+        let base = nodes
+            .find(s, p, &sorted, cells.len())
+            .expect("every labelling of a node is a node");
+        for (axis, test) in &tests[base] {
+            let q = scene.states[s]
+                .neighbour(p, *axis, true)
+                .expect("tested arcs have a neighbour");
+            let j = nodes
+                .find(s, q, nodes.cells_of(i), cells.len())
+                .expect("and so does its neighbour");
+            if let Some(c) = test.forward {
+                arcs.push((i as u32, j as u32, c));
+            }
+            if let Some(c) = test.backward {
+                arcs.push((j as u32, i as u32, c));
+            }
+        }
     }
     let mut counts = ArcCounts {
         displace: arcs.len() as u64,
@@ -139,42 +162,29 @@ pub fn build_graph(
     })
 }
 
-/// Displacement arcs from node `i` to its forward lattice neighbour along each
-/// axis, in both directions (each tested on its own where a contact slides).
-fn displacement_arcs(
+/// Tests the displacement arcs from node `i` to its forward lattice neighbour
+/// along each axis (both directions, each on its own where a contact slides).
+fn displacement_tests(
     scene: &Scene,
     cells: &[FingerPoint],
     sampling: &Sampling,
     usable: &[bool],
     i: usize,
     solver: &Solver,
-) -> (Vec<Arc>, u64) {
+) -> Vec<(Axis, ArcTest)> {
     let nodes = &sampling.nodes;
     let s = nodes.state[i] as usize;
     let state = &scene.states[s];
-    let mut out = Vec::new();
-    let mut lps = 0;
-    for axis in state.axes() {
-        let p = nodes.pose[i] as usize;
-        let Some(q) = state.neighbour(p, axis, true) else {
-            continue;
-        };
-        let Some(j) = nodes.find(s, q, nodes.cells_of(i), cells.len()) else {
-            continue;
-        };
-        if !usable[j] {
-            continue;
-        }
-        let arc = test_arc(scene, cells, sampling, i, j, axis, solver);
-        lps += arc.lp_solves;
-        if let Some(c) = arc.forward {
-            out.push((i as u32, j as u32, c));
-        }
-        if let Some(c) = arc.backward {
-            out.push((j as u32, i as u32, c));
-        }
-    }
-    (out, lps)
+    let p = nodes.pose[i] as usize;
+    state
+        .axes()
+        .into_iter()
+        .filter_map(|axis| {
+            let q = state.neighbour(p, axis, true)?;
+            let j = nodes.find(s, q, nodes.cells_of(i), cells.len())?;
+            usable[j].then(|| (axis, test_arc(scene, cells, sampling, i, j, axis, solver)))
+        })
+        .collect()
 }
 
 /// The outcome of testing one displacement arc.
@@ -229,6 +239,10 @@ pub fn test_arc(
     let pb: &PoseSample = &sampling.poses[s][nodes.pose[b] as usize];
     let m = scene.planner.arc_samples;
     let finger_cells = nodes.cells_of(a);
+    // Fingers enter LPs and sums in increasing cell order, as in node
+    // sampling, so that relabelled grasps get bit-identical results.
+    let mut order: Vec<usize> = (0..finger_cells.len()).collect();
+    order.sort_unstable_by_key(|&j| finger_cells[j]);
 
     let mut points = Vec::with_capacity(m + 2);
     for k in 0..m + 2 {
@@ -286,12 +300,7 @@ pub fn test_arc(
                 })
                 .collect();
             let env = contacts.len();
-            contacts.extend(
-                p.fingers
-                    .iter()
-                    .enumerate()
-                    .map(|(j, f)| f.contact(j, scene)),
-            );
+            contacts.extend(order.iter().map(|&j| p.fingers[j].contact(j, scene)));
             lp_solves += 1;
             let margin = solver.margin(
                 &contacts,
@@ -302,18 +311,17 @@ pub fn test_arc(
             if margin.value() <= d_min {
                 return None;
             }
-            magnitudes.push(margin.forces[env..].iter().map(|f| f.length()).collect());
+            let mut by_label = vec![0.0; order.len()];
+            for (&j, f) in order.iter().zip(&margin.forces[env..]) {
+                by_label[j] = f.length();
+            }
+            magnitudes.push(by_label);
         }
         let mut cost = 0.0;
         for k in 0..points.len() - 1 {
-            for (j, (a, b)) in points[k]
-                .fingers
-                .iter()
-                .zip(&points[k + 1].fingers)
-                .enumerate()
-            {
-                cost +=
-                    0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * (b.point - a.point).length();
+            for &j in &order {
+                let dp = (points[k + 1].fingers[j].point - points[k].fingers[j].point).length();
+                cost += 0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * dp;
             }
         }
         Some(cost)

@@ -203,7 +203,8 @@ pub fn sample_nodes(
 ) -> Result<Sampling> {
     let n = scene.fingers.count;
     let c = cells.len();
-    let placements = c.pow(n as u32 - 1);
+    let placements = (c as u64).pow(n as u32);
+    let labellings = permutations(n);
     let mut nodes = Nodes {
         fingers: n,
         state_start: vec![0],
@@ -222,7 +223,7 @@ pub fn sample_nodes(
             .into_par_iter()
             .map(|i| sample_pose(scene, state, i, cells))
             .collect();
-        // One task per (lattice point, first finger cell).
+        // One task per (lattice point, lowest finger cell).
         let tasks: Vec<(usize, usize)> = (0..poses.len())
             .flat_map(|p| (0..c).map(move |f| (p, f)))
             .collect();
@@ -232,27 +233,41 @@ pub fn sample_nodes(
                 if progress.cancelled() {
                     return Err(Error::Cancelled);
                 }
-                let out = sample_task(scene, &poses[p], p, first, cells, placements, solver);
+                let out = sample_task(scene, &poses[p], p, first, cells, solver);
                 progress.advance(1);
                 Ok(out)
             })
             .collect();
         let mut count = StateCounts {
-            candidates: (poses.len() * c * placements) as u64,
+            candidates: poses.len() as u64 * placements,
             ..Default::default()
         };
+        let mut found = Vec::new();
         for r in results {
-            let (found, lps) = r?;
+            let (sets, lps) = r?;
             count.geometry_ok += lps;
-            for cand in found {
-                nodes.state.push(s as u16);
-                nodes.pose.push(cand.pose as u32);
-                nodes.key.push(candidate_key(cand.pose, &cand.cells, c));
-                nodes.cells.extend_from_slice(&cand.cells);
-                nodes.d.push(cand.d);
-                nodes.finger_force.extend_from_slice(&cand.forces);
-                count.valid += 1;
+            // The fingers are identical disks: every labelling of a finger set
+            // is a node of its own, with the same margin and permuted forces.
+            for set in &sets {
+                for perm in &labellings {
+                    found.push(Candidate {
+                        pose: set.pose,
+                        cells: perm.iter().map(|&k| set.cells[k]).collect(),
+                        d: set.d,
+                        forces: perm.iter().map(|&k| set.forces[k]).collect(),
+                    });
+                }
             }
+        }
+        found.sort_unstable_by_key(|cand| candidate_key(cand.pose, &cand.cells, c));
+        for cand in found {
+            nodes.state.push(s as u16);
+            nodes.pose.push(cand.pose as u32);
+            nodes.key.push(candidate_key(cand.pose, &cand.cells, c));
+            nodes.cells.extend_from_slice(&cand.cells);
+            nodes.d.push(cand.d);
+            nodes.finger_force.extend_from_slice(&cand.forces);
+            count.valid += 1;
         }
         nodes.state_start.push(nodes.len());
         counts.push(count);
@@ -273,14 +288,35 @@ struct Candidate {
     forces: Vec<Real>,
 }
 
-/// All placements whose first finger is at cell `first`, at lattice point `p`.
+/// All permutations of `0..n`, in lexicographic order.
+fn permutations(n: usize) -> Vec<Vec<usize>> {
+    if n == 0 {
+        return vec![Vec::new()];
+    }
+    let mut out = Vec::new();
+    for first in 0..n {
+        for mut rest in permutations(n - 1) {
+            for r in &mut rest {
+                if *r >= first {
+                    *r += 1;
+                }
+            }
+            rest.insert(0, first);
+            out.push(rest);
+        }
+    }
+    out
+}
+
+/// The finger sets (strictly increasing cells) whose lowest cell is `first`, at
+/// lattice point `p`: each set's LP is solved once, with its finger contacts
+/// in increasing cell order, for all its labellings.
 fn sample_task(
     scene: &Scene,
     sample: &PoseSample,
     p: usize,
     first: usize,
     cells: &[FingerPoint],
-    placements: usize,
     solver: &Solver,
 ) -> (Vec<Candidate>, u64) {
     let mut found = Vec::new();
@@ -294,42 +330,61 @@ fn sample_task(
     let n = scene.fingers.count;
     let c = cells.len();
     let centroid = pose.transform_point(scene.object.centroid);
-    let mut chosen = vec![0u16; n];
-    'placement: for rest in 0..placements {
-        chosen[0] = first as u16;
-        let mut r = rest;
-        for k in (1..n).rev() {
-            chosen[k] = (r % c) as u16;
-            r /= c;
-        }
+    // chosen[0] = first < chosen[1] < ... < chosen[n-1], advanced like an odometer.
+    let mut chosen: Vec<usize> = (first..first + n).collect();
+    if chosen[n - 1] >= c {
+        return (found, 0);
+    }
+    'set: loop {
         let mut contacts = sample.contacts.clone();
+        let mut ok = true;
         for (k, &cell) in chosen.iter().enumerate() {
-            let Some(f) = &sample.fingers[cell as usize] else {
-                continue 'placement;
+            let Some(f) = &sample.fingers[cell] else {
+                ok = false;
+                break;
             };
             for (l, &other) in chosen[..k].iter().enumerate() {
-                let g = sample.fingers[other as usize]
-                    .as_ref()
-                    .expect("checked above");
+                let g = sample.fingers[other].as_ref().expect("checked above");
                 if contact::check_finger_pair(scene, (l, g), (k, f)).is_err() {
-                    continue 'placement;
+                    ok = false;
+                    break;
                 }
+            }
+            if !ok {
+                break;
             }
             contacts.push(f.contact(k, scene));
         }
-        lps += 1;
-        let margin = solver.margin(&contacts, centroid, scene.object.weight, true);
-        if let Some(d) = margin.d.filter(|&d| d > 0.0) {
-            let forces = margin.forces[sample.contacts.len()..]
-                .iter()
-                .map(|f| f.length())
-                .collect();
-            found.push(Candidate {
-                pose: p,
-                cells: chosen.clone(),
-                d,
-                forces,
-            });
+        if ok {
+            lps += 1;
+            let margin = solver.margin(&contacts, centroid, scene.object.weight, true);
+            if let Some(d) = margin.d.filter(|&d| d > 0.0) {
+                let forces = margin.forces[sample.contacts.len()..]
+                    .iter()
+                    .map(|f| f.length())
+                    .collect();
+                found.push(Candidate {
+                    pose: p,
+                    cells: chosen.iter().map(|&k| k as u16).collect(),
+                    d,
+                    forces,
+                });
+            }
+        }
+        // Next set: bump the last index that can still move, reset those after it.
+        let mut k = n - 1;
+        loop {
+            if k == 0 {
+                break 'set;
+            }
+            if chosen[k] + (n - k) < c {
+                chosen[k] += 1;
+                for j in k + 1..n {
+                    chosen[j] = chosen[j - 1] + 1;
+                }
+                continue 'set;
+            }
+            k -= 1;
         }
     }
     (found, lps)

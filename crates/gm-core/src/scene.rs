@@ -183,13 +183,44 @@ pub struct ContactSpec {
 }
 
 /// A coordinate: a fixed value or a lattice range.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CoordinateSpec {
     /// A fixed value.
     Fixed(Real),
     /// Lattice values `from + k*step` for k = 0, 1, ... up to `to`.
     Range(RangeSpec),
+}
+
+// By hand rather than `#[serde(untagged)]`, whose error ("data did not match
+// any variant") hides what is wrong inside a range.
+impl<'de> Deserialize<'de> for CoordinateSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = CoordinateSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a range `{ from, to, step }`")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v as Real))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v as Real))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                RangeSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(CoordinateSpec::Range)
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 /// `{ from, to, step }`.
@@ -686,7 +717,7 @@ fn parse_index(
 
 /// Turns a TOML error into a [`SceneError`] with line, column and the table it is in.
 fn toml_error(text: &str, e: &toml::de::Error) -> SceneError {
-    let mut err = SceneError::new("", e.message().trim().to_string());
+    let mut err = SceneError::new("", suggest_key(e.message().trim()));
     if let Some(span) = e.span() {
         let before = &text[..span.start.min(text.len())];
         let line = before.matches('\n').count() + 1;
@@ -695,7 +726,9 @@ fn toml_error(text: &str, e: &toml::de::Error) -> SceneError {
         // Name the enclosing table, e.g. `[fingers]` or the third `[[state]]`.
         let mut table = String::new();
         let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-        for l in text[..span.start.min(text.len())].lines() {
+        let start = span.start.min(text.len());
+        let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+        for l in text[..line_end].lines() {
             let l = l.trim();
             if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
                 let n = counts.entry(name.trim().to_string()).or_default();
@@ -707,7 +740,69 @@ fn toml_error(text: &str, e: &toml::de::Error) -> SceneError {
         }
         err.field = table;
     }
+    // Name the key on the line the error points at (when it points at a
+    // value), and for "missing field `x`" the field itself.
+    let mut path: Vec<String> = vec![err.field.clone()];
+    if let Some(span) = e.span() {
+        let start = span.start.min(text.len());
+        let line = text[..start].rsplit('\n').next().unwrap_or("");
+        if let Some((key, _)) = line.rsplit_once('=') {
+            let key = key.trim().rsplit([',', '{']).next().unwrap_or("").trim();
+            if !key.is_empty() && !key.starts_with('[') {
+                path.push(key.to_string());
+            }
+        }
+    }
+    if let Some(name) = e
+        .message()
+        .strip_prefix("missing field `")
+        .and_then(|r| r.split('`').next())
+    {
+        path.push(name.to_string());
+    }
+    path.retain(|p| !p.is_empty());
+    err.field = path.join(".");
     err
+}
+
+/// Adds the nearest valid key to serde's "unknown field `x`, expected one of
+/// `a`, `b`" message.
+fn suggest_key(message: &str) -> String {
+    let Some(rest) = message.strip_prefix("unknown field `") else {
+        return message.to_string();
+    };
+    let Some((key, expected)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let nearest = candidates.iter().min_by_key(|c| edit_distance(key, c));
+    match nearest {
+        Some(n) if edit_distance(key, n) <= key.len().max(2) / 2 + 1 => {
+            format!(
+                "unknown key `{key}` (did you mean `{n}`?); valid keys: {}",
+                candidates.join(", ")
+            )
+        }
+        _ => format!("unknown key `{key}`; valid keys: {}", candidates.join(", ")),
+    }
+}
+
+/// Levenshtein distance, for key suggestions.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (prev + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
 }
 
 fn finite(field: &str, v: Real) -> Result<Real, SceneError> {
@@ -942,6 +1037,21 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<FingerSettings, Sc
     positive("fingers.radius", f.radius)?;
     non_negative("fingers.max_gap", f.max_gap)?;
     positive("fingers.spacing", f.spacing)?;
+    // Disk centres lie on the boundary offset by one radius, a curve of length
+    // P + 2πr; N disks that may not overlap need N·2r of it.
+    let room = object.perimeter() + std::f64::consts::TAU * f.radius;
+    if f.count as Real * 2.0 * f.radius > room {
+        return Err(SceneError::new(
+            "fingers.radius",
+            format!(
+                "{} fingers of radius {} cannot fit around the object without overlapping (they need {:.4} of the {:.4} available)",
+                f.count,
+                f.radius,
+                f.count as Real * 2.0 * f.radius,
+                room
+            ),
+        ));
+    }
     if f.spacing > object.perimeter() {
         return Err(SceneError::new(
             "fingers.spacing",

@@ -35,6 +35,10 @@ use crate::scene::Scene;
 /// δ of the force rule, relative to the largest f_max of the contacts.
 pub const FORCE_RULE_TOLERANCE: Real = 1e-6;
 
+/// Margins within this fraction of the largest f_max of zero are reported as
+/// exactly 0 (the solver's accuracy), so that d > 0 is not decided by noise.
+pub const ZERO_MARGIN: Real = 1e-9;
+
 /// What a contact is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactKind {
@@ -197,14 +201,32 @@ impl Constraints {
 /// interior-point method, which reports infeasibility less reliably.
 fn balance_possible(cons: &Constraints) -> bool {
     let (m, n) = (cons.equalities, cons.columns - 1);
-    let e = nalgebra::DMatrix::from_fn(m, n, |r, c| cons.rows[r][c]);
-    let g = nalgebra::DVector::from_fn(m, |r, _| cons.b[r]);
+    // Rows are equilibrated first: moment rows scale with the scene's size.
+    let norms: Vec<Real> = (0..m)
+        .map(|r| cons.rows[r][..n].iter().map(|v| v * v).sum::<Real>().sqrt())
+        .collect();
+    if (0..m).any(|r| norms[r] == 0.0 && cons.b[r] != 0.0) {
+        return false;
+    }
+    let e = nalgebra::DMatrix::from_fn(m, n, |r, c| {
+        if norms[r] > 0.0 {
+            cons.rows[r][c] / norms[r]
+        } else {
+            0.0
+        }
+    });
+    let g = nalgebra::DVector::from_fn(m, |r, _| {
+        if norms[r] > 0.0 {
+            cons.b[r] / norms[r]
+        } else {
+            0.0
+        }
+    });
     let svd = e.clone().svd(true, true);
-    let scale = e.amax().max(1.0);
-    let Ok(x) = svd.solve(&g, 1e-12 * scale) else {
+    let Ok(x) = svd.solve(&g, 1e-10) else {
         return false;
     };
-    (&e * x - &g).amax() <= 1e-9 * g.amax().max(1.0) * scale
+    (&e * &x - &g).amax() <= 1e-9 * g.amax().max(1.0)
 }
 
 /// Builds the LP of section 4.2 over z = [f_1x, f_1y, ..., f_nx, f_ny, d].
@@ -307,6 +329,14 @@ pub fn stability_margin(
         }
         _ => return failed(StabilityStatus::SolverFailed),
     };
+    // A margin within the solver's accuracy of zero is zero: a frictionless
+    // contact's cone margin is exactly -|f_x| ≤ 0, not a solver's +1e-10.
+    let fscale = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
+    let d = if d.abs() <= ZERO_MARGIN * fscale {
+        0.0
+    } else {
+        d
+    };
     let status = if d > 0.0 {
         StabilityStatus::Stable
     } else {
@@ -320,7 +350,6 @@ pub fn stability_margin(
         };
     }
     // The force rule: least-norm forces with margin ≥ d - δ.
-    let fscale = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
     let mut cons = cons;
     let mut row = vec![0.0; 2 * n + 1];
     row[2 * n] = -1.0;

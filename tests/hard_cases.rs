@@ -1,0 +1,197 @@
+//! Numerically hard cases: near-parallel normals, the tipping point, zero
+//! friction, fingers next to vertices, and scenes scaled by 1e-3 and 1e3.
+
+use gm_core::contact::Coords;
+use gm_core::math::{Real, vector};
+use gm_core::plan::PlanStatus;
+use gm_core::scene::{CoordinateSpec, SceneSpec};
+use gm_core::stability::{
+    Contact, ContactKind, Mode, Solver, StabilityStatus, assess, stability_margin,
+};
+use gm_core::{Planner, Scene};
+
+fn tumbling() -> SceneSpec {
+    toml::from_str(include_str!("../examples/tumbling.toml")).unwrap()
+}
+
+fn floor(x: Real, normal: gm_core::math::Vector) -> Contact {
+    Contact {
+        kind: ContactKind::Environment { element: 0 },
+        point: vector(x, 0.0),
+        normal,
+        mu: 0.5,
+        fmax: 10.0,
+        mode: Mode::Stick,
+    }
+}
+
+#[test]
+fn nearly_parallel_normals_behave_like_parallel_ones() {
+    let exact = stability_margin(
+        &[floor(-2.0, vector(0.0, 1.0)), floor(2.0, vector(0.0, 1.0))],
+        vector(0.0, 1.0),
+        1.0,
+        true,
+    );
+    for eps in [1e-6f64, 1e-9, 1e-12] {
+        let tilted = vector(eps.sin(), eps.cos());
+        let near = stability_margin(
+            &[floor(-2.0, vector(0.0, 1.0)), floor(2.0, tilted)],
+            vector(0.0, 1.0),
+            1.0,
+            true,
+        );
+        assert_eq!(near.status, exact.status);
+        assert!(
+            (near.d.unwrap() - exact.d.unwrap()).abs() < 1e-6,
+            "eps {eps}: {near:?}"
+        );
+        for (a, b) in near.forces.iter().zip(&exact.forces) {
+            assert!((*a - *b).length() < 1e-5, "eps {eps}");
+        }
+    }
+}
+
+#[test]
+fn zero_friction_leaves_no_stable_node() {
+    // With μ = 0 a sticking contact's cone margin is -|f_x| ≤ 0, so d ≤ 0
+    // everywhere (eq. 2): the start has no node and the reason says so.
+    let mut spec = tumbling();
+    spec.friction.environment = 0.0;
+    spec.friction.fingers = 0.0;
+    let scene = Scene::from_spec(spec).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::InvalidStart);
+    assert!(plan.reason.unwrap().contains("0 valid nodes (d > 0)"));
+    assert_eq!(plan.stats.valid_nodes, 0);
+    let a = assess(
+        &scene,
+        0,
+        &Coords {
+            theta: -30.0,
+            slide: Some(2.0),
+        },
+        &[7.5, 10.5],
+        None,
+        &Solver::default(),
+    );
+    assert_eq!(a.status, StabilityStatus::Unstable);
+    assert!(a.d.unwrap() <= 0.0);
+}
+
+#[test]
+fn fingers_next_to_a_vertex() {
+    // u = 6 is vertex 2: exactly there, or within the geometric tolerance, the
+    // normal is undefined; a little further the finger is an ordinary contact.
+    let scene = Scene::from_spec(tumbling()).unwrap();
+    let q = Coords {
+        theta: 0.0,
+        slide: Some(2.0),
+    };
+    for u in [6.0, 6.0 + 1e-9, 6.0 - 1e-9] {
+        let a = assess(&scene, 0, &q, &[u, 8.5], None, &Solver::default());
+        assert_eq!(a.status, StabilityStatus::InvalidGeometry, "u {u}");
+        assert!(a.reason.unwrap().contains("vertex"));
+    }
+    for u in [6.0 + 1e-3, 6.0 - 1e-3] {
+        let a = assess(&scene, 0, &q, &[u, 8.5], None, &Solver::default());
+        assert_ne!(
+            a.status,
+            StabilityStatus::InvalidGeometry,
+            "u {u}: {:?}",
+            a.reason
+        );
+    }
+}
+
+#[test]
+fn the_tipping_point_is_sharp() {
+    // The box balances on its corner alone only at θ* = atan2(-2, 1); a
+    // millionth of a degree off, balance needs a moment the corner cannot give.
+    let scene = Scene::from_spec(tumbling()).unwrap();
+    let st = &scene.states[0];
+    let tip = (-2.0f64).atan2(1.0).to_degrees();
+    for (theta, status) in [
+        (tip, StabilityStatus::Stable),
+        (tip + 1e-6, StabilityStatus::NoEquilibrium),
+    ] {
+        let q = Coords {
+            theta,
+            slide: Some(2.0),
+        };
+        let pose = st.pose(&scene.object, &q).unwrap();
+        let contacts = st.environment_contacts(&scene, &pose, None).unwrap();
+        let m = stability_margin(
+            &contacts,
+            pose.transform_point(scene.object.centroid),
+            1.0,
+            false,
+        );
+        assert_eq!(m.status, status, "θ {theta}");
+    }
+}
+
+fn scaled(s: Real) -> SceneSpec {
+    let mut spec = tumbling();
+    for v in &mut spec.object.vertices {
+        *v = [v[0] * s, v[1] * s];
+    }
+    let h = spec.environment[0].half_plane.as_mut().unwrap();
+    h.point = [h.point[0] * s, h.point[1] * s];
+    spec.fingers.radius *= s;
+    spec.fingers.max_gap *= s;
+    spec.fingers.spacing *= s;
+    if let Some(CoordinateSpec::Fixed(v)) = &mut spec.state[0].slide {
+        *v *= s;
+    }
+    for p in [&mut spec.start.pose, &mut spec.goal.pose] {
+        p[0] *= s;
+        p[1] *= s;
+    }
+    spec
+}
+
+#[test]
+fn scaled_scenes_give_the_same_plan_up_to_scale() {
+    let reference = Planner::new(&Scene::from_spec(scaled(1.0)).unwrap())
+        .plan()
+        .unwrap();
+    assert_eq!(reference.status, PlanStatus::Found);
+    for s in [1e-3, 1e3] {
+        let plan = Planner::new(&Scene::from_spec(scaled(s)).unwrap())
+            .plan()
+            .unwrap();
+        assert_eq!(
+            plan.status,
+            PlanStatus::Found,
+            "scale {s}: {:?}",
+            plan.reason
+        );
+        assert_eq!(
+            plan.stats.valid_nodes, reference.stats.valid_nodes,
+            "scale {s}"
+        );
+        assert_eq!(plan.summary.regrasps, reference.summary.regrasps);
+        assert_eq!(plan.steps.len(), reference.steps.len(), "scale {s}");
+        for (a, b) in plan.steps.iter().zip(&reference.steps) {
+            assert_eq!(a.kind, b.kind);
+            let (da, db) = (a.stability.d.unwrap(), b.stability.d.unwrap());
+            assert!((da - db).abs() < 1e-6, "scale {s}: d {da} vs {db}");
+            for (fa, fb) in a.stability.fingers.iter().zip(&b.stability.fingers) {
+                assert!(
+                    (fa.u - fb.u * s).abs() < 1e-9 * s,
+                    "scale {s}: u {} vs {}; cost {:?} vs {:?}",
+                    fa.u,
+                    fb.u * s,
+                    plan.summary.cost,
+                    reference.summary.cost
+                );
+            }
+            // c_disp = Σ |f| |Δp| scales with length; forces do not.
+            assert!(
+                (a.cost - b.cost * s).abs() < 1e-6 * b.cost.max(1.0) * s,
+                "scale {s}"
+            );
+        }
+    }
+}
