@@ -2,13 +2,14 @@
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal as _, Write as _};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use gm_core::contact::Axis;
 use gm_core::lattice::Progress;
 use gm_core::math::{Real, Twist, vector};
+use gm_core::render::{self, RenderSettings};
 use gm_core::stability::assess;
 use gm_core::{Error, PlanSettings, PlanStatus, Scene};
 
@@ -62,6 +63,8 @@ enum Command {
     Stability(StabilityArgs),
     /// Plan a manipulation from the scene's start pose to its goal pose.
     Plan(PlanArgs),
+    /// Draw a plan file (from `gm plan --out`) as an SVG filmstrip or an animated HTML page.
+    Render(RenderArgs),
 }
 
 #[derive(Args)]
@@ -71,12 +74,31 @@ struct PlanArgs {
     /// Write the plan as JSON to this file.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Draw the plan as SVG into this file (also when no plan is found).
+    #[arg(long)]
+    svg: Option<PathBuf>,
     /// Worker threads (default: one per core). The plan does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The plan file (JSON, from `gm plan --out`).
+    plan: PathBuf,
+    /// Write a standalone SVG picture to this file.
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Write a self-contained HTML page that animates the plan to this file.
+    #[arg(long)]
+    html: Option<PathBuf>,
+    /// Draw every N-th step in the SVG (regrasps, transitions and the goal
+    /// always); default: about ten steps.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    stride: Option<u64>,
 }
 
 #[derive(Args)]
@@ -346,10 +368,18 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {
-        std::fs::write(path, plan.to_json()).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        write_file(path, &plan.to_json())?;
+    }
+    if let Some(path) = &args.svg {
+        let settings = RenderSettings {
+            title: args
+                .scene
+                .scene
+                .file_name()
+                .map(|n| n.to_string_lossy().into()),
+            ..Default::default()
+        };
+        write_file(path, &render::svg(&plan, &settings))?;
     }
     let st = &plan.stats;
     outln!(out, "status: {}", plan.status.as_str());
@@ -402,7 +432,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
         st.threads
     );
     outln!(out, "seconds: {}", secs.join(", "));
-    if let Some(path) = &args.out {
+    for path in [&args.out, &args.svg].into_iter().flatten() {
         outln!(out, "wrote {}", path.display());
     }
     Ok(match plan.status {
@@ -413,6 +443,36 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     })
 }
 
+fn write_file(path: &Path, text: &str) -> Result<(), Error> {
+    std::fs::write(path, text).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+fn render(args: &RenderArgs, out: &mut String) -> Result<(), Error> {
+    if args.svg.is_none() && args.html.is_none() {
+        return Err(Error::argument(
+            "gm render",
+            "give --svg FILE, --html FILE or both",
+        ));
+    }
+    let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
+    let settings = RenderSettings {
+        stride: args.stride.map(|n| n as usize),
+        title: args.plan.file_name().map(|n| n.to_string_lossy().into()),
+    };
+    if let Some(path) = &args.svg {
+        write_file(path, &render::svg(&plan, &settings))?;
+        outln!(out, "wrote {}", path.display());
+    }
+    if let Some(path) = &args.html {
+        write_file(path, &render::html(&plan, &settings))?;
+        outln!(out, "wrote {}", path.display());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut out = String::new();
@@ -420,6 +480,7 @@ fn main() -> ExitCode {
         Command::Check { scene } => check(scene, &mut out).map(|()| exit::OK),
         Command::Stability(args) => stability(args, &mut out).map(|()| exit::OK),
         Command::Plan(args) => plan(args, &mut out),
+        Command::Render(args) => render(args, &mut out).map(|()| exit::OK),
     };
     // A closed pipe (`gm ... | head`) is not an error worth a panic.
     let _ = std::io::stdout().write_all(out.as_bytes());

@@ -13,6 +13,7 @@
 //!    (sections 5.3 and 6).
 //! 6. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
 //! 7. [`plan`]: the result, its steps and statistics.
+//! 8. [`render`]: the plan as an SVG filmstrip or an animated HTML page.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade.
 //!
@@ -25,6 +26,7 @@ pub mod lattice;
 pub mod math;
 pub mod plan;
 pub mod planner;
+pub mod render;
 pub mod scene;
 pub mod search;
 pub mod stability;
