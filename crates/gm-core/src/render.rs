@@ -405,15 +405,15 @@ fn round_force(f: Real) -> Real {
         .unwrap_or(p)
 }
 
-/// The steps to draw: every `stride`-th, the start, the last, regrasps and
-/// transitions.
-fn drawn_steps(steps: &[Step], stride: usize) -> Vec<usize> {
-    let last = steps.len().saturating_sub(1);
-    (0..steps.len())
+/// The steps to draw, given each step's kind: every `stride`-th, the start,
+/// the last, regrasps and transitions.
+fn drawn_steps(kinds: &[StepKind], stride: usize) -> Vec<usize> {
+    let last = kinds.len().saturating_sub(1);
+    (0..kinds.len())
         .filter(|&i| {
             i % stride == 0
                 || i == last
-                || matches!(steps[i].kind, StepKind::Regrasp | StepKind::Transition)
+                || matches!(kinds[i], StepKind::Regrasp | StepKind::Transition)
         })
         .collect()
 }
@@ -482,7 +482,8 @@ impl<'a> Picture<'a> {
             .stride
             .unwrap_or_else(|| moves.div_ceil(STEPS_DRAWN))
             .max(1);
-        let drawn = drawn_steps(steps, stride);
+        let kinds: Vec<StepKind> = steps.iter().map(|s| s.kind).collect();
+        let drawn = drawn_steps(&kinds, stride);
         let mut count = 0;
         let regrasp_number = steps
             .iter()
@@ -1116,5 +1117,74 @@ impl<'a> Picture<'a> {
             },
         );
         ky + 6.0 - y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escape_covers_markup_and_quotes() {
+        assert_eq!(
+            escape(r#"<a href="x">&'</a>"#),
+            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;&lt;/a&gt;"
+        );
+        assert_eq!(escape("μ θ"), "μ θ");
+    }
+
+    #[test]
+    fn fill_replaces_markers_once_and_keeps_unknown_ones() {
+        let out = fill("a @@X@@ b @@Y@@ @@Z@@ @@", &[("X", "@@Y@@"), ("Y", "y")]);
+        assert_eq!(out, "a @@Y@@ b y @@Z@@ @@");
+    }
+
+    #[test]
+    fn numbers_drop_trailing_zeros() {
+        assert_eq!(number(1.5, 3), "1.5");
+        assert_eq!(number(2.0, 3), "2");
+        assert_eq!(number(-0.0001, 3), "0");
+        assert_eq!(number(0.05, 4), "0.05");
+    }
+
+    #[test]
+    fn round_forces_are_one_two_or_five() {
+        assert_eq!(round_force(4.3), 2.0);
+        assert_eq!(round_force(5.0), 5.0);
+        assert_eq!(round_force(0.7), 0.5);
+        assert_eq!(round_force(13.0), 10.0);
+        assert_eq!(round_force(0.0), 1.0);
+    }
+
+    #[test]
+    fn drawn_steps_keep_regrasps_transitions_and_the_last() {
+        use StepKind::*;
+        let kinds = [
+            Start, Displace, Displace, Transition, Displace, Regrasp, Displace, Displace,
+        ];
+        assert_eq!(drawn_steps(&kinds, 3), vec![0, 3, 5, 6, 7]);
+        assert_eq!(drawn_steps(&kinds, 1), (0..8).collect::<Vec<_>>());
+        assert!(drawn_steps(&[], 2).is_empty());
+    }
+
+    #[test]
+    fn tints_mix_with_white() {
+        assert_eq!(Rgb(0, 100, 255).tint(1.0), Rgb(0, 100, 255));
+        assert_eq!(Rgb(0, 100, 255).tint(0.0), Rgb(255, 255, 255));
+        assert_eq!(Rgb(0x2a, 0x9d, 0x8f).to_string(), "#2a9d8f");
+    }
+
+    #[test]
+    fn views_flip_y() {
+        let v = View {
+            left: -1.0,
+            top: 2.0,
+            k: 10.0,
+            w: 40.0,
+            h: 30.0,
+        };
+        assert_eq!(v.at(vector(-1.0, 2.0)), (0.0, 0.0));
+        assert_eq!(v.at(vector(1.0, 0.0)), (20.0, 20.0));
+        assert_eq!(v.world(20.0, 20.0), vector(1.0, 0.0));
     }
 }
