@@ -8,6 +8,7 @@ echo "== Rust: format, lints, tests"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --workspace --exclude gm-py --quiet
+scripts/browser-test.sh
 
 if [ -d tests/python ]; then
   echo "== Python: build the wheel into a virtual environment and run pytest"
