@@ -1063,12 +1063,14 @@ impl<'a> Picture<'a> {
             17.0 + text_w("finger"),
             &finger_key(FINGER_FILL, FINGER_STROKE, "finger"),
         );
-        let regrasp_label = "finger regrasped (old place dashed)";
-        key(
-            out,
-            17.0 + text_w(regrasp_label),
-            &finger_key(REGRASP.tint(0.3), REGRASP, regrasp_label),
-        );
+        if plan.summary.regrasps > 0 {
+            let regrasp_label = "finger regrasped (old place dashed)";
+            key(
+                out,
+                17.0 + text_w(regrasp_label),
+                &finger_key(REGRASP.tint(0.3), REGRASP, regrasp_label),
+            );
+        }
         let reference = round_force(0.5 * self.largest_force);
         let reference_px = (reference * self.force_scale * k).max(10.0);
         for (colour, label) in [
