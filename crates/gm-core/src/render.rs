@@ -10,7 +10,7 @@
 //! from the network.
 //!
 //! World frame: x right, y up. SVG's y axis points down, so every world point
-//! goes through a [`View`], which flips it. A force is drawn as an arrow from
+//! goes through a `View`, which flips it. A force is drawn as an arrow from
 //! its contact point along the force on the object, at one scale per picture
 //! (the legend shows it).
 
@@ -58,6 +58,7 @@ pub fn svg(plan: &Plan, settings: &RenderSettings) -> String {
     let mut y = margin;
     let panel = pic.view(pic.panel_width(inner));
     y += pic.legend(&mut body, margin, y, inner, panel.k);
+    body.push('\n');
     y += 14.0;
 
     let overview = pic.overview_view(inner, 360.0);
@@ -66,16 +67,18 @@ pub fn svg(plan: &Plan, settings: &RenderSettings) -> String {
         body,
         r##"<text x="{margin}" y="{:.1}" class="caption">{}</text>"##,
         y + 10.0,
-        if pic.steps().is_empty() {
-            "Start and goal poses (dashed)"
-        } else {
-            "Overview: the object at each drawn step, fading in from start to goal; fingers' paths; regrasps numbered"
+        match (pic.steps().is_empty(), plan.summary.regrasps) {
+            (true, _) => "Start and goal poses (dashed)",
+            (false, 0) =>
+                "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths",
+            _ =>
+                "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered",
         }
     );
     y += 18.0;
     put!(body, r#"<g transform="translate({x:.1},{y:.1})">"#);
     pic.overview(&mut body, &overview);
-    body.push_str("</g>");
+    body.push_str("</g>\n");
     y += overview.h + 18.0;
 
     if !pic.steps().is_empty() {
@@ -86,16 +89,15 @@ pub fn svg(plan: &Plan, settings: &RenderSettings) -> String {
             escape(&pic.drawn_description())
         );
         y += 18.0;
-        let view = panel;
-        let columns = ((inner + GAP) / (view.w + GAP)).floor().max(1.0) as usize;
-        let row_h = CAPTION + view.h + GAP;
+        let columns = ((inner + GAP) / (panel.w + GAP)).floor().max(1.0) as usize;
+        let row_h = CAPTION + panel.h + GAP;
         for (n, &i) in pic.drawn.iter().enumerate() {
             let (col, row) = (n % columns, n / columns);
-            let px = margin + col as Real * (view.w + GAP);
+            let px = margin + col as Real * (panel.w + GAP);
             let py = y + row as Real * row_h;
             put!(body, r#"<g transform="translate({px:.1},{py:.1})">"#);
-            pic.panel(&mut body, &view, i);
-            body.push_str("</g>");
+            pic.panel(&mut body, &panel, i);
+            body.push_str("</g>\n");
         }
         y += pic.drawn.len().div_ceil(columns) as Real * row_h - GAP;
     }
@@ -155,12 +157,6 @@ pub fn html(plan: &Plan, settings: &RenderSettings) -> String {
     let data = PageData {
         plan,
         frames: &frames,
-        colours: pic
-            .scene()
-            .state
-            .iter()
-            .map(|s| pic.state_colour(&s.name).to_string())
-            .collect(),
     };
     let json = serde_json::to_string(&data)
         .expect("plans serialise")
@@ -218,12 +214,10 @@ struct PageData<'a> {
     plan: &'a Plan,
     /// Each step drawn as an SVG fragment in the page's view.
     frames: &'a [String],
-    /// Each state's colour, in scene order.
-    colours: Vec<String>,
 }
 
 /// Escapes text for SVG and HTML content and attribute values.
-pub fn escape(text: &str) -> String {
+fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -392,17 +386,17 @@ fn number(v: Real, digits: usize) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
-/// A round force (1, 2 or 5 times a power of ten) near `f`.
-fn round_force(f: Real) -> Real {
+/// The least round number (1, 2 or 5 times a power of ten) at least `f`.
+fn round_up(f: Real) -> Real {
     if f <= 0.0 || !f.is_finite() {
         return 1.0;
     }
     let p = 10f64.powf(f.log10().floor());
-    [5.0, 2.0, 1.0]
+    [1.0, 2.0, 5.0, 10.0]
         .into_iter()
         .map(|m| m * p)
-        .find(|&v| v <= f)
-        .unwrap_or(p)
+        .find(|&v| v >= f * (1.0 - 1e-12))
+        .unwrap_or(10.0 * p)
 }
 
 /// The steps to draw, given each step's kind: every `stride`-th, the start,
@@ -416,6 +410,69 @@ fn drawn_steps(kinds: &[StepKind], stride: usize) -> Vec<usize> {
                 || matches!(kinds[i], StepKind::Regrasp | StepKind::Transition)
         })
         .collect()
+}
+
+/// The object's outline (`vertices`, object frame) at `pose`
+/// (`[x, y, theta_deg]`), world frame.
+fn outline(vertices: &[Vector], pose: [Real; 3]) -> Vec<Vector> {
+    let pose = Pose::from_array(pose);
+    vertices.iter().map(|&v| pose.transform_point(v)).collect()
+}
+
+/// The world bounds around every outline, finger and arrow of `plan` and its
+/// start and goal, padded, with an aspect ratio between 1:1.2 and 4:1.
+fn bounds(plan: &Plan, vertices: &[Vector], force_scale: Real, size: Real) -> (Vector, Vector) {
+    let scene = &plan.scene;
+    let r = scene.fingers.radius;
+    let mut pts: Vec<Vector> = Vec::new();
+    for pose in [scene.start.pose, scene.goal.pose] {
+        pts.extend(outline(vertices, pose));
+    }
+    for step in &plan.steps {
+        pts.extend(outline(vertices, step.stability.pose));
+        for f in &step.stability.fingers {
+            let c = vector(f.center[0], f.center[1]);
+            pts.extend([c - vector(r, r), c + vector(r, r)]);
+        }
+        for c in &step.stability.contacts {
+            if let Some(f) = c.force {
+                pts.push(vector(c.point[0], c.point[1]) + vector(f[0], f[1]) * force_scale);
+            }
+        }
+    }
+    pts.retain(|p| p.x.is_finite() && p.y.is_finite());
+    let (mut lo, mut hi) = (vector(0.0, 0.0), vector(1.0, 1.0));
+    if let Some(&first) = pts.first() {
+        (lo, hi) = pts
+            .iter()
+            .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    }
+    // Without steps there are no fingers to frame: leave room for them.
+    let room = if plan.steps.is_empty() { 2.0 * r } else { 0.0 };
+    let pad = 0.06 * (hi - lo).max_element().max(size) + room;
+    lo -= vector(pad, pad);
+    hi += vector(pad, pad);
+    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+    if w > 4.0 * h {
+        let grow = (w / 4.0 - h) / 2.0;
+        (lo.y, hi.y) = (lo.y - grow, hi.y + grow);
+    } else if h > 1.2 * w {
+        let grow = (h / 1.2 - w) / 2.0;
+        (lo.x, hi.x) = (lo.x - grow, hi.x + grow);
+    }
+    (lo, hi)
+}
+
+/// 1st, 2nd, 3rd, 4th, ..., 11th, ..., 21st.
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
 }
 
 /// Splits `text` into lines of at most about `width` characters.
@@ -476,6 +533,7 @@ impl<'a> Picture<'a> {
             .filter_map(|c| c.force)
             .map(|f| vector(f[0], f[1]).length())
             .fold(scene.object.weight, Real::max);
+        // The largest force is drawn half as long as the object is wide.
         let force_scale = 0.5 * size / largest;
         let moves = steps.len().saturating_sub(1);
         let stride = settings
@@ -498,20 +556,19 @@ impl<'a> Picture<'a> {
             let names: Vec<&str> = scene.state.iter().map(|s| s.name.as_str()).collect();
             format!("states {}", names.join(", "))
         });
-        let mut pic = Picture {
+        let (lo, hi) = bounds(plan, &vertices, force_scale, size);
+        Picture {
             plan,
             title,
             vertices,
-            lo: vector(Real::INFINITY, Real::INFINITY),
-            hi: vector(Real::NEG_INFINITY, Real::NEG_INFINITY),
+            lo,
+            hi,
             force_scale,
             largest_force: largest,
             stride,
             drawn,
             regrasp_number,
-        };
-        pic.bound(size);
-        pic
+        }
     }
 
     fn scene(&self) -> &SceneSpec {
@@ -520,55 +577,6 @@ impl<'a> Picture<'a> {
 
     fn steps(&self) -> &[Step] {
         &self.plan.steps
-    }
-
-    /// Sets `lo` and `hi` around every outline, finger and arrow, padded and
-    /// with an aspect ratio between 1:1.2 and 4:1.
-    fn bound(&mut self, size: Real) {
-        let mut pts: Vec<Vector> = Vec::new();
-        let r = self.scene().fingers.radius;
-        for pose in [self.scene().start.pose, self.scene().goal.pose] {
-            pts.extend(self.outline(pose));
-        }
-        for step in self.steps() {
-            pts.extend(self.outline(step.stability.pose));
-            for f in &step.stability.fingers {
-                let c = vector(f.center[0], f.center[1]);
-                pts.extend([c - vector(r, r), c + vector(r, r)]);
-            }
-            for c in &step.stability.contacts {
-                if let Some(f) = c.force {
-                    pts.push(
-                        vector(c.point[0], c.point[1]) + vector(f[0], f[1]) * self.force_scale,
-                    );
-                }
-            }
-        }
-        pts.retain(|p| p.x.is_finite() && p.y.is_finite());
-        let (mut lo, mut hi) = (vector(0.0, 0.0), vector(1.0, 1.0));
-        if let Some(&first) = pts.first() {
-            (lo, hi) = pts
-                .iter()
-                .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-        }
-        // Without steps there are no fingers to frame: leave room for them.
-        let room = if self.steps().is_empty() {
-            2.0 * r
-        } else {
-            0.0
-        };
-        let pad = 0.06 * (hi - lo).max_element().max(size) + room;
-        lo -= vector(pad, pad);
-        hi += vector(pad, pad);
-        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
-        if w > 4.0 * h {
-            let grow = (w / 4.0 - h) / 2.0;
-            (lo.y, hi.y) = (lo.y - grow, hi.y + grow);
-        } else if h > 1.2 * w {
-            let grow = (h / 1.2 - w) / 2.0;
-            (lo.x, hi.x) = (lo.x - grow, hi.x + grow);
-        }
-        (self.lo, self.hi) = (lo, hi);
     }
 
     /// The view of the bounds `width` pixels wide.
@@ -611,11 +619,7 @@ impl<'a> Picture<'a> {
 
     /// The object's outline at `pose` (`[x, y, theta_deg]`), world frame.
     fn outline(&self, pose: [Real; 3]) -> Vec<Vector> {
-        let pose = Pose::from_array(pose);
-        self.vertices
-            .iter()
-            .map(|&v| pose.transform_point(v))
-            .collect()
+        outline(&self.vertices, pose)
     }
 
     fn state_colour(&self, state: &str) -> Rgb {
@@ -631,20 +635,18 @@ impl<'a> Picture<'a> {
     /// "every 3rd step, with ...", for captions.
     fn drawn_description(&self) -> String {
         let n = self.steps().len();
-        let every = match self.stride {
-            1 => "every step".to_string(),
-            2 => "every 2nd step".to_string(),
-            3 => "every 3rd step".to_string(),
-            s => format!("every {s}th step"),
-        };
         if self.stride == 1 {
-            format!("{every} ({n})")
-        } else {
-            format!(
-                "{every}, with the goal, regrasps and transitions ({} of {n})",
-                self.drawn.len()
-            )
+            return format!("every step ({n})");
         }
+        let every = format!("every {} step", ordinal(self.stride));
+        let has = |kind| self.steps().iter().any(|s| s.kind == kind);
+        let also = match (has(StepKind::Regrasp), has(StepKind::Transition)) {
+            (true, true) => ", regrasps and transitions",
+            (true, false) => " and regrasps",
+            (false, true) => " and transitions",
+            (false, false) => "",
+        };
+        format!("{every}, with the last{also} ({} of {n})", self.drawn.len())
     }
 
     /// The environment, clipped to the view by the clip path `clip`: solid
@@ -766,20 +768,26 @@ impl<'a> Picture<'a> {
                 );
             }
         }
-        for (i, s) in steps.iter().enumerate() {
-            let (Some(no), Some(f)) = (self.regrasp_number[i], s.finger_moved) else {
-                continue;
-            };
-            let (Some(from), Some(to)) = (
-                steps[i - 1].stability.fingers.get(f),
-                s.stability.fingers.get(f),
-            ) else {
-                continue;
-            };
-            let a = view.at(vector(from.center[0], from.center[1]));
-            let b = view.at(vector(to.center[0], to.center[1]));
-            self.regrasp_mark(out, a, b, r, no);
+        for i in 0..steps.len() {
+            if let Some((from, to, no)) = self.regrasp_move(i) {
+                self.regrasp_mark(out, view.at(from), view.at(to), r, no);
+            }
         }
+    }
+
+    /// Where step `i`'s regrasp moves its finger from and to (disk centres),
+    /// and the regrasp's number; `None` unless step `i` is a regrasp.
+    fn regrasp_move(&self, i: usize) -> Option<(Vector, Vector, usize)> {
+        let steps = self.steps();
+        let no = self.regrasp_number[i]?;
+        let f = steps[i].finger_moved?;
+        let from = steps.get(i.checked_sub(1)?)?.stability.fingers.get(f)?;
+        let to = steps[i].stability.fingers.get(f)?;
+        Some((
+            vector(from.center[0], from.center[1]),
+            vector(to.center[0], to.center[1]),
+            no,
+        ))
     }
 
     /// A regrasp: the finger's old place dashed, an arrow to the new, and its
@@ -820,15 +828,8 @@ impl<'a> Picture<'a> {
         let a = &s.stability;
         let colour = self.state_colour(&s.state);
         let r = self.scene().fingers.radius * view.k;
-        if let (Some(no), Some(f)) = (self.regrasp_number[i], s.finger_moved)
-            && let (Some(from), Some(to)) = (
-                self.steps()[i - 1].stability.fingers.get(f),
-                a.fingers.get(f),
-            )
-        {
-            let from = view.at(vector(from.center[0], from.center[1]));
-            let to = view.at(vector(to.center[0], to.center[1]));
-            self.regrasp_mark(out, from, to, r, no);
+        if let Some((from, to, no)) = self.regrasp_move(i) {
+            self.regrasp_mark(out, view.at(from), view.at(to), r, no);
         }
         put!(
             out,
@@ -1071,8 +1072,9 @@ impl<'a> Picture<'a> {
                 &finger_key(REGRASP.tint(0.3), REGRASP, regrasp_label),
             );
         }
-        let reference = round_force(0.5 * self.largest_force);
-        let reference_px = (reference * self.force_scale * k).max(10.0);
+        // A round force near 40 % of the largest, drawn at least 20 pixels long.
+        let reference = round_up((0.4 * self.largest_force).max(20.0 / (self.force_scale * k)));
+        let reference_px = reference * self.force_scale * k;
         for (colour, label) in [
             (FINGER_FORCE, "finger force".to_string()),
             (ENVIRONMENT_FORCE, "environment force".to_string()),
@@ -1150,12 +1152,13 @@ mod tests {
     }
 
     #[test]
-    fn round_forces_are_one_two_or_five() {
-        assert_eq!(round_force(4.3), 2.0);
-        assert_eq!(round_force(5.0), 5.0);
-        assert_eq!(round_force(0.7), 0.5);
-        assert_eq!(round_force(13.0), 10.0);
-        assert_eq!(round_force(0.0), 1.0);
+    fn round_numbers_are_one_two_or_five() {
+        assert_eq!(round_up(4.3), 5.0);
+        assert_eq!(round_up(5.0), 5.0);
+        assert_eq!(round_up(0.7), 1.0);
+        assert_eq!(round_up(13.0), 20.0);
+        assert_eq!(round_up(0.3), 0.5);
+        assert_eq!(round_up(0.0), 1.0);
     }
 
     #[test]
@@ -1167,6 +1170,20 @@ mod tests {
         assert_eq!(drawn_steps(&kinds, 3), vec![0, 3, 5, 6, 7]);
         assert_eq!(drawn_steps(&kinds, 1), (0..8).collect::<Vec<_>>());
         assert!(drawn_steps(&[], 2).is_empty());
+    }
+
+    #[test]
+    fn ordinals() {
+        let names: Vec<String> = [1, 2, 3, 4, 11, 12, 13, 21, 22, 101, 111]
+            .map(ordinal)
+            .into();
+        assert_eq!(
+            names,
+            [
+                "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "101st",
+                "111th"
+            ]
+        );
     }
 
     #[test]
