@@ -368,7 +368,10 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {
-        write_file(path, &plan.to_json())?;
+        std::fs::write(path, plan.to_json()).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
     }
     if let Some(path) = &args.svg {
         let settings = RenderSettings {
