@@ -437,6 +437,16 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
         st.threads
     );
     outln!(out, "seconds: {}", secs.join(", "));
+    outln!(
+        out,
+        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node){}",
+        (st.memory.nodes + st.memory.arcs + st.memory.graph) as f64 / (1 << 20) as f64,
+        st.memory.bytes_per_valid_node,
+        peak_memory().map_or(String::new(), |kib| format!(
+            "; process peak {:.1} MiB",
+            kib as f64 / 1024.0
+        ))
+    );
     for path in [&args.out, &args.svg].into_iter().flatten() {
         outln!(out, "wrote {}", path.display());
     }
@@ -476,6 +486,13 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Error> {
         outln!(out, "wrote {}", path.display());
     }
     Ok(())
+}
+
+/// The process's peak resident memory in KiB, where the system reports it (Linux).
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn main() -> ExitCode {

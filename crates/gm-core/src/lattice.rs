@@ -131,6 +131,19 @@ impl Nodes {
         &self.cells[i * self.fingers..(i + 1) * self.fingers]
     }
 
+    /// Bytes held by the node arrays.
+    pub fn heap_bytes(&self) -> u64 {
+        use std::mem::size_of_val;
+        let bytes = self.state.capacity() * size_of_val(&0u16)
+            + self.pose.capacity() * size_of_val(&0u32)
+            + self.cells.capacity() * size_of_val(&0u16)
+            + self.d.capacity() * size_of_val(&0.0)
+            + self.finger_force.capacity() * size_of_val(&0.0)
+            + self.key.capacity() * size_of_val(&0u64)
+            + self.state_start.capacity() * size_of_val(&0usize);
+        bytes as u64
+    }
+
     /// Finger force magnitudes of node `i`.
     pub fn forces_of(&self, i: usize) -> &[Real] {
         &self.finger_force[i * self.fingers..(i + 1) * self.fingers]

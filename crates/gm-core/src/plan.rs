@@ -81,12 +81,28 @@ pub struct Stats {
     pub arcs: ArcStats,
     /// Stability LPs solved.
     pub lp_solves: u64,
+    /// Memory held by the graph's data structures.
+    pub memory: Memory,
     /// Worker threads used.
     pub threads: usize,
     /// The LP solver.
     pub solver: String,
     /// Wall-clock seconds per phase (`nodes`, `arcs`, `search`, `report`, `total`).
     pub seconds: BTreeMap<String, Real>,
+}
+
+/// Bytes held by the planner's data structures (from their sizes and
+/// capacities, so independent of the allocator).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Memory {
+    /// The valid nodes: state, lattice point, finger cells, d, finger forces, lookup key.
+    pub nodes: u64,
+    /// The arc list built before the search.
+    pub arcs: u64,
+    /// The compressed graph the search runs on (rows, columns, costs).
+    pub graph: u64,
+    /// (nodes + arcs + graph) / valid nodes.
+    pub bytes_per_valid_node: Real,
 }
 
 /// Statistics of one state.

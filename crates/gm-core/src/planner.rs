@@ -12,7 +12,7 @@ use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arcs};
 use crate::lattice::{self, Progress, Sampling, Silent};
 use crate::math::{Pose, Real};
-use crate::plan::{ArcStats, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
+use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
 use crate::stability::{Solver, assess};
@@ -97,6 +97,7 @@ fn plan_in_pool(
             regrasp_groups: arcs.counts.regrasp_groups,
         },
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
+        memory: memory(&sampling, &arcs),
         threads,
         solver: serde_json::to_value(solver)
             .ok()
@@ -157,6 +158,25 @@ fn plan_in_pool(
     Ok(plan)
 }
 
+/// What the nodes, the arc list and the search's compressed graph hold: the
+/// graph has a row offset per node and a target and a cost per arc.
+fn memory(sampling: &Sampling, arcs: &Arcs) -> Memory {
+    let nodes = sampling.nodes.heap_bytes();
+    let arc_list = (arcs.arcs.capacity() * std::mem::size_of::<graph::Arc>()
+        + arcs.hubs.capacity() * std::mem::size_of::<graph::Hub>()) as u64;
+    let graph_nodes = (sampling.nodes.len() + arcs.hubs.len() + 2) as u64;
+    let graph = (graph_nodes + 1) * std::mem::size_of::<usize>() as u64
+        + arcs.arcs.len() as u64
+            * (std::mem::size_of::<u32>() + std::mem::size_of::<Real>()) as u64;
+    let valid = sampling.nodes.len().max(1) as Real;
+    Memory {
+        nodes,
+        arcs: arc_list,
+        graph,
+        bytes_per_valid_node: (nodes + arc_list + graph) as Real / valid,
+    }
+}
+
 fn empty_stats() -> Stats {
     Stats {
         candidates: 0,
@@ -170,6 +190,7 @@ fn empty_stats() -> Stats {
             regrasp_groups: 0,
         },
         lp_solves: 0,
+        memory: Memory::default(),
         threads: 0,
         solver: String::new(),
         seconds: BTreeMap::new(),
