@@ -1,0 +1,65 @@
+//! Planner benchmarks: node sampling, arc building, end-to-end planning of the
+//! examples, and how time grows with the lattice.
+//!
+//! `cargo bench --bench plan`; the README lists the figures and the machine.
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use gm_core::lattice::{self, Silent};
+use gm_core::stability::Solver;
+use gm_core::{Planner, Scene, graph};
+
+fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
+    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Scene::from_toml_file_with(path, &overrides).expect("the examples are valid")
+}
+
+fn nodes_and_arcs(c: &mut Criterion) {
+    let scene = example("tumbling", &[]);
+    let solver = Solver::default();
+    let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
+    let mut group = c.benchmark_group("tumbling");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(lattice::candidate_count(&scene, cells.len())));
+    group.bench_function("sample_nodes", |b| {
+        b.iter(|| lattice::sample_nodes(black_box(&scene), &cells, &solver, &Silent).unwrap())
+    });
+    let sampling = lattice::sample_nodes(&scene, &cells, &solver, &Silent).unwrap();
+    group.throughput(Throughput::Elements(sampling.nodes.len() as u64));
+    group.bench_function("build_graph", |b| {
+        b.iter(|| graph::build_graph(black_box(&scene), &cells, &sampling, &solver, &Silent).unwrap())
+    });
+    group.finish();
+}
+
+fn plans(c: &mut Criterion) {
+    let mut group = c.benchmark_group("plan");
+    group.sample_size(10);
+    for name in ["tumbling", "slide-tumble-slide", "tumbling-three-fingers"] {
+        let scene = example(name, &[]);
+        group.bench_function(name, |b| b.iter(|| Planner::new(black_box(&scene)).plan().unwrap()));
+    }
+    group.finish();
+}
+
+/// Tumbling on ever finer lattices: θ step and finger spacing halved together
+/// (so the candidates grow eightfold per halving with two fingers).
+fn growth(c: &mut Criterion) {
+    let mut group = c.benchmark_group("growth");
+    group.sample_size(10);
+    for (theta, spacing) in [("-6.0", "0.5"), ("-3.0", "0.25"), ("-1.5", "0.125")] {
+        let scene = example("tumbling", &[("state.0.theta.step", theta), ("fingers.spacing", spacing)]);
+        let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
+        let candidates = lattice::candidate_count(&scene, cells.len());
+        group.throughput(Throughput::Elements(candidates));
+        group.bench_with_input(BenchmarkId::from_parameter(candidates), &scene, |b, scene| {
+            b.iter(|| Planner::new(black_box(scene)).plan().unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, nodes_and_arcs, plans, growth);
+criterion_main!(benches);
