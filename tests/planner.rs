@@ -190,11 +190,13 @@ fn slide_tumble_slide_slides_then_tumbles_then_slides() {
 }
 
 #[test]
-fn one_and_two_threads_give_the_same_plan() {
+fn one_and_two_threads_and_repeated_runs_give_the_same_plan() {
     let spec = example("slide-tumble-slide");
     let (_, one) = plan(spec.clone(), 1);
-    let (_, two) = plan(spec, 2);
+    let (_, two) = plan(spec.clone(), 2);
+    let (_, again) = plan(spec, 2);
     assert_eq!(comparable(&one), comparable(&two));
+    assert_eq!(comparable(&two), comparable(&again));
 }
 
 #[test]
