@@ -1,0 +1,262 @@
+//! `plan()`: the whole pipeline with the GIL released, cancellable by Ctrl-C;
+//! `Plan`: its result, as `gm plan --out` writes it.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
+
+use gm_core::PlanSettings;
+use gm_core::lattice::Progress;
+use gm_core::math::Real;
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::errors::{guard, internal_error, to_py_err};
+use crate::scene::{Scene, json_to_py, to_json_value};
+use crate::stability::parse_solver;
+
+/// How often the waiting thread takes the GIL to run Python's signal handlers.
+const SIGNAL_POLL: Duration = Duration::from_millis(20);
+
+/// Progress that reports nothing and cancels once `stop` is set; the planner
+/// polls it from its worker threads.
+#[derive(Default)]
+struct Cancel {
+    stop: AtomicBool,
+}
+
+impl Progress for Cancel {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
+    fn cancelled(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// Plans the scene's manipulation from its start pose to its goal pose.
+///
+/// `threads` is the number of worker threads (default: one per core; the plan
+/// does not depend on it); `solver` the LP solver (`"clarabel"`, the default).
+/// The GIL is released while planning, so other Python threads run. Every
+/// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
+/// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
+/// Ctrl-C (SIGINT) stops planning within milliseconds and raises
+/// `KeyboardInterrupt`, or whatever the Python signal handler raises.
+#[pyfunction]
+#[pyo3(signature = (scene, threads=None, solver=None))]
+pub fn plan(
+    py: Python<'_>,
+    scene: &Scene,
+    threads: Option<usize>,
+    solver: Option<&str>,
+) -> PyResult<Plan> {
+    let settings = guard(py, || {
+        Ok(PlanSettings {
+            threads,
+            solver: parse_solver(solver)?,
+        })
+    })?;
+    let scene = &scene.inner;
+    let cancel = Cancel::default();
+    // The planner runs on a scoped thread while this (usually the main) thread
+    // waits, taking the GIL now and then to run signal handlers: Python runs
+    // them only on the main thread, never on the planner's workers.
+    let (outcome, interrupt) = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel();
+            let (settings, cancel) = (&settings, &cancel);
+            s.spawn(move || {
+                let result = catch_unwind(AssertUnwindSafe(|| {
+                    gm_core::planner::plan(scene, settings, cancel)
+                }));
+                let _ = tx.send(result);
+            });
+            let mut interrupt: Option<PyErr> = None;
+            loop {
+                match rx.recv_timeout(SIGNAL_POLL) {
+                    Ok(result) => break (Some(result), interrupt),
+                    Err(RecvTimeoutError::Disconnected) => break (None, interrupt),
+                    Err(RecvTimeoutError::Timeout) if interrupt.is_none() => {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            interrupt = Some(e);
+                            cancel.stop.store(true, Ordering::Relaxed);
+                        }
+                    }
+                    Err(RecvTimeoutError::Timeout) => {}
+                }
+            }
+        })
+    });
+    // A handled signal is raised even if planning finished first, so that
+    // Ctrl-C is never swallowed.
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    match outcome {
+        Some(Ok(result)) => result
+            .map(|inner| Plan { inner })
+            .map_err(|e| to_py_err(py, e)),
+        Some(Err(payload)) => Err(internal_error(payload)),
+        None => Err(internal_error(Box::new(
+            "the planner thread ended without a result",
+        ))),
+    }
+}
+
+/// The result of `plan()`: the status, the steps from start to goal, and
+/// statistics; the same content as the JSON file of `gm plan --out`.
+///
+/// Array attributes have one row per step, K = len(steps), starting at the
+/// start configuration; N is the number of fingers. Plans compare equal when
+/// their contents are equal, and pickle.
+#[pyclass(frozen, module = "graspless")]
+pub struct Plan {
+    inner: gm_core::Plan,
+}
+
+impl Plan {
+    /// N, the number of fingers of the planned scene.
+    fn fingers(&self) -> usize {
+        self.inner.scene.fingers.count
+    }
+
+    /// A (K, N, 2) array with `value(step, finger)` per finger of each step.
+    fn per_finger<'py>(
+        &self,
+        py: Python<'py>,
+        value: impl Fn(&gm_core::plan::Step, usize) -> Option<[Real; 2]>,
+    ) -> PyResult<Bound<'py, PyArray3<Real>>> {
+        let n = self.fingers();
+        let mut flat = Vec::with_capacity(self.inner.steps.len() * n * 2);
+        for step in &self.inner.steps {
+            for i in 0..n {
+                flat.extend(value(step, i).unwrap_or([Real::NAN; 2]));
+            }
+        }
+        PyArray1::from_vec(py, flat).reshape([self.inner.steps.len(), n, 2])
+    }
+}
+
+#[pymethods]
+impl Plan {
+    /// `"found"`, `"invalid_start"` (no usable node has the start pose),
+    /// `"invalid_goal"` or `"no_path"` (the graph does not join them).
+    #[getter]
+    fn status(&self) -> &'static str {
+        self.inner.status.as_str()
+    }
+
+    /// Why there is no plan; None when found.
+    #[getter]
+    fn reason(&self) -> Option<String> {
+        self.inner.reason.clone()
+    }
+
+    /// The number of regrasp steps.
+    #[getter]
+    fn regrasps(&self) -> usize {
+        self.inner.summary.regrasps
+    }
+
+    /// Total cost: X_regr per regrasp plus the displacement costs (eq. 11-12);
+    /// None without a plan.
+    #[getter]
+    fn cost(&self) -> Option<Real> {
+        self.inner.summary.cost
+    }
+
+    /// The steps as dicts, as in the JSON file: `kind` (`start`, `displace`,
+    /// `regrasp`, `transition`), `state`, `coords` (theta in degrees),
+    /// `finger_moved`, `cost`, and the configuration's stability report
+    /// (`status`, `d`, `pose`, `centroid`, `contacts`, `fingers`).
+    #[getter]
+    fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let value = guard(py, || to_json_value(&self.inner.steps))?;
+        json_to_py(py, &value)
+    }
+
+    /// Statistics as a dict: `candidates`, `valid_nodes`, `usable_nodes`,
+    /// `states`, `arcs`, `lp_solves`, `threads`, `solver` and `seconds` per phase.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let value = guard(py, || to_json_value(&self.inner.stats))?;
+        json_to_py(py, &value)
+    }
+
+    /// The scene that was planned (embedded in the plan).
+    #[getter]
+    fn scene(&self, py: Python<'_>) -> PyResult<Scene> {
+        guard(py, || gm_core::Scene::from_spec(self.inner.scene.clone()))
+            .map(|inner| Scene { inner })
+    }
+
+    /// The object's pose `[x, y, theta]` per step, theta in degrees, (K, 3).
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<Real>>> {
+        let flat: Vec<Real> = self
+            .inner
+            .steps
+            .iter()
+            .flat_map(|s| s.stability.pose)
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([self.inner.steps.len(), 3])
+    }
+
+    /// Each finger's contact point on the object per step, world frame, (K, N, 2).
+    #[getter]
+    fn finger_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<Real>>> {
+        self.per_finger(py, |step, i| step.stability.fingers.get(i).map(|f| f.point))
+    }
+
+    /// Each finger's force on the object per step by the force rule, world
+    /// frame, (K, N, 2); NaN where none was solved.
+    #[getter]
+    fn finger_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<Real>>> {
+        self.per_finger(py, |step, i| {
+            step.stability
+                .contacts
+                .iter()
+                .find(|c| c.kind == "finger" && c.finger == Some(i))
+                .and_then(|c| c.force)
+        })
+    }
+
+    /// The plan as JSON text, the format of `gm plan --out`.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// Reads a plan from JSON text (`to_json()` or a `gm plan --out` file).
+    /// Raises `PlanFileError`.
+    #[staticmethod]
+    fn from_json(py: Python<'_>, text: &str) -> PyResult<Self> {
+        guard(py, || gm_core::Plan::from_json(text)).map(|inner| Self { inner })
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Plan>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        match self.inner.summary.cost {
+            Some(cost) => format!(
+                "Plan(status={:?}, regrasps={}, steps={}, cost={cost})",
+                self.status(),
+                self.inner.summary.regrasps,
+                self.inner.steps.len()
+            ),
+            None => format!("Plan(status={:?})", self.status()),
+        }
+    }
+
+    /// Pickles as the JSON text.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let from_json = py.get_type::<Plan>().getattr("from_json")?;
+        (from_json, (self.to_json(),)).into_pyobject(py)
+    }
+}

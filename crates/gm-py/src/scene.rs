@@ -1,0 +1,123 @@
+//! `Scene`: a validated scene, read from TOML or built from a dict.
+
+use std::path::PathBuf;
+
+use gm_core::scene::SceneSpec;
+use gm_core::{Error, SceneError};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::errors::guard;
+
+/// A validated scene: the object, the environment, the fingers, the contact
+/// states and their lattices, the start and the goal.
+///
+/// Build one with `Scene.from_toml(path)`, `Scene.from_str(text)` or
+/// `Scene.from_dict(d)`; `to_dict()` returns the fields of the TOML file, so a
+/// parameter can be changed without editing files::
+///
+///     d = scene.to_dict()
+///     d["friction"]["environment"] = 0.3
+///     scene = Scene.from_dict(d)
+///
+/// Angles are in degrees, as in the file. Scenes are immutable, compare equal
+/// when their fields are equal, and pickle.
+#[pyclass(frozen, module = "graspless")]
+pub struct Scene {
+    pub inner: gm_core::Scene,
+}
+
+/// A JSON value as plain Python objects (dicts, lists, floats, ...).
+pub fn json_to_py<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(pythonize::pythonize(py, value)?)
+}
+
+/// `value` as a JSON value (arrays become lists, as in the JSON files).
+pub fn to_json_value<T: serde::Serialize>(value: &T) -> Result<serde_json::Value, Error> {
+    serde_json::to_value(value).map_err(|e| Error::argument("value", e.to_string()))
+}
+
+#[pymethods]
+impl Scene {
+    /// Reads and validates a scene file (TOML).
+    ///
+    /// Raises `SceneError` naming the field for a bad scene, and `OSError`
+    /// (e.g. `FileNotFoundError`) when the file cannot be read.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        guard(py, || gm_core::Scene::from_toml_file(&path)).map(|inner| Self { inner })
+    }
+
+    /// Validates a scene given as TOML text. Raises `SceneError`.
+    #[staticmethod]
+    fn from_str(py: Python<'_>, text: &str) -> PyResult<Self> {
+        guard(py, || gm_core::Scene::from_toml_str(text)).map(|inner| Self { inner })
+    }
+
+    /// Validates a scene given as a dict with the fields of the TOML file (the
+    /// form `to_dict()` returns). Raises `SceneError` naming the field.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        guard(py, || {
+            let mut de = pythonize::Depythonizer::from_object(d);
+            let spec: SceneSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                let field = e.path().to_string();
+                let field = if field == "." { String::new() } else { field };
+                SceneError::new(field, e.into_inner().to_string())
+            })?;
+            gm_core::Scene::from_spec(spec)
+        })
+        .map(|inner| Self { inner })
+    }
+
+    /// The scene's fields as a dict of plain Python values, laid out as the
+    /// TOML file (angles in degrees).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let value = guard(py, || to_json_value(&self.inner.spec))?;
+        json_to_py(py, &value)
+    }
+
+    /// The scene as TOML text, readable by `Scene.from_str` and `gm`.
+    fn to_toml(&self) -> String {
+        self.inner.to_toml_string()
+    }
+
+    /// The names of the contact states, in file order.
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        self.inner.states.iter().map(|s| s.name.clone()).collect()
+    }
+
+    /// The number of fingers N.
+    #[getter]
+    fn finger_count(&self) -> usize {
+        self.inner.fingers.count
+    }
+
+    /// The file the scene was read from, or None.
+    #[getter]
+    fn file(&self) -> Option<String> {
+        self.inner.file.clone()
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Scene>()
+            .is_ok_and(|o| o.get().inner.spec == self.inner.spec)
+    }
+
+    fn __repr__(&self) -> String {
+        let file = self
+            .inner
+            .file
+            .as_ref()
+            .map_or(String::new(), |f| format!("file={f:?}, "));
+        format!("Scene({file}states={:?})", self.states())
+    }
+
+    /// Pickles as the TOML text (the file name is not kept).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let from_str = py.get_type::<Scene>().getattr("from_str")?;
+        (from_str, (self.to_toml(),)).into_pyobject(py)
+    }
+}

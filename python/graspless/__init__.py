@@ -1,0 +1,48 @@
+"""Planning of graspless manipulation by multiple robot fingers.
+
+A planar convex object rests on a polygonal environment under gravity with
+Coulomb friction, and N disk fingers push, tumble and slide it (Maeda,
+Kijimoto, Aiyama and Arai, ICRA 2001). The API mirrors the ``gm`` command:
+
+- :class:`Scene` reads and validates a scene (``Scene.from_toml``,
+  ``Scene.from_str``, ``Scene.from_dict``; ``scene.to_dict()``).
+- :func:`stability` is ``gm stability``: the margin d and contact forces of
+  one configuration, as a :class:`Stability`.
+- :func:`plan` is ``gm plan``: a :class:`Plan` from the start to the goal pose.
+
+Errors derive from :class:`GrasplessError`: :class:`SceneError` for a bad
+scene, :class:`ArgumentError` for a bad query argument,
+:class:`PlanFileError` for unreadable plan JSON and :class:`InternalError`
+for a bug. Unreadable files raise the built-in ``OSError`` subclasses, and
+Ctrl-C during :func:`plan` raises ``KeyboardInterrupt``.
+"""
+
+from ._graspless import (
+    ArgumentError,
+    Contacts,
+    GrasplessError,
+    InternalError,
+    Plan,
+    PlanFileError,
+    Scene,
+    SceneError,
+    Stability,
+    __version__,
+    plan,
+    stability,
+)
+
+__all__ = [
+    "ArgumentError",
+    "Contacts",
+    "GrasplessError",
+    "InternalError",
+    "Plan",
+    "PlanFileError",
+    "Scene",
+    "SceneError",
+    "Stability",
+    "__version__",
+    "plan",
+    "stability",
+]
