@@ -11,13 +11,18 @@ cargo test --workspace --exclude gm-py --quiet
 
 if [ -d tests/python ]; then
   echo "== Python: build the wheel into a virtual environment and run pytest"
+  # The tests compare with the CLI: a dev build of gm, quick after the tests above.
+  cargo build -p gm-cli --quiet
   python3 -m venv .venv
   # shellcheck disable=SC1091
   . .venv/bin/activate
   python -m pip install --quiet --upgrade pip
-  python -m pip install --quiet maturin pytest numpy mypy
-  python -m pip install --quiet --force-reinstall --no-deps .
-  python -m pip install --quiet .[test]
+  # Uninstalling first makes pip build this tree even when the version is
+  # unchanged. maturin builds the release wheel in its own target folder.
+  python -m pip uninstall --quiet --yes graspless 2>/dev/null || true
+  CARGO_TARGET_DIR="$PWD/target-py" python -m pip install --quiet ".[test]"
+  # From tests/python, `import graspless` finds the installed package, not python/.
+  export GM="$PWD/target/debug/gm"
   cd tests/python
   python -m pytest -q
 fi

@@ -6,9 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
-use gm_core::PlanSettings;
 use gm_core::lattice::Progress;
 use gm_core::math::Real;
+use gm_core::{Error, PlanSettings};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -50,10 +50,15 @@ impl Progress for Cancel {
 pub fn plan(
     py: Python<'_>,
     scene: &Scene,
-    threads: Option<usize>,
+    threads: Option<i64>,
     solver: Option<&str>,
 ) -> PyResult<Plan> {
     let settings = guard(py, || {
+        let threads = threads
+            .map(|n| {
+                usize::try_from(n).map_err(|_| Error::argument("threads", "must be at least 1"))
+            })
+            .transpose()?;
         Ok(PlanSettings {
             threads,
             solver: parse_solver(solver)?,

@@ -62,7 +62,12 @@ impl Scene {
             let mut de = pythonize::Depythonizer::from_object(d);
             let spec: SceneSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
                 let field = e.path().to_string();
-                let field = if field == "." { String::new() } else { field };
+                // The root is `.`, an unknown key `?`.
+                let field = if field == "." || field == "?" {
+                    String::new()
+                } else {
+                    field
+                };
                 SceneError::new(field, e.into_inner().to_string())
             })?;
             gm_core::Scene::from_spec(spec)

@@ -1,0 +1,146 @@
+"""Planning from Python: agreement with `gm plan`, the arrays, JSON and pickling."""
+
+import json
+import pickle
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import graspless
+
+
+def coarse(scene: graspless.Scene, **goal) -> graspless.Scene:
+    """`scene` (the tumbling example) on a coarse lattice, which plans in a second."""
+    d = scene.to_dict()
+    d["fingers"]["spacing"] = 0.5
+    d["state"][0]["theta"]["step"] = -6.0
+    for key, pose in goal.items():
+        d[key]["pose"] = pose
+    return graspless.Scene.from_dict(d)
+
+
+@pytest.mark.parametrize(
+    "name, plan_fixture",
+    [("tumbling", "tumbling_plan"), ("slide-tumble-slide", "slide_tumble_slide_plan")],
+)
+def test_examples_agree_with_gm_plan(name, plan_fixture, gm_plan_json, request):
+    ours = request.getfixturevalue(plan_fixture)
+    theirs = gm_plan_json(name)
+    assert ours.status == theirs["status"] == "found"
+    assert ours.regrasps == theirs["summary"]["regrasps"]
+    assert ours.cost == pytest.approx(theirs["summary"]["cost"], rel=1e-12)
+    assert len(ours.steps) == len(theirs["steps"])
+    for a, b in zip(ours.steps, theirs["steps"]):
+        assert (a["kind"], a["state"], a["coords"]) == (b["kind"], b["state"], b["coords"])
+        assert [f["u"] for f in a["fingers"]] == [f["u"] for f in b["fingers"]]
+
+
+def test_slide_tumble_slide_regrasps_once(slide_tumble_slide_plan):
+    p = slide_tumble_slide_plan
+    kinds = [s["kind"] for s in p.steps]
+    assert p.regrasps == kinds.count("regrasp") == 1
+    assert kinds.count("transition") == 2
+    assert [s["state"] for s in p.steps][0] == "lying"
+    assert [s["state"] for s in p.steps][-1] == "standing"
+    assert p.cost > 1e7
+
+
+def test_arrays_are_the_steps(tumbling_plan):
+    p = tumbling_plan
+    steps = p.steps
+    k, n = len(steps), p.scene.finger_count
+    assert p.poses.shape == (k, 3)
+    assert p.finger_points.shape == (k, n, 2)
+    assert p.finger_forces.shape == (k, n, 2)
+    assert p.poses.dtype == np.float64
+    np.testing.assert_array_equal(p.poses, [s["pose"] for s in steps])
+    np.testing.assert_array_equal(p.finger_points, [[f["point"] for f in s["fingers"]] for s in steps])
+    forces = [[c["force"] for c in s["contacts"] if c["kind"] == "finger"] for s in steps]
+    np.testing.assert_array_equal(p.finger_forces, forces)
+    # Start and goal poses of the scene file.
+    np.testing.assert_allclose(p.poses[0], [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(p.poses[-1], [3.0, 2.0, -90.0], atol=1e-12)
+    # Fingers push: every finger force has a positive component along the
+    # object's inward normal at its contact.
+    for s in steps:
+        for c in s["contacts"]:
+            if c["kind"] == "finger":
+                assert np.dot(c["force"], c["normal"]) >= -1e-9
+
+
+def test_plan_summary_and_stats(tumbling_plan, tumbling):
+    p = tumbling_plan
+    assert p.reason is None
+    assert p.scene == tumbling
+    stats = p.stats
+    assert stats["candidates"] >= stats["valid_nodes"] >= stats["usable_nodes"] > 0
+    assert stats["solver"] == "clarabel"
+    assert set(stats["seconds"]) >= {"nodes", "arcs", "search", "total"}
+    assert repr(p).startswith('Plan(status="found"')
+
+
+def test_json_matches_gm_plan_file(tumbling_plan, gm_plan_json):
+    ours = json.loads(tumbling_plan.to_json())
+    theirs = gm_plan_json("tumbling")
+    assert ours.keys() == theirs.keys()
+    assert ours["summary"] == theirs["summary"]
+    assert ours["scene"] == theirs["scene"]
+    # A `gm plan` file reads back as a Plan.
+    read = graspless.Plan.from_json(json.dumps(theirs))
+    assert read.status == "found"
+    assert read.cost == tumbling_plan.cost
+    np.testing.assert_array_equal(read.poses, tumbling_plan.poses)
+
+
+def test_json_round_trip(tumbling_plan):
+    again = graspless.Plan.from_json(tumbling_plan.to_json())
+    assert again == tumbling_plan
+    assert again.to_json() == tumbling_plan.to_json()
+
+
+def test_pickle_round_trip(tumbling_plan):
+    again = pickle.loads(pickle.dumps(tumbling_plan))
+    assert again == tumbling_plan
+    assert again is not tumbling_plan
+    np.testing.assert_array_equal(again.finger_forces, tumbling_plan.finger_forces)
+    assert again != graspless.Plan.from_json(tumbling_plan.to_json().replace('"found"', '"no_path"', 1))
+
+
+def test_invalid_goal_is_a_status_with_empty_arrays(tumbling):
+    p = graspless.plan(coarse(tumbling, goal=[3.0, 2.0, -91.0]))
+    assert p.status == "invalid_goal"
+    assert "goal pose" in p.reason
+    assert p.cost is None and p.regrasps == 0 and p.steps == []
+    assert p.poses.shape == (0, 3)
+    assert p.finger_points.shape == (0, 2, 2)
+    assert p.finger_forces.shape == (0, 2, 2)
+    assert pickle.loads(pickle.dumps(p)) == p
+
+
+def test_invalid_start_is_a_status(tumbling):
+    p = graspless.plan(coarse(tumbling, start=[0.0, 1.5, 0.0]))
+    assert p.status == "invalid_start"
+    assert "start pose" in p.reason
+
+
+def test_threads_do_not_change_the_plan(tumbling):
+    scene = coarse(tumbling)
+    one, two = graspless.plan(scene, threads=1), graspless.plan(scene, threads=2, solver="clarabel")
+    assert one.status == "found"
+    assert one.steps == two.steps and one.cost == two.cost
+    assert (one.stats["threads"], two.stats["threads"]) == (1, 2)
+
+
+def test_gil_is_released_while_planning(tumbling):
+    scene = coarse(tumbling)
+    worker = threading.Thread(target=graspless.plan, args=(scene,), kwargs={"threads": 1})
+    ticks = 0
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    # With the GIL held for the whole plan, this thread could not run at all.
+    assert ticks > 20
