@@ -135,8 +135,13 @@ def test_bad_stability_arguments(tumbling, state, coords, fingers, velocity, sol
 def test_wrong_argument_types_are_type_errors(tumbling, args):
     with pytest.raises(TypeError):
         graspless.stability(tumbling, *args)
+
+
+def test_a_dict_is_not_a_scene(tumbling):
     with pytest.raises(TypeError):
         graspless.stability(tumbling.to_dict(), "pivot", {"theta": -30}, [7.75, 10.25])
+    with pytest.raises(TypeError):
+        graspless.plan(tumbling.to_dict())
 
 
 @pytest.mark.parametrize("threads", [0, -1])

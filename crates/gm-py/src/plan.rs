@@ -43,8 +43,9 @@ impl Progress for Cancel {
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
 /// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
-/// Ctrl-C (SIGINT) stops planning within milliseconds and raises
-/// `KeyboardInterrupt`, or whatever the Python signal handler raises.
+/// Called from the main thread, Ctrl-C (SIGINT) stops planning within
+/// milliseconds and raises `KeyboardInterrupt`, or whatever the Python signal
+/// handler raises.
 #[pyfunction]
 #[pyo3(signature = (scene, threads=None, solver=None))]
 pub fn plan(
@@ -230,8 +231,8 @@ impl Plan {
     }
 
     /// The plan as JSON text, the format of `gm plan --out`.
-    fn to_json(&self) -> String {
-        self.inner.to_json()
+    fn to_json(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || Ok(self.inner.to_json()))
     }
 
     /// Reads a plan from JSON text (`to_json()` or a `gm plan --out` file).
@@ -262,6 +263,6 @@ impl Plan {
     /// Pickles as the JSON text.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let from_json = py.get_type::<Plan>().getattr("from_json")?;
-        (from_json, (self.to_json(),)).into_pyobject(py)
+        (from_json, (self.to_json(py)?,)).into_pyobject(py)
     }
 }

@@ -83,8 +83,8 @@ impl Scene {
     }
 
     /// The scene as TOML text, readable by `Scene.from_str` and `gm`.
-    fn to_toml(&self) -> String {
-        self.inner.to_toml_string()
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || Ok(self.inner.to_toml_string()))
     }
 
     /// The names of the contact states, in file order.
@@ -123,6 +123,6 @@ impl Scene {
     /// Pickles as the TOML text (the file name is not kept).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let from_str = py.get_type::<Scene>().getattr("from_str")?;
-        (from_str, (self.to_toml(),)).into_pyobject(py)
+        (from_str, (self.to_toml(py)?,)).into_pyobject(py)
     }
 }

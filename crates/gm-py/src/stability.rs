@@ -124,7 +124,7 @@ impl Stability {
 /// The contacts of a `Stability`, as parallel arrays: M contacts, environment
 /// first, then fingers. Points and normals are in the world frame; normals
 /// are the object's inward unit normals.
-#[pyclass(frozen, sequence, module = "graspless")]
+#[pyclass(frozen, module = "graspless")]
 pub struct Contacts {
     inner: Vec<ContactReport>,
 }
