@@ -106,11 +106,11 @@ def test_no_plan_shows_start_goal_and_reason(plan_json: str) -> None:
 def test_plan_plot_and_to_svg(plan_json: str) -> None:
     graspless = pytest.importorskip("graspless")
     plan = graspless.Plan.from_json(plan_json)
-    if not hasattr(plan, "plot"):
-        pytest.skip("graspless.Plan has no plot() yet")
     ax = plan.plot()
     assert ax.patches
     plt.close(ax.figure)
-    if hasattr(plan, "to_svg"):
-        svg = plan.to_svg()
-        assert svg.startswith("<svg") and svg.rstrip().endswith("</svg>")
+    fig, ax = plt.subplots()
+    assert plan.plot(ax, step=2) is ax
+    plt.close(fig)
+    svg = plan.to_svg(stride=5)
+    assert svg.lstrip().startswith("<svg") and svg.rstrip().endswith("</svg>")
