@@ -45,7 +45,7 @@ def test_scene_file_errors_name_the_file(tmp_path):
     "old, new, field",
     [
         ("environment = 0.5", "environment = -0.5", "friction.environment"),
-        ("environment = 0.5", 'environment = "wet"', "friction"),
+        ("environment = 0.5", 'environment = "wet"', "friction.environment"),
         ("step = -3.0", "step = 0.0", "state[0].theta.step"),
         ("version = 1", "version = 2", "version"),
         ('on = "floor"', 'on = "ceiling"', "state[0].contacts[0].on"),
