@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use crate::contact::{Axis, Coordinate};
 use crate::error::{Error, Result, SceneError};
-use crate::graph::{self, Arcs};
+use crate::graph::{self, Arcs, Hub};
 use crate::lattice::{self, Progress, Sampling, Silent};
 use crate::math::{Pose, Real};
 use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
@@ -123,23 +123,13 @@ fn plan_in_pool(
         )
     } else {
         let graph_nodes = nodes.len() + arcs.hubs.len();
-        let hubs = arcs.hubs.clone();
         let outcome = search::search(graph_nodes, arcs.arcs, &starts, &goals);
         seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
         let t = Instant::now();
         let plan = match outcome {
-            SearchOutcome::Found { cost, path } => report(
-                scene,
-                &cells,
-                &sampling,
-                &Arcs {
-                    hubs,
-                    ..Default::default()
-                },
-                &path,
-                cost,
-                solver,
-            ),
+            SearchOutcome::Found { cost, path } => {
+                report(scene, &cells, &sampling, &arcs.hubs, &path, cost, solver)
+            }
             SearchOutcome::NoPath { reached } => no_plan(
                 scene,
                 PlanStatus::NoPath,
@@ -233,7 +223,7 @@ fn report(
     scene: &Scene,
     cells: &[crate::contact::FingerPoint],
     sampling: &Sampling,
-    arcs: &Arcs,
+    hubs: &[Hub],
     path: &[u32],
     cost: Real,
     solver: &Solver,
@@ -254,7 +244,7 @@ fn report(
             (None, _) => (StepKind::Start, None, 0.0),
             (Some(_), Some(h)) => (
                 StepKind::Regrasp,
-                Some(arcs.hubs[h].finger as usize),
+                Some(hubs[h].finger as usize),
                 scene.planner.regrasp_cost,
             ),
             (Some(p), None) if nodes.state[p] as usize != s => (StepKind::Transition, None, 0.0),
