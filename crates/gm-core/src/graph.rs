@@ -306,9 +306,9 @@ pub fn test_arc(
             magnitudes.push(margin.forces[env..].iter().map(|f| f.length()).collect());
         }
         let mut cost = 0.0;
-        for k in 0..points.len() - 1 {
-            for j in 0..scene.fingers.count {
-                let dp = (points[k + 1].fingers[j].point - points[k].fingers[j].point).length();
+        for (k, (p, q)) in points.iter().zip(&points[1..]).enumerate() {
+            for (j, (a, b)) in p.fingers.iter().zip(&q.fingers).enumerate() {
+                let dp = (b.point - a.point).length();
                 cost += 0.5 * (magnitudes[k][j] + magnitudes[k + 1][j]) * dp;
             }
         }
@@ -420,7 +420,9 @@ fn regrasp_arcs(
 fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
     let nodes = &sampling.nodes;
     let scale = scene.length_scale();
-    let mut keyed: Vec<((i64, i64, i64), &[u16], u16, u32)> = (0..nodes.len())
+    // (pose key, finger cells, state, node)
+    type Keyed<'a> = ((i64, i64, i64), &'a [u16], u16, u32);
+    let mut keyed: Vec<Keyed> = (0..nodes.len())
         .filter(|&i| usable[i])
         .map(|i| {
             let s = nodes.state[i];

@@ -61,7 +61,7 @@ pub fn search(
     let goal = start + 1;
     arcs.extend(starts.iter().map(|&s| (start, s, 0.0)));
     arcs.extend(goals.iter().map(|&g| (g, goal, 0.0)));
-    arcs.sort_unstable_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    arcs.sort_unstable_by_key(|a| (a.0, a.1));
     arcs.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
     let graph: Csr<(), Real, petgraph::Directed, u32> =
         Csr::from_sorted_edges(&arcs).expect("arcs are sorted by (from, to)");
