@@ -5,11 +5,11 @@ use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use gm_core::contact::Axis;
 use gm_core::lattice::Progress;
 use gm_core::math::{Real, Twist, vector};
-use gm_core::stability::assess;
+use gm_core::stability::{Solver, assess};
 use gm_core::{Error, PlanSettings, PlanStatus, Scene};
 
 /// `writeln!` into a `String`, which cannot fail.
@@ -74,9 +74,31 @@ struct PlanArgs {
     /// Worker threads (default: one per core). The plan does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// The LP solver.
+    #[arg(long, value_enum, default_value_t = SolverArg::Dense)]
+    solver: SolverArg,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+}
+
+/// `--solver`: which solver computes the stability margins.
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    /// Exact dense simplex and active-set methods, falling back to clarabel
+    /// where they report trouble.
+    Dense,
+    /// Clarabel's interior-point method (the reference).
+    Clarabel,
+}
+
+impl From<SolverArg> for Solver {
+    fn from(s: SolverArg) -> Self {
+        match s {
+            SolverArg::Dense => Solver::Dense,
+            SolverArg::Clarabel => Solver::Clarabel,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -126,6 +148,9 @@ struct StabilityArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// The LP solver.
+    #[arg(long, value_enum, default_value_t = SolverArg::Dense)]
+    solver: SolverArg,
 }
 
 fn numbers(name: &str, text: &str) -> Result<Vec<Real>, Error> {
@@ -252,7 +277,7 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
         &coords,
         &fingers,
         twist.as_ref(),
-        &Default::default(),
+        &args.solver.into(),
     );
     if args.json {
         outln!(
@@ -342,7 +367,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     let bar = Bar::new(args.quiet);
     let settings = PlanSettings {
         threads: args.threads,
-        ..Default::default()
+        solver: args.solver.into(),
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {
@@ -396,9 +421,10 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
         .collect();
     outln!(
         out,
-        "LP solves: {} ({} solver, {} threads)",
+        "LP solves: {} ({} solver, {} fallbacks, {} threads)",
         st.lp_solves,
         st.solver,
+        st.fallbacks,
         st.threads
     );
     outln!(out, "seconds: {}", secs.join(", "));

@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 use crate::lattice::{Nodes, PoseSample, Progress, Sampling};
 use crate::math::{Pose, Real};
 use crate::scene::Scene;
-use crate::stability::{Contact, Mode, Solver};
+use crate::stability::{Contact, CountingSolver, Mode};
 
 /// A directed arc `(from, to, cost)`.
 pub type Arc = (u32, u32, Real);
@@ -85,7 +85,7 @@ pub fn build_graph(
     scene: &Scene,
     cells: &[FingerPoint],
     sampling: &Sampling,
-    solver: &Solver,
+    solver: &CountingSolver,
     progress: &dyn Progress,
 ) -> Result<Arcs> {
     let nodes = &sampling.nodes;
@@ -148,7 +148,7 @@ fn displacement_arcs(
     sampling: &Sampling,
     usable: &[bool],
     i: usize,
-    solver: &Solver,
+    solver: &CountingSolver,
 ) -> (Vec<Arc>, u64) {
     let nodes = &sampling.nodes;
     let s = nodes.state[i] as usize;
@@ -209,7 +209,7 @@ pub fn test_arc(
     a: usize,
     b: usize,
     axis: Axis,
-    solver: &Solver,
+    solver: &CountingSolver,
 ) -> ArcTest {
     let nodes = &sampling.nodes;
     let s = nodes.state[a] as usize;
@@ -331,7 +331,7 @@ fn regrasp_arcs(
     scene: &Scene,
     sampling: &Sampling,
     usable: &[bool],
-    solver: &Solver,
+    solver: &CountingSolver,
     progress: &dyn Progress,
 ) -> Result<(Vec<Hub>, Vec<Arc>, u64)> {
     let nodes = &sampling.nodes;

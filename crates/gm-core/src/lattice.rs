@@ -11,7 +11,7 @@ use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, Pla
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real};
 use crate::scene::{Object, Scene};
-use crate::stability::{Contact, Solver};
+use crate::stability::{Contact, CountingSolver};
 
 /// The finger lattice: each edge split into `round(length / spacing)` equal
 /// cells (at least one), a finger at each cell centre, so never on a vertex.
@@ -198,7 +198,7 @@ pub fn candidate_count(scene: &Scene, cells: usize) -> u64 {
 pub fn sample_nodes(
     scene: &Scene,
     cells: &[FingerPoint],
-    solver: &Solver,
+    solver: &CountingSolver,
     progress: &dyn Progress,
 ) -> Result<Sampling> {
     let n = scene.fingers.count;
@@ -281,7 +281,7 @@ fn sample_task(
     first: usize,
     cells: &[FingerPoint],
     placements: usize,
-    solver: &Solver,
+    solver: &CountingSolver,
 ) -> (Vec<Candidate>, u64) {
     let mut found = Vec::new();
     let mut lps = 0;

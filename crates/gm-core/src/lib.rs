@@ -16,9 +16,11 @@
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade.
 //!
-//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
+//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors;
+//! [`dense`] is the fast exact solver behind [`stability`].
 
 pub mod contact;
+pub mod dense;
 pub mod error;
 pub mod graph;
 pub mod lattice;

@@ -81,6 +81,9 @@ pub struct Stats {
     pub arcs: ArcStats,
     /// Stability LPs solved.
     pub lp_solves: u64,
+    /// LPs where the dense solver reported trouble and clarabel answered.
+    #[serde(default)]
+    pub fallbacks: u64,
     /// Worker threads used.
     pub threads: usize,
     /// The LP solver.

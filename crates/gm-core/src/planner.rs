@@ -15,7 +15,7 @@ use crate::math::{Pose, Real};
 use crate::plan::{ArcStats, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
-use crate::stability::{Solver, assess};
+use crate::stability::{CountingSolver, Solver, assess};
 
 /// How to run the planner.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -64,7 +64,7 @@ fn plan_in_pool(
         )
         .into());
     }
-    let solver = &settings.solver;
+    let solver = &CountingSolver::new(settings.solver);
 
     let t = Instant::now();
     let sampling = lattice::sample_nodes(scene, &cells, solver, progress)?;
@@ -97,8 +97,9 @@ fn plan_in_pool(
             regrasp_groups: arcs.counts.regrasp_groups,
         },
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
+        fallbacks: solver.fallbacks(),
         threads,
-        solver: serde_json::to_value(solver)
+        solver: serde_json::to_value(solver.solver())
             .ok()
             .and_then(|v| v.as_str().map(String::from))
             .unwrap_or_default(),
@@ -170,6 +171,7 @@ fn empty_stats() -> Stats {
             regrasp_groups: 0,
         },
         lp_solves: 0,
+        fallbacks: 0,
         threads: 0,
         solver: String::new(),
         seconds: BTreeMap::new(),
@@ -215,7 +217,7 @@ fn report(
     arcs: &Arcs,
     path: &[u32],
     cost: Real,
-    solver: &Solver,
+    solver: &CountingSolver,
 ) -> Plan {
     let nodes = &sampling.nodes;
     let v = nodes.len();
@@ -249,7 +251,7 @@ fn report(
             .iter()
             .map(|&c| cells[c as usize].u)
             .collect();
-        let stability = assess(scene, s, &coords, &us, None, solver);
+        let stability = assess(scene, s, &coords, &us, None, solver.solver());
         steps.push(Step {
             kind,
             state: scene.states[s].name.clone(),
@@ -283,7 +285,7 @@ fn displacement_cost(
     sampling: &Sampling,
     a: usize,
     b: usize,
-    solver: &Solver,
+    solver: &CountingSolver,
 ) -> Real {
     let nodes = &sampling.nodes;
     let st = &scene.states[nodes.state[a] as usize];

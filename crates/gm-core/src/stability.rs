@@ -20,6 +20,12 @@
 //! margin is at least d - δ, δ = [`FORCE_RULE_TOLERANCE`] · (largest f_max).
 //! That set is a polytope and the norm is strictly convex, so the forces are
 //! unique and do not depend on the solver. They come from a second, small QP.
+//!
+//! # Solvers
+//! [`Solver::Dense`] (the default) solves both problems with the exact dense
+//! methods of [`crate::dense`] and falls back to clarabel's interior-point
+//! method, [`Solver::Clarabel`] and the reference, where they report trouble.
+//! A [`CountingSolver`] counts those fallbacks over a planning run.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -27,8 +33,10 @@ use clarabel::solver::{
     SolverStatus, SupportedConeT, ZeroConeT,
 };
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::contact::{self, Coords, FingerPoint, GeometryFault, PlacedFinger};
+use crate::dense;
 use crate::math::{Pose, Real, Twist, Vector, cross, right_of, vector};
 use crate::scene::Scene;
 
@@ -134,6 +142,8 @@ pub struct Margin {
     /// Contact forces on the object, world frame, by the force rule; empty
     /// unless requested and balance is possible.
     pub forces: Vec<Vector>,
+    /// Whether clarabel answered because the dense method reported trouble.
+    pub fallback: bool,
 }
 
 impl Margin {
@@ -267,6 +277,7 @@ pub fn stability_margin(
         status,
         d: None,
         forces: Vec::new(),
+        fallback: false,
     };
     if contacts.is_empty() {
         return failed(StabilityStatus::NoEquilibrium);
@@ -298,6 +309,7 @@ pub fn stability_margin(
             status,
             d: Some(d),
             forces: Vec::new(),
+            fallback: false,
         };
     }
     // The force rule: least-norm forces with margin ≥ d - δ.
@@ -340,20 +352,25 @@ pub fn stability_margin(
         status,
         d: Some(d),
         forces,
+        fallback: false,
     }
 }
 
-/// Which LP solver computes margins.
+/// Which LP solver computes margins (`dense` or `clarabel` in files).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Solver {
-    /// Clarabel's interior-point method (the reference).
+    /// The exact dense methods of [`crate::dense`], falling back to clarabel
+    /// where they report trouble.
     #[default]
+    Dense,
+    /// Clarabel's interior-point method (the reference).
     Clarabel,
 }
 
 impl Solver {
-    /// [`stability_margin`] with this solver.
+    /// [`stability_margin`] with this solver; [`Margin::fallback`] tells
+    /// whether the dense method handed over to clarabel.
     pub fn margin(
         &self,
         contacts: &[Contact],
@@ -362,8 +379,56 @@ impl Solver {
         with_forces: bool,
     ) -> Margin {
         match self {
+            Solver::Dense => dense::stability_margin(contacts, centroid, weight, with_forces)
+                .unwrap_or_else(|| Margin {
+                    fallback: true,
+                    ..stability_margin(contacts, centroid, weight, with_forces)
+                }),
             Solver::Clarabel => stability_margin(contacts, centroid, weight, with_forces),
         }
+    }
+}
+
+/// A [`Solver`] shared by the threads of a planning run, counting its
+/// fallbacks from the dense method to clarabel.
+#[derive(Debug, Default)]
+pub struct CountingSolver {
+    solver: Solver,
+    fallbacks: AtomicU64,
+}
+
+impl CountingSolver {
+    /// Counts the fallbacks of `solver`, from zero.
+    pub fn new(solver: Solver) -> Self {
+        Self {
+            solver,
+            fallbacks: AtomicU64::new(0),
+        }
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// [`Solver::margin`], counting a fallback.
+    pub fn margin(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        with_forces: bool,
+    ) -> Margin {
+        let m = self.solver.margin(contacts, centroid, weight, with_forces);
+        if m.fallback {
+            self.fallbacks.fetch_add(1, Ordering::Relaxed);
+        }
+        m
+    }
+
+    /// Fallbacks so far.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks.load(Ordering::Relaxed)
     }
 }
 
