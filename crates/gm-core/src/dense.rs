@@ -11,14 +11,20 @@
 //! most 2·16 + 1 variables and 4·16 inequalities. The maintained LP and QP
 //! crates are built for large sparse problems: they allocate per solve and set
 //! up factorisations whose cost is many times that of the solve itself. The
-//! methods below work in place on small stack buffers and allocate nothing.
+//! methods below work in place in buffers kept per thread, so a solve
+//! allocates nothing but the forces it returns.
+//!
+//! # Variables
+//! A sticking contact has both local force components (f_x, f_y); a sliding
+//! one only f_y, since eq. 5 fixes f_x = σ μ f_y and so substitutes it away.
+//! What remains are the three balance equalities W R f = −M g (force and
+//! moment about the centroid), the margin rows of eq. 1-7 and d.
 //!
 //! # The LP (section 4.2)
 //! Primal simplex on a dictionary x_B = β + D x_N (Chvátal, *Linear
 //! Programming*, 1983, ch. 2-3) over the free forces f and margin d, with one
-//! slack s_k = margin_k(f) − d ≥ 0 per margin of eq. 1-7 and one variable
-//! a_k = e_k − E_k f per balance equality (eq. 10 and W R f = M g), which must
-//! end at zero.
+//! slack s_k = margin_k(f) − d ≥ 0 per margin row and one variable
+//! a_k = e_k − E_k f per balance equality, which must end at zero.
 //! 1. The equalities are pivoted out by Gauss–Jordan elimination with complete
 //!    pivoting: each a_k leaves for good and a force takes its row. An
 //!    equality left without a pivot is a combination of the others and must
@@ -27,12 +33,12 @@
 //! 2. d appears in every margin row with coefficient −1, like the auxiliary
 //!    variable of Chvátal's phase 1: pivoting it in on the row of the smallest
 //!    constant makes the dictionary feasible in one step.
-//! 3. Simplex steps. A free force with a nonzero reduced cost enters first; once
-//!    basic a free variable never leaves, so there are at most 2n such steps.
-//!    Otherwise a slack enters by Dantzig's rule after a step that increased d,
-//!    and by Bland's rule after a degenerate one. Cycling needs an endless run
-//!    of degenerate steps, which after its first step is pure Bland, and
-//!    Bland's rule cannot cycle: the method terminates.
+//! 3. Simplex steps. A free force with a nonzero reduced cost enters first;
+//!    once basic a free variable never leaves, so there are at most 2n such
+//!    steps. Otherwise a slack enters by Dantzig's rule after a step that
+//!    increased d, and by Bland's rule after a degenerate one. Cycling needs
+//!    an endless run of degenerate steps, which after its first step is pure
+//!    Bland, and Bland's rule cannot cycle: the method terminates.
 //!
 //! The result is then checked against the original data: primal feasibility
 //! (balance, every margin ≥ d) and a dual certificate (λ ≥ 0, Σλ = 1,
@@ -40,14 +46,15 @@
 //!
 //! # The QP (the force rule)
 //! Goldfarb and Idnani's dual active-set method (Math. Programming 27, 1983),
-//! following the structure of their reference implementation, with Hessian I:
-//! from the unconstrained minimum f = 0 it adds the equalities, then the most
-//! violated margin constraint at a time, dropping active constraints whose
-//! multipliers would turn negative. Each full step strictly increases ‖f‖²,
-//! so no active set repeats and the method terminates without an
-//! anti-cycling rule. The result is checked by its KKT conditions:
-//! feasibility, f = Σ u_i n_i over the active constraints, and u ≥ 0 for the
-//! active margins.
+//! following the structure of their reference implementation. The Hessian is
+//! diagonal: ‖f‖² weighs a sliding contact's f_y by 1 + μ², its f_x being
+//! σ μ f_y. From the unconstrained minimum f = 0 the method adds the
+//! equalities, then the most violated margin row at a time, dropping active
+//! rows whose multipliers would turn negative. Each full step strictly
+//! increases ‖f‖², so no active set repeats and the method terminates without
+//! an anti-cycling rule. The result is checked by its KKT conditions:
+//! feasibility, H f = Σ u_i n_i over the active rows, u ≥ 0 on the active
+//! margins.
 //!
 //! # Scale
 //! Constraint rows are dimensionless (unit normals, rows scaled to unit norm),
@@ -56,7 +63,7 @@
 //! the checks' to the largest of F and the forces found, since rounding grows
 //! with the numbers involved (nearly singular balance needs forces ≫ F).
 
-use arrayvec::ArrayVec;
+use std::cell::RefCell;
 
 use crate::math::{Real, Vector, cross, right_of};
 use crate::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus};
@@ -65,14 +72,10 @@ use crate::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilitySta
 pub const MAX_CONTACTS: usize = 16;
 
 const MAX_VARS: usize = 2 * MAX_CONTACTS;
-/// Force and moment balance, and one cone edge (eq. 5) per sliding contact.
-const MAX_EQUALITIES: usize = 3 + MAX_CONTACTS;
-/// d_1 and d_3 for every contact, d_2± for a sticking one.
-const MAX_MARGINS: usize = 4 * MAX_CONTACTS;
-/// The objective row, then margin and equality rows.
-const MAX_ROWS: usize = 1 + MAX_MARGINS + MAX_EQUALITIES;
-/// The constant column, then forces and d.
-const MAX_COLUMNS: usize = 2 + MAX_VARS;
+/// Force (x, y) and moment balance.
+const BALANCE: usize = 3;
+/// The widest dictionary: constant, forces and d, padded to a multiple of 8.
+const MAX_STRIDE: usize = (MAX_VARS + 2).next_multiple_of(8);
 
 /// Smallest pivot, and the rank threshold of the equalities.
 const PIVOT: Real = 1e-9;
@@ -88,116 +91,142 @@ const AMBIGUOUS: Real = 1e-6;
 /// Simplex pivots or active-set steps before giving up.
 const MAX_STEPS: usize = 500;
 
-/// One margin: `a · (f_x, f_y)` of the contact whose f_x is variable `var`,
-/// plus `c`, must be at least d.
+thread_local! {
+    /// Buffers reused by every solve on this thread: once grown, a solve
+    /// allocates nothing in them.
+    static WORKSPACE: RefCell<Workspace> = const { RefCell::new(Workspace::new()) };
+}
+
+struct Workspace {
+    problem: Problem,
+    eliminated: Eliminated,
+    table: Dictionary,
+    factors: Factors,
+}
+
+impl Workspace {
+    const fn new() -> Self {
+        Workspace {
+            problem: Problem::new(),
+            eliminated: Eliminated::new(),
+            table: Dictionary::new(),
+            factors: Factors::new(),
+        }
+    }
+}
+
+/// One margin: Σ coefficient · f[var] over its two terms, plus `c`, must be
+/// at least d. A one-term row repeats its variable with coefficient 0.
 #[derive(Clone, Copy, Debug)]
 struct MarginRow {
-    var: usize,
-    a: [Real; 2],
+    terms: [(usize, Real); 2],
     c: Real,
 }
 
 impl MarginRow {
     fn value(&self, f: &[Real]) -> Real {
-        self.a[0] * f[self.var] + self.a[1] * f[self.var + 1] + self.c
+        let [(i, a), (j, b)] = self.terms;
+        a * f[i] + b * f[j] + self.c
     }
 }
 
-/// The LP data over the forces f = [f_1x, f_1y, ..., f_nx, f_ny].
+/// The LP data over the remaining forces f (module docs).
 struct Problem {
     vars: usize,
-    /// Equality rows E (unit norm), row-major with stride `vars`.
-    eq: ArrayVec<Real, { MAX_EQUALITIES * MAX_VARS }>,
+    /// The balance rows E, scaled to unit norm.
+    eq: [[Real; MAX_VARS]; BALANCE],
     /// Their right-hand sides e.
-    rhs: ArrayVec<Real, MAX_EQUALITIES>,
-    margins: ArrayVec<MarginRow, MAX_MARGINS>,
+    rhs: [Real; BALANCE],
+    margins: Vec<MarginRow>,
+    /// √h for each variable, h its weight in ‖f‖²: 1, or 1 + μ² for the f_y
+    /// of a sliding contact.
+    root_weight: [Real; MAX_VARS],
     /// F: the largest of the weight and the f_max.
     scale: Real,
 }
 
 impl Problem {
-    fn new(contacts: &[Contact], centroid: Vector, weight: Real) -> Option<Self> {
-        if contacts.len() > MAX_CONTACTS {
-            return None;
+    const fn new() -> Self {
+        Problem {
+            vars: 0,
+            eq: [[0.0; MAX_VARS]; BALANCE],
+            rhs: [0.0; BALANCE],
+            margins: Vec::new(),
+            root_weight: [1.0; MAX_VARS],
+            scale: 1.0,
         }
-        let vars = 2 * contacts.len();
-        let scale = contacts
+    }
+
+    /// Sets up the problem of `contacts`; false if there are too many or the
+    /// data is not finite.
+    fn fill(&mut self, contacts: &[Contact], centroid: Vector, weight: Real) -> bool {
+        if contacts.len() > MAX_CONTACTS {
+            return false;
+        }
+        self.scale = contacts
             .iter()
             .map(|c| c.fmax)
             .fold(weight.abs(), Real::max);
-        if !(scale.is_finite() && scale > 0.0) {
-            return None;
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return false;
         }
-        let mut p = Problem {
-            vars,
-            eq: ArrayVec::new(),
-            rhs: ArrayVec::new(),
-            margins: ArrayVec::new(),
-            scale,
-        };
-        // W R f = -M g: the forces carry the weight and their moments about
-        // the centroid cancel.
-        let mut balance = [[0.0; MAX_VARS]; 3];
-        for (i, c) in contacts.iter().enumerate() {
+        self.margins.clear();
+        let mut v = 0;
+        for c in contacts {
             let (x, y) = (right_of(c.normal), c.normal);
             let r = c.point - centroid;
-            for (k, v) in [x, y].into_iter().enumerate() {
-                balance[0][2 * i + k] = v.x;
-                balance[1][2 * i + k] = v.y;
-                balance[2][2 * i + k] = cross(r, v);
-            }
-        }
-        for (row, b) in balance.iter().zip([0.0, weight, 0.0]) {
-            p.push_equality(&row[..vars], b);
-        }
-        for (i, c) in contacts.iter().enumerate() {
             let k = (1.0 + c.mu * c.mu).sqrt();
-            if let Mode::Slide { sigma } = c.mode {
-                // Eq. 5: μ f_y − σ f_x = 0.
-                let mut row = [0.0; MAX_VARS];
-                row[2 * i] = -sigma;
-                row[2 * i + 1] = c.mu;
-                p.push_equality(&row[..vars], 0.0);
-            }
-            let var = 2 * i;
-            p.margins.push(MarginRow {
-                var,
-                a: [0.0, 1.0],
+            // W R: the world force and its moment per unit of variable v.
+            let mut column = |v: usize, dir: Vector| {
+                self.eq[0][v] = dir.x;
+                self.eq[1][v] = dir.y;
+                self.eq[2][v] = cross(r, dir);
+            };
+            let (fy, rows) = match c.mode {
+                Mode::Stick => {
+                    column(v, x);
+                    column(v + 1, y);
+                    self.root_weight[v] = 1.0;
+                    self.root_weight[v + 1] = 1.0;
+                    (v + 1, 2)
+                }
+                Mode::Slide { sigma } => {
+                    column(v, y + x * (sigma * c.mu));
+                    self.root_weight[v] = k;
+                    (v, 1)
+                }
+            };
+            // d_1 = f_y and d_3 = f_max − f_y; for sticking, d_2± = (μ f_y ∓ f_x)/k.
+            self.margins.push(MarginRow {
+                terms: [(fy, 1.0), (fy, 0.0)],
                 c: 0.0,
             });
-            p.margins.push(MarginRow {
-                var,
-                a: [0.0, -1.0],
+            self.margins.push(MarginRow {
+                terms: [(fy, -1.0), (fy, 0.0)],
                 c: c.fmax,
             });
             if c.mode == Mode::Stick {
                 for s in [-1.0, 1.0] {
-                    p.margins.push(MarginRow {
-                        var,
-                        a: [s / k, c.mu / k],
+                    self.margins.push(MarginRow {
+                        terms: [(v, s / k), (fy, c.mu / k)],
                         c: 0.0,
                     });
                 }
             }
+            v += rows;
         }
-        Some(p)
-    }
-
-    /// Adds `row · f = b`, scaled to a unit row. A zero row (the moment row
-    /// when every contact is at the centroid) has b = 0 and holds anyway.
-    fn push_equality(&mut self, row: &[Real], b: Real) {
-        let norm = row.iter().map(|v| v * v).sum::<Real>().sqrt();
-        let s = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-        self.eq.extend(row.iter().map(|v| v * s));
-        self.rhs.push(b * s);
-    }
-
-    fn equality(&self, k: usize) -> &[Real] {
-        &self.eq[k * self.vars..(k + 1) * self.vars]
-    }
-
-    fn equalities(&self) -> usize {
-        self.rhs.len()
+        self.vars = v;
+        self.rhs = [0.0, weight, 0.0];
+        for (row, b) in self.eq.iter_mut().zip(&mut self.rhs) {
+            // A zero row (the moment row with every contact at the centroid)
+            // has b = 0 and holds anyway.
+            let norm = dot(&row[..v], &row[..v]).sqrt();
+            if norm > 0.0 {
+                row[..v].iter_mut().for_each(|x| *x /= norm);
+                *b /= norm;
+            }
+        }
+        true
     }
 
     /// The tolerance of the checks of forces `f`.
@@ -208,7 +237,11 @@ impl Problem {
     /// Whether `f` balances gravity and every margin is at least `d`, within
     /// `tol`.
     fn feasible(&self, f: &[Real], d: Real, tol: Real) -> bool {
-        (0..self.equalities()).all(|k| (dot(self.equality(k), f) - self.rhs[k]).abs() <= tol)
+        let v = self.vars;
+        self.eq
+            .iter()
+            .zip(&self.rhs)
+            .all(|(row, b)| (dot(&row[..v], f) - b).abs() <= tol)
             && self.margins.iter().all(|m| m.value(f) - d >= -tol)
     }
 }
@@ -220,14 +253,91 @@ fn dot(a: &[Real], b: &[Real]) -> Real {
 /// A variable of the dictionary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Var {
-    /// Force component `f[i]` (free).
+    /// Force variable `i` (free).
     Force(usize),
     /// The margin d (free).
     D,
     /// The slack of margin row `k` (≥ 0).
     Slack(usize),
-    /// The residual of equality `k` (= 0).
-    Equality(usize),
+}
+
+/// The balance equalities after Gauss–Jordan elimination: row k of `e`
+/// solved for its pivot variable, f_v = rhs_k − Σ_j e_kj f_j over the
+/// variables j that are not pivots.
+struct Eliminated {
+    e: [[Real; MAX_VARS]; BALANCE],
+    rhs: [Real; BALANCE],
+    /// (row, pivot variable) in pivot order.
+    pivots: [(usize, usize); BALANCE],
+    rank: usize,
+    /// For each variable, its index in `pivots` if it is a pivot.
+    pivot_of: [Option<usize>; MAX_VARS],
+}
+
+impl Eliminated {
+    const fn new() -> Self {
+        Eliminated {
+            e: [[0.0; MAX_VARS]; BALANCE],
+            rhs: [0.0; BALANCE],
+            pivots: [(0, 0); BALANCE],
+            rank: 0,
+            pivot_of: [None; MAX_VARS],
+        }
+    }
+
+    /// Eliminates the balance equalities of `p` with complete pivoting. An
+    /// equality left without a pivot is a combination of the others and must
+    /// hold already: `Err(Some(NoEquilibrium))` if it clearly does not,
+    /// `Err(None)` if it is too close to call.
+    fn eliminate(&mut self, p: &Problem) -> Result<(), Option<Lp>> {
+        let n = p.vars;
+        for (e, q) in self.e.iter_mut().zip(&p.eq) {
+            e[..n].copy_from_slice(&q[..n]);
+        }
+        self.rhs = p.rhs;
+        self.rank = 0;
+        self.pivot_of[..n].fill(None);
+        let mut done = [false; BALANCE];
+        while self.rank < BALANCE {
+            let mut best = (0.0, 0, 0);
+            for k in (0..BALANCE).filter(|&k| !done[k]) {
+                for v in (0..n).filter(|&v| self.pivot_of[v].is_none()) {
+                    if self.e[k][v].abs() > best.0 {
+                        best = (self.e[k][v].abs(), k, v);
+                    }
+                }
+            }
+            let (size, k, v) = best;
+            if size <= PIVOT {
+                let worst = (0..BALANCE)
+                    .filter(|&k| !done[k])
+                    .map(|k| self.rhs[k].abs())
+                    .fold(0.0, Real::max);
+                return if worst > AMBIGUOUS * p.scale {
+                    Err(Some(Lp::NoEquilibrium))
+                } else if worst > CHECK * p.scale {
+                    Err(None)
+                } else {
+                    Ok(())
+                };
+            }
+            let inv = 1.0 / self.e[k][v];
+            self.e[k][..n].iter_mut().for_each(|x| *x *= inv);
+            self.rhs[k] *= inv;
+            for i in (0..BALANCE).filter(|&i| i != k) {
+                let m = self.e[i][v];
+                for j in 0..n {
+                    self.e[i][j] -= m * self.e[k][j];
+                }
+                self.rhs[i] -= m * self.rhs[k];
+            }
+            done[k] = true;
+            self.pivot_of[v] = Some(self.rank);
+            self.pivots[self.rank] = (k, v);
+            self.rank += 1;
+        }
+        Ok(())
+    }
 }
 
 /// A dictionary x_B = β + D x_N; row 0 is the objective d = z_0 + r x_N.
@@ -236,51 +346,71 @@ struct Dictionary {
     stride: usize,
     rows: usize,
     cols: usize,
-    t: ArrayVec<Real, { MAX_ROWS * MAX_COLUMNS }>,
+    t: Vec<Real>,
     /// `basic[0]` stands for the objective row and is never read.
-    basic: ArrayVec<Var, MAX_ROWS>,
-    nonbasic: ArrayVec<Var, MAX_COLUMNS>,
+    basic: Vec<Var>,
+    nonbasic: Vec<Var>,
 }
 
 impl Dictionary {
-    /// All forces and d nonbasic at zero; every slack and equality basic.
-    fn new(p: &Problem) -> Self {
-        let cols = p.vars + 1;
-        let stride = cols + 1;
-        let mut t = ArrayVec::new();
-        let mut basic = ArrayVec::new();
-        let zeros = |t: &mut ArrayVec<Real, { MAX_ROWS * MAX_COLUMNS }>| {
-            t.extend(std::iter::repeat_n(0.0, stride));
-            t.len() - stride
-        };
-        let o = zeros(&mut t);
-        t[o + stride - 1] = 1.0;
-        basic.push(Var::D);
-        for (k, m) in p.margins.iter().enumerate() {
-            let o = zeros(&mut t);
-            t[o] = m.c;
-            t[o + 1 + m.var] = m.a[0];
-            t[o + 2 + m.var] = m.a[1];
-            t[o + stride - 1] = -1.0;
-            basic.push(Var::Slack(k));
-        }
-        for k in 0..p.equalities() {
-            let o = zeros(&mut t);
-            t[o] = p.rhs[k];
-            for (x, e) in t[o + 1..o + 1 + p.vars].iter_mut().zip(p.equality(k)) {
-                *x = -e;
-            }
-            basic.push(Var::Equality(k));
-        }
-        let mut nonbasic: ArrayVec<Var, MAX_COLUMNS> = (0..p.vars).map(Var::Force).collect();
-        nonbasic.push(Var::D);
+    const fn new() -> Self {
         Dictionary {
-            stride,
-            rows: basic.len(),
-            cols,
-            t,
-            basic,
-            nonbasic,
+            stride: 0,
+            rows: 0,
+            cols: 0,
+            t: Vec::new(),
+            basic: Vec::new(),
+            nonbasic: Vec::new(),
+        }
+    }
+
+    /// The dictionary of `p` with the balance equalities eliminated (`el`):
+    /// the pivot forces basic, the other forces and d nonbasic at zero.
+    fn fill(&mut self, p: &Problem, el: &Eliminated) {
+        let n = p.vars;
+        self.nonbasic.clear();
+        let mut col = [0; MAX_VARS];
+        for v in (0..n).filter(|&v| el.pivot_of[v].is_none()) {
+            col[v] = 1 + self.nonbasic.len();
+            self.nonbasic.push(Var::Force(v));
+        }
+        let d = 1 + self.nonbasic.len();
+        self.nonbasic.push(Var::D);
+        self.cols = self.nonbasic.len();
+        // Padded to a width `pivot` is compiled for; the padding stays zero.
+        self.stride = (self.cols + 1).next_multiple_of(8);
+        let s = self.stride;
+        let (margins, rank) = (p.margins.len(), el.rank);
+        self.rows = 1 + margins + rank;
+        self.t.clear();
+        self.t.resize(self.rows * s, 0.0);
+        self.basic.clear();
+        self.basic.push(Var::D);
+        self.basic.extend((0..margins).map(Var::Slack));
+        self.t[d] = 1.0;
+        // The pivot forces' rows, f_v = rhs_k − Σ e_kj f_j, go last; margin
+        // rows substitute them.
+        let (head, forces) = self.t.split_at_mut((1 + margins) * s);
+        for (&(k, v), row) in el.pivots[..rank].iter().zip(forces.chunks_exact_mut(s)) {
+            row[0] = el.rhs[k];
+            for j in (0..n).filter(|&j| el.pivot_of[j].is_none()) {
+                row[col[j]] = -el.e[k][j];
+            }
+            self.basic.push(Var::Force(v));
+        }
+        for (m, row) in p.margins.iter().zip(head[s..].chunks_exact_mut(s)) {
+            row[0] = m.c;
+            for (v, a) in m.terms {
+                match el.pivot_of[v] {
+                    None => row[col[v]] += a,
+                    Some(i) => {
+                        for (x, y) in row.iter_mut().zip(&forces[i * s..(i + 1) * s]) {
+                            *x += a * y;
+                        }
+                    }
+                }
+            }
+            row[d] = -1.0;
         }
     }
 
@@ -296,45 +426,44 @@ impl Dictionary {
 
     /// Exchanges basic variable `r` with nonbasic variable `c`.
     fn pivot(&mut self, r: usize, c: usize) {
-        let (s, w) = (self.stride, self.cols + 1);
-        let mut row = [0.0; MAX_COLUMNS];
-        let inv = 1.0 / self.t[r * s + 1 + c];
-        for (x, &v) in row.iter_mut().zip(&self.t[r * s..r * s + w]) {
-            *x = -v * inv;
-        }
-        row[1 + c] = inv;
-        self.t[r * s..r * s + w].copy_from_slice(&row[..w]);
-        for i in (0..self.rows).filter(|&i| i != r) {
-            let line = &mut self.t[i * s..i * s + w];
-            let f = line[1 + c];
-            if f != 0.0 {
-                line[1 + c] = 0.0;
-                for (x, &v) in line.iter_mut().zip(&row[..w]) {
-                    *x += f * v;
-                }
-            }
+        let t = &mut self.t;
+        match self.stride {
+            8 => pivot_rows::<8>(t, r, c),
+            16 => pivot_rows::<16>(t, r, c),
+            24 => pivot_rows::<24>(t, r, c),
+            32 => pivot_rows::<32>(t, r, c),
+            _ => pivot_rows::<MAX_STRIDE>(t, r, c),
         }
         std::mem::swap(&mut self.basic[r], &mut self.nonbasic[c]);
     }
 
-    /// Removes nonbasic column `c` (a left equality, fixed at zero).
-    fn remove_column(&mut self, c: usize) {
-        let last = self.cols - 1;
-        for i in 0..self.rows {
-            self.t[i * self.stride + 1 + c] = self.t[i * self.stride + 1 + last];
-        }
-        self.nonbasic.swap_remove(c);
-        self.cols -= 1;
+    fn is_slack(&self, i: usize) -> bool {
+        matches!(self.basic[i], Var::Slack(_))
     }
+}
 
-    /// Removes row `r` (a dependent equality).
-    fn remove_row(&mut self, r: usize) {
-        let last = self.rows - 1;
-        let s = self.stride;
-        self.t.copy_within(last * s..(last + 1) * s, r * s);
-        self.t.truncate(last * s);
-        self.basic.swap_remove(r);
-        self.rows -= 1;
+/// The dictionary pivot on row `r`, column `c` (table column 1 + c) of a
+/// table of width `W`: x_c = (x_r − β_r − Σ D_rj x_j) / D_rc, substituted into
+/// every other row. A fixed width lets the row update compile to a few
+/// vector operations.
+fn pivot_rows<const W: usize>(t: &mut [Real], r: usize, c: usize) {
+    let (before, rest) = t.split_at_mut(r * W);
+    let (row, after) = rest.split_at_mut(W);
+    let row: &mut [Real; W] = row.try_into().expect("rows have width W");
+    let inv = 1.0 / row[1 + c];
+    row.iter_mut().for_each(|x| *x *= -inv);
+    row[1 + c] = inv;
+    let row = *row;
+    for part in [before, after] {
+        for line in part.chunks_exact_mut(W) {
+            let f = line[1 + c];
+            if f != 0.0 {
+                line[1 + c] = 0.0;
+                for (x, v) in line.iter_mut().zip(&row) {
+                    *x += f * v;
+                }
+            }
+        }
     }
 }
 
@@ -344,114 +473,99 @@ enum Lp {
     Optimal(Real),
 }
 
-/// Solves the LP (module docs); `None` on trouble.
-fn solve_lp(p: &Problem) -> Option<Lp> {
-    let mut t = Dictionary::new(p);
-    // Which force took each equality's row: (equality, force variable).
-    let mut pivots: ArrayVec<(usize, usize), MAX_EQUALITIES> = ArrayVec::new();
-
-    // 1. Pivot the equalities out, largest pivot first.
-    loop {
-        let mut best = (0.0, 0, 0);
-        let mut any = false;
-        for i in 1..t.rows {
-            if !matches!(t.basic[i], Var::Equality(_)) {
-                continue;
-            }
-            any = true;
-            for j in 0..t.cols {
-                if matches!(t.nonbasic[j], Var::Force(_)) && t.coef(i, j).abs() > best.0 {
-                    best = (t.coef(i, j).abs(), i, j);
-                }
-            }
-        }
-        if !any {
-            break;
-        }
-        let (size, r, c) = best;
-        if size <= PIVOT {
-            // The rest are combinations of the pivoted rows: each must hold.
-            let worst = (1..t.rows)
-                .filter(|&i| matches!(t.basic[i], Var::Equality(_)))
-                .map(|i| t.constant(i).abs())
-                .fold(0.0, Real::max);
-            if worst > AMBIGUOUS * p.scale {
-                return Some(Lp::NoEquilibrium);
-            }
-            if worst > CHECK * p.scale {
-                return None;
-            }
-            for i in (1..t.rows).rev() {
-                if matches!(t.basic[i], Var::Equality(_)) {
-                    t.remove_row(i);
-                }
-            }
-            break;
-        }
-        let (Var::Equality(k), Var::Force(v)) = (t.basic[r], t.nonbasic[c]) else {
-            unreachable!("equality rows pivot on force columns");
-        };
-        pivots.push((k, v));
-        t.pivot(r, c);
-        t.remove_column(c);
+/// Solves the LP (module docs) in `t`; `None` on trouble.
+fn solve_lp(p: &Problem, el: &mut Eliminated, t: &mut Dictionary) -> Option<Lp> {
+    // 1. The balance equalities.
+    if let Err(outcome) = el.eliminate(p) {
+        return outcome;
     }
+    t.fill(p, el);
 
     // 2. d enters on the row of the smallest constant: every slack ≥ 0.
-    let dcol = t.nonbasic.iter().position(|&v| v == Var::D)?;
-    let r = (1..t.rows)
-        .filter(|&i| matches!(t.basic[i], Var::Slack(_)))
-        .min_by(|&a, &b| t.constant(a).total_cmp(&t.constant(b)))?;
-    t.pivot(r, dcol);
+    let mut r = 1;
+    for i in 2..=p.margins.len() {
+        if t.constant(i) < t.constant(r) {
+            r = i;
+        }
+    }
+    t.pivot(r, t.cols - 1);
 
     // 3. Simplex steps (module docs for the rules).
     let step_zero = ZERO * p.scale;
     let mut bland = false;
-    let mut steps = 0;
-    loop {
-        steps += 1;
-        if steps > MAX_STEPS {
-            return None;
-        }
-        let free = (0..t.cols)
-            .find(|&j| matches!(t.nonbasic[j], Var::Force(_)) && t.coef(0, j).abs() > COST);
-        let (c, dir) = match free {
-            Some(j) => (j, t.coef(0, j).signum()),
-            None => {
-                let slacks = (0..t.cols)
-                    .filter(|&j| matches!(t.nonbasic[j], Var::Slack(_)) && t.coef(0, j) > COST);
-                let pick = if bland {
-                    slacks.min_by_key(|&j| slack_index(t.nonbasic[j]))
-                } else {
-                    slacks.max_by(|&a, &b| t.coef(0, a).total_cmp(&t.coef(0, b)))
-                };
-                match pick {
-                    Some(j) => (j, 1.0),
-                    None => break,
+    for _ in 0..MAX_STEPS {
+        let mut entering = None;
+        for j in 0..t.cols {
+            let rc = t.coef(0, j);
+            match t.nonbasic[j] {
+                Var::Force(_) if rc.abs() > COST => {
+                    entering = Some((j, rc.signum()));
+                    break;
                 }
+                // Bland: the first eligible slack; Dantzig: the largest cost.
+                Var::Slack(_)
+                    if rc > COST
+                        && entering.is_none_or(|(e, _)| {
+                            if bland {
+                                slack_index(t.nonbasic[j]) < slack_index(t.nonbasic[e])
+                            } else {
+                                rc > t.coef(0, e)
+                            }
+                        }) =>
+                {
+                    entering = Some((j, 1.0));
+                }
+                _ => {}
             }
-        };
-        // Ratio test over the basic slacks (free basics have no bound).
-        let ratio = |i: usize| {
-            let a = t.coef(i, c) * dir;
-            (matches!(t.basic[i], Var::Slack(_)) && a < -PIVOT).then(|| t.constant(i).max(0.0) / -a)
-        };
-        let least = (1..t.rows)
-            .filter_map(ratio)
-            .fold(Real::INFINITY, Real::min);
-        if !least.is_finite() {
-            return None;
         }
-        let ties = (1..t.rows).filter(|&i| ratio(i).is_some_and(|q| q <= least + step_zero));
-        let r = if bland {
-            ties.min_by_key(|&i| slack_index(t.basic[i]))
-        } else {
-            ties.max_by(|&a, &b| t.coef(a, c).abs().total_cmp(&t.coef(b, c).abs()))
-        }?;
+        let Some((c, dir)) = entering else {
+            return certify(p, t, &el.pivots[..el.rank]);
+        };
+        // Ratio test over the basic slacks (free basics have no bound); of
+        // rows within `step_zero` of the least ratio, Bland takes the lowest
+        // slack, Dantzig the largest pivot.
+        let mut best: Option<(usize, Real, Real)> = None;
+        for (i, line) in t.t.chunks_exact(t.stride).enumerate().skip(1) {
+            let a = -line[1 + c] * dir;
+            if a <= PIVOT || !t.is_slack(i) {
+                continue;
+            }
+            let q = line[0].max(0.0) / a;
+            let better = best.is_none_or(|(b, least, size)| {
+                q < least - step_zero
+                    || (q <= least + step_zero
+                        && if bland {
+                            slack_index(t.basic[i]) < slack_index(t.basic[b])
+                        } else {
+                            a > size
+                        })
+            });
+            if better {
+                best = Some((i, q, a));
+            }
+        }
+        let (r, least, _) = best?;
         bland = least <= step_zero;
         t.pivot(r, c);
     }
+    None
+}
 
-    // The solution: nonbasic variables are zero.
+fn slack_index(v: Var) -> usize {
+    match v {
+        Var::Slack(k) => k,
+        _ => usize::MAX,
+    }
+}
+
+/// Reads the optimum off the final dictionary and checks it: primal
+/// feasibility, and the dual certificate λ ≥ 0, Σλ = 1, Gᵀλ + Eᵀu = 0 with
+/// d = λᵀc − uᵀe (weak duality then bounds every feasible d by this value).
+/// λ_k is minus the reduced cost of a nonbasic slack; u is solved on the
+/// pivoted equalities and columns, where the system is square, and is zero
+/// on dependent equalities.
+fn certify(p: &Problem, t: &Dictionary, pivots: &[(usize, usize)]) -> Option<Lp> {
+    let n = p.vars;
     let mut f = [0.0; MAX_VARS];
     let mut d = None;
     for i in 1..t.rows {
@@ -462,73 +576,55 @@ fn solve_lp(p: &Problem) -> Option<Lp> {
         }
     }
     let d = d?;
-    // λ_k = −r_k for the nonbasic slacks, zero for the basic ones.
-    let mut lambda = [0.0; MAX_MARGINS];
+    let f = &f[..n];
+    let tol = p.tolerance(f);
+    if !p.feasible(f, d, tol) {
+        return None;
+    }
+    let (mut g, mut sum, mut dual) = ([0.0; MAX_VARS], 0.0, 0.0);
     for j in 0..t.cols {
         if let Var::Slack(k) = t.nonbasic[j] {
-            lambda[k] = -t.coef(0, j);
+            let l = -t.coef(0, j);
+            if l < -COST {
+                return None;
+            }
+            let m = &p.margins[k];
+            for (v, a) in m.terms {
+                g[v] += l * a;
+            }
+            sum += l;
+            dual += l * m.c;
         }
     }
-    let lambda = &lambda[..p.margins.len()];
-    let f = &f[..p.vars];
-    let tol = p.tolerance(f);
-    (p.feasible(f, d, tol) && optimal(p, d, lambda, &pivots, tol)).then_some(Lp::Optimal(d))
-}
-
-fn slack_index(v: Var) -> usize {
-    match v {
-        Var::Slack(k) => k,
-        _ => usize::MAX,
-    }
-}
-
-/// Checks the dual certificate of `d`: λ ≥ 0, Σλ = 1, Gᵀλ + Eᵀu = 0 for
-/// some u, and d = λᵀc − uᵀe (weak duality then bounds every feasible d by
-/// this value), the gap within `tol`. u is solved on the pivoted equalities
-/// and columns, where the system is square; dependent equalities have u = 0.
-fn optimal(p: &Problem, d: Real, lambda: &[Real], pivots: &[(usize, usize)], tol: Real) -> bool {
-    if lambda.iter().any(|&l| l < -COST) || (lambda.iter().sum::<Real>() - 1.0).abs() > COST {
-        return false;
-    }
-    let mut g = [0.0; MAX_VARS];
-    for (m, &l) in p.margins.iter().zip(lambda) {
-        g[m.var] += l * m.a[0];
-        g[m.var + 1] += l * m.a[1];
-    }
-    // Column v_i of Eᵀu = −Gᵀλ, unknowns u_k for the pivoted equalities.
+    // Column v_i of Eᵀu = −Gᵀλ, unknowns u_j of the pivoted equalities.
     let q = pivots.len();
-    let mut a = [[0.0; MAX_EQUALITIES]; MAX_EQUALITIES];
-    let mut u = [0.0; MAX_EQUALITIES];
+    let mut a = [[0.0; BALANCE]; BALANCE];
+    let mut u = [0.0; BALANCE];
     for (i, &(_, v)) in pivots.iter().enumerate() {
         for (j, &(k, _)) in pivots.iter().enumerate() {
-            a[i][j] = p.equality(k)[v];
+            a[i][j] = p.eq[k][v];
         }
         u[i] = -g[v];
     }
     if !solve_square(&mut a[..q], &mut u[..q]) {
-        return false;
+        return None;
     }
     let size = 1.0 + u[..q].iter().fold(0.0, |m: Real, x| m.max(x.abs()));
-    let mut residual = g;
-    let mut dual = 0.0;
     for (&(k, _), &uk) in pivots.iter().zip(&u) {
-        for (r, e) in residual.iter_mut().zip(p.equality(k)) {
+        for (r, e) in g[..n].iter_mut().zip(&p.eq[k]) {
             *r += e * uk;
         }
         dual -= uk * p.rhs[k];
     }
-    dual += p
-        .margins
-        .iter()
-        .zip(lambda)
-        .map(|(m, l)| l * m.c)
-        .sum::<Real>();
-    residual[..p.vars].iter().all(|r| r.abs() <= COST * size) && (d - dual).abs() <= tol * size
+    ((sum - 1.0).abs() <= COST
+        && g[..n].iter().all(|r| r.abs() <= COST * size)
+        && (d - dual).abs() <= tol * size)
+        .then_some(Lp::Optimal(d))
 }
 
 /// Solves `a x = b` in place (`b` becomes x) by Gaussian elimination with
 /// partial pivoting; false if `a` is singular.
-fn solve_square(a: &mut [[Real; MAX_EQUALITIES]], b: &mut [Real]) -> bool {
+fn solve_square(a: &mut [[Real; BALANCE]], b: &mut [Real]) -> bool {
     let n = b.len();
     for col in 0..n {
         let Some(piv) = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
@@ -557,7 +653,7 @@ fn solve_square(a: &mut [[Real; MAX_EQUALITIES]], b: &mut [Real]) -> bool {
     true
 }
 
-/// A constraint of the QP.
+/// A row of the QP.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Constraint {
     Equality(usize),
@@ -570,47 +666,80 @@ struct ForceRule<'a> {
     floor: Real,
 }
 
-impl ForceRule<'_> {
-    /// The constraint's unit normal n, dense.
-    fn normal(&self, c: Constraint) -> [Real; MAX_VARS] {
-        let mut n = [0.0; MAX_VARS];
-        match c {
-            Constraint::Equality(k) => n[..self.p.vars].copy_from_slice(self.p.equality(k)),
-            Constraint::Margin(k) => {
-                let m = &self.p.margins[k];
-                n[m.var] = m.a[0];
-                n[m.var + 1] = m.a[1];
-            }
+/// A row's normal n: a balance row is dense, a margin row has two terms.
+enum Normal<'a> {
+    Dense(&'a [Real]),
+    Sparse([(usize, Real); 2]),
+}
+
+impl Normal<'_> {
+    /// n · x.
+    fn dot(&self, x: &[Real]) -> Real {
+        match self {
+            Normal::Dense(n) => dot(n, x),
+            Normal::Sparse([(i, a), (j, b)]) => a * x[*i] + b * x[*j],
         }
-        n
+    }
+
+    /// x −= u n.
+    fn subtract(&self, u: Real, x: &mut [Real]) {
+        match self {
+            Normal::Dense(n) => x.iter_mut().zip(*n).for_each(|(x, a)| *x -= u * a),
+            Normal::Sparse(terms) => terms.iter().for_each(|&(v, a)| x[v] -= u * a),
+        }
+    }
+}
+
+impl ForceRule<'_> {
+    /// The row's normal.
+    fn normal(&self, c: Constraint) -> Normal<'_> {
+        match c {
+            Constraint::Equality(k) => Normal::Dense(&self.p.eq[k][..self.p.vars]),
+            Constraint::Margin(k) => Normal::Sparse(self.p.margins[k].terms),
+        }
     }
 
     /// n·f − b: zero on an equality, ≥ 0 where a margin holds.
     fn slack(&self, c: Constraint, f: &[Real]) -> Real {
         match c {
-            Constraint::Equality(k) => dot(self.p.equality(k), f) - self.p.rhs[k],
+            Constraint::Equality(k) => dot(&self.p.eq[k][..self.p.vars], f) - self.p.rhs[k],
             Constraint::Margin(k) => self.p.margins[k].value(f) - self.floor,
         }
     }
 }
 
-/// The orthogonal factorisation of Goldfarb–Idnani with Hessian I: the first
-/// `q` columns of J span the active normals N = J₁ R, R upper triangular.
-/// Both are column-major, `n × n`.
+/// The factorisation of Goldfarb–Idnani: J = L⁻ᵀ Q for the Hessian H = L Lᵀ
+/// with Jᵀ N = [R; 0] for the `q` active normals N, R upper triangular. Both
+/// are column-major, `n × n`.
 struct Factors {
     n: usize,
     q: usize,
-    j: ArrayVec<Real, { MAX_VARS * MAX_VARS }>,
-    r: ArrayVec<Real, { MAX_VARS * MAX_VARS }>,
+    j: Vec<Real>,
+    r: Vec<Real>,
 }
 
 impl Factors {
-    fn new(n: usize) -> Self {
-        let mut j = ArrayVec::new();
-        j.extend((0..n * n).map(|k| if k % (n + 1) == 0 { 1.0 } else { 0.0 }));
-        let mut r = ArrayVec::new();
-        r.extend(std::iter::repeat_n(0.0, n * n));
-        Factors { n, q: 0, j, r }
+    const fn new() -> Self {
+        Factors {
+            n: 0,
+            q: 0,
+            j: Vec::new(),
+            r: Vec::new(),
+        }
+    }
+
+    /// No active rows: J = L⁻ᵀ = diag(1/√h).
+    fn reset(&mut self, p: &Problem) {
+        let n = p.vars;
+        self.n = n;
+        self.q = 0;
+        self.j.clear();
+        self.j.resize(n * n, 0.0);
+        for v in 0..n {
+            self.j[v * n + v] = 1.0 / p.root_weight[v];
+        }
+        self.r.clear();
+        self.r.resize(n * n, 0.0);
     }
 
     fn col(&self, k: usize) -> &[Real] {
@@ -620,14 +749,14 @@ impl Factors {
     /// d = Jᵀ n, z = J₂ d₂ (the primal step) and r = R⁻¹ d₁ (the dual step).
     fn directions(
         &self,
-        normal: &[Real],
+        normal: &Normal,
         d: &mut [Real; MAX_VARS],
         z: &mut [Real; MAX_VARS],
         r: &mut [Real; MAX_VARS],
     ) {
         let n = self.n;
         for (k, dk) in d[..n].iter_mut().enumerate() {
-            *dk = dot(self.col(k), &normal[..n]);
+            *dk = normal.dot(self.col(k));
         }
         z[..n].fill(0.0);
         for (k, &dk) in d[..n].iter().enumerate().skip(self.q) {
@@ -641,9 +770,15 @@ impl Factors {
         }
     }
 
-    /// Makes the constraint with `d = Jᵀ n` active: Givens rotations reduce
-    /// d₂ to its first entry, and d₁ becomes R's new column. False if the
-    /// normal depends on the active ones.
+    /// ‖d₂‖: how far the normal with `d = Jᵀ n` is from the active ones.
+    fn distance(&self, d: &[Real; MAX_VARS]) -> Real {
+        let d2 = &d[self.q..self.n];
+        dot(d2, d2).sqrt()
+    }
+
+    /// Makes the row with `d = Jᵀ n` active: Givens reflections reduce d₂ to
+    /// its first entry, and d₁ becomes R's new column. False if the normal
+    /// depends on the active ones.
     fn add(&mut self, d: &mut [Real; MAX_VARS]) -> bool {
         let n = self.n;
         for k in (self.q + 1..n).rev() {
@@ -652,7 +787,7 @@ impl Factors {
             };
             (d[k - 1], d[k]) = (h, 0.0);
             let (a, b) = self.j.split_at_mut(k * n);
-            rotate(&mut a[(k - 1) * n..], &mut b[..n], c, s);
+            reflect(&mut a[(k - 1) * n..], &mut b[..n], c, s);
         }
         let q = self.q;
         self.r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
@@ -660,8 +795,8 @@ impl Factors {
         d[q].abs() > PIVOT
     }
 
-    /// Drops active constraint `i` and restores R's triangle by Givens
-    /// rotations on its rows and J's columns.
+    /// Drops active row `i` and restores R's triangle by Givens reflections
+    /// on its rows and J's columns.
     fn drop(&mut self, i: usize) {
         let n = self.n;
         self.r.copy_within((i + 1) * n..self.q * n, i * n);
@@ -679,7 +814,7 @@ impl Factors {
                 self.r[col * n + k + 1] = s * u - c * v;
             }
             let (a, b) = self.j.split_at_mut((k + 1) * n);
-            rotate(&mut a[k * n..], &mut b[..n], c, s);
+            reflect(&mut a[k * n..], &mut b[..n], c, s);
         }
     }
 }
@@ -690,12 +825,13 @@ fn givens(a: Real, b: Real) -> Option<(Real, Real, Real)> {
     if b == 0.0 {
         return None;
     }
-    let h = a.hypot(b);
+    // Forces are far from overflow, so no need for the slower `hypot`.
+    let h = (a * a + b * b).sqrt();
     Some((a / h, b / h, h))
 }
 
 /// Applies the reflection [c s; s −c] to the column pair (x, y).
-fn rotate(x: &mut [Real], y: &mut [Real], c: Real, s: Real) {
+fn reflect(x: &mut [Real], y: &mut [Real], c: Real, s: Real) {
     for (u, v) in x.iter_mut().zip(y.iter_mut()) {
         let (a, b) = (*u, *v);
         *u = c * a + s * b;
@@ -703,30 +839,29 @@ fn rotate(x: &mut [Real], y: &mut [Real], c: Real, s: Real) {
     }
 }
 
-/// The least-norm forces with every margin ≥ `floor` (module docs); `None`
-/// on trouble.
-fn least_norm_forces(p: &Problem, floor: Real) -> Option<[Real; MAX_VARS]> {
+/// The least-norm forces with every margin ≥ `floor` (module docs), in
+/// `fac`; `None` on trouble.
+fn least_norm_forces(p: &Problem, fac: &mut Factors, floor: Real) -> Option<[Real; MAX_VARS]> {
     let qp = ForceRule { p, floor };
     let n = p.vars;
-    let tol = CHECK * p.scale;
-    let mut fac = Factors::new(n);
+    fac.reset(p);
     let mut f = [0.0; MAX_VARS];
-    let mut active: ArrayVec<Constraint, MAX_VARS> = ArrayVec::new();
+    let mut active = [Constraint::Equality(0); MAX_VARS];
     let mut u = [0.0; MAX_VARS];
     let (mut d, mut z, mut r) = ([0.0; MAX_VARS], [0.0; MAX_VARS], [0.0; MAX_VARS]);
 
-    for k in 0..p.equalities() {
+    for k in 0..BALANCE {
         let c = Constraint::Equality(k);
         let normal = qp.normal(c);
         fac.directions(&normal, &mut d, &mut z, &mut r);
-        if d[fac.q..n].iter().map(|x| x * x).sum::<Real>().sqrt() <= PIVOT {
+        if fac.distance(&d) <= PIVOT {
             // A combination of the active equalities: it must hold already.
-            if qp.slack(c, &f).abs() > tol {
+            if qp.slack(c, &f).abs() > CHECK * p.scale {
                 return None;
             }
             continue;
         }
-        let t = -qp.slack(c, &f) / dot(&z[..n], &normal[..n]);
+        let t = -qp.slack(c, &f) / normal.dot(&z[..n]);
         for (x, &zi) in f[..n].iter_mut().zip(&z[..n]) {
             *x += t * zi;
         }
@@ -734,17 +869,17 @@ fn least_norm_forces(p: &Problem, floor: Real) -> Option<[Real; MAX_VARS]> {
             *ui -= t * ri;
         }
         u[fac.q] = t;
+        active[fac.q] = c;
         if !fac.add(&mut d) {
             return None;
         }
-        active.push(c);
     }
-    let equalities = active.len();
+    let equalities = fac.q;
 
     let mut steps = 0;
     // The most violated margin, while one is violated.
     while let Some((k, s)) = (0..p.margins.len())
-        .filter(|&k| !active.contains(&Constraint::Margin(k)))
+        .filter(|&k| !active[equalities..fac.q].contains(&Constraint::Margin(k)))
         .map(|k| (k, qp.slack(Constraint::Margin(k), &f)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .filter(|&(_, s)| s < -ZERO * p.scale)
@@ -759,7 +894,8 @@ fn least_norm_forces(p: &Problem, floor: Real) -> Option<[Real; MAX_VARS]> {
                 return None;
             }
             fac.directions(&normal, &mut d, &mut z, &mut r);
-            // Partial step: the largest dual step keeping u ≥ 0 on the active margins.
+            // Partial step: the largest dual step keeping u ≥ 0 on the
+            // active margins.
             let mut t1 = (Real::INFINITY, usize::MAX);
             for i in equalities..fac.q {
                 if r[i] > 0.0 && u[i] / r[i] < t1.0 {
@@ -767,8 +903,8 @@ fn least_norm_forces(p: &Problem, floor: Real) -> Option<[Real; MAX_VARS]> {
                 }
             }
             // Full step: the primal step that makes the margin hold.
-            let zn = dot(&z[..n], &normal[..n]);
-            let t2 = if d[fac.q..n].iter().map(|x| x * x).sum::<Real>().sqrt() > PIVOT && zn > 0.0 {
+            let zn = normal.dot(&z[..n]);
+            let t2 = if fac.distance(&d) > PIVOT && zn > 0.0 {
                 -s / zn
             } else {
                 Real::INFINITY
@@ -788,38 +924,39 @@ fn least_norm_forces(p: &Problem, floor: Real) -> Option<[Real; MAX_VARS]> {
             }
             if t2 <= t1.0 {
                 u[fac.q] = added;
+                active[fac.q] = c;
                 if !fac.add(&mut d) {
                     return None;
                 }
-                active.push(c);
                 break;
             }
             let i = t1.1;
             fac.drop(i);
-            active.remove(i);
+            active.copy_within(i + 1..=fac.q, i);
             u.copy_within(i + 1..=fac.q, i);
             s = qp.slack(c, &f);
         }
     }
-    kkt(&qp, &f[..n], &active, &u[..active.len()], equalities).then_some(f)
+    kkt(&qp, &f[..n], &active[..fac.q], &u[..fac.q], equalities).then_some(f)
 }
 
 /// Checks the KKT conditions of the force rule: feasibility, active margins
-/// at their floor with u ≥ 0, and stationarity f = Σ u_i n_i.
+/// at their floor with u ≥ 0, and stationarity H f = Σ u_i n_i.
 fn kkt(qp: &ForceRule, f: &[Real], active: &[Constraint], u: &[Real], equalities: usize) -> bool {
-    let tol = qp.p.tolerance(f);
-    if !qp.p.feasible(f, qp.floor, tol) {
+    let p = qp.p;
+    let tol = p.tolerance(f);
+    if !p.feasible(f, qp.floor, tol) {
         return false;
     }
     let mut g = [0.0; MAX_VARS];
-    g[..f.len()].copy_from_slice(f);
+    for ((x, &fv), &w) in g.iter_mut().zip(f).zip(&p.root_weight) {
+        *x = w * w * fv;
+    }
     for (i, (&c, &ui)) in active.iter().zip(u).enumerate() {
         if i >= equalities && (ui < -tol || qp.slack(c, f).abs() > tol) {
             return false;
         }
-        for (x, nv) in g.iter_mut().zip(qp.normal(c)) {
-            *x -= ui * nv;
-        }
+        qp.normal(c).subtract(ui, &mut g);
     }
     g.iter().all(|x| x.abs() <= tol)
 }
@@ -841,31 +978,44 @@ pub fn stability_margin(
     if contacts.is_empty() {
         return Some(none(StabilityStatus::NoEquilibrium));
     }
-    let p = Problem::new(contacts, centroid, weight)?;
-    let d = match solve_lp(&p)? {
-        Lp::NoEquilibrium => return Some(none(StabilityStatus::NoEquilibrium)),
-        Lp::Optimal(d) => d,
-    };
-    let status = if d > 0.0 {
-        StabilityStatus::Stable
-    } else {
-        StabilityStatus::Unstable
-    };
-    let forces = if with_forces {
-        let fmax = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
-        let f = least_norm_forces(&p, d - FORCE_RULE_TOLERANCE * fmax)?;
-        contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| right_of(c.normal) * f[2 * i] + c.normal * f[2 * i + 1])
-            .collect()
-    } else {
-        Vec::new()
-    };
-    Some(Margin {
-        status,
-        d: Some(d),
-        forces,
-        fallback: false,
+    WORKSPACE.with_borrow_mut(|w| {
+        let p = &mut w.problem;
+        if !p.fill(contacts, centroid, weight) {
+            return None;
+        }
+        let d = match solve_lp(p, &mut w.eliminated, &mut w.table)? {
+            Lp::NoEquilibrium => return Some(none(StabilityStatus::NoEquilibrium)),
+            Lp::Optimal(d) => d,
+        };
+        let status = if d > 0.0 {
+            StabilityStatus::Stable
+        } else {
+            StabilityStatus::Unstable
+        };
+        let mut forces = Vec::new();
+        if with_forces {
+            let fmax = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
+            let f = least_norm_forces(p, &mut w.factors, d - FORCE_RULE_TOLERANCE * fmax)?;
+            let mut v = 0;
+            forces.extend(contacts.iter().map(|c| {
+                let (x, y) = (right_of(c.normal), c.normal);
+                match c.mode {
+                    Mode::Stick => {
+                        v += 2;
+                        x * f[v - 2] + y * f[v - 1]
+                    }
+                    Mode::Slide { sigma } => {
+                        v += 1;
+                        (x * (sigma * c.mu) + y) * f[v - 1]
+                    }
+                }
+            }));
+        }
+        Some(Margin {
+            status,
+            d: Some(d),
+            forces,
+            fallback: false,
+        })
     })
 }
