@@ -83,6 +83,9 @@ pub struct Stats {
     pub lp_solves: u64,
     /// Memory held by the graph's data structures.
     pub memory: Memory,
+    /// LPs where the dense solver reported trouble and clarabel answered.
+    #[serde(default)]
+    pub fallbacks: u64,
     /// Worker threads used.
     pub threads: usize,
     /// The LP solver.
