@@ -261,3 +261,38 @@ fn plan_files_round_trip() {
     let back = Plan::from_json(&plan.to_json()).unwrap();
     assert_eq!(back, plan);
 }
+
+#[test]
+fn on_a_lattice_of_the_papers_size_slippery_tumbling_needs_regrasps() {
+    // Section 7.2: at μ_env = 0.2 the plan is "more careful", with more
+    // regrasps than at 0.5. With fingers every 0.125 (96 cells) it is so.
+    let fine = |mu: Real| {
+        let mut spec = example("tumbling");
+        spec.fingers.spacing = 0.125;
+        spec.friction.environment = mu;
+        plan(spec, 2)
+    };
+    let (scene, grippy) = fine(0.5);
+    check_plan(&scene, &grippy);
+    let (scene, slippery) = fine(0.2);
+    check_plan(&scene, &slippery);
+    assert_eq!(grippy.summary.regrasps, 0);
+    assert!(
+        slippery.summary.regrasps > grippy.summary.regrasps,
+        "{}",
+        slippery.summary.regrasps
+    );
+}
+
+#[test]
+fn on_a_lattice_of_the_papers_size_slippery_composite_manipulation_slides_tumbles_and_slides() {
+    let mut spec = example("slide-tumble-slide");
+    spec.fingers.spacing = 0.125;
+    spec.friction.environment = 0.2;
+    let (scene, plan) = plan(spec, 2);
+    check_plan(&scene, &plan);
+    let mut visited: Vec<&str> = plan.steps.iter().map(|s| s.state.as_str()).collect();
+    visited.dedup();
+    assert_eq!(visited, ["lying", "pivot", "standing"]);
+    assert!(plan.summary.regrasps >= 1);
+}
