@@ -23,13 +23,13 @@
 //! # The LP (section 4.2)
 //! Primal simplex on a dictionary x_B = β + D x_N (Chvátal, *Linear
 //! Programming*, 1983, ch. 2-3) over the free forces f and margin d, with one
-//! slack s_k = margin_k(f) − d ≥ 0 per margin row and one variable
-//! a_k = e_k − E_k f per balance equality, which must end at zero.
-//! 1. The equalities are pivoted out by Gauss–Jordan elimination with complete
-//!    pivoting: each a_k leaves for good and a force takes its row. An
-//!    equality left without a pivot is a combination of the others and must
-//!    already hold; if it is clearly violated no forces balance gravity
-//!    ([`StabilityStatus::NoEquilibrium`]).
+//! slack s_k = margin_k(f) − d ≥ 0 per margin row.
+//! 1. The balance equalities E f = e are eliminated first by Gauss–Jordan
+//!    elimination with complete pivoting on their own 3 × n system: each is
+//!    solved for one force, which is substituted into the margin rows and
+//!    stays basic. An equality left without a pivot is a combination of the
+//!    others and must already hold; if it is clearly violated no forces
+//!    balance gravity ([`StabilityStatus::NoEquilibrium`]).
 //! 2. d appears in every margin row with coefficient −1, like the auxiliary
 //!    variable of Chvátal's phase 1: pivoting it in on the row of the smallest
 //!    constant makes the dictionary feasible in one step.
@@ -157,8 +157,8 @@ impl Problem {
         }
     }
 
-    /// Sets up the problem of `contacts`; false if there are too many or the
-    /// data is not finite.
+    /// Sets up the problem of `contacts`; false if there are too many or
+    /// their force scale F is not finite and positive.
     fn fill(&mut self, contacts: &[Contact], centroid: Vector, weight: Real) -> bool {
         if contacts.len() > MAX_CONTACTS {
             return false;
@@ -1018,4 +1018,105 @@ pub fn stability_margin(
             fallback: false,
         })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vector;
+    use crate::stability::ContactKind;
+
+    fn floor(x: Real, mu: Real, mode: Mode) -> Contact {
+        Contact {
+            kind: ContactKind::Environment { element: 0 },
+            point: vector(x, 0.0),
+            normal: vector(0.0, 1.0),
+            mu,
+            fmax: 10.0,
+            mode,
+        }
+    }
+
+    fn finger(point: Vector, normal: Vector) -> Contact {
+        Contact {
+            kind: ContactKind::Finger { index: 0 },
+            point,
+            normal,
+            mu: 0.5,
+            fmax: 10.0,
+            mode: Mode::Stick,
+        }
+    }
+
+    #[test]
+    fn box_on_two_corners_shares_its_weight() {
+        // d = min(0.5, 10 − 0.5, μ·0.5/√(1+μ²)) with μ = 0.5, and the least
+        // forces are the vertical halves of the weight.
+        let c = [floor(-2.0, 0.5, Mode::Stick), floor(2.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable);
+        assert!(
+            (m.d.unwrap() - 0.25 / 1.25f64.sqrt()).abs() < 1e-12,
+            "{m:?}"
+        );
+        for f in &m.forces {
+            assert!((f.y - 0.5).abs() < 1e-9 && f.x.abs() < 1e-9, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn a_single_corner_cannot_balance_an_offset_weight() {
+        let c = [floor(2.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!((m.status, m.d), (StabilityStatus::NoEquilibrium, None));
+    }
+
+    #[test]
+    fn sliding_without_a_push_has_no_equilibrium() {
+        let slide = Mode::Slide { sigma: 1.0 };
+        let c = [floor(-2.0, 0.5, slide), floor(2.0, 0.5, slide)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, false).unwrap();
+        assert_eq!(m.status, StabilityStatus::NoEquilibrium);
+    }
+
+    #[test]
+    fn a_pushed_sliding_box_rides_the_cone_edges() {
+        // Sliding right (friction along −x, σ = −1) on both corners, pushed
+        // at the height of the centroid: each corner's force lies on its cone
+        // edge, f_x = −μ f_y.
+        let slide = Mode::Slide { sigma: -1.0 };
+        let c = [
+            floor(-2.0, 0.3, slide),
+            floor(2.0, 0.3, slide),
+            finger(vector(-2.0, 1.0), vector(1.0, 0.0)),
+        ];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable, "{m:?}");
+        for f in &m.forces[..2] {
+            assert!((f.x + 0.3 * f.y).abs() < 1e-12, "{f:?}");
+        }
+        let total = m.forces.iter().fold(vector(0.0, 0.0), |s, f| s + *f);
+        assert!((total - vector(0.0, 1.0)).length() < 1e-12, "{total:?}");
+    }
+
+    #[test]
+    fn coincident_contacts_leave_a_dependent_balance_row() {
+        // Two floor contacts at one point below the centroid: the moment row
+        // is a multiple of the x force row, yet balance holds.
+        let c = [floor(0.0, 0.5, Mode::Stick), floor(0.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable, "{m:?}");
+        assert!(
+            (m.d.unwrap() - 0.25 / 1.25f64.sqrt()).abs() < 1e-12,
+            "{m:?}"
+        );
+    }
+
+    #[test]
+    fn too_many_contacts_are_left_to_clarabel() {
+        let c: Vec<Contact> = (0..=MAX_CONTACTS)
+            .map(|i| floor(i as Real, 0.5, Mode::Stick))
+            .collect();
+        assert!(stability_margin(&c, vector(3.0, 1.0), 1.0, false).is_none());
+    }
 }
