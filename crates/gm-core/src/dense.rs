@@ -365,7 +365,9 @@ impl Dictionary {
     }
 
     /// The dictionary of `p` with the balance equalities eliminated (`el`):
-    /// the pivot forces basic, the other forces and d nonbasic at zero.
+    /// the other forces and d nonbasic at zero. The pivot forces are
+    /// substituted into the margin rows and get no rows of their own: they
+    /// never leave the basis, and [`Eliminated`] gives them at the end.
     fn fill(&mut self, p: &Problem, el: &Eliminated) {
         let n = p.vars;
         self.nonbasic.clear();
@@ -381,22 +383,21 @@ impl Dictionary {
         self.stride = (self.cols + 1).next_multiple_of(8);
         let s = self.stride;
         let (margins, rank) = (p.margins.len(), el.rank);
-        self.rows = 1 + margins + rank;
+        self.rows = 1 + margins;
         self.t.clear();
-        self.t.resize(self.rows * s, 0.0);
+        self.t.resize((self.rows + rank) * s, 0.0);
         self.basic.clear();
         self.basic.push(Var::D);
         self.basic.extend((0..margins).map(Var::Slack));
         self.t[d] = 1.0;
-        // The pivot forces' rows, f_v = rhs_k − Σ e_kj f_j, go last; margin
-        // rows substitute them.
-        let (head, forces) = self.t.split_at_mut((1 + margins) * s);
-        for (&(k, v), row) in el.pivots[..rank].iter().zip(forces.chunks_exact_mut(s)) {
+        // The pivot forces in dictionary form, f_v = rhs_k − Σ e_kj f_j, for
+        // the substitution, below the table.
+        let (head, forces) = self.t.split_at_mut(self.rows * s);
+        for (&(k, _), row) in el.pivots[..rank].iter().zip(forces.chunks_exact_mut(s)) {
             row[0] = el.rhs[k];
             for j in (0..n).filter(|&j| el.pivot_of[j].is_none()) {
                 row[col[j]] = -el.e[k][j];
             }
-            self.basic.push(Var::Force(v));
         }
         for (m, row) in p.margins.iter().zip(head[s..].chunks_exact_mut(s)) {
             row[0] = m.c;
@@ -412,6 +413,7 @@ impl Dictionary {
             }
             row[d] = -1.0;
         }
+        self.t.truncate(self.rows * s);
     }
 
     /// Coefficient of nonbasic column `j` in row `i`.
@@ -519,7 +521,7 @@ fn solve_lp(p: &Problem, el: &mut Eliminated, t: &mut Dictionary) -> Option<Lp> 
             }
         }
         let Some((c, dir)) = entering else {
-            return certify(p, t, &el.pivots[..el.rank]);
+            return certify(p, t, el);
         };
         // Ratio test over the basic slacks (free basics have no bound); of
         // rows within `step_zero` of the least ratio, Bland takes the lowest
@@ -564,16 +566,20 @@ fn slack_index(v: Var) -> usize {
 /// λ_k is minus the reduced cost of a nonbasic slack; u is solved on the
 /// pivoted equalities and columns, where the system is square, and is zero
 /// on dependent equalities.
-fn certify(p: &Problem, t: &Dictionary, pivots: &[(usize, usize)]) -> Option<Lp> {
+fn certify(p: &Problem, t: &Dictionary, el: &Eliminated) -> Option<Lp> {
     let n = p.vars;
+    let pivots = &el.pivots[..el.rank];
     let mut f = [0.0; MAX_VARS];
     let mut d = None;
     for i in 1..t.rows {
         match t.basic[i] {
             Var::Force(v) => f[v] = t.constant(i),
             Var::D => d = Some(t.constant(i)),
-            _ => {}
+            Var::Slack(_) => {}
         }
+    }
+    for &(k, v) in pivots {
+        f[v] = el.rhs[k] - dot(&el.e[k][..n], &f[..n]);
     }
     let d = d?;
     let f = &f[..n];
