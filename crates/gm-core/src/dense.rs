@@ -299,11 +299,13 @@ impl Eliminated {
         self.pivot_of[..n].fill(None);
         let mut done = [false; BALANCE];
         while self.rank < BALANCE {
+            // Pivot columns are exactly zero in the rows left (below), so
+            // only those rows need scanning.
             let mut best = (0.0, 0, 0);
-            for k in (0..BALANCE).filter(|&k| !done[k]) {
-                for v in (0..n).filter(|&v| self.pivot_of[v].is_none()) {
-                    if self.e[k][v].abs() > best.0 {
-                        best = (self.e[k][v].abs(), k, v);
+            for (k, row) in self.e.iter().enumerate().filter(|&(k, _)| !done[k]) {
+                for (v, x) in row[..n].iter().enumerate() {
+                    if x.abs() > best.0 {
+                        best = (x.abs(), k, v);
                     }
                 }
             }
@@ -323,13 +325,17 @@ impl Eliminated {
             }
             let inv = 1.0 / self.e[k][v];
             self.e[k][..n].iter_mut().for_each(|x| *x *= inv);
+            self.e[k][v] = 1.0;
             self.rhs[k] *= inv;
+            let (row, b) = (self.e[k], self.rhs[k]);
             for i in (0..BALANCE).filter(|&i| i != k) {
                 let m = self.e[i][v];
-                for j in 0..n {
-                    self.e[i][j] -= m * self.e[k][j];
+                for (x, y) in self.e[i][..n].iter_mut().zip(&row[..n]) {
+                    *x -= m * y;
                 }
-                self.rhs[i] -= m * self.rhs[k];
+                // Exactly zero, whatever the rounding of m · 1.
+                self.e[i][v] = 0.0;
+                self.rhs[i] -= m * b;
             }
             done[k] = true;
             self.pivot_of[v] = Some(self.rank);
@@ -633,28 +639,32 @@ fn certify(p: &Problem, t: &Dictionary, el: &Eliminated) -> Option<Lp> {
 fn solve_square(a: &mut [[Real; BALANCE]], b: &mut [Real]) -> bool {
     let n = b.len();
     for col in 0..n {
-        let Some(piv) = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-        else {
-            return false;
-        };
+        let mut piv = col;
+        for i in col + 1..n {
+            if a[i][col].abs() > a[piv][col].abs() {
+                piv = i;
+            }
+        }
         if a[piv][col].abs() <= PIVOT {
             return false;
         }
         a.swap(col, piv);
         b.swap(col, piv);
-        let (top, rest) = a.split_at_mut(col + 1);
-        let pivot = &top[col];
-        for (i, row) in (col + 1..n).zip(rest.iter_mut()) {
-            let m = row[col] / pivot[col];
-            for (x, &y) in row[col..n].iter_mut().zip(&pivot[col..n]) {
-                *x -= m * y;
+        let pivot = a[col];
+        for i in col + 1..n {
+            let m = a[i][col] / pivot[col];
+            for j in col..n {
+                a[i][j] -= m * pivot[j];
             }
             b[i] -= m * b[col];
         }
     }
     for i in (0..n).rev() {
-        let s: Real = (i + 1..n).map(|j| a[i][j] * b[j]).sum();
-        b[i] = (b[i] - s) / a[i][i];
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i][j] * b[j];
+        }
+        b[i] = s / a[i][i];
     }
     true
 }
