@@ -27,13 +27,14 @@
 //! method, [`Solver::Clarabel`] and the reference, where they report trouble.
 //! A [`CountingSolver`] counts those fallbacks over a planning run.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
     SolverStatus, SupportedConeT, ZeroConeT,
 };
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::contact::{self, Coords, FingerPoint, GeometryFault, PlacedFinger};
 use crate::dense;
