@@ -4,7 +4,9 @@
 //!
 //! Tolerances. Both solve the same LP; clarabel stops at relative accuracy
 //! 1e-10 and the dense simplex is exact up to rounding, so d agrees within
-//! 1e-7 absolutely (margins are at most f_max/2 ≤ 10 here). The force rule's
+//! 1e-7 · max(1, |d|): absolutely where d is of the size of the forces
+//! (margins are at most f_max/2 ≤ 10 here), relatively where nearly singular
+//! balance drives the forces and d to thousands. The force rule's
 //! QP has a unique solution, so the forces agree to the solvers' accuracy,
 //! taken as 1e-6 · f_max (the largest f_max of the set) per component: the
 //! rule's region has width δ = 1e-6 · f_max, and clarabel's forces are only as
@@ -14,10 +16,13 @@
 //! instead, by code independent of the solver:
 //! - clarabel fails to converge on some sets whose balance equations have no
 //!   solution; the dense NoEquilibrium is then certified by the equations'
-//!   least-squares residual;
-//! - on thin force-rule regions clarabel's QP stops early (AlmostSolved) with
-//!   forces outside the region; the dense forces are then certified by the
-//!   rule's KKT conditions.
+//!   least-squares residual. On a few others it fails on a solvable LP and is
+//!   asked again on equivalent ones ([`reference`]);
+//! - on thin force-rule regions clarabel's QP may stop early (AlmostSolved)
+//!   a little off the solution. Where the forces differ, the dense ones are
+//!   certified by the rule's KKT conditions, and clarabel's norm must respect
+//!   the lower bound that the dense multipliers give by weak duality for its
+//!   forces, however far they miss the constraints.
 
 use gm_core::dense;
 use gm_core::math::{Real, Vector, cross, right_of, vector};
@@ -28,6 +33,8 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 const D_TOLERANCE: Real = 1e-7;
+/// Slack of the dual bound on ½‖f‖², relative to f_max²: rounding only.
+const BOUND_TOLERANCE: Real = 1e-9;
 const FORCE_TOLERANCE: Real = 1e-6;
 
 /// One test case: contacts, the centroid and the weight (always 1).
@@ -242,38 +249,46 @@ fn margin_rows(case: &Case) -> Vec<(Vec<Real>, Real)> {
     rows
 }
 
-/// Whether forces `m` meet the KKT conditions of the force rule,
-/// min ‖f‖² over balance and margins ≥ d − δ: f = Σ u_i n_i over the balance
-/// rows (u free) and the margins at the floor (u ≥ 0), with the multipliers
-/// from the normal equations.
-fn force_rule_kkt(case: &Case, m: &Margin) -> Result<(), String> {
-    let floor = case.floor(m);
-    let f: Vec<Real> = case
-        .contacts
+/// The local forces [f_1x, f_1y, ...] of `m`.
+fn local_forces(case: &Case, m: &Margin) -> Vec<Real> {
+    case.contacts
         .iter()
         .zip(&m.forces)
         .flat_map(|(c, f)| {
             let (x, y) = c.local(*f);
             [x, y]
         })
-        .collect();
+        .collect()
+}
+
+/// Whether forces `m` meet the KKT conditions of the force rule,
+/// min ½‖f‖² over balance and margins ≥ d − δ: f = Σ u_i n_i over the
+/// balance rows (u free) and the margins at the floor (u ≥ 0), with the
+/// multipliers from the normal equations. If so, returns the lower bound
+/// that weak duality then gives for ½‖g‖² of the forces g of `other`:
+/// ½‖g‖² ≥ ½‖f‖² + Σ u_i (n_i·g − b_i) ≥ ½‖f‖² − Σ |u_i| · (how far g
+/// misses row i).
+fn force_rule_kkt(case: &Case, m: &Margin, other: &Margin) -> Result<Real, String> {
+    let floor = case.floor(m);
+    let f = local_forces(case, m);
     let equalities = balance(case).len();
-    let normals: Vec<Vec<Real>> = balance(case)
+    // (n_i, b_i): n_i · f = b_i on balance rows, ≥ b_i on the margins.
+    let rows: Vec<(Vec<Real>, Real)> = balance(case)
         .into_iter()
-        .map(|r| r.0)
         .chain(
             margin_rows(case)
                 .into_iter()
-                .filter(|(r, b)| dot(r, &f) + b - floor <= 1e-9 * case.scale())
-                .map(|r| r.0),
+                .filter(|(r, c)| dot(r, &f) + c - floor <= 1e-9 * case.scale())
+                .map(|(r, c)| (r, floor - c)),
         )
         .collect();
+    let normals: Vec<&[Real]> = rows.iter().map(|r| r.0.as_slice()).collect();
     let q = normals.len();
     // (Nᵀ N) u = Nᵀ f by Gauss–Jordan elimination with partial pivoting.
     let mut a: Vec<Vec<Real>> = (0..q)
         .map(|i| {
-            let mut row: Vec<Real> = (0..q).map(|j| dot(&normals[i], &normals[j])).collect();
-            row.push(dot(&normals[i], &f));
+            let mut row: Vec<Real> = (0..q).map(|j| dot(normals[i], normals[j])).collect();
+            row.push(dot(normals[i], &f));
             row
         })
         .collect();
@@ -310,18 +325,22 @@ fn force_rule_kkt(case: &Case, m: &Margin) -> Result<(), String> {
     if worst > tol {
         return Err(format!("not stationary: residual {worst}"));
     }
-    Ok(())
-}
-
-/// How far the forces of `m` fall below the force rule's floor d − δ, or 0.
-fn floor_violation(case: &Case, m: &Margin) -> Real {
-    let floor = case.floor(m);
-    case.contacts
+    let g = local_forces(case, other);
+    let miss: Real = rows
         .iter()
-        .zip(&m.forces)
-        .flat_map(|(c, f)| c.margins(*f))
-        .map(|x| floor - x)
-        .fold(0.0, Real::max)
+        .zip(&u)
+        .enumerate()
+        .map(|(i, ((n, b), u))| {
+            let r = dot(n, &g) - b;
+            u.abs()
+                * if i < equalities {
+                    r.abs()
+                } else {
+                    (-r).max(0.0)
+                }
+        })
+        .sum();
+    Ok(0.5 * dot(&f, &f) - miss)
 }
 
 /// How a dense result was checked.
@@ -330,7 +349,7 @@ enum Check {
     Reference,
     /// Clarabel failed; NoEquilibrium certified by the balance residual.
     ReferenceFailed,
-    /// Clarabel's forces miss the rule's region; forces certified by KKT.
+    /// Clarabel's forces are off; the dense ones certified by KKT.
     ReferenceInexact,
 }
 
@@ -352,7 +371,7 @@ fn compare(case: &Case, dense: &Margin, reference: &Margin) -> Result<Check, Str
         ));
     }
     if let (Some(a), Some(b)) = (dense.d, reference.d)
-        && (a - b).abs() > D_TOLERANCE
+        && (a - b).abs() > D_TOLERANCE * a.abs().max(1.0)
     {
         return Err(format!("d {a} vs {b}"));
     }
@@ -362,13 +381,19 @@ fn compare(case: &Case, dense: &Margin, reference: &Margin) -> Result<Check, Str
     let tol = FORCE_TOLERANCE * case.scale();
     for (i, (a, b)) in dense.forces.iter().zip(&reference.forces).enumerate() {
         if (a.x - b.x).abs() > tol || (a.y - b.y).abs() > tol {
-            let off = floor_violation(case, reference);
-            if off <= 1e-9 * case.scale() {
-                return Err(format!("force {i}: {a:?} vs {b:?}"));
+            let differ = format!("force {i}: {a:?} vs {b:?}");
+            let lower = force_rule_kkt(case, dense, reference)
+                .map_err(|e| format!("{differ}; dense: {e}"))?;
+            let nc = 0.5
+                * reference
+                    .forces
+                    .iter()
+                    .map(|f| f.length_squared())
+                    .sum::<Real>();
+            if nc < lower - BOUND_TOLERANCE * case.scale().powi(2) {
+                return Err(format!("{differ}; ½‖f‖² {nc} below the dual bound {lower}"));
             }
-            return force_rule_kkt(case, dense)
-                .map(|()| Check::ReferenceInexact)
-                .map_err(|e| format!("force {i}: {a:?} vs {b:?}, clarabel {off} off; {e}"));
+            return Ok(Check::ReferenceInexact);
         }
     }
     Ok(Check::Reference)
@@ -382,7 +407,37 @@ struct Tally {
     no_equilibrium: usize,
     fallbacks: usize,
     reference_failed: usize,
+    reference_retried: usize,
     reference_inexact: usize,
+}
+
+/// Clarabel's answer for `case`, and whether it took a second try: where it
+/// fails, it is asked again on equivalent LPs, the contacts reversed, then
+/// also the weight and every f_max scaled by 2 or 1/2 (which scales d and the
+/// forces alike).
+fn reference(case: &Case) -> (Margin, bool) {
+    let first = Solver::Clarabel.margin(&case.contacts, case.centroid, 1.0, true);
+    if first.status != StabilityStatus::SolverFailed {
+        return (first, false);
+    }
+    for scale in [1.0, 2.0, 0.5] {
+        let variant: Vec<Contact> = case
+            .contacts
+            .iter()
+            .rev()
+            .map(|c| Contact {
+                fmax: c.fmax * scale,
+                ..*c
+            })
+            .collect();
+        let mut m = Solver::Clarabel.margin(&variant, case.centroid, scale, true);
+        if m.status != StabilityStatus::SolverFailed {
+            m.d = m.d.map(|d| d / scale);
+            m.forces = m.forces.iter().rev().map(|f| *f / scale).collect();
+            return (m, true);
+        }
+    }
+    (first, false)
 }
 
 fn run(cases: usize, seed: u64, make: fn(&mut StdRng) -> Case) -> Tally {
@@ -391,7 +446,8 @@ fn run(cases: usize, seed: u64, make: fn(&mut StdRng) -> Case) -> Tally {
     let mut failures = Vec::new();
     for i in 0..cases {
         let case = make(&mut rng);
-        let reference = Solver::Clarabel.margin(&case.contacts, case.centroid, 1.0, true);
+        let (reference, retried) = reference(&case);
+        tally.reference_retried += usize::from(retried);
         let Some(fast) = dense::stability_margin(&case.contacts, case.centroid, 1.0, true) else {
             tally.fallbacks += 1;
             continue;
@@ -421,14 +477,12 @@ fn run(cases: usize, seed: u64, make: fn(&mut StdRng) -> Case) -> Tally {
     tally
 }
 
-/// At most 1 in 1000 solves may fall back, and as few may be certified
-/// without the reference.
+/// At most 1 in 1000 solves may fall back, and at most 1 in 100 be checked
+/// otherwise than against clarabel's first answer.
 fn assert_rare(cases: usize, t: &Tally) {
     assert!(t.fallbacks * 1000 <= cases, "{t:?}");
-    assert!(
-        (t.reference_failed + t.reference_inexact) * 100 <= cases,
-        "{t:?}"
-    );
+    let special = t.reference_failed + t.reference_retried + t.reference_inexact;
+    assert!(special * 100 <= cases, "{t:?}");
 }
 
 #[test]
