@@ -23,13 +23,13 @@
 //! # The LP (section 4.2)
 //! Primal simplex on a dictionary x_B = β + D x_N (Chvátal, *Linear
 //! Programming*, 1983, ch. 2-3) over the free forces f and margin d, with one
-//! slack s_k = margin_k(f) − d ≥ 0 per margin row and one variable
-//! a_k = e_k − E_k f per balance equality, which must end at zero.
-//! 1. The equalities are pivoted out by Gauss–Jordan elimination with complete
-//!    pivoting: each a_k leaves for good and a force takes its row. An
-//!    equality left without a pivot is a combination of the others and must
-//!    already hold; if it is clearly violated no forces balance gravity
-//!    ([`StabilityStatus::NoEquilibrium`]).
+//! slack s_k = margin_k(f) − d ≥ 0 per margin row.
+//! 1. The balance equalities E f = e are eliminated first by Gauss–Jordan
+//!    elimination with complete pivoting on their own 3 × n system: each is
+//!    solved for one force, which is substituted into the margin rows and
+//!    stays basic. An equality left without a pivot is a combination of the
+//!    others and must already hold; if it is clearly violated no forces
+//!    balance gravity ([`StabilityStatus::NoEquilibrium`]).
 //! 2. d appears in every margin row with coefficient −1, like the auxiliary
 //!    variable of Chvátal's phase 1: pivoting it in on the row of the smallest
 //!    constant makes the dictionary feasible in one step.
@@ -157,8 +157,8 @@ impl Problem {
         }
     }
 
-    /// Sets up the problem of `contacts`; false if there are too many or the
-    /// data is not finite.
+    /// Sets up the problem of `contacts`; false if there are too many or
+    /// their force scale F is not finite and positive.
     fn fill(&mut self, contacts: &[Contact], centroid: Vector, weight: Real) -> bool {
         if contacts.len() > MAX_CONTACTS {
             return false;
@@ -299,11 +299,13 @@ impl Eliminated {
         self.pivot_of[..n].fill(None);
         let mut done = [false; BALANCE];
         while self.rank < BALANCE {
+            // Pivot columns are exactly zero in the rows left (below), so
+            // only those rows need scanning.
             let mut best = (0.0, 0, 0);
-            for k in (0..BALANCE).filter(|&k| !done[k]) {
-                for v in (0..n).filter(|&v| self.pivot_of[v].is_none()) {
-                    if self.e[k][v].abs() > best.0 {
-                        best = (self.e[k][v].abs(), k, v);
+            for (k, row) in self.e.iter().enumerate().filter(|&(k, _)| !done[k]) {
+                for (v, x) in row[..n].iter().enumerate() {
+                    if x.abs() > best.0 {
+                        best = (x.abs(), k, v);
                     }
                 }
             }
@@ -323,13 +325,17 @@ impl Eliminated {
             }
             let inv = 1.0 / self.e[k][v];
             self.e[k][..n].iter_mut().for_each(|x| *x *= inv);
+            self.e[k][v] = 1.0;
             self.rhs[k] *= inv;
+            let (row, b) = (self.e[k], self.rhs[k]);
             for i in (0..BALANCE).filter(|&i| i != k) {
                 let m = self.e[i][v];
-                for j in 0..n {
-                    self.e[i][j] -= m * self.e[k][j];
+                for (x, y) in self.e[i][..n].iter_mut().zip(&row[..n]) {
+                    *x -= m * y;
                 }
-                self.rhs[i] -= m * self.rhs[k];
+                // Exactly zero, whatever the rounding of m · 1.
+                self.e[i][v] = 0.0;
+                self.rhs[i] -= m * b;
             }
             done[k] = true;
             self.pivot_of[v] = Some(self.rank);
@@ -365,7 +371,9 @@ impl Dictionary {
     }
 
     /// The dictionary of `p` with the balance equalities eliminated (`el`):
-    /// the pivot forces basic, the other forces and d nonbasic at zero.
+    /// the other forces and d nonbasic at zero. The pivot forces are
+    /// substituted into the margin rows and get no rows of their own: they
+    /// never leave the basis, and [`Eliminated`] gives them at the end.
     fn fill(&mut self, p: &Problem, el: &Eliminated) {
         let n = p.vars;
         self.nonbasic.clear();
@@ -381,22 +389,21 @@ impl Dictionary {
         self.stride = (self.cols + 1).next_multiple_of(8);
         let s = self.stride;
         let (margins, rank) = (p.margins.len(), el.rank);
-        self.rows = 1 + margins + rank;
+        self.rows = 1 + margins;
         self.t.clear();
-        self.t.resize(self.rows * s, 0.0);
+        self.t.resize((self.rows + rank) * s, 0.0);
         self.basic.clear();
         self.basic.push(Var::D);
         self.basic.extend((0..margins).map(Var::Slack));
         self.t[d] = 1.0;
-        // The pivot forces' rows, f_v = rhs_k − Σ e_kj f_j, go last; margin
-        // rows substitute them.
-        let (head, forces) = self.t.split_at_mut((1 + margins) * s);
-        for (&(k, v), row) in el.pivots[..rank].iter().zip(forces.chunks_exact_mut(s)) {
+        // The pivot forces in dictionary form, f_v = rhs_k − Σ e_kj f_j, for
+        // the substitution, below the table.
+        let (head, forces) = self.t.split_at_mut(self.rows * s);
+        for (&(k, _), row) in el.pivots[..rank].iter().zip(forces.chunks_exact_mut(s)) {
             row[0] = el.rhs[k];
             for j in (0..n).filter(|&j| el.pivot_of[j].is_none()) {
                 row[col[j]] = -el.e[k][j];
             }
-            self.basic.push(Var::Force(v));
         }
         for (m, row) in p.margins.iter().zip(head[s..].chunks_exact_mut(s)) {
             row[0] = m.c;
@@ -412,6 +419,7 @@ impl Dictionary {
             }
             row[d] = -1.0;
         }
+        self.t.truncate(self.rows * s);
     }
 
     /// Coefficient of nonbasic column `j` in row `i`.
@@ -519,7 +527,7 @@ fn solve_lp(p: &Problem, el: &mut Eliminated, t: &mut Dictionary) -> Option<Lp> 
             }
         }
         let Some((c, dir)) = entering else {
-            return certify(p, t, &el.pivots[..el.rank]);
+            return certify(p, t, el);
         };
         // Ratio test over the basic slacks (free basics have no bound); of
         // rows within `step_zero` of the least ratio, Bland takes the lowest
@@ -564,16 +572,20 @@ fn slack_index(v: Var) -> usize {
 /// λ_k is minus the reduced cost of a nonbasic slack; u is solved on the
 /// pivoted equalities and columns, where the system is square, and is zero
 /// on dependent equalities.
-fn certify(p: &Problem, t: &Dictionary, pivots: &[(usize, usize)]) -> Option<Lp> {
+fn certify(p: &Problem, t: &Dictionary, el: &Eliminated) -> Option<Lp> {
     let n = p.vars;
+    let pivots = &el.pivots[..el.rank];
     let mut f = [0.0; MAX_VARS];
     let mut d = None;
     for i in 1..t.rows {
         match t.basic[i] {
             Var::Force(v) => f[v] = t.constant(i),
             Var::D => d = Some(t.constant(i)),
-            _ => {}
+            Var::Slack(_) => {}
         }
+    }
+    for &(k, v) in pivots {
+        f[v] = el.rhs[k] - dot(&el.e[k][..n], &f[..n]);
     }
     let d = d?;
     let f = &f[..n];
@@ -627,28 +639,32 @@ fn certify(p: &Problem, t: &Dictionary, pivots: &[(usize, usize)]) -> Option<Lp>
 fn solve_square(a: &mut [[Real; BALANCE]], b: &mut [Real]) -> bool {
     let n = b.len();
     for col in 0..n {
-        let Some(piv) = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-        else {
-            return false;
-        };
+        let mut piv = col;
+        for i in col + 1..n {
+            if a[i][col].abs() > a[piv][col].abs() {
+                piv = i;
+            }
+        }
         if a[piv][col].abs() <= PIVOT {
             return false;
         }
         a.swap(col, piv);
         b.swap(col, piv);
-        let (top, rest) = a.split_at_mut(col + 1);
-        let pivot = &top[col];
-        for (i, row) in (col + 1..n).zip(rest.iter_mut()) {
-            let m = row[col] / pivot[col];
-            for (x, &y) in row[col..n].iter_mut().zip(&pivot[col..n]) {
-                *x -= m * y;
+        let pivot = a[col];
+        for i in col + 1..n {
+            let m = a[i][col] / pivot[col];
+            for j in col..n {
+                a[i][j] -= m * pivot[j];
             }
             b[i] -= m * b[col];
         }
     }
     for i in (0..n).rev() {
-        let s: Real = (i + 1..n).map(|j| a[i][j] * b[j]).sum();
-        b[i] = (b[i] - s) / a[i][i];
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i][j] * b[j];
+        }
+        b[i] = s / a[i][i];
     }
     true
 }
@@ -1024,4 +1040,105 @@ pub fn stability_margin(
             fallback: false,
         })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vector;
+    use crate::stability::ContactKind;
+
+    fn floor(x: Real, mu: Real, mode: Mode) -> Contact {
+        Contact {
+            kind: ContactKind::Environment { element: 0 },
+            point: vector(x, 0.0),
+            normal: vector(0.0, 1.0),
+            mu,
+            fmax: 10.0,
+            mode,
+        }
+    }
+
+    fn finger(point: Vector, normal: Vector) -> Contact {
+        Contact {
+            kind: ContactKind::Finger { index: 0 },
+            point,
+            normal,
+            mu: 0.5,
+            fmax: 10.0,
+            mode: Mode::Stick,
+        }
+    }
+
+    #[test]
+    fn box_on_two_corners_shares_its_weight() {
+        // d = min(0.5, 10 − 0.5, μ·0.5/√(1+μ²)) with μ = 0.5, and the least
+        // forces are the vertical halves of the weight.
+        let c = [floor(-2.0, 0.5, Mode::Stick), floor(2.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable);
+        assert!(
+            (m.d.unwrap() - 0.25 / 1.25f64.sqrt()).abs() < 1e-12,
+            "{m:?}"
+        );
+        for f in &m.forces {
+            assert!((f.y - 0.5).abs() < 1e-9 && f.x.abs() < 1e-9, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn a_single_corner_cannot_balance_an_offset_weight() {
+        let c = [floor(2.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!((m.status, m.d), (StabilityStatus::NoEquilibrium, None));
+    }
+
+    #[test]
+    fn sliding_without_a_push_has_no_equilibrium() {
+        let slide = Mode::Slide { sigma: 1.0 };
+        let c = [floor(-2.0, 0.5, slide), floor(2.0, 0.5, slide)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, false).unwrap();
+        assert_eq!(m.status, StabilityStatus::NoEquilibrium);
+    }
+
+    #[test]
+    fn a_pushed_sliding_box_rides_the_cone_edges() {
+        // Sliding right (friction along −x, σ = −1) on both corners, pushed
+        // at the height of the centroid: each corner's force lies on its cone
+        // edge, f_x = −μ f_y.
+        let slide = Mode::Slide { sigma: -1.0 };
+        let c = [
+            floor(-2.0, 0.3, slide),
+            floor(2.0, 0.3, slide),
+            finger(vector(-2.0, 1.0), vector(1.0, 0.0)),
+        ];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable, "{m:?}");
+        for f in &m.forces[..2] {
+            assert!((f.x + 0.3 * f.y).abs() < 1e-12, "{f:?}");
+        }
+        let total = m.forces.iter().fold(vector(0.0, 0.0), |s, f| s + *f);
+        assert!((total - vector(0.0, 1.0)).length() < 1e-12, "{total:?}");
+    }
+
+    #[test]
+    fn coincident_contacts_leave_a_dependent_balance_row() {
+        // Two floor contacts at one point below the centroid: the moment row
+        // is a multiple of the x force row, yet balance holds.
+        let c = [floor(0.0, 0.5, Mode::Stick), floor(0.0, 0.5, Mode::Stick)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true).unwrap();
+        assert_eq!(m.status, StabilityStatus::Stable, "{m:?}");
+        assert!(
+            (m.d.unwrap() - 0.25 / 1.25f64.sqrt()).abs() < 1e-12,
+            "{m:?}"
+        );
+    }
+
+    #[test]
+    fn too_many_contacts_are_left_to_clarabel() {
+        let c: Vec<Contact> = (0..=MAX_CONTACTS)
+            .map(|i| floor(i as Real, 0.5, Mode::Stick))
+            .collect();
+        assert!(stability_margin(&c, vector(3.0, 1.0), 1.0, false).is_none());
+    }
 }
