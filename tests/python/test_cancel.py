@@ -26,7 +26,8 @@ CHILD = textwrap.dedent(
     scene = graspless.Scene.from_dict(d)
     print("planning", flush=True)
     try:
-        graspless.plan(scene)
+        # The reference solver, to make the plan long enough to interrupt.
+        graspless.plan(scene, solver="clarabel")
     except KeyboardInterrupt:
         print("interrupted", flush=True)
         sys.exit(0)

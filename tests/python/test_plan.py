@@ -76,7 +76,7 @@ def test_plan_summary_and_stats(tumbling_plan, tumbling):
     assert p.scene == tumbling
     stats = p.stats
     assert stats["candidates"] >= stats["valid_nodes"] >= stats["usable_nodes"] > 0
-    assert stats["solver"] == "clarabel"
+    assert stats["solver"] == "dense"
     assert set(stats["seconds"]) >= {"nodes", "arcs", "search", "total"}
     assert repr(p).startswith('Plan(status="found"')
 
@@ -127,7 +127,7 @@ def test_invalid_start_is_a_status(tumbling):
 
 def test_threads_do_not_change_the_plan(tumbling):
     scene = coarse(tumbling)
-    one, two = graspless.plan(scene, threads=1), graspless.plan(scene, threads=2, solver="clarabel")
+    one, two = graspless.plan(scene, threads=1), graspless.plan(scene, threads=2)
     assert one.status == "found"
     assert one.steps == two.steps and one.cost == two.cost
     assert (one.stats["threads"], two.stats["threads"]) == (1, 2)
@@ -135,7 +135,9 @@ def test_threads_do_not_change_the_plan(tumbling):
 
 def test_gil_is_released_while_planning(tumbling):
     scene = coarse(tumbling)
-    worker = threading.Thread(target=graspless.plan, args=(scene,), kwargs={"threads": 1})
+    # The reference solver makes the plan slow enough to count ticks.
+    kwargs = {"threads": 1, "solver": "clarabel"}
+    worker = threading.Thread(target=graspless.plan, args=(scene,), kwargs=kwargs)
     ticks = 0
     worker.start()
     while worker.is_alive():
