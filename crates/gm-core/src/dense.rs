@@ -66,7 +66,7 @@
 use std::cell::RefCell;
 
 use crate::math::{Real, Vector, cross, right_of};
-use crate::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, ZERO_MARGIN};
+use crate::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
 
 /// The most contacts the dense method takes; larger sets go to clarabel.
 pub const MAX_CONTACTS: usize = 16;
@@ -1003,18 +1003,8 @@ pub fn stability_margin(
             Lp::NoEquilibrium => return Some(none(StabilityStatus::NoEquilibrium)),
             Lp::Optimal(d) => d,
         };
-        // As in the clarabel path: a margin within accuracy of zero is zero.
+        let (d, status) = judge(d, contacts);
         let fmax = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
-        let d = if d.abs() <= ZERO_MARGIN * fmax {
-            0.0
-        } else {
-            d
-        };
-        let status = if d > 0.0 {
-            StabilityStatus::Stable
-        } else {
-            StabilityStatus::Unstable
-        };
         let mut forces = Vec::new();
         if with_forces {
             let f = least_norm_forces(p, &mut w.factors, d - FORCE_RULE_TOLERANCE * fmax)?;

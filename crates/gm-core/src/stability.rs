@@ -341,19 +341,8 @@ pub fn stability_margin(
         }
         _ => return failed(StabilityStatus::SolverFailed),
     };
-    // A margin within the solver's accuracy of zero is zero: a frictionless
-    // contact's cone margin is exactly -|f_x| ≤ 0, not a solver's +1e-10.
+    let (d, status) = judge(d, contacts);
     let fscale = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
-    let d = if d.abs() <= ZERO_MARGIN * fscale {
-        0.0
-    } else {
-        d
-    };
-    let status = if d > 0.0 {
-        StabilityStatus::Stable
-    } else {
-        StabilityStatus::Unstable
-    };
     if !with_forces {
         return Margin {
             status,
@@ -403,6 +392,24 @@ pub fn stability_margin(
         forces,
         fallback: false,
     }
+}
+
+/// A solved maximal margin as reported, whichever solver found it: within
+/// [`ZERO_MARGIN`] of zero it is zero (a frictionless contact's cone margin is
+/// exactly -|f_x| ≤ 0, not a solver's +1e-10), and d > 0 is stable.
+pub(crate) fn judge(d: Real, contacts: &[Contact]) -> (Real, StabilityStatus) {
+    let fscale = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
+    let d = if d.abs() <= ZERO_MARGIN * fscale {
+        0.0
+    } else {
+        d
+    };
+    let status = if d > 0.0 {
+        StabilityStatus::Stable
+    } else {
+        StabilityStatus::Unstable
+    };
+    (d, status)
 }
 
 /// Which LP solver computes margins (`dense` or `clarabel` in files).
