@@ -108,7 +108,7 @@ def test_scene_dict_that_is_no_table(d):
         ("pivot", {}, [7.75, 10.25], None, None, "coords"),
         ("pivot", {"theta": -30, "slide": 3.0}, [7.75, 10.25], None, None, "coords"),
         ("pivot", {"theta": float("nan")}, [7.75, 10.25], None, None, "coords"),
-        ("pivot", {"theta": -30}, [7.75], None, None, "fingers"),
+        ("pivot", {"theta": -30}, [7.75, 9.0, 10.25], None, None, "fingers"),
         ("pivot", {"theta": -30}, [7.75, float("inf")], None, None, "fingers"),
         ("pivot", {"theta": -30}, [7.75, 10.25], [1.0, 0.0], None, "velocity"),
         ("pivot", {"theta": -30}, [7.75, 10.25], [1.0, 0.0, float("nan")], None, "velocity"),

@@ -8,9 +8,9 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gm_core::contact::Axis;
 use gm_core::lattice::Progress;
-use gm_core::math::{Real, Twist, vector};
+use gm_core::math::Real;
 use gm_core::render::{self, RenderSettings};
-use gm_core::stability::{Solver, assess};
+use gm_core::stability::{Query, Solver, assess_query};
 use gm_core::{Error, PlanSettings, PlanStatus, Scene};
 
 /// `writeln!` into a `String`, which cannot fail.
@@ -244,8 +244,7 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
 
 fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.scene.load()?;
-    let state = scene.state_index(&args.state)?;
-    let (mut theta, mut slide) = (None, None);
+    let mut coords = Vec::new();
     for part in args.coords.split(',').filter(|s| !s.trim().is_empty()) {
         let (k, v) = part
             .split_once('=')
@@ -254,55 +253,21 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
             .first()
             .copied()
             .ok_or_else(|| Error::argument("--coords", "empty value"))?;
-        match k.trim() {
-            "theta" => theta = Some(v),
-            "slide" => slide = Some(v),
-            other => {
-                return Err(Error::argument(
-                    "--coords",
-                    format!("unknown coordinate `{other}` (theta, slide)"),
-                ));
-            }
-        }
+        coords.push((k.trim().to_string(), v));
     }
-    let coords = scene.states[state]
-        .coords_from(theta, slide)
-        .map_err(|e| Error::argument("--coords", e))?;
-    let fingers = numbers("--fingers", &args.fingers)?;
-    if fingers.len() > scene.fingers.count {
-        return Err(Error::argument(
-            "--fingers",
-            format!(
-                "the scene has {} fingers; {} positions given (give at most one per finger)",
-                scene.fingers.count,
-                fingers.len()
-            ),
-        ));
-    }
-    let twist = match &args.velocity {
-        Some(v) => {
-            let v = numbers("--velocity", v)?;
-            if v.len() != 3 {
-                return Err(Error::argument(
-                    "--velocity",
-                    "give dx,dy,dtheta (dtheta in degrees)",
-                ));
-            }
-            Some(Twist {
-                linear: vector(v[0], v[1]),
-                angular: v[2].to_radians(),
-            })
-        }
-        None => None,
+    let query = Query {
+        state: args.state.clone(),
+        coords,
+        fingers: numbers("--fingers", &args.fingers)?,
+        velocity: args
+            .velocity
+            .as_deref()
+            .map(|v| numbers("--velocity", v))
+            .transpose()?,
     };
-    let report = assess(
-        &scene,
-        state,
-        &coords,
-        &fingers,
-        twist.as_ref(),
-        &args.solver.into(),
-    );
+    let report = assess_query(&scene, &query, &args.solver.into(), |arg| {
+        format!("--{arg}")
+    })?;
     if args.json {
         outln!(
             out,

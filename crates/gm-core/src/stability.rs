@@ -665,6 +665,93 @@ pub fn assess(
     }
 }
 
+/// A configuration as `gm stability` and Python's `graspless.stability` take
+/// it: a state by name, coordinates by name (θ in degrees), finger arc lengths
+/// and an optional velocity `[dx, dy, dtheta]` (dtheta in degrees).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Query {
+    /// The contact state's name.
+    pub state: String,
+    /// `("theta" | "slide", value)` pairs; fixed coordinates may be left out.
+    pub coords: Vec<(String, Real)>,
+    /// Finger positions, at most one per finger; fewer test a hold with the
+    /// others lifted, as during a regrasp.
+    pub fingers: Vec<Real>,
+    /// The object's velocity `[dx, dy, dtheta]`, dtheta in degrees.
+    pub velocity: Option<Vec<Real>>,
+}
+
+/// Checks `query` and [`assess`]es it. Errors name the argument through
+/// `name` (e.g. `"coords"` → `"--coords"` for the command line).
+pub fn assess_query(
+    scene: &Scene,
+    query: &Query,
+    solver: &Solver,
+    name: impl Fn(&str) -> String,
+) -> crate::Result<Assessment> {
+    use crate::Error;
+    let state = scene.state_index(&query.state)?;
+    let finite = |arg: &str, values: &[Real]| match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(Error::argument(
+            name(arg),
+            format!("{v} is not a finite number"),
+        )),
+        None => Ok(()),
+    };
+    let (mut theta, mut slide) = (None, None);
+    for (coordinate, value) in &query.coords {
+        finite("coords", &[*value])?;
+        match coordinate.as_str() {
+            "theta" => theta = Some(*value),
+            "slide" => slide = Some(*value),
+            other => {
+                return Err(Error::argument(
+                    name("coords"),
+                    format!("unknown coordinate `{other}` (theta, slide)"),
+                ));
+            }
+        }
+    }
+    let coords = scene.states[state]
+        .coords_from(theta, slide)
+        .map_err(|e| Error::argument(name("coords"), e))?;
+    finite("fingers", &query.fingers)?;
+    if query.fingers.len() > scene.fingers.count {
+        return Err(Error::argument(
+            name("fingers"),
+            format!(
+                "the scene has {} fingers; {} positions given (give at most one per finger)",
+                scene.fingers.count,
+                query.fingers.len()
+            ),
+        ));
+    }
+    let twist = match &query.velocity {
+        None => None,
+        Some(v) => {
+            finite("velocity", v)?;
+            if v.len() != 3 {
+                return Err(Error::argument(
+                    name("velocity"),
+                    "give dx, dy, dtheta (dtheta in degrees)",
+                ));
+            }
+            Some(Twist {
+                linear: vector(v[0], v[1]),
+                angular: v[2].to_radians(),
+            })
+        }
+    };
+    Ok(assess(
+        scene,
+        state,
+        &coords,
+        &query.fingers,
+        twist.as_ref(),
+        solver,
+    ))
+}
+
 /// The gravity force on an object of weight `weight`, world frame.
 pub fn gravity(weight: Real) -> Vector {
     vector(0.0, -weight)

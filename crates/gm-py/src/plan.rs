@@ -39,7 +39,7 @@ impl Progress for Cancel {
 /// Plans the scene's manipulation from its start pose to its goal pose.
 ///
 /// `threads` is the number of worker threads (default: one per core; the plan
-/// does not depend on it); `solver` the LP solver (`"clarabel"`, the default).
+/// does not depend on it); `solver` the LP solver (`"dense"`, the default, or `"clarabel"`).
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
 /// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.

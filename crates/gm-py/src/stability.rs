@@ -3,8 +3,8 @@
 use std::collections::BTreeMap;
 
 use gm_core::Error;
-use gm_core::math::{Real, Twist, vector};
-use gm_core::stability::{Assessment, ContactReport, Solver, assess};
+use gm_core::math::Real;
+use gm_core::stability::{Assessment, ContactReport, Query, Solver, assess_query};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -27,13 +27,6 @@ pub fn parse_solver(name: Option<&str>) -> Result<Solver, Error> {
         None => Ok(Solver::default()),
         Some(name) => serde_json::from_value(serde_json::Value::String(name.to_string()))
             .map_err(|_| Error::argument("solver", format!("unknown solver `{name}` (clarabel)"))),
-    }
-}
-
-fn finite(name: &str, values: &[Real]) -> Result<(), Error> {
-    match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(Error::argument(name, format!("{v} is not a finite number"))),
-        None => Ok(()),
     }
 }
 
@@ -206,12 +199,13 @@ impl Contacts {
 ///
 /// `state` is a contact state's name; `coords` its coordinates, e.g.
 /// `{"theta": -30, "slide": 2}` (theta in degrees; coordinates the state fixes
-/// may be left out); `fingers` one arc length per finger along the boundary
-/// from vertex 0, counter-clockwise (taken modulo the perimeter, not on a
-/// vertex); `velocity` an optional object velocity `(dx, dy, dtheta)` (origin
+/// may be left out); `fingers` at most one arc length per finger along the
+/// boundary from vertex 0, counter-clockwise (taken modulo the perimeter, not
+/// on a vertex; fewer than the scene's fingers test a hold with the others
+/// lifted, as during a regrasp); `velocity` an optional object velocity `(dx, dy, dtheta)` (origin
 /// velocity, turning rate in degrees per unit), under which environment
 /// contacts whose points move along their edge slide; `solver` the LP solver
-/// (`"clarabel"`, the default).
+/// (`"dense"`, the default, or `"clarabel"`).
 ///
 /// Bad arguments raise `ArgumentError`; an unstable or invalid configuration
 /// is a status, not an error.
@@ -228,53 +222,14 @@ pub fn stability(
 ) -> PyResult<Stability> {
     let scene = &scene.inner;
     guard(py, || {
-        let index = scene.state_index(state)?;
-        let (mut theta, mut slide) = (None, None);
-        for (name, &value) in &coords {
-            finite("coords", &[value])?;
-            match name.as_str() {
-                "theta" => theta = Some(value),
-                "slide" => slide = Some(value),
-                other => {
-                    return Err(Error::argument(
-                        "coords",
-                        format!("unknown coordinate `{other}` (theta, slide)"),
-                    ));
-                }
-            }
-        }
-        let q = scene.states[index]
-            .coords_from(theta, slide)
-            .map_err(|e| Error::argument("coords", e))?;
-        finite("fingers", &fingers)?;
-        if fingers.len() != scene.fingers.count {
-            return Err(Error::argument(
-                "fingers",
-                format!(
-                    "the scene has {} fingers; {} positions given",
-                    scene.fingers.count,
-                    fingers.len()
-                ),
-            ));
-        }
-        let twist = match &velocity {
-            None => None,
-            Some(v) => {
-                finite("velocity", v)?;
-                if v.len() != 3 {
-                    return Err(Error::argument(
-                        "velocity",
-                        "give (dx, dy, dtheta), dtheta in degrees",
-                    ));
-                }
-                Some(Twist {
-                    linear: vector(v[0], v[1]),
-                    angular: v[2].to_radians(),
-                })
-            }
+        let query = Query {
+            state: state.to_string(),
+            coords: coords.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+            fingers: fingers.clone(),
+            velocity: velocity.clone(),
         };
         let solver = parse_solver(solver)?;
-        Ok(assess(scene, index, &q, &fingers, twist.as_ref(), &solver))
+        assess_query(scene, &query, &solver, str::to_string)
     })
     .map(|inner| Stability { inner })
 }
