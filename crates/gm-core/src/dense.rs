@@ -985,12 +985,7 @@ pub fn stability_margin(
     weight: Real,
     with_forces: bool,
 ) -> Option<Margin> {
-    let none = |status| Margin {
-        status,
-        d: None,
-        forces: Vec::new(),
-        fallback: false,
-    };
+    let none = Margin::unsolved;
     if contacts.is_empty() {
         return Some(none(StabilityStatus::NoEquilibrium));
     }

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use crate::contact::{self, Axis, Coordinate, FingerPoint, PlacedFinger};
 use crate::error::{Error, Result};
-use crate::lattice::{Nodes, PoseSample, Progress, Sampling};
+use crate::lattice::{PoseSample, Progress, Sampling};
 use crate::math::{Pose, Real};
 use crate::scene::Scene;
 use crate::stability::{Contact, CountingSolver, Mode};
@@ -457,12 +457,4 @@ fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<A
         }
     }
     arcs
-}
-
-/// The pose of node `i`.
-pub fn node_pose<'a>(sampling: &'a Sampling, nodes: &Nodes, i: usize) -> &'a Pose {
-    sampling.poses[nodes.state[i] as usize][nodes.pose[i] as usize]
-        .pose
-        .as_ref()
-        .expect("nodes have valid poses")
 }

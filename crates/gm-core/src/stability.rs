@@ -152,6 +152,16 @@ pub struct Margin {
 }
 
 impl Margin {
+    /// A result without a margin (no equilibrium, or solver failure).
+    pub fn unsolved(status: StabilityStatus) -> Self {
+        Self {
+            status,
+            d: None,
+            forces: Vec::new(),
+            fallback: false,
+        }
+    }
+
     /// d, or -∞ where there is none (for comparisons with d_min).
     pub fn value(&self) -> Real {
         self.d.unwrap_or(Real::NEG_INFINITY)
@@ -312,12 +322,7 @@ pub fn stability_margin(
     weight: Real,
     with_forces: bool,
 ) -> Margin {
-    let failed = |status| Margin {
-        status,
-        d: None,
-        forces: Vec::new(),
-        fallback: false,
-    };
+    let failed = Margin::unsolved;
     if contacts.is_empty() {
         return failed(StabilityStatus::NoEquilibrium);
     }
@@ -750,11 +755,6 @@ pub fn assess_query(
         twist.as_ref(),
         solver,
     ))
-}
-
-/// The gravity force on an object of weight `weight`, world frame.
-pub fn gravity(weight: Real) -> Vector {
-    vector(0.0, -weight)
 }
 
 #[cfg(test)]
