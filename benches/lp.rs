@@ -10,11 +10,10 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gm_core::math::{Real, Vector, vector};
-use gm_core::stability::{Contact, ContactKind, Mode, Solver, StabilityStatus};
+use gm_core::stability::{Contact, Mode, Solver, StabilityStatus};
 
-fn contact(kind: ContactKind, point: Vector, normal: Vector, mu: Real, mode: Mode) -> Contact {
+fn contact(point: Vector, normal: Vector, mu: Real, mode: Mode) -> Contact {
     Contact {
-        kind,
         point,
         normal,
         mu,
@@ -31,22 +30,14 @@ fn tumbling() -> (Vec<Contact>, Vector) {
     // Object frame at the box centre; the corner (2, -1) sits at (2, 0).
     let world = |p: Vector| vector(2.0, 0.0) + turn(p - vector(2.0, -1.0));
     let contacts = vec![
+        contact(vector(2.0, 0.0), vector(0.0, 1.0), 0.5, Mode::Stick),
         contact(
-            ContactKind::Environment { element: 0 },
-            vector(2.0, 0.0),
-            vector(0.0, 1.0),
-            0.5,
-            Mode::Stick,
-        ),
-        contact(
-            ContactKind::Finger { index: 0 },
             world(vector(-2.0, 0.5)),
             turn(vector(1.0, 0.0)),
             0.5,
             Mode::Stick,
         ),
         contact(
-            ContactKind::Finger { index: 1 },
             world(vector(-1.0, 1.0)),
             turn(vector(0.0, -1.0)),
             0.5,
@@ -61,32 +52,12 @@ fn tumbling() -> (Vec<Contact>, Vector) {
 /// presses on the top.
 fn sliding() -> (Vec<Contact>, Vector) {
     let slide = Mode::Slide { sigma: -1.0 };
-    let floor = |x: Real| {
-        contact(
-            ContactKind::Environment { element: 0 },
-            vector(x, 0.0),
-            vector(0.0, 1.0),
-            0.3,
-            slide,
-        )
-    };
+    let floor = |x: Real| contact(vector(x, 0.0), vector(0.0, 1.0), 0.3, slide);
     let contacts = vec![
         floor(-2.0),
         floor(2.0),
-        contact(
-            ContactKind::Finger { index: 0 },
-            vector(-2.0, 0.5),
-            vector(1.0, 0.0),
-            0.5,
-            Mode::Stick,
-        ),
-        contact(
-            ContactKind::Finger { index: 1 },
-            vector(-1.0, 2.0),
-            vector(0.0, -1.0),
-            0.5,
-            Mode::Stick,
-        ),
+        contact(vector(-2.0, 0.5), vector(1.0, 0.0), 0.5, Mode::Stick),
+        contact(vector(-1.0, 2.0), vector(0.0, -1.0), 0.5, Mode::Stick),
     ];
     (contacts, vector(0.0, 1.0))
 }

@@ -6,7 +6,8 @@
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use gm_core::lattice::{self, Silent};
+use gm_core::lattice;
+use gm_core::progress::Silent;
 use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{Planner, Scene, graph};
 
@@ -22,21 +23,35 @@ fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
 fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);
     let solver = CountingSolver::new(Solver::default());
-    let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
+    let (world, states) = (scene.world(), scene.states());
+    let cells = lattice::finger_cells(world.object(), world.fingers().spacing());
     let mut group = c.benchmark_group("tumbling");
     group.sample_size(10);
     group.throughput(Throughput::Elements(lattice::candidate_count(
-        &scene,
+        world,
+        states,
         cells.len(),
     )));
     group.bench_function("sample_nodes", |b| {
-        b.iter(|| lattice::sample_nodes(black_box(&scene), &cells, &solver, &Silent).unwrap())
+        b.iter(|| {
+            lattice::sample_nodes(black_box(world), states, &cells, &solver, &Silent).unwrap()
+        })
     });
-    let sampling = lattice::sample_nodes(&scene, &cells, &solver, &Silent).unwrap();
+    let sampling = lattice::sample_nodes(world, states, &cells, &solver, &Silent).unwrap();
     group.throughput(Throughput::Elements(sampling.nodes.len() as u64));
     group.bench_function("build_graph", |b| {
         b.iter(|| {
-            graph::build_graph(black_box(&scene), &cells, &sampling, &solver, &Silent).unwrap()
+            let planner = scene.planner();
+            graph::build_graph(
+                black_box(world),
+                states,
+                planner,
+                &cells,
+                &sampling,
+                &solver,
+                &Silent,
+            )
+            .unwrap()
         })
     });
     group.finish();
@@ -64,8 +79,9 @@ fn growth(c: &mut Criterion) {
             "tumbling",
             &[("state.0.theta.step", theta), ("fingers.spacing", spacing)],
         );
-        let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
-        let candidates = lattice::candidate_count(&scene, cells.len());
+        let world = scene.world();
+        let cells = lattice::finger_cells(world.object(), world.fingers().spacing());
+        let candidates = lattice::candidate_count(world, scene.states(), cells.len());
         group.throughput(Throughput::Elements(candidates));
         group.bench_with_input(
             BenchmarkId::from_parameter(candidates),

@@ -2,10 +2,9 @@
 //! or hang; every outcome is a status or an error. `PROPTEST_CASES=100000
 //! cargo test -p gm-core --test fuzz --release` runs it longer.
 
+use gm_core::assess::assess;
 use gm_core::math::{Real, vector};
-use gm_core::stability::{
-    Contact, ContactKind, Mode, Solver, StabilityStatus, assess, stability_margin,
-};
+use gm_core::stability::{Contact, Mode, Solver, StabilityStatus, stability_margin};
 use gm_core::{Error, Scene};
 use proptest::prelude::*;
 
@@ -67,10 +66,10 @@ proptest! {
         match Scene::from_toml_str(&text) {
             Ok(scene) => {
                 // A scene that parses can be queried anywhere without panicking.
-                for (i, st) in scene.states.iter().enumerate() {
+                for (i, st) in scene.states().iter().enumerate() {
                     let q = st.lattice_coords(st.lattice_size() - 1);
                     let q = gm_core::contact::Coords { theta: if st.axes().is_empty() { q.theta } else { theta }, ..q };
-                    let fingers: Vec<Real> = (0..scene.fingers.count).map(|j| u + j as Real).collect();
+                    let fingers: Vec<Real> = (0..scene.world().fingers().count()).map(|j| u + j as Real).collect();
                     let a = assess(&scene, i, &q, &fingers, None, &Solver::default());
                     prop_assert!(a.d.is_none_or(|d| d.is_finite()));
                 }
@@ -97,7 +96,6 @@ proptest! {
         let contacts: Vec<Contact> = contacts
             .into_iter()
             .map(|((x, y), (nx, ny), mu, fmax, slide)| Contact {
-                kind: ContactKind::Environment { element: 0 },
                 point: vector(x, y),
                 normal: vector(nx, ny).normalize_or(vector(0.0, 1.0)),
                 mu,

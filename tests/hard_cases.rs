@@ -1,13 +1,12 @@
 //! Numerically hard cases: near-parallel normals, the tipping point, zero
 //! friction, fingers next to vertices, and scenes scaled by 1e-3 and 1e3.
 
+use gm_core::assess::assess;
 use gm_core::contact::Coords;
 use gm_core::math::{Real, vector};
 use gm_core::plan::PlanStatus;
 use gm_core::scene::{CoordinateSpec, SceneSpec};
-use gm_core::stability::{
-    Contact, ContactKind, Mode, Solver, StabilityStatus, assess, stability_margin,
-};
+use gm_core::stability::{Contact, Mode, Solver, StabilityStatus, stability_margin};
 use gm_core::{Planner, Scene};
 
 fn tumbling() -> SceneSpec {
@@ -16,7 +15,6 @@ fn tumbling() -> SceneSpec {
 
 fn floor(x: Real, normal: gm_core::math::Vector) -> Contact {
     Contact {
-        kind: ContactKind::Environment { element: 0 },
         point: vector(x, 0.0),
         normal,
         mu: 0.5,
@@ -109,7 +107,7 @@ fn the_tipping_point_is_sharp() {
     // The box balances on its corner alone only at θ* = atan2(-2, 1); a
     // millionth of a degree off, balance needs a moment the corner cannot give.
     let scene = Scene::from_spec(tumbling()).unwrap();
-    let st = &scene.states[0];
+    let st = &scene.states()[0];
     let tip = (-2.0f64).atan2(1.0).to_degrees();
     for (theta, status) in [
         (tip, StabilityStatus::Stable),
@@ -119,11 +117,11 @@ fn the_tipping_point_is_sharp() {
             theta,
             slide: Some(2.0),
         };
-        let pose = st.pose(&scene.object, &q).unwrap();
-        let contacts = st.environment_contacts(&scene, &pose, None).unwrap();
+        let pose = st.pose(scene.world().object(), &q).unwrap();
+        let contacts = st.environment_contacts(scene.world(), &pose, None).unwrap();
         let m = stability_margin(
             &contacts,
-            pose.transform_point(scene.object.centroid),
+            pose.transform_point(scene.world().object().centroid()),
             1.0,
             false,
         );

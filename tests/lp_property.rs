@@ -3,9 +3,7 @@
 //! sets, plus the invariants every reported solution must satisfy.
 
 use gm_core::math::{Real, Vector, cross, right_of, vector};
-use gm_core::stability::{
-    Contact, ContactKind, FORCE_RULE_TOLERANCE, Mode, StabilityStatus, stability_margin,
-};
+use gm_core::stability::{Contact, FORCE_RULE_TOLERANCE, Mode, StabilityStatus, stability_margin};
 use microlp::{ComparisonOp, OptimizationDirection, Problem, SolveOutcome};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -87,7 +85,7 @@ fn random_contacts(rng: &mut StdRng) -> (Vec<Contact>, Vector) {
     let centroid = vector(rng.random_range(-1.0..1.0), rng.random_range(0.0..2.0));
     let n = rng.random_range(1..=5);
     let contacts = (0..n)
-        .map(|i| {
+        .map(|_| {
             let point = centroid + vector(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
             let towards = (centroid - point).normalize_or_zero();
             let noise = vector(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
@@ -101,11 +99,6 @@ fn random_contacts(rng: &mut StdRng) -> (Vec<Contact>, Vector) {
                 Mode::Stick
             };
             Contact {
-                kind: if i < 2 {
-                    ContactKind::Environment { element: 0 }
-                } else {
-                    ContactKind::Finger { index: i }
-                },
                 point,
                 normal,
                 mu: rng.random_range(0.0..1.0),

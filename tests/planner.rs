@@ -1,10 +1,11 @@
 //! End-to-end planning of the shipped examples and of small scenes whose
 //! outcome is known by hand, checking every invariant of a plan.
 
+use gm_core::assess::{ContactMode, assess};
 use gm_core::math::Real;
 use gm_core::plan::{Plan, PlanStatus, StepKind};
 use gm_core::scene::SceneSpec;
-use gm_core::stability::{Solver, StabilityStatus, assess};
+use gm_core::stability::{Solver, StabilityStatus};
 use gm_core::{Planner, Scene};
 
 fn example(name: &str) -> SceneSpec {
@@ -28,17 +29,17 @@ fn check_plan(scene: &Scene, plan: &Plan) {
     let steps = &plan.steps;
     assert_eq!(steps[0].kind, StepKind::Start);
     assert!(
-        close(&steps[0].stability.pose, &scene.start.to_array()),
+        close(&steps[0].stability.pose, &scene.start().to_array()),
         "start pose"
     );
     assert!(
         close(
             &steps.last().unwrap().stability.pose,
-            &scene.goal.to_array()
+            &scene.goal().to_array()
         ),
         "goal pose"
     );
-    let d_min = scene.planner.d_min;
+    let d_min = scene.planner().d_min;
     let mut cost = 0.0;
     for (k, step) in steps.iter().enumerate() {
         let s = &step.stability;
@@ -61,14 +62,16 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 normal >= d - slack && normal <= c.fmax - d + slack,
                 "step {k}: normal force {normal}"
             );
-            assert_eq!(c.mode, "stick", "static forces stick");
+            assert_eq!(c.mode, ContactMode::Stick, "static forces stick");
             assert!(
                 tangential.abs() <= c.mu * normal + slack,
                 "step {k}: outside its cone"
             );
         }
         assert!(
-            fx.abs() < 1e-8 && (fy - scene.object.weight).abs() < 1e-8 && moment.abs() < 1e-8,
+            fx.abs() < 1e-8
+                && (fy - scene.world().object().weight()).abs() < 1e-8
+                && moment.abs() < 1e-8,
             "step {k}"
         );
         if k == 0 {
@@ -88,7 +91,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                     us(prev),
                     "step {k}: fingers moved during a displacement"
                 );
-                let st = &scene.states[scene.state_index(&step.state).unwrap()];
+                let st = &scene.states()[scene.state_index(&step.state).unwrap()];
                 let moved: Vec<_> = step
                     .coords
                     .iter()
@@ -134,7 +137,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 let mut others = a.clone();
                 others.remove(j);
                 let si = scene.state_index(&step.state).unwrap();
-                let coords = scene.states[si]
+                let coords = scene.states()[si]
                     .coords_from(
                         step.coords.get("theta").copied(),
                         step.coords.get("slide").copied(),
@@ -145,7 +148,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                     hold.d.unwrap() > d_min,
                     "step {k}: the remaining fingers do not hold the object"
                 );
-                assert_eq!(step.cost, scene.planner.regrasp_cost);
+                assert_eq!(step.cost, scene.planner().regrasp_cost);
             }
             StepKind::Transition => {
                 assert_ne!(step.state, prev.state);

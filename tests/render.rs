@@ -3,8 +3,8 @@
 
 use std::sync::OnceLock;
 
-use gm_core::lattice::Silent;
 use gm_core::plan::StepKind;
+use gm_core::progress::Silent;
 use gm_core::render::{self, RenderSettings};
 use gm_core::{Plan, PlanSettings, PlanStatus, Scene};
 

@@ -24,11 +24,9 @@
 //!   the lower bound that the dense multipliers give by weak duality for its
 //!   forces, however far they miss the constraints.
 
-use gm_core::dense;
 use gm_core::math::{Real, Vector, cross, right_of, vector};
-use gm_core::stability::{
-    Contact, ContactKind, FORCE_RULE_TOLERANCE, Margin, Mode, Solver, StabilityStatus,
-};
+use gm_core::stability::dense;
+use gm_core::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, Solver, StabilityStatus};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -64,9 +62,8 @@ fn sigma(rng: &mut StdRng) -> Real {
     if rng.random_bool(0.5) { 1.0 } else { -1.0 }
 }
 
-fn contact(rng: &mut StdRng, index: usize, point: Vector, normal: Vector, mode: Mode) -> Contact {
+fn contact(rng: &mut StdRng, point: Vector, normal: Vector, mode: Mode) -> Contact {
     Contact {
-        kind: ContactKind::Finger { index },
         point,
         normal,
         mu: rng.random_range(0.0..=1.0),
@@ -81,7 +78,7 @@ fn random_case(rng: &mut StdRng) -> Case {
     let centroid = vector(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
     let n = rng.random_range(1..=6);
     let contacts = (0..n)
-        .map(|i| {
+        .map(|_| {
             let p = centroid + vector(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
             let normal = unit(rng);
             let mode = if rng.random_bool(0.3) {
@@ -89,7 +86,7 @@ fn random_case(rng: &mut StdRng) -> Case {
             } else {
                 Mode::Stick
             };
-            contact(rng, i, p, normal, mode)
+            contact(rng, p, normal, mode)
         })
         .collect();
     Case { contacts, centroid }
@@ -118,7 +115,6 @@ fn box_case(rng: &mut StdRng) -> Case {
     };
     let floor_mu = rng.random_range(0.1..=0.8);
     let floor = |x: Real| Contact {
-        kind: ContactKind::Environment { element: 0 },
         point: vector(x, 0.0),
         normal: vector(0.0, 1.0),
         mu: floor_mu,
@@ -129,13 +125,13 @@ fn box_case(rng: &mut StdRng) -> Case {
     if resting {
         contacts.push(floor(-a));
     }
-    for i in 0..rng.random_range(0..=3) {
+    for _ in 0..rng.random_range(0..=3) {
         let (p, n) = match rng.random_range(0..3) {
             0 => (vector(-a, rng.random_range(-b..b)), vector(1.0, 0.0)),
             1 => (vector(a, rng.random_range(-b..b)), vector(-1.0, 0.0)),
             _ => (vector(rng.random_range(-a..a), b), vector(0.0, -1.0)),
         };
-        let mut f = contact(rng, i, world(p), turn(n), Mode::Stick);
+        let mut f = contact(rng, world(p), turn(n), Mode::Stick);
         f.mu = rng.random_range(0.2..=1.0);
         contacts.push(f);
     }
@@ -509,7 +505,7 @@ fn dense_solver_falls_back_beyond_its_size() {
     let contacts: Vec<Contact> = (0..=dense::MAX_CONTACTS)
         .map(|i| {
             let p = vector(i as Real - 8.0, 0.0);
-            contact(&mut rng, i, p, vector(0.0, 1.0), Mode::Stick)
+            contact(&mut rng, p, vector(0.0, 1.0), Mode::Stick)
         })
         .collect();
     assert!(dense::stability_margin(&contacts, centroid, 1.0, true).is_none());

@@ -1,9 +1,10 @@
 //! Hand-derived statics: the stability LP against figures worked out on paper.
 
 use gm_core::Scene;
+use gm_core::assess::{ContactKind, ContactMode, assess};
 use gm_core::contact::Coords;
 use gm_core::math::{Real, vector};
-use gm_core::stability::{Solver, StabilityStatus, assess, stability_margin};
+use gm_core::stability::{Solver, StabilityStatus, stability_margin};
 
 /// The paper's 4 x 2 box on a floor with three states, at friction `mu`.
 fn box_scene(mu: Real) -> Scene {
@@ -27,15 +28,15 @@ fn lying_box_shares_its_weight_between_two_corners() {
     // with no friction, so d = min(W/2, f_max - W/2, μ (W/2) / √(1+μ²)).
     for mu in [0.5, 0.2] {
         let scene = box_scene(mu);
-        let st = &scene.states[state(&scene, "lying")];
+        let st = &scene.states()[state(&scene, "lying")];
         let coords = st.coords_from(None, Some(-4.0)).unwrap();
-        let pose = st.pose(&scene.object, &coords).unwrap();
+        let pose = st.pose(scene.world().object(), &coords).unwrap();
         assert_eq!(pose.to_array(), [-2.0, 1.0, 0.0]);
-        let contacts = st.environment_contacts(&scene, &pose, None).unwrap();
+        let contacts = st.environment_contacts(scene.world(), &pose, None).unwrap();
         assert_eq!(contacts.len(), 2);
         let m = stability_margin(
             &contacts,
-            pose.transform_point(scene.object.centroid),
+            pose.transform_point(scene.world().object().centroid()),
             1.0,
             true,
         );
@@ -59,7 +60,7 @@ fn box_balances_on_its_corner_only_at_the_tipping_point() {
     // θ* = atan2(-2, 1) = -63.43°. There the corner alone carries the weight:
     // d = min(W, f_max - W, μ W / √(1+μ²)) = 0.5/√1.25 for μ = 0.5.
     let scene = box_scene(0.5);
-    let st = &scene.states[state(&scene, "pivot")];
+    let st = &scene.states()[state(&scene, "pivot")];
     let tip = (-2.0f64).atan2(1.0).to_degrees();
     for (theta, expect) in [
         (tip, Some(0.5 / 1.25f64.sqrt())),
@@ -70,11 +71,11 @@ fn box_balances_on_its_corner_only_at_the_tipping_point() {
             theta,
             slide: Some(2.0),
         };
-        let pose = st.pose(&scene.object, &coords).unwrap();
-        let contacts = st.environment_contacts(&scene, &pose, None).unwrap();
+        let pose = st.pose(scene.world().object(), &coords).unwrap();
+        let contacts = st.environment_contacts(scene.world(), &pose, None).unwrap();
         let m = stability_margin(
             &contacts,
-            pose.transform_point(scene.object.centroid),
+            pose.transform_point(scene.world().object().centroid()),
             1.0,
             true,
         );
@@ -165,8 +166,12 @@ fn a_lying_box_pushed_sideways_slides_with_friction_on_its_cone_edges() {
         &Solver::default(),
     );
     assert_eq!(a.status, StabilityStatus::Stable, "{a:?}");
-    for c in a.contacts.iter().filter(|c| c.kind == "environment") {
-        assert_eq!(c.mode, "slide");
+    for c in a
+        .contacts
+        .iter()
+        .filter(|c| c.kind == ContactKind::Environment)
+    {
+        assert_eq!(c.mode, ContactMode::Slide);
         let f = c.force.unwrap();
         assert!((f[0] + 0.2 * f[1]).abs() < 1e-8, "friction -μN: {f:?}");
     }
@@ -179,5 +184,5 @@ fn a_lying_box_pushed_sideways_slides_with_friction_on_its_cone_edges() {
         None,
         &Solver::default(),
     );
-    assert!(a.contacts.iter().all(|c| c.mode == "stick"));
+    assert!(a.contacts.iter().all(|c| c.mode == ContactMode::Stick));
 }

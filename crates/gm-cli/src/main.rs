@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use gm_core::assess::{Query, assess_query};
 use gm_core::contact::Axis;
-use gm_core::lattice::Progress;
 use gm_core::math::Real;
+use gm_core::progress::Progress;
 use gm_core::render::{self, RenderSettings};
-use gm_core::stability::{Query, Solver, assess_query};
+use gm_core::stability::Solver;
 use gm_core::{Error, PlanSettings, PlanStatus, Scene};
 
 /// `writeln!` into a `String`, which cannot fail.
@@ -194,21 +195,23 @@ fn numbers(name: &str, text: &str) -> Result<Vec<Real>, Error> {
 
 fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.load()?;
-    let cells = gm_core::lattice::finger_cells(&scene.object, scene.fingers.spacing);
-    let placements = (cells.len() as u64).pow(scene.fingers.count as u32);
+    let world = scene.world();
+    let (object, fingers) = (world.object(), world.fingers());
+    let cells = gm_core::lattice::finger_cells(object, fingers.spacing());
+    let placements = (cells.len() as u64).pow(fingers.count() as u32);
     outln!(out, "{}: ok", args.scene.display());
     outln!(
         out,
         "object: {} vertices, perimeter {}, weight {}; {} finger(s) of radius {}, {} boundary cells",
-        scene.object.vertices.len(),
-        scene.object.perimeter(),
-        scene.object.weight,
-        scene.fingers.count,
-        scene.fingers.radius,
+        object.vertices().len(),
+        object.perimeter(),
+        object.weight(),
+        fingers.count(),
+        fingers.radius(),
         cells.len()
     );
     let mut total = 0u64;
-    for st in &scene.states {
+    for st in scene.states() {
         let describe = |axis: Axis| {
             use gm_core::contact::Coordinate::*;
             match st.coordinate(axis) {
@@ -229,7 +232,7 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
         outln!(
             out,
             "state {}: {} DOF ({}; {}), {} lattice points x {} finger placements = {} candidates",
-            st.name,
+            st.name(),
             st.degrees_of_freedom(),
             describe(Axis::Theta),
             describe(Axis::Slide),
@@ -265,9 +268,8 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
             .map(|v| numbers("--velocity", v))
             .transpose()?,
     };
-    let report = assess_query(&scene, &query, &args.solver.into(), |arg| {
-        format!("--{arg}")
-    })?;
+    let report = assess_query(&scene, &query, &args.solver.into())
+        .map_err(|e| Error::argument(format!("--{}", e.argument.as_str()), e.reason))?;
     if args.json {
         outln!(
             out,
@@ -276,8 +278,7 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
         );
         return Ok(());
     }
-    let status = serde_json::to_value(report.status).expect("statuses serialise");
-    outln!(out, "status: {}", status.as_str().unwrap_or_default());
+    outln!(out, "status: {}", report.status.as_str());
     match report.d {
         Some(d) => outln!(out, "d: {d:.6}"),
         None => outln!(out, "d: none"),
@@ -310,7 +311,7 @@ fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
             c.point[1],
             c.normal[0],
             c.normal[1],
-            c.mode
+            c.mode.as_str()
         );
     }
     Ok(())
@@ -423,7 +424,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
         out,
         "LP solves: {} ({} solver, {} fallbacks, {} threads)",
         st.lp_solves,
-        st.solver,
+        st.solver.as_str(),
         st.fallbacks,
         st.threads
     );

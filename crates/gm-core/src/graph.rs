@@ -24,15 +24,61 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::contact::{self, Axis, Coordinate, FingerPoint, PlacedFinger};
+use crate::contact::{self, Axis, ContactState, Coordinate, FingerPoint, PlacedFinger};
 use crate::error::{Error, Result};
-use crate::lattice::{PoseSample, Progress, Sampling};
+use crate::lattice::{PoseSample, Sampling};
 use crate::math::{Pose, Real};
-use crate::scene::Scene;
+use crate::plan::ArcStats;
+use crate::progress::Progress;
+use crate::scene::PlannerSettings;
 use crate::stability::{Contact, CountingSolver, Mode};
+use crate::world::World;
 
-/// A directed arc `(from, to, cost)`.
-pub type Arc = (u32, u32, Real);
+/// What an arc does, kept with it so that a path is reported without testing
+/// its arcs again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ArcKind {
+    /// The object moves one lattice step along `axis` with the fingers fixed
+    /// on it: towards the next lattice value when `forward`, else the previous.
+    Displace {
+        /// The coordinate that changes.
+        axis: Axis,
+        /// Whether the coordinate's lattice index grows.
+        forward: bool,
+        /// Whether an environment contact slides on the way.
+        sliding: bool,
+    },
+    /// Into or out of a regrasp hub (X_regr / 2 each way).
+    Regrasp,
+    /// A change of contact state at an unchanged configuration.
+    Transition,
+    /// From the search's virtual start, or into its virtual goal.
+    Endpoint,
+}
+
+/// A directed arc of the manipulation-feasibility graph.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arc {
+    /// Tail node.
+    pub from: u32,
+    /// Head node.
+    pub to: u32,
+    /// Its cost (eq. 11-12).
+    pub cost: Real,
+    /// What it does.
+    pub kind: ArcKind,
+}
+
+impl Arc {
+    fn new(from: u32, to: u32, cost: Real, kind: ArcKind) -> Self {
+        Self {
+            from,
+            to,
+            cost,
+            kind,
+        }
+    }
+}
 
 /// A regrasp hub: the group of nodes among which finger `finger` moves.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,19 +89,6 @@ pub struct Hub {
     pub d_hold: Real,
 }
 
-/// Arc counts by kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ArcCounts {
-    /// Directed displacement arcs.
-    pub displace: u64,
-    /// Directed arcs to and from regrasp hubs.
-    pub regrasp: u64,
-    /// Directed transition arcs between states.
-    pub transition: u64,
-    /// Regrasp groups (hubs).
-    pub regrasp_groups: u64,
-}
-
 /// The graph's arcs, before the search adds its virtual start and goal.
 #[derive(Clone, Debug, Default)]
 pub struct Arcs {
@@ -64,7 +97,7 @@ pub struct Arcs {
     /// Regrasp hubs; hub `h` is graph node `V + h`.
     pub hubs: Vec<Hub>,
     /// Counts by kind.
-    pub counts: ArcCounts,
+    pub counts: ArcStats,
     /// LPs solved while building arcs.
     pub lp_solves: u64,
 }
@@ -82,14 +115,16 @@ pub fn pose_key(pose: &Pose, scale: Real) -> (i64, i64, i64) {
 
 /// Builds every arc of the manipulation-feasibility graph.
 pub fn build_graph(
-    scene: &Scene,
+    world: &World,
+    states: &[ContactState],
+    settings: &PlannerSettings,
     cells: &[FingerPoint],
     sampling: &Sampling,
     solver: &CountingSolver,
     progress: &dyn Progress,
 ) -> Result<Arcs> {
     let nodes = &sampling.nodes;
-    let d_min = scene.planner.d_min;
+    let d_min = settings.d_min;
     let usable: Vec<bool> = nodes.d.iter().map(|&d| d > d_min).collect();
 
     // Arcs are tested for each finger set once, in its increasing-cell
@@ -104,7 +139,7 @@ pub fn build_graph(
                 return Err(Error::Cancelled);
             }
             let out = if usable[i] && canonical(i) {
-                displacement_tests(scene, cells, sampling, &usable, i, solver)
+                displacement_tests(world, states, settings, cells, sampling, &usable, i, solver)
             } else {
                 Vec::new()
             };
@@ -125,32 +160,37 @@ pub fn build_graph(
             .find(s, p, &sorted, cells.len())
             .expect("every labelling of a node is a node");
         for (axis, test) in &tests[base] {
-            let q = scene.states[s]
+            let q = states[s]
                 .neighbour(p, *axis, true)
                 .expect("tested arcs have a neighbour");
             let j = nodes
                 .find(s, q, nodes.cells_of(i), cells.len())
                 .expect("and so does its neighbour");
+            let kind = |forward| ArcKind::Displace {
+                axis: *axis,
+                forward,
+                sliding: test.sliding,
+            };
             if let Some(c) = test.forward {
-                arcs.push((i as u32, j as u32, c));
+                arcs.push(Arc::new(i as u32, j as u32, c, kind(true)));
             }
             if let Some(c) = test.backward {
-                arcs.push((j as u32, i as u32, c));
+                arcs.push(Arc::new(j as u32, i as u32, c, kind(false)));
             }
         }
     }
-    let mut counts = ArcCounts {
+    let mut counts = ArcStats {
         displace: arcs.len() as u64,
         ..Default::default()
     };
 
-    let (hubs, regrasp, lps) = regrasp_arcs(scene, sampling, &usable, solver, progress)?;
+    let (hubs, regrasp, lps) = regrasp_arcs(world, settings, sampling, &usable, solver, progress)?;
     lp_solves += lps;
     counts.regrasp = regrasp.len() as u64;
     counts.regrasp_groups = hubs.len() as u64;
     arcs.extend(regrasp);
 
-    let transitions = transition_arcs(scene, sampling, &usable);
+    let transitions = transition_arcs(world, sampling, &usable);
     counts.transition = transitions.len() as u64;
     arcs.extend(transitions);
 
@@ -164,8 +204,11 @@ pub fn build_graph(
 
 /// Tests the displacement arcs from node `i` to its forward lattice neighbour
 /// along each axis (both directions, each on its own where a contact slides).
+#[allow(clippy::too_many_arguments)]
 fn displacement_tests(
-    scene: &Scene,
+    world: &World,
+    states: &[ContactState],
+    settings: &PlannerSettings,
     cells: &[FingerPoint],
     sampling: &Sampling,
     usable: &[bool],
@@ -174,7 +217,7 @@ fn displacement_tests(
 ) -> Vec<(Axis, ArcTest)> {
     let nodes = &sampling.nodes;
     let s = nodes.state[i] as usize;
-    let state = &scene.states[s];
+    let state = &states[s];
     let p = nodes.pose[i] as usize;
     state
         .axes()
@@ -182,7 +225,10 @@ fn displacement_tests(
         .filter_map(|axis| {
             let q = state.neighbour(p, axis, true)?;
             let j = nodes.find(s, q, nodes.cells_of(i), cells.len())?;
-            usable[j].then(|| (axis, test_arc(scene, cells, sampling, i, j, axis, solver)))
+            usable[j].then(|| {
+                let test = test_arc(world, state, settings, cells, sampling, i, j, axis, solver);
+                (axis, test)
+            })
         })
         .collect()
 }
@@ -211,8 +257,11 @@ struct ArcPoint {
 /// Tests the displacement arc between nodes `a` and `b`, lattice neighbours
 /// along `axis` (b one step forward), at its end points and `arc_samples`
 /// interior points: geometry must hold and d > d_min under the motion.
+#[allow(clippy::too_many_arguments)]
 pub fn test_arc(
-    scene: &Scene,
+    world: &World,
+    state: &ContactState,
+    settings: &PlannerSettings,
     cells: &[FingerPoint],
     sampling: &Sampling,
     a: usize,
@@ -222,9 +271,8 @@ pub fn test_arc(
 ) -> ArcTest {
     let nodes = &sampling.nodes;
     let s = nodes.state[a] as usize;
-    let state = &scene.states[s];
-    let object = &scene.object;
-    let d_min = scene.planner.d_min;
+    let object = &world.object;
+    let d_min = settings.d_min;
     let step = match state.coordinate(axis) {
         Coordinate::Range(r) => r.step,
         _ => unreachable!("arcs run along lattice axes"),
@@ -237,7 +285,7 @@ pub fn test_arc(
     };
     let pa: &PoseSample = &sampling.poses[s][nodes.pose[a] as usize];
     let pb: &PoseSample = &sampling.poses[s][nodes.pose[b] as usize];
-    let m = scene.planner.arc_samples;
+    let m = settings.arc_samples;
     let finger_cells = nodes.cells_of(a);
     // Fingers enter LPs and sums in increasing cell order, as in node
     // sampling, so that relabelled grasps get bit-identical results.
@@ -252,14 +300,14 @@ pub fn test_arc(
             return fail(0);
         };
         let twist = state.twist(object, &coords, &pose, axis).scaled(step);
-        let Ok(contacts) = state.environment_contacts(scene, &pose, Some(&twist)) else {
+        let Ok(contacts) = state.environment_contacts(world, &pose, Some(&twist)) else {
             return fail(0);
         };
         let fingers: Vec<PlacedFinger> = finger_cells
             .iter()
-            .map(|&c| cells[c as usize].placed(&pose, scene.fingers.radius))
+            .map(|&c| cells[c as usize].placed(&pose, world.fingers.radius))
             .collect();
-        if k > 0 && k < m + 1 && contact::check_geometry(scene, &pose, &fingers).is_err() {
+        if k > 0 && k < m + 1 && contact::check_geometry(world, &pose, &fingers).is_err() {
             return fail(0);
         }
         points.push(ArcPoint {
@@ -300,7 +348,7 @@ pub fn test_arc(
                 })
                 .collect();
             let env = contacts.len();
-            contacts.extend(order.iter().map(|&j| p.fingers[j].contact(j, scene)));
+            contacts.extend(order.iter().map(|&j| p.fingers[j].contact(&world.fingers)));
             lp_solves += 1;
             let margin = solver.margin(
                 &contacts,
@@ -340,7 +388,8 @@ pub fn test_arc(
 /// depends only on the pose and the other fingers' cells, so it is solved once
 /// per such configuration, whichever finger was removed.
 fn regrasp_arcs(
-    scene: &Scene,
+    world: &World,
+    settings: &PlannerSettings,
     sampling: &Sampling,
     usable: &[bool],
     solver: &CountingSolver,
@@ -384,16 +433,16 @@ fn regrasp_arcs(
             let sample = &sampling.poses[*s as usize][*p as usize];
             let pose = sample.pose.as_ref().expect("nodes have valid poses");
             let mut contacts = sample.contacts.clone();
-            for (k, &c) in others.iter().enumerate() {
+            for &c in others {
                 let f = sample.fingers[c as usize]
                     .as_ref()
                     .expect("nodes have valid fingers");
-                contacts.push(f.contact(k, scene));
+                contacts.push(f.contact(&world.fingers));
             }
             let margin = solver.margin(
                 &contacts,
-                pose.transform_point(scene.object.centroid),
-                scene.object.weight,
+                pose.transform_point(world.object.centroid),
+                world.object.weight,
                 false,
             );
             progress.advance(1);
@@ -404,7 +453,7 @@ fn regrasp_arcs(
     let margins: Vec<Real> = margins.into_iter().collect::<Result<_>>()?;
     let lp_solves = holds.len() as u64;
 
-    let half = scene.planner.regrasp_cost / 2.0;
+    let half = settings.regrasp_cost / 2.0;
     let mut hubs = Vec::new();
     let mut arcs = Vec::new();
     for ((s, p, j, others), members) in groups {
@@ -414,14 +463,14 @@ fn regrasp_arcs(
             .binary_search(&(s, p, sorted))
             .expect("every group has a hold");
         let d_hold = margins[k];
-        if d_hold <= scene.planner.d_min {
+        if d_hold <= settings.d_min {
             continue;
         }
         let hub = (v + hubs.len()) as u32;
         hubs.push(Hub { finger: j, d_hold });
         for m in members {
-            arcs.push((m, hub, half));
-            arcs.push((hub, m, half));
+            arcs.push(Arc::new(m, hub, half, ArcKind::Regrasp));
+            arcs.push(Arc::new(hub, m, half, ArcKind::Regrasp));
         }
     }
     Ok((hubs, arcs, lp_solves))
@@ -429,9 +478,9 @@ fn regrasp_arcs(
 
 /// Zero-cost arcs both ways between nodes of different states with the same
 /// pose and finger cells: an instant of contact-state transition.
-fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
+fn transition_arcs(world: &World, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
     let nodes = &sampling.nodes;
-    let scale = scene.length_scale();
+    let scale = world.length_scale();
     // (pose key, finger cells, state, node)
     type Keyed<'a> = ((i64, i64, i64), &'a [u16], u16, u32);
     let mut keyed: Vec<Keyed> = (0..nodes.len())
@@ -451,7 +500,7 @@ fn transition_arcs(scene: &Scene, sampling: &Sampling, usable: &[bool]) -> Vec<A
         for x in group {
             for y in group {
                 if x.2 != y.2 {
-                    arcs.push((x.3, y.3, 0.0));
+                    arcs.push(Arc::new(x.3, y.3, 0.0, ArcKind::Transition));
                 }
             }
         }

@@ -10,8 +10,9 @@ use rayon::prelude::*;
 use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, PlacedFinger};
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real};
-use crate::scene::{Object, Scene};
+use crate::progress::Progress;
 use crate::stability::{Contact, CountingSolver};
+use crate::world::{Object, World};
 
 /// The finger lattice: each edge split into `round(length / spacing)` equal
 /// cells (at least one), a finger at each cell centre, so never on a vertex.
@@ -52,18 +53,18 @@ pub struct PoseSample {
 
 /// Samples one lattice point: pose, contacts, object and finger geometry.
 pub fn sample_pose(
-    scene: &Scene,
+    world: &World,
     state: &ContactState,
     index: usize,
     cells: &[FingerPoint],
 ) -> PoseSample {
     let coords = state.lattice_coords(index);
     let pose = state
-        .pose(&scene.object, &coords)
+        .pose(&world.object, &coords)
         .ok_or(GeometryFault::Undetermined);
     let checked = pose.clone().and_then(|pose| {
-        let contacts = state.environment_contacts(scene, &pose, None)?;
-        contact::check_object(scene, &pose)?;
+        let contacts = state.environment_contacts(world, &pose, None)?;
+        contact::check_object(world, &pose)?;
         Ok((pose, contacts))
     });
     match checked {
@@ -71,8 +72,8 @@ pub fn sample_pose(
             let fingers = cells
                 .iter()
                 .map(|c| {
-                    let placed = c.placed(&pose, scene.fingers.radius);
-                    contact::check_finger(scene, 0, &placed)
+                    let placed = c.placed(&pose, world.fingers.radius);
+                    contact::check_finger(world, 0, &placed)
                         .ok()
                         .map(|_| placed)
                 })
@@ -196,10 +197,9 @@ pub struct Sampling {
 }
 
 /// The number of candidates of a scene: Σ over states of lattice points × C^N.
-pub fn candidate_count(scene: &Scene, cells: usize) -> u64 {
-    let placements = (cells as u64).saturating_pow(scene.fingers.count as u32);
-    scene
-        .states
+pub fn candidate_count(world: &World, states: &[ContactState], cells: usize) -> u64 {
+    let placements = (cells as u64).saturating_pow(world.fingers.count as u32);
+    states
         .iter()
         .map(|s| (s.lattice_size() as u64).saturating_mul(placements))
         .fold(0, u64::saturating_add)
@@ -209,12 +209,13 @@ pub fn candidate_count(scene: &Scene, cells: usize) -> u64 {
 /// is kept when its geometry is valid and its static margin d > 0. The order
 /// of the result does not depend on the number of threads.
 pub fn sample_nodes(
-    scene: &Scene,
+    world: &World,
+    states: &[ContactState],
     cells: &[FingerPoint],
     solver: &CountingSolver,
     progress: &dyn Progress,
 ) -> Result<Sampling> {
-    let n = scene.fingers.count;
+    let n = world.fingers.count;
     let c = cells.len();
     let placements = (c as u64).pow(n as u32);
     let labellings = permutations(n);
@@ -225,16 +226,12 @@ pub fn sample_nodes(
     };
     let mut all_poses = Vec::new();
     let mut counts = Vec::new();
-    let total: u64 = scene
-        .states
-        .iter()
-        .map(|s| (s.lattice_size() * c) as u64)
-        .sum();
+    let total: u64 = states.iter().map(|s| (s.lattice_size() * c) as u64).sum();
     progress.start("nodes", total);
-    for (s, state) in scene.states.iter().enumerate() {
+    for (s, state) in states.iter().enumerate() {
         let poses: Vec<PoseSample> = (0..state.lattice_size())
             .into_par_iter()
-            .map(|i| sample_pose(scene, state, i, cells))
+            .map(|i| sample_pose(world, state, i, cells))
             .collect();
         // One task per (lattice point, lowest finger cell).
         let tasks: Vec<(usize, usize)> = (0..poses.len())
@@ -246,7 +243,7 @@ pub fn sample_nodes(
                 if progress.cancelled() {
                     return Err(Error::Cancelled);
                 }
-                let out = sample_task(scene, &poses[p], p, first, cells, solver);
+                let out = sample_task(world, &poses[p], p, first, cells, solver);
                 progress.advance(1);
                 Ok(out)
             })
@@ -325,7 +322,7 @@ fn permutations(n: usize) -> Vec<Vec<usize>> {
 /// lattice point `p`: each set's LP is solved once, with its finger contacts
 /// in increasing cell order, for all its labellings.
 fn sample_task(
-    scene: &Scene,
+    world: &World,
     sample: &PoseSample,
     p: usize,
     first: usize,
@@ -340,9 +337,9 @@ fn sample_task(
     if sample.fingers[first].is_none() {
         return (found, 0);
     }
-    let n = scene.fingers.count;
+    let n = world.fingers.count;
     let c = cells.len();
-    let centroid = pose.transform_point(scene.object.centroid);
+    let centroid = pose.transform_point(world.object.centroid);
     // chosen[0] = first < chosen[1] < ... < chosen[n-1], advanced like an odometer.
     let mut chosen: Vec<usize> = (first..first + n).collect();
     if chosen[n - 1] >= c {
@@ -358,7 +355,7 @@ fn sample_task(
             };
             for (l, &other) in chosen[..k].iter().enumerate() {
                 let g = sample.fingers[other].as_ref().expect("checked above");
-                if contact::check_finger_pair(scene, (l, g), (k, f)).is_err() {
+                if contact::check_finger_pair(world, (l, g), (k, f)).is_err() {
                     ok = false;
                     break;
                 }
@@ -366,11 +363,11 @@ fn sample_task(
             if !ok {
                 break;
             }
-            contacts.push(f.contact(k, scene));
+            contacts.push(f.contact(&world.fingers));
         }
         if ok {
             lps += 1;
-            let margin = solver.margin(&contacts, centroid, scene.object.weight, true);
+            let margin = solver.margin(&contacts, centroid, world.object.weight, true);
             if let Some(d) = margin.d.filter(|&d| d > 0.0) {
                 let forces = margin.forces[sample.contacts.len()..]
                     .iter()
@@ -401,27 +398,4 @@ fn sample_task(
         }
     }
     (found, lps)
-}
-
-/// Reports the progress of long phases and asks whether to stop.
-pub trait Progress: Sync {
-    /// A phase of `total` work units begins.
-    fn start(&self, phase: &str, total: u64);
-    /// `n` more units are done.
-    fn advance(&self, n: u64);
-    /// The phase is over.
-    fn finish(&self);
-    /// Whether the caller wants planning to stop.
-    fn cancelled(&self) -> bool {
-        false
-    }
-}
-
-/// Progress that reports nothing and never cancels.
-pub struct Silent;
-
-impl Progress for Silent {
-    fn start(&self, _: &str, _: u64) {}
-    fn advance(&self, _: u64) {}
-    fn finish(&self) {}
 }

@@ -2,38 +2,45 @@
 //! Kijimoto, Aiyama and Arai (ICRA 2001).
 //!
 //! A planar convex object rests on a polygonal environment under gravity with
-//! Coulomb friction, and N disk fingers push it. The pipeline:
+//! Coulomb friction, and N disk fingers push it. The pipeline, each module
+//! depending only on those above it:
 //!
-//! 1. [`scene`]: read and validate a scene file.
-//! 2. [`contact`]: each contact state's coordinates, the object's pose in it,
-//!    its contact points, and the geometry of a configuration.
-//! 3. [`stability`]: the LP of eq. 1-10, its margin d and the contact forces.
-//! 4. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
-//! 5. [`graph`]: displacement and regrasp arcs, and transitions between states
+//! 1. [`stability`]: the LP of eq. 1-10 on a list of contacts, its margin d
+//!    and the contact forces. It depends on [`math`] alone.
+//! 2. [`world`]: the object, the environment, friction, limits and fingers.
+//! 3. [`contact`]: contact states, the object's pose in each, and the
+//!    geometry of a configuration.
+//! 4. [`scene`]: the scene file, its parsing and its validation into a world,
+//!    contact states, start, goal and planner settings.
+//! 5. [`assess`]: one configuration checked and reported in full.
+//! 6. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
+//! 7. [`graph`]: displacement and regrasp arcs, and transitions between states
 //!    (sections 5.3 and 6).
-//! 6. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
-//! 7. [`plan`]: the result, its steps and statistics.
-//! 8. [`render`]: the plan as an SVG filmstrip or an animated HTML page.
+//! 8. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
+//! 9. [`plan`]: the result, its steps and statistics.
 //!
-//! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade.
-//!
-//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors;
-//! [`dense`] is the fast exact solver behind [`stability`].
+//! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
+//! [`progress`] reports on it. [`render`] draws a plan: figure data, SVG and
+//! an HTML page. [`math`] fixes the scalar, vector and pose types; [`error`]
+//! the errors.
 
+pub mod assess;
 pub mod contact;
-pub mod dense;
 pub mod error;
 pub mod graph;
 pub mod lattice;
 pub mod math;
 pub mod plan;
 pub mod planner;
+pub mod progress;
 pub mod render;
 pub mod scene;
 pub mod search;
 pub mod stability;
+pub mod world;
 
 pub use error::{Error, Result, SceneError};
 pub use plan::{Plan, PlanStatus};
 pub use planner::{PlanSettings, Planner};
 pub use scene::Scene;
+pub use world::World;

@@ -6,10 +6,11 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::assess::Assessment;
 use crate::error::{Error, Result};
 use crate::math::Real;
 use crate::scene::SceneSpec;
-use crate::stability::Assessment;
+use crate::stability::Solver;
 
 /// The outcome of planning. Only [`PlanStatus::Found`] carries steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,7 +90,7 @@ pub struct Stats {
     /// Worker threads used.
     pub threads: usize,
     /// The LP solver.
-    pub solver: String,
+    pub solver: Solver,
     /// Wall-clock seconds per phase (`nodes`, `arcs`, `search`, `report`, `total`).
     pub seconds: BTreeMap<String, Real>,
 }
@@ -119,8 +120,8 @@ pub struct StateStats {
     pub valid_nodes: u64,
 }
 
-/// Arc counts.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Arc counts by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ArcStats {
     /// Directed displacement arcs.
     pub displace: u64,

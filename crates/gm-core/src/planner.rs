@@ -7,15 +7,17 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use crate::contact::{Axis, Coordinate};
+use crate::assess::assess;
+use crate::contact::{Axis, Coordinate, FingerPoint};
 use crate::error::{Error, Result, SceneError};
-use crate::graph::{self, Arcs, Hub};
-use crate::lattice::{self, Progress, Sampling, Silent};
+use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
+use crate::lattice::{self, Sampling};
 use crate::math::{Pose, Real};
 use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
+use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
-use crate::stability::{CountingSolver, Solver, assess};
+use crate::stability::{CountingSolver, Solver};
 
 /// How to run the planner.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -52,14 +54,17 @@ fn plan_in_pool(
 ) -> Result<Plan> {
     let total = Instant::now();
     let mut seconds = BTreeMap::new();
-    let cells = lattice::finger_cells(&scene.object, scene.fingers.spacing);
-    let candidates = lattice::candidate_count(scene, cells.len());
-    if candidates > scene.planner.max_candidates {
+    let world = scene.world();
+    let states = scene.states();
+    let planner = scene.planner();
+    let cells = lattice::finger_cells(world.object(), world.fingers().spacing());
+    let candidates = lattice::candidate_count(world, states, cells.len());
+    if candidates > planner.max_candidates {
         return Err(SceneError::new(
             "planner.max_candidates",
             format!(
                 "the lattice has {candidates} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
-                scene.planner.max_candidates
+                planner.max_candidates
             ),
         )
         .into());
@@ -67,60 +72,52 @@ fn plan_in_pool(
     let solver = &CountingSolver::new(settings.solver);
 
     let t = Instant::now();
-    let sampling = lattice::sample_nodes(scene, &cells, solver, progress)?;
+    let sampling = lattice::sample_nodes(world, states, &cells, solver, progress)?;
     seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
 
     let t = Instant::now();
-    let arcs = graph::build_graph(scene, &cells, &sampling, solver, progress)?;
+    let arcs = graph::build_graph(world, states, planner, &cells, &sampling, solver, progress)?;
     seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
 
     let nodes = &sampling.nodes;
-    let d_min = scene.planner.d_min;
+    let d_min = planner.d_min;
     let mut stats = Stats {
         candidates,
         valid_nodes: nodes.len() as u64,
         usable_nodes: nodes.d.iter().filter(|&&d| d > d_min).count() as u64,
-        states: scene
-            .states
+        states: states
             .iter()
             .zip(&sampling.counts)
             .map(|(s, c)| StateStats {
-                name: s.name.clone(),
+                name: s.name().to_string(),
                 candidates: c.candidates,
                 valid_nodes: c.valid,
             })
             .collect(),
-        arcs: ArcStats {
-            displace: arcs.counts.displace,
-            regrasp: arcs.counts.regrasp,
-            transition: arcs.counts.transition,
-            regrasp_groups: arcs.counts.regrasp_groups,
-        },
+        arcs: arcs.counts,
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
         memory: memory(&sampling, &arcs),
         fallbacks: solver.fallbacks(),
         threads,
-        solver: serde_json::to_value(solver.solver())
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default(),
+        solver: *solver.solver(),
         seconds: BTreeMap::new(),
     };
 
     let t = Instant::now();
-    let starts = search::endpoint_nodes(scene, &sampling, &scene.start);
-    let goals = search::endpoint_nodes(scene, &sampling, &scene.goal);
+    let scale = scene.length_scale();
+    let starts = search::endpoint_nodes(&sampling, scene.start(), scale, d_min);
+    let goals = search::endpoint_nodes(&sampling, scene.goal(), scale, d_min);
     let mut plan = if starts.is_empty() {
         no_plan(
             scene,
             PlanStatus::InvalidStart,
-            endpoint_reason(scene, &sampling, &scene.start, "start"),
+            endpoint_reason(scene, &sampling, scene.start(), "start"),
         )
     } else if goals.is_empty() {
         no_plan(
             scene,
             PlanStatus::InvalidGoal,
-            endpoint_reason(scene, &sampling, &scene.goal, "goal"),
+            endpoint_reason(scene, &sampling, scene.goal(), "goal"),
         )
     } else {
         let graph_nodes = nodes.len() + arcs.hubs.len();
@@ -128,9 +125,20 @@ fn plan_in_pool(
         seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
         let t = Instant::now();
         let plan = match outcome {
-            SearchOutcome::Found { cost, path } => {
-                report(scene, &cells, &sampling, &arcs.hubs, &path, cost, solver)
-            }
+            SearchOutcome::Found {
+                cost,
+                path,
+                arcs: path_arcs,
+            } => report(
+                scene,
+                &cells,
+                &sampling,
+                &arcs.hubs,
+                &path,
+                &path_arcs,
+                cost,
+                solver.solver(),
+            ),
             SearchOutcome::NoPath { reached } => no_plan(
                 scene,
                 PlanStatus::NoPath,
@@ -174,24 +182,19 @@ fn empty_stats() -> Stats {
         valid_nodes: 0,
         usable_nodes: 0,
         states: Vec::new(),
-        arcs: ArcStats {
-            displace: 0,
-            regrasp: 0,
-            transition: 0,
-            regrasp_groups: 0,
-        },
+        arcs: ArcStats::default(),
         lp_solves: 0,
         memory: Memory::default(),
         fallbacks: 0,
         threads: 0,
-        solver: String::new(),
+        solver: Solver::default(),
         seconds: BTreeMap::new(),
     }
 }
 
 fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
     Plan {
-        scene: scene.spec.clone(),
+        scene: scene.spec().clone(),
         status,
         reason: Some(reason),
         summary: Summary {
@@ -206,7 +209,7 @@ fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
 
 /// The coordinates of lattice point `pose` of state `s`, as reported.
 fn coords_map(scene: &Scene, s: usize, pose: usize) -> BTreeMap<String, Real> {
-    let st = &scene.states[s];
+    let st = &scene.states()[s];
     let q = st.lattice_coords(pose);
     let mut m = BTreeMap::new();
     for axis in [Axis::Theta, Axis::Slide] {
@@ -220,62 +223,70 @@ fn coords_map(scene: &Scene, s: usize, pose: usize) -> BTreeMap<String, Real> {
     m
 }
 
-/// Turns a path of graph nodes into steps.
+/// Turns a path of graph nodes, with the arc into each, into steps. Costs
+/// come from the arcs: nothing is tested again.
+#[allow(clippy::too_many_arguments)]
 fn report(
     scene: &Scene,
-    cells: &[crate::contact::FingerPoint],
+    cells: &[FingerPoint],
     sampling: &Sampling,
     hubs: &[Hub],
     path: &[u32],
+    arcs: &[Arc],
     cost: Real,
-    solver: &CountingSolver,
+    solver: &Solver,
 ) -> Plan {
     let nodes = &sampling.nodes;
     let v = nodes.len();
     let mut steps: Vec<Step> = Vec::new();
-    let mut previous: Option<usize> = None;
-    let mut hub: Option<usize> = None;
-    for &g in path {
+    // A regrasp enters a hub and leaves it: its two halves make one step.
+    let mut pending: Option<(usize, Real)> = None;
+    let into = std::iter::once(None).chain(arcs.iter().map(Some));
+    for (&g, arc) in path.iter().zip(into) {
         let g = g as usize;
         if g >= v {
-            hub = Some(g - v);
+            let arc = arc.expect("a path starts at a node, not a hub");
+            pending = Some((g - v, arc.cost));
             continue;
         }
         let s = nodes.state[g] as usize;
-        let (kind, finger_moved, step_cost) = match (previous, hub.take()) {
+        let (kind, finger_moved, step_cost) = match (arc, pending.take()) {
             (None, _) => (StepKind::Start, None, 0.0),
-            (Some(_), Some(h)) => (
+            (Some(a), Some((h, half))) => (
                 StepKind::Regrasp,
                 Some(hubs[h].finger as usize),
-                scene.planner.regrasp_cost,
+                half + a.cost,
             ),
-            (Some(p), None) if nodes.state[p] as usize != s => (StepKind::Transition, None, 0.0),
-            (Some(p), None) => (
-                StepKind::Displace,
-                None,
-                displacement_cost(scene, cells, sampling, p, g, solver),
-            ),
+            (Some(a), None) => match a.kind {
+                ArcKind::Displace { .. } => (StepKind::Displace, None, a.cost),
+                ArcKind::Transition => (StepKind::Transition, None, 0.0),
+                ArcKind::Regrasp | ArcKind::Endpoint => {
+                    unreachable!(
+                        "regrasp arcs pass through hubs; endpoint arcs are not on the path"
+                    )
+                }
+            },
         };
-        let coords = scene.states[s].lattice_coords(nodes.pose[g] as usize);
+        let state = &scene.states()[s];
+        let coords = state.lattice_coords(nodes.pose[g] as usize);
         let us: Vec<Real> = nodes
             .cells_of(g)
             .iter()
             .map(|&c| cells[c as usize].u)
             .collect();
-        let stability = assess(scene, s, &coords, &us, None, solver.solver());
+        let stability = assess(scene, s, &coords, &us, None, solver);
         steps.push(Step {
             kind,
-            state: scene.states[s].name.clone(),
+            state: state.name().to_string(),
             coords: coords_map(scene, s, nodes.pose[g] as usize),
             finger_moved,
             cost: step_cost,
             stability,
         });
-        previous = Some(g);
     }
     let regrasps = steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
     Plan {
-        scene: scene.spec.clone(),
+        scene: scene.spec().clone(),
         status: PlanStatus::Found,
         reason: None,
         summary: Summary {
@@ -288,33 +299,6 @@ fn report(
     }
 }
 
-/// c_disp of the displacement arc from node `a` to node `b` (the graph keeps
-/// only costs without their arcs' kinds, so the path's arcs are tested again).
-fn displacement_cost(
-    scene: &Scene,
-    cells: &[crate::contact::FingerPoint],
-    sampling: &Sampling,
-    a: usize,
-    b: usize,
-    solver: &CountingSolver,
-) -> Real {
-    let nodes = &sampling.nodes;
-    let st = &scene.states[nodes.state[a] as usize];
-    for axis in st.axes() {
-        if st.neighbour(nodes.pose[a] as usize, axis, true) == Some(nodes.pose[b] as usize) {
-            return graph::test_arc(scene, cells, sampling, a, b, axis, solver)
-                .forward
-                .unwrap_or(Real::NAN);
-        }
-        if st.neighbour(nodes.pose[b] as usize, axis, true) == Some(nodes.pose[a] as usize) {
-            return graph::test_arc(scene, cells, sampling, b, a, axis, solver)
-                .backward
-                .unwrap_or(Real::NAN);
-        }
-    }
-    Real::NAN
-}
-
 /// Why no node has `pose`: which states have it on their lattice and how many
 /// nodes there are, or the nearest lattice pose.
 fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str) -> String {
@@ -323,9 +307,9 @@ fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str)
     let nodes = &sampling.nodes;
     let mut on_lattice = Vec::new();
     let mut nearest: Option<(Real, [Real; 3], &str)> = None;
-    for (s, st) in scene.states.iter().enumerate() {
+    for (s, st) in scene.states().iter().enumerate() {
         for (p, sample) in sampling.poses[s].iter().enumerate() {
-            let Some(lp) = st.pose(&scene.object, &sample.coords) else {
+            let Some(lp) = st.pose(scene.world().object(), &sample.coords) else {
                 continue;
             };
             if graph::pose_key(&lp, scale) == key {
@@ -333,17 +317,20 @@ fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str)
                 let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
                 let usable = here
                     .iter()
-                    .filter(|&&i| nodes.d[i] > scene.planner.d_min)
+                    .filter(|&&i| nodes.d[i] > scene.planner().d_min)
                     .count();
                 let why = match &sample.pose {
-                    Err(fault) => format!("the object cannot be there: {}", fault.describe(scene)),
+                    Err(fault) => format!(
+                        "the object cannot be there: {}",
+                        fault.describe(scene.world())
+                    ),
                     Ok(_) => format!(
                         "{} valid nodes (d > 0), {usable} with d > d_min = {}",
                         here.len(),
-                        scene.planner.d_min
+                        scene.planner().d_min
                     ),
                 };
-                on_lattice.push(format!("state `{}`: {why}", st.name));
+                on_lattice.push(format!("state `{}`: {why}", st.name()));
             }
             let dist = (lp.position - pose.position).length()
                 + scale
@@ -351,11 +338,11 @@ fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str)
                         .abs()
                         .to_radians();
             if nearest.is_none_or(|(d, _, _)| dist < d) {
-                nearest = Some((dist, lp.to_array(), st.name.as_str()));
+                nearest = Some((dist, lp.to_array(), st.name()));
             }
         }
     }
-    let tried: Vec<&str> = scene.states.iter().map(|s| s.name.as_str()).collect();
+    let tried: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
     let [x, y, t] = pose.to_array();
     if on_lattice.is_empty() {
         let near = nearest.map_or(String::new(), |(_, p, s)| {
@@ -382,7 +369,7 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
     let nodes = &sampling.nodes;
     let mut parts = Vec::new();
     let mut total = 0;
-    for (s, st) in scene.states.iter().enumerate() {
+    for (s, st) in scene.states().iter().enumerate() {
         let here: Vec<usize> = reached
             .iter()
             .map(|&g| g as usize)
@@ -407,7 +394,7 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
             .collect();
         parts.push(format!(
             "{}: {} nodes{}",
-            st.name,
+            st.name(),
             here.len(),
             if spans.is_empty() {
                 String::new()

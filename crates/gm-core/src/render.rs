@@ -875,7 +875,7 @@ impl<'a> Picture<'a> {
             let Some(force) = c.force else { continue };
             let p = vector(c.point[0], c.point[1]);
             let tip = p + vector(force[0], force[1]) * self.force_scale;
-            let colour = if c.kind == "finger" {
+            let colour = if c.kind == crate::assess::ContactKind::Finger {
                 FINGER_FORCE
             } else {
                 ENVIRONMENT_FORCE

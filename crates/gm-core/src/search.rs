@@ -5,24 +5,22 @@
 //! and runs Dijkstra's method over the graph.
 
 use petgraph::csr::Csr;
-use petgraph::visit::Bfs;
+use petgraph::visit::{Bfs, EdgeRef};
 
-use crate::graph::{Arc, pose_key};
+use crate::graph::{Arc, ArcKind, pose_key};
 use crate::lattice::Sampling;
 use crate::math::{Pose, Real};
-use crate::scene::Scene;
 
-/// The usable nodes (d > d_min) whose pose is `pose`, in any state, with any fingers.
-pub fn endpoint_nodes(scene: &Scene, sampling: &Sampling, pose: &Pose) -> Vec<u32> {
+/// The usable nodes (d > `d_min`) whose pose is `pose`, in any state, with
+/// any fingers; poses match within 1e-6 of `scale` (see [`pose_key`]).
+pub fn endpoint_nodes(sampling: &Sampling, pose: &Pose, scale: Real, d_min: Real) -> Vec<u32> {
     let nodes = &sampling.nodes;
-    let key = pose_key(pose, scene.length_scale());
+    let key = pose_key(pose, scale);
     (0..nodes.len())
-        .filter(|&i| nodes.d[i] > scene.planner.d_min)
+        .filter(|&i| nodes.d[i] > d_min)
         .filter(|&i| {
             let p = &sampling.poses[nodes.state[i] as usize][nodes.pose[i] as usize];
-            p.pose
-                .as_ref()
-                .is_ok_and(|p| pose_key(p, scene.length_scale()) == key)
+            p.pose.as_ref().is_ok_and(|p| pose_key(p, scale) == key)
         })
         .map(|i| i as u32)
         .collect()
@@ -37,6 +35,8 @@ pub enum SearchOutcome {
         cost: Real,
         /// Graph nodes from a start node to a goal node.
         path: Vec<u32>,
+        /// The arc into each node of `path` after the first.
+        arcs: Vec<Arc>,
     },
     /// The goal is unreachable; these graph nodes are reachable from the start.
     NoPath {
@@ -59,21 +59,47 @@ pub fn search(
 ) -> SearchOutcome {
     let start = graph_nodes as u32;
     let goal = start + 1;
-    arcs.extend(starts.iter().map(|&s| (start, s, 0.0)));
-    arcs.extend(goals.iter().map(|&g| (g, goal, 0.0)));
-    arcs.sort_unstable_by_key(|a| (a.0, a.1));
-    arcs.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
-    let graph: Csr<(), Real, petgraph::Directed, u32> =
-        Csr::from_sorted_edges(&arcs).expect("arcs are sorted by (from, to)");
+    let endpoint = |from, to| Arc {
+        from,
+        to,
+        cost: 0.0,
+        kind: ArcKind::Endpoint,
+    };
+    arcs.extend(starts.iter().map(|&s| endpoint(start, s)));
+    arcs.extend(goals.iter().map(|&g| endpoint(g, goal)));
+    arcs.sort_unstable_by_key(|a| (a.from, a.to));
+    arcs.dedup_by(|a, b| a.from == b.from && a.to == b.to);
+    let edges: Vec<(u32, u32, (Real, ArcKind))> = arcs
+        .iter()
+        .map(|a| (a.from, a.to, (a.cost, a.kind)))
+        .collect();
     drop(arcs);
+    let graph: Csr<(), (Real, ArcKind), petgraph::Directed, u32> =
+        Csr::from_sorted_edges(&edges).expect("arcs are sorted by (from, to)");
+    drop(edges);
     if (goal as usize) < graph.node_count()
         && let Some((cost, path)) =
-            petgraph::algo::astar(&graph, start, |n| n == goal, |e| *e.weight(), |_| 0.0)
+            petgraph::algo::astar(&graph, start, |n| n == goal, |e| e.weight().0, |_| 0.0)
     {
-        return SearchOutcome::Found {
-            cost,
-            path: path[1..path.len() - 1].to_vec(),
-        };
+        let path = path[1..path.len() - 1].to_vec();
+        // Each pair of nodes has one arc (duplicates were removed above).
+        let arcs = path
+            .windows(2)
+            .map(|w| {
+                let (cost, kind) = graph
+                    .edges(w[0])
+                    .find(|e| e.target() == w[1])
+                    .map(|e| *e.weight())
+                    .expect("the path follows arcs");
+                Arc {
+                    from: w[0],
+                    to: w[1],
+                    cost,
+                    kind,
+                }
+            })
+            .collect();
+        return SearchOutcome::Found { cost, path, arcs };
     }
     let mut reached = Vec::new();
     let mut bfs = Bfs::new(&graph, start);

@@ -6,8 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
-use gm_core::lattice::Progress;
+use gm_core::assess::ContactKind;
 use gm_core::math::Real;
+use gm_core::progress::Progress;
 use gm_core::{Error, PlanSettings};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -225,7 +226,7 @@ impl Plan {
             step.stability
                 .contacts
                 .iter()
-                .find(|c| c.kind == "finger" && c.finger == Some(i))
+                .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
                 .and_then(|c| c.force)
         })
     }

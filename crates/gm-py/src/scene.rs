@@ -78,7 +78,7 @@ impl Scene {
     /// The scene's fields as a dict of plain Python values, laid out as the
     /// TOML file (angles in degrees).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let value = guard(py, || to_json_value(&self.inner.spec))?;
+        let value = guard(py, || to_json_value(&self.inner.spec()))?;
         json_to_py(py, &value)
     }
 
@@ -90,32 +90,35 @@ impl Scene {
     /// The names of the contact states, in file order.
     #[getter]
     fn states(&self) -> Vec<String> {
-        self.inner.states.iter().map(|s| s.name.clone()).collect()
+        self.inner
+            .states()
+            .iter()
+            .map(|s| s.name().to_string())
+            .collect()
     }
 
     /// The number of fingers N.
     #[getter]
     fn finger_count(&self) -> usize {
-        self.inner.fingers.count
+        self.inner.world().fingers().count()
     }
 
     /// The file the scene was read from, or None.
     #[getter]
     fn file(&self) -> Option<String> {
-        self.inner.file.clone()
+        self.inner.file().map(str::to_string)
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<Scene>()
-            .is_ok_and(|o| o.get().inner.spec == self.inner.spec)
+            .is_ok_and(|o| o.get().inner.spec() == self.inner.spec())
     }
 
     fn __repr__(&self) -> String {
         let file = self
             .inner
-            .file
-            .as_ref()
+            .file()
             .map_or(String::new(), |f| format!("file={f:?}, "));
         format!("Scene({file}states={:?})", self.states())
     }

@@ -3,8 +3,9 @@
 use std::collections::BTreeMap;
 
 use gm_core::Error;
+use gm_core::assess::{Assessment, ContactReport, Query, assess_query};
 use gm_core::math::Real;
-use gm_core::stability::{Assessment, ContactReport, Query, Solver, assess_query};
+use gm_core::stability::Solver;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -25,8 +26,12 @@ pub fn pairs<'py>(
 pub fn parse_solver(name: Option<&str>) -> Result<Solver, Error> {
     match name {
         None => Ok(Solver::default()),
-        Some(name) => serde_json::from_value(serde_json::Value::String(name.to_string()))
-            .map_err(|_| Error::argument("solver", format!("unknown solver `{name}` (clarabel)"))),
+        Some(name) => Solver::from_name(name).ok_or_else(|| {
+            Error::argument(
+                "solver",
+                format!("unknown solver `{name}` (dense, clarabel)"),
+            )
+        }),
     }
 }
 
@@ -42,11 +47,8 @@ impl Stability {
     /// `"stable"` (d > 0), `"unstable"` (balance possible, d <= 0),
     /// `"no_equilibrium"`, `"invalid_geometry"` or `"solver_failed"`.
     #[getter]
-    fn status(&self) -> String {
-        serde_json::to_value(self.inner.status)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default()
+    fn status(&self) -> &'static str {
+        self.inner.status.as_str()
     }
 
     /// The stability margin d, or None where no LP was solved or balance is impossible.
@@ -126,8 +128,8 @@ pub struct Contacts {
 impl Contacts {
     /// `"environment"` or `"finger"` per contact.
     #[getter]
-    fn kinds(&self) -> Vec<String> {
-        self.inner.iter().map(|c| c.kind.clone()).collect()
+    fn kinds(&self) -> Vec<&'static str> {
+        self.inner.iter().map(|c| c.kind.as_str()).collect()
     }
 
     /// The environment element's name per contact (None for fingers).
@@ -144,8 +146,8 @@ impl Contacts {
 
     /// `"stick"` or `"slide"` per contact.
     #[getter]
-    fn modes(&self) -> Vec<String> {
-        self.inner.iter().map(|c| c.mode.clone()).collect()
+    fn modes(&self) -> Vec<&'static str> {
+        self.inner.iter().map(|c| c.mode.as_str()).collect()
     }
 
     /// Contact points, world frame, (M, 2).
@@ -229,7 +231,8 @@ pub fn stability(
             velocity: velocity.clone(),
         };
         let solver = parse_solver(solver)?;
-        assess_query(scene, &query, &solver, str::to_string)
+        assess_query(scene, &query, &solver)
+            .map_err(|e| Error::argument(e.argument.as_str(), e.reason))
     })
     .map(|inner| Stability { inner })
 }

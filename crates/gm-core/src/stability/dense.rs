@@ -65,8 +65,8 @@
 
 use std::cell::RefCell;
 
+use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
 use crate::math::{Real, Vector, cross, right_of};
-use crate::stability::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
 
 /// The most contacts the dense method takes; larger sets go to clarabel.
 pub const MAX_CONTACTS: usize = 16;
@@ -1031,11 +1031,9 @@ pub fn stability_margin(
 mod tests {
     use super::*;
     use crate::math::vector;
-    use crate::stability::ContactKind;
 
     fn floor(x: Real, mu: Real, mode: Mode) -> Contact {
         Contact {
-            kind: ContactKind::Environment { element: 0 },
             point: vector(x, 0.0),
             normal: vector(0.0, 1.0),
             mu,
@@ -1046,7 +1044,6 @@ mod tests {
 
     fn finger(point: Vector, normal: Vector) -> Contact {
         Contact {
-            kind: ContactKind::Finger { index: 0 },
             point,
             normal,
             mu: 0.5,

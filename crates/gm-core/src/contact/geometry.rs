@@ -1,0 +1,285 @@
+//! The geometry of a configuration: where the fingers sit on the object and
+//! whether the object and the finger disks fit the environment.
+//!
+//! Entry points: [`FingerPoint::at`] places a finger by arc length,
+//! [`FingerPoint::placed`] puts it in the world at a pose, and
+//! [`check_geometry`] tests a whole configuration with parry's queries.
+
+use std::fmt;
+
+use parry2d_f64::query;
+use parry2d_f64::shape::Ball;
+
+use crate::math::{Pose, Real, Vector};
+use crate::stability::Contact;
+use crate::world::{Fingers, Object, World};
+
+/// Geometric tolerance relative to the object's size: touching within this is
+/// contact, deeper is penetration.
+pub const GEOMETRY_TOLERANCE: Real = 1e-6;
+
+/// A finger's place on the object boundary, object frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerPoint {
+    /// Arc length from vertex 0, counter-clockwise, in [0, perimeter).
+    pub u: Real,
+    /// The edge it is on.
+    pub edge: usize,
+    /// The boundary point, object frame.
+    pub point: Vector,
+    /// The edge's outward unit normal, object frame.
+    pub normal: Vector,
+}
+
+impl FingerPoint {
+    /// The finger at arc length `u` (taken modulo the perimeter), or `None` when
+    /// `u` is within `tol` of a vertex, where the normal is undefined.
+    pub fn at(object: &Object, u: Real) -> Option<FingerPoint> {
+        let u = u.rem_euclid(object.perimeter());
+        let tol = GEOMETRY_TOLERANCE * object.size;
+        let edge = object
+            .arc_lengths
+            .partition_point(|&s| s <= u)
+            .saturating_sub(1)
+            .min(object.edge_count() - 1);
+        let along = u - object.arc_lengths[edge];
+        if along <= tol || object.edge_length(edge) - along <= tol {
+            return None;
+        }
+        let point = object.vertex(edge) + object.edge_direction(edge) * along;
+        Some(FingerPoint {
+            u,
+            edge,
+            point,
+            normal: object.edge_normal(edge),
+        })
+    }
+
+    /// The boundary point and the disk centre in the world at `pose`.
+    pub fn placed(&self, pose: &Pose, radius: Real) -> PlacedFinger {
+        let r = pose.rotation();
+        let point = pose.transform_point(self.point);
+        let outward = r.apply(self.normal);
+        PlacedFinger {
+            point,
+            center: point + outward * radius,
+            inward: -outward,
+        }
+    }
+}
+
+/// A finger in the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacedFinger {
+    /// Contact point on the object boundary.
+    pub point: Vector,
+    /// Centre of the finger disk (one radius along the outward normal).
+    pub center: Vector,
+    /// The object's inward unit normal at the contact.
+    pub inward: Vector,
+}
+
+impl PlacedFinger {
+    /// The finger's contact for the stability LP (fingers never slide on the object).
+    pub fn contact(&self, fingers: &Fingers) -> Contact {
+        fingers.contact(self.point, self.inward)
+    }
+}
+
+/// Why a configuration's geometry is invalid.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GeometryFault {
+    /// The contacts do not determine the pose.
+    Undetermined,
+    /// Contact `contact` of the state falls off the end of its environment edge.
+    OffEdge {
+        /// Index in the state's contacts.
+        contact: usize,
+    },
+    /// The object penetrates an environment element.
+    ObjectPenetrates {
+        /// Element index.
+        element: usize,
+        /// Depth.
+        depth: Real,
+    },
+    /// A finger sits on a vertex.
+    FingerOnVertex {
+        /// Finger index.
+        finger: usize,
+    },
+    /// A finger disk penetrates an environment element.
+    FingerPenetrates {
+        /// Finger index.
+        finger: usize,
+        /// Element index.
+        element: usize,
+    },
+    /// Two finger disks overlap.
+    FingersOverlap {
+        /// First finger.
+        a: usize,
+        /// Second finger.
+        b: usize,
+    },
+    /// Two finger disks are further apart than `max_gap`.
+    FingersTooFar {
+        /// First finger.
+        a: usize,
+        /// Second finger.
+        b: usize,
+    },
+}
+
+impl GeometryFault {
+    /// A sentence for reports, with element names from `world`.
+    pub fn describe(&self, world: &World) -> String {
+        let name = |e: &usize| world.environment[*e].name.as_str();
+        match self {
+            GeometryFault::Undetermined => {
+                "the contacts do not determine the object's position".into()
+            }
+            GeometryFault::OffEdge { contact } => {
+                format!("contact {contact} falls off the end of its environment edge")
+            }
+            GeometryFault::ObjectPenetrates { element, depth } => {
+                format!("the object penetrates `{}` by {depth:.3e}", name(element))
+            }
+            GeometryFault::FingerOnVertex { finger } => {
+                format!("finger {finger} sits on a vertex, where the normal is undefined")
+            }
+            GeometryFault::FingerPenetrates { finger, element } => {
+                format!("finger {finger} penetrates `{}`", name(element))
+            }
+            GeometryFault::FingersOverlap { a, b } => format!("fingers {a} and {b} overlap"),
+            GeometryFault::FingersTooFar { a, b } => {
+                format!(
+                    "fingers {a} and {b} are more than max_gap = {} apart",
+                    world.fingers.max_gap
+                )
+            }
+        }
+    }
+}
+
+impl fmt::Display for GeometryFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{self:?}")
+    }
+}
+
+/// Whether the object at `pose` penetrates the environment (parry
+/// `query::contact`, whose negative distance is the penetration depth).
+///
+/// The environment shape always comes first: parry 0.31 returns a wrong depth
+/// for `contact(shape, half-space)` (it applies the pose the wrong way round),
+/// while `contact(half-space, shape)` is right; `tests::halfspace_order` pins it.
+pub fn check_object(world: &World, pose: &Pose) -> Result<(), GeometryFault> {
+    let tol = GEOMETRY_TOLERANCE * world.object.size;
+    let pos = pose.to_parry();
+    for (element, e) in world.environment.iter().enumerate() {
+        let (shape, epos) = e.collider();
+        if let Ok(Some(c)) = query::contact(&epos, shape, &pos, &world.object.shape, 0.0)
+            && c.dist < -tol
+        {
+            return Err(GeometryFault::ObjectPenetrates {
+                element,
+                depth: -c.dist,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Whether finger `index`'s disk penetrates the environment. The disk cannot
+/// penetrate the object: it touches a convex polygon from outside its edge.
+pub fn check_finger(
+    world: &World,
+    index: usize,
+    finger: &PlacedFinger,
+) -> Result<(), GeometryFault> {
+    let tol = GEOMETRY_TOLERANCE * world.object.size;
+    let ball = Ball::new(world.fingers.radius);
+    let pos = parry2d_f64::math::Pose::from_translation(finger.center);
+    for (element, e) in world.environment.iter().enumerate() {
+        let (shape, epos) = e.collider();
+        if let Ok(Some(c)) = query::contact(&epos, shape, &pos, &ball, 0.0)
+            && c.dist < -tol
+        {
+            return Err(GeometryFault::FingerPenetrates {
+                finger: index,
+                element,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Whether two finger disks neither overlap nor stand more than `max_gap` apart.
+pub fn check_finger_pair(
+    world: &World,
+    a: (usize, &PlacedFinger),
+    b: (usize, &PlacedFinger),
+) -> Result<(), GeometryFault> {
+    let tol = GEOMETRY_TOLERANCE * world.object.size;
+    let ball = Ball::new(world.fingers.radius);
+    let pa = parry2d_f64::math::Pose::from_translation(a.1.center);
+    let pb = parry2d_f64::math::Pose::from_translation(b.1.center);
+    match query::contact(&pa, &ball, &pb, &ball, world.fingers.max_gap + tol) {
+        Ok(Some(c)) if c.dist < -tol => Err(GeometryFault::FingersOverlap { a: a.0, b: b.0 }),
+        Ok(Some(_)) => Ok(()),
+        _ => Err(GeometryFault::FingersTooFar { a: a.0, b: b.0 }),
+    }
+}
+
+/// Checks a whole configuration: the object against the environment, each
+/// finger against the environment, and every pair of fingers.
+pub fn check_geometry(
+    world: &World,
+    pose: &Pose,
+    fingers: &[PlacedFinger],
+) -> Result<(), GeometryFault> {
+    check_object(world, pose)?;
+    for (i, f) in fingers.iter().enumerate() {
+        check_finger(world, i, f)?;
+    }
+    for i in 0..fingers.len() {
+        for j in i + 1..fingers.len() {
+            check_finger_pair(world, (i, &fingers[i]), (j, &fingers[j]))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vector;
+
+    #[test]
+    fn halfspace_order() {
+        // A 4 x 2 box resting on the floor touches it; 0.5 lower it penetrates by 0.5.
+        let poly = parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(vec![
+            vector(-2.0, -1.0),
+            vector(2.0, -1.0),
+            vector(2.0, 1.0),
+            vector(-2.0, 1.0),
+        ])
+        .unwrap();
+        let floor = parry2d_f64::shape::HalfSpace::new(vector(0.0, 1.0));
+        let id = parry2d_f64::math::Pose::identity();
+        for (y, depth) in [(1.0, 0.0), (0.5, 0.5)] {
+            let at = parry2d_f64::math::Pose::translation(0.0, y);
+            let right = query::contact(&id, &floor, &at, &poly, 0.0)
+                .unwrap()
+                .unwrap();
+            assert!((right.dist + depth).abs() < 1e-12, "{right:?}");
+            // The other order is wrong in parry 0.31 (depth 2 for a resting box); if
+            // this starts to fail, parry is fixed and the order no longer matters.
+            let wrong = query::contact(&at, &poly, &id, &floor, 0.0)
+                .unwrap()
+                .unwrap();
+            assert!((wrong.dist + depth).abs() > 0.4, "{wrong:?}");
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! Contact states: which object features touch which environment features,
+//! the object's coordinates in each state, and the geometry of a configuration.
+//!
+//! - [`state`]: a state's contacts and coordinates (θ, slide), the object's
+//!   pose and velocity along each coordinate, and the LP contacts at a pose.
+//! - [`geometry`]: fingers on the boundary and in the world, and the
+//!   penetration, overlap and gap checks of a configuration.
+//!
+//! Every contact constrains the object's position linearly once θ is known, so
+//! a state's pose is the solution of a 2×2 linear system: one row per contact
+//! (the object point stays on its environment line) plus one for `slide` when
+//! it is given.
+
+pub mod geometry;
+pub mod state;
+
+pub use geometry::{
+    FingerPoint, GEOMETRY_TOLERANCE, GeometryFault, PlacedFinger, check_finger, check_finger_pair,
+    check_geometry, check_object,
+};
+pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};

@@ -1,0 +1,527 @@
+//! A contact state's coordinates and the object's pose in it.
+//!
+//! Entry points: [`ContactState::pose`] maps a state's coordinates (θ, slide) to
+//! the object's pose, [`ContactState::twist`] gives the pose's rate of change
+//! along one coordinate, [`ContactState::environment_contacts`] lists the contact
+//! points at a pose.
+//!
+//! Every contact constrains the object's position linearly once θ is known, so
+//! a state's pose is the solution of a 2×2 linear system: one row per contact
+//! (the object point stays on its environment line) plus one for `slide` when
+//! it is given.
+
+use super::geometry::{GEOMETRY_TOLERANCE, GeometryFault};
+use crate::math::{Pose, Real, Rotation, Twist, Vector, right_of, vector};
+use crate::stability::{Contact, Mode};
+use crate::world::{Object, World};
+
+/// An environment edge: a half-plane's boundary line or one edge of a polygon.
+#[derive(Clone, Copy, Debug)]
+pub struct EnvEdge {
+    /// Index of the environment element.
+    pub element: usize,
+    /// Where `slide` is measured from: the half-plane's point, or the polygon
+    /// edge's first vertex.
+    pub origin: Vector,
+    /// Unit outward normal of the environment (pointing into free space).
+    pub normal: Vector,
+    /// Length of a polygon edge; `None` for a half-plane's infinite line.
+    pub length: Option<Real>,
+}
+
+impl EnvEdge {
+    /// The direction `slide` is measured along: t = (n_y, -n_x). For a polygon
+    /// edge from vertex k to k+1 this points from k+1 towards k, so the edge's
+    /// points have slide in [-length, 0].
+    pub fn tangent(&self) -> Vector {
+        right_of(self.normal)
+    }
+
+    /// Whether a point at slide `s` lies on the edge, within `tol`.
+    pub(crate) fn covers(&self, s: Real, tol: Real) -> bool {
+        self.length.is_none_or(|l| s <= tol && s >= -l - tol)
+    }
+}
+
+/// One contact of a state.
+#[derive(Clone, Copy, Debug)]
+pub enum StateContact {
+    /// Object vertex `vertex` on an environment edge.
+    Vertex {
+        /// Object vertex index.
+        vertex: usize,
+        /// The environment edge.
+        on: EnvEdge,
+    },
+    /// Object edge `edge` (vertex j to j+1) lying on an environment edge: a
+    /// face contact, represented by the two end points of the overlap.
+    Edge {
+        /// Object edge index.
+        edge: usize,
+        /// The environment edge.
+        on: EnvEdge,
+    },
+    /// An environment corner touching object edge `edge`.
+    EnvVertex {
+        /// Index of the environment element owning the corner.
+        element: usize,
+        /// The corner, world frame.
+        corner: Vector,
+        /// Object edge index.
+        edge: usize,
+    },
+}
+
+/// A coordinate of a state's object configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Coordinate {
+    /// Sampled on a lattice.
+    Range(Range),
+    /// Held at one value.
+    Fixed(Real),
+    /// Fixed by the contacts (θ of a face contact); holds that value.
+    Determined(Real),
+    /// Not given: the contacts determine it through the others (never θ).
+    Unused,
+}
+
+impl Coordinate {
+    /// The number of lattice values (1 unless a range).
+    pub fn count(&self) -> usize {
+        match self {
+            Coordinate::Range(r) => r.count,
+            _ => 1,
+        }
+    }
+
+    /// The k-th lattice value, or the fixed value.
+    pub fn value(&self, k: usize) -> Option<Real> {
+        match self {
+            Coordinate::Range(r) => Some(r.value(k)),
+            Coordinate::Fixed(v) | Coordinate::Determined(v) => Some(*v),
+            Coordinate::Unused => None,
+        }
+    }
+}
+
+/// Lattice values `from + k*step`, k = 0 .. count-1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// First value.
+    pub from: Real,
+    /// Signed step.
+    pub step: Real,
+    /// Number of values.
+    pub count: usize,
+}
+
+impl Range {
+    /// The k-th value, computed from `from` and `step` alone so that states
+    /// sharing a configuration give bit-identical values.
+    pub fn value(&self, k: usize) -> Real {
+        self.from + k as Real * self.step
+    }
+}
+
+/// A coordinate axis of a state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Axis {
+    /// The object's orientation θ, degrees.
+    Theta,
+    /// The first contact's position along its environment edge.
+    Slide,
+}
+
+impl Axis {
+    /// The axis' name in files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Axis::Theta => "theta",
+            Axis::Slide => "slide",
+        }
+    }
+}
+
+/// Values of a state's given coordinates (θ in degrees). `theta` always holds
+/// a value once resolved; `slide` is `None` where the state does not use it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coords {
+    /// θ, degrees.
+    pub theta: Real,
+    /// slide, length units.
+    pub slide: Option<Real>,
+}
+
+impl Coords {
+    /// The value along `axis`.
+    pub fn get(&self, axis: Axis) -> Real {
+        match axis {
+            Axis::Theta => self.theta,
+            Axis::Slide => self.slide.unwrap_or(0.0),
+        }
+    }
+
+    /// Linear interpolation `self + s (other - self)`.
+    pub fn lerp(&self, other: &Coords, s: Real) -> Coords {
+        Coords {
+            theta: self.theta + s * (other.theta - self.theta),
+            slide: self.slide.zip(other.slide).map(|(a, b)| a + s * (b - a)),
+        }
+    }
+}
+
+/// A contact state: its contacts and the lattice of its object coordinates.
+#[derive(Clone, Debug)]
+pub struct ContactState {
+    pub(crate) name: String,
+    pub(crate) contacts: Vec<StateContact>,
+    pub(crate) theta: Coordinate,
+    pub(crate) slide: Coordinate,
+}
+
+impl ContactState {
+    /// Name in the scene file.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The state's contacts, in file order.
+    pub fn contacts(&self) -> &[StateContact] {
+        &self.contacts
+    }
+
+    /// The environment element of each LP contact that
+    /// [`ContactState::environment_contacts`] lists, in its order (a face
+    /// contact gives two).
+    pub fn contact_elements(&self) -> Vec<usize> {
+        self.contacts
+            .iter()
+            .flat_map(|c| match c {
+                StateContact::Vertex { on, .. } => vec![on.element],
+                StateContact::Edge { on, .. } => vec![on.element, on.element],
+                StateContact::EnvVertex { element, .. } => vec![*element],
+            })
+            .collect()
+    }
+
+    /// The coordinates sampled on a lattice, in lattice order (θ outer).
+    pub fn axes(&self) -> Vec<Axis> {
+        let mut axes = Vec::new();
+        if let Coordinate::Range(_) = self.theta {
+            axes.push(Axis::Theta);
+        }
+        if let Coordinate::Range(_) = self.slide {
+            axes.push(Axis::Slide);
+        }
+        axes
+    }
+
+    /// The coordinate along `axis`.
+    pub fn coordinate(&self, axis: Axis) -> &Coordinate {
+        match axis {
+            Axis::Theta => &self.theta,
+            Axis::Slide => &self.slide,
+        }
+    }
+
+    /// Degrees of freedom of the object in this state (coordinates given as a
+    /// range or a value).
+    pub fn degrees_of_freedom(&self) -> usize {
+        [self.theta, self.slide]
+            .iter()
+            .filter(|c| matches!(c, Coordinate::Range(_) | Coordinate::Fixed(_)))
+            .count()
+    }
+
+    /// Number of object lattice points.
+    pub fn lattice_size(&self) -> usize {
+        self.theta.count() * self.slide.count()
+    }
+
+    /// Lattice index of `(k_theta, k_slide)`.
+    pub fn lattice_index(&self, k_theta: usize, k_slide: usize) -> usize {
+        k_theta * self.slide.count() + k_slide
+    }
+
+    /// `(k_theta, k_slide)` of a lattice index.
+    pub fn lattice_position(&self, index: usize) -> (usize, usize) {
+        (index / self.slide.count(), index % self.slide.count())
+    }
+
+    /// The lattice neighbour of `index` one step along `axis`, forwards or backwards.
+    pub fn neighbour(&self, index: usize, axis: Axis, forward: bool) -> Option<usize> {
+        let (kt, ks) = self.lattice_position(index);
+        let (k, count) = match axis {
+            Axis::Theta => (kt, self.theta.count()),
+            Axis::Slide => (ks, self.slide.count()),
+        };
+        let k = if forward {
+            (k + 1 < count).then_some(k + 1)?
+        } else {
+            k.checked_sub(1)?
+        };
+        Some(match axis {
+            Axis::Theta => self.lattice_index(k, ks),
+            Axis::Slide => self.lattice_index(kt, k),
+        })
+    }
+
+    /// The coordinates of lattice point `index`.
+    pub fn lattice_coords(&self, index: usize) -> Coords {
+        let (kt, ks) = self.lattice_position(index);
+        Coords {
+            theta: self.theta.value(kt).expect("θ always has a value"),
+            slide: self.slide.value(ks),
+        }
+    }
+
+    /// Coordinates from user-given values, checking that exactly the state's
+    /// given coordinates are present. Fixed coordinates may be omitted.
+    pub fn coords_from(&self, theta: Option<Real>, slide: Option<Real>) -> Result<Coords, String> {
+        let pick = |name: &str, c: &Coordinate, v: Option<Real>| -> Result<Option<Real>, String> {
+            match (c, v) {
+                (Coordinate::Range(_), Some(v)) => Ok(Some(v)),
+                (Coordinate::Range(_), None) => {
+                    Err(format!("state `{}` needs `{name}`", self.name))
+                }
+                (Coordinate::Fixed(f), None) => Ok(Some(*f)),
+                (Coordinate::Fixed(f), Some(v)) if v == *f => Ok(Some(v)),
+                (Coordinate::Fixed(f), Some(v)) => Err(format!(
+                    "state `{}` holds `{name}` at {f}; {v} is not in the state",
+                    self.name
+                )),
+                (Coordinate::Determined(f), None) => Ok(Some(*f)),
+                (Coordinate::Determined(f), Some(_)) => Err(format!(
+                    "in state `{}` the contacts fix `{name}` at {f}: omit it",
+                    self.name
+                )),
+                (Coordinate::Unused, None) => Ok(None),
+                (Coordinate::Unused, Some(_)) => {
+                    Err(format!("state `{}` has no `{name}` coordinate", self.name))
+                }
+            }
+        };
+        let theta = pick("theta", &self.theta, theta)?.expect("θ always has a value");
+        let slide = pick("slide", &self.slide, slide)?;
+        Ok(Coords { theta, slide })
+    }
+
+    /// The rows `a · x = b` that fix the object frame's origin x at orientation θ,
+    /// with their derivatives: for each row `(a, b, a', b')` where ' is d/dθ
+    /// (per radian) and `b_s` the derivative of b with respect to slide.
+    fn rows(&self, object: &Object, q: &Coords, r: &Rotation) -> Vec<Row> {
+        let mut rows: Vec<Row> = self
+            .contacts
+            .iter()
+            .map(|c| match c {
+                StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
+                    // n · (R p + x - a) = 0
+                    let p = object.vertex(*i);
+                    Row {
+                        a: on.normal,
+                        b: on.normal.dot(on.origin) - on.normal.dot(r.apply(p)),
+                        da: vector(0.0, 0.0),
+                        db: -on.normal.dot(r.derivative(p)),
+                        db_slide: 0.0,
+                    }
+                }
+                StateContact::EnvVertex { corner, edge, .. } => {
+                    // (R m) · (c - R v_j - x) = 0, m the edge's outward normal.
+                    let m = object.edge_normal(*edge);
+                    let rm = r.apply(m);
+                    Row {
+                        a: rm,
+                        b: rm.dot(*corner) - m.dot(object.vertex(*edge)),
+                        da: r.derivative(m),
+                        db: r.derivative(m).dot(*corner),
+                        db_slide: 0.0,
+                    }
+                }
+            })
+            .collect();
+        if let Some(s) = q.slide {
+            rows.push(match &self.contacts[0] {
+                StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
+                    // t · (R p + x - a) = s
+                    let t = on.tangent();
+                    let p = object.vertex(*i);
+                    Row {
+                        a: t,
+                        b: s + t.dot(on.origin) - t.dot(r.apply(p)),
+                        da: vector(0.0, 0.0),
+                        db: -t.dot(r.derivative(p)),
+                        db_slide: 1.0,
+                    }
+                }
+                StateContact::EnvVertex { corner, edge, .. } => {
+                    // s = l · (Rᵀ (c - x) - v_j): the corner's distance along edge j from vertex j.
+                    let l = object.edge_direction(*edge);
+                    let rl = r.apply(l);
+                    Row {
+                        a: rl,
+                        b: rl.dot(*corner) - l.dot(object.vertex(*edge)) - s,
+                        da: r.derivative(l),
+                        db: r.derivative(l).dot(*corner),
+                        db_slide: -1.0,
+                    }
+                }
+            });
+        }
+        rows
+    }
+
+    /// The object's pose at coordinates `q`, or `None` where the contacts do
+    /// not determine it.
+    pub fn pose(&self, object: &Object, q: &Coords) -> Option<Pose> {
+        let r = Rotation::from_degrees(q.theta);
+        let rows = self.rows(object, q, &r);
+        let x = solve2(rows[0].a, rows[1].a, rows[0].b, rows[1].b)?;
+        Some(Pose {
+            position: x,
+            theta_deg: q.theta,
+        })
+    }
+
+    /// The rate of change of the pose along `axis` at `pose` (per degree for θ,
+    /// per length unit for slide).
+    pub fn twist(&self, object: &Object, q: &Coords, pose: &Pose, axis: Axis) -> Twist {
+        let r = Rotation::from_degrees(q.theta);
+        let rows = self.rows(object, q, &r);
+        let x = pose.position;
+        // Differentiate a · x = b: a · ẋ = ḃ - ȧ · x.
+        let rhs = |row: &Row| match axis {
+            Axis::Theta => row.db - row.da.dot(x),
+            Axis::Slide => row.db_slide,
+        };
+        let v =
+            solve2(rows[0].a, rows[1].a, rhs(&rows[0]), rhs(&rows[1])).unwrap_or(vector(0.0, 0.0));
+        match axis {
+            Axis::Theta => Twist {
+                linear: v,
+                angular: 1.0,
+            }
+            .scaled(1f64.to_radians()),
+            Axis::Slide => Twist {
+                linear: v,
+                angular: 0.0,
+            },
+        }
+    }
+
+    /// The environment contact points at `pose`, with their contact normals
+    /// (the object's inward normal) and, under the object velocity `twist`,
+    /// whether each slides. Fails when a contact falls off its environment edge.
+    pub fn environment_contacts(
+        &self,
+        world: &World,
+        pose: &Pose,
+        twist: Option<&Twist>,
+    ) -> Result<Vec<Contact>, GeometryFault> {
+        let object = &world.object;
+        let tol = GEOMETRY_TOLERANCE * object.size;
+        let r = pose.rotation();
+        let mut out = Vec::with_capacity(self.contacts.len() + 1);
+        for (c, contact) in self.contacts.iter().enumerate() {
+            match contact {
+                StateContact::Vertex { vertex, on } => {
+                    let p = pose.transform_point(object.vertex(*vertex));
+                    if !on.covers(on.tangent().dot(p - on.origin), tol) {
+                        return Err(GeometryFault::OffEdge { contact: c });
+                    }
+                    out.push(environment_contact(world, p, on.normal, pose, twist));
+                }
+                StateContact::Edge { edge, on } => {
+                    let t = on.tangent();
+                    let a = t.dot(pose.transform_point(object.vertex(*edge)) - on.origin);
+                    let b = t.dot(pose.transform_point(object.vertex(*edge + 1)) - on.origin);
+                    let (mut lo, mut hi) = (a.min(b), a.max(b));
+                    if let Some(l) = on.length {
+                        lo = lo.max(-l);
+                        hi = hi.min(0.0);
+                    }
+                    if hi - lo <= tol {
+                        return Err(GeometryFault::OffEdge { contact: c });
+                    }
+                    for s in [lo, hi] {
+                        let p = on.origin + t * s;
+                        out.push(environment_contact(world, p, on.normal, pose, twist));
+                    }
+                }
+                StateContact::EnvVertex { corner, edge, .. } => {
+                    let v = pose.transform_point(object.vertex(*edge));
+                    let s = r.apply(object.edge_direction(*edge)).dot(*corner - v);
+                    if s < -tol || s > object.edge_length(*edge) + tol {
+                        return Err(GeometryFault::OffEdge { contact: c });
+                    }
+                    let inward = -r.apply(object.edge_normal(*edge));
+                    out.push(environment_contact(world, *corner, inward, pose, twist));
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// One linear row of the position system (see [`ContactState::pose`]).
+struct Row {
+    a: Vector,
+    b: Real,
+    da: Vector,
+    db: Real,
+    db_slide: Real,
+}
+
+/// Solves `[a0; a1] x = [b0; b1]`, or `None` when the rows are parallel.
+fn solve2(a0: Vector, a1: Vector, b0: Real, b1: Real) -> Option<Vector> {
+    let det = a0.x * a1.y - a0.y * a1.x;
+    if det.abs() <= 1e-9 * a0.length() * a1.length() {
+        return None;
+    }
+    Some(vector(
+        (b0 * a1.y - b1 * a0.y) / det,
+        (a0.x * b1 - a1.x * b0) / det,
+    ))
+}
+
+/// θ (degrees) at which object edge `edge` lies flat on `on`: R n_edge = -n_env.
+pub(crate) fn face_angle(object: &Object, edge: usize, on: &EnvEdge) -> Real {
+    let m = object.edge_normal(edge);
+    let want = -on.normal;
+    let t = (want.y.atan2(want.x) - m.y.atan2(m.x)).to_degrees();
+    // Snap to the nearest multiple of 1e-9° so exact angles stay exact.
+    let t = (t + 180.0).rem_euclid(360.0) - 180.0;
+    let snapped = (t * 1e9).round() / 1e9;
+    if snapped == -180.0 { 180.0 } else { snapped }
+}
+
+pub(crate) fn angle_close(a: Real, b: Real) -> bool {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d) < 1e-7
+}
+
+fn environment_contact(
+    world: &World,
+    point: Vector,
+    normal: Vector,
+    pose: &Pose,
+    twist: Option<&Twist>,
+) -> Contact {
+    // Friction opposes the object's velocity relative to the environment at
+    // the contact point: σ = -sign(v · t) in the contact's local frame.
+    let mode = match twist {
+        Some(tw) => {
+            let v = tw.velocity_at(pose.position, point);
+            let vt = right_of(normal).dot(v);
+            let scale = tw.linear.length() + tw.angular.abs() * world.object.size;
+            if vt.abs() > 1e-9 * scale {
+                Mode::Slide {
+                    sigma: -vt.signum(),
+                }
+            } else {
+                Mode::Stick
+            }
+        }
+        None => Mode::Stick,
+    };
+    world.environment_contact(point, normal, mode)
+}

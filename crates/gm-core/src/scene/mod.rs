@@ -1,0 +1,167 @@
+//! Scenes: the file format, its parsing and its validation into a [`Scene`].
+//!
+//! - [`spec`]: the serde types, one to one with the TOML file.
+//! - [`parse`]: TOML text into a spec, with located errors, key suggestions
+//!   and `--set` overrides.
+//! - [`validate`]: a spec into the checked model, each check naming the field
+//!   it rejects.
+//!
+//! Entry points: [`Scene::from_toml_file`], [`Scene::from_toml_str`] and
+//! [`Scene::from_spec`]. A [`Scene`] is read-only once built: its
+//! [`World`], contact states, start, goal and planner settings all come from
+//! the one spec that [`Scene::spec`] returns and [`Scene::to_toml_string`]
+//! writes back.
+
+use std::path::Path;
+
+use crate::contact::ContactState;
+use crate::error::{Error, Result, SceneError};
+use crate::math::{Pose, Real};
+use crate::world::World;
+
+pub mod parse;
+pub mod spec;
+pub mod validate;
+
+pub use spec::{
+    ContactSpec, CoordinateSpec, DEFAULT_MAX_CANDIDATES, ElementSpec, FORMAT_VERSION, FingersSpec,
+    FrictionSpec, HalfPlaneSpec, LimitsSpec, ObjectSpec, PlannerSpec, PoseSpec, RangeSpec,
+    SceneSpec, StateSpec,
+};
+
+/// Planner settings, checked; read through [`Scene::planner`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerSettings {
+    /// d_min (section 5.3).
+    pub d_min: Real,
+    /// X_regr (eq. 12).
+    pub regrasp_cost: Real,
+    /// Interior sample points per displacement arc.
+    pub arc_samples: usize,
+    /// Node budget (candidates).
+    pub max_candidates: u64,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    file: Option<String>,
+    spec: SceneSpec,
+    world: World,
+    planner: PlannerSettings,
+    states: Vec<ContactState>,
+    start: Pose,
+    goal: Pose,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self> {
+        Self::from_toml_file_with(path, &[])
+    }
+
+    /// Reads a scene file, sets `key = value` overrides (dotted keys such as
+    /// `friction.environment`, array elements as `state.1.slide`; values in
+    /// TOML syntax), and validates the result.
+    pub fn from_toml_file_with(
+        path: impl AsRef<Path>,
+        overrides: &[(String, String)],
+    ) -> Result<Self> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: name.clone(),
+            source,
+        })?;
+        Self::from_toml_str_with(&text, Some(name), overrides)
+    }
+
+    /// Validates a scene given as TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        Self::from_toml_str_with(text, None, &[])
+    }
+
+    /// Validates a scene given as TOML text with overrides (see
+    /// [`Scene::from_toml_file_with`]); errors name `file` when given.
+    pub fn from_toml_str_with(
+        text: &str,
+        file: Option<String>,
+        overrides: &[(String, String)],
+    ) -> Result<Self> {
+        let attribute = |e: SceneError| match &file {
+            Some(f) => e.in_file(f.clone()),
+            None => e,
+        };
+        let spec = parse::parse_spec(text, overrides).map_err(attribute)?;
+        let mut scene = Self::from_spec(spec).map_err(|e| match e {
+            Error::Scene(s) => Error::Scene(attribute(s)),
+            other => other,
+        })?;
+        scene.file = file;
+        Ok(scene)
+    }
+
+    /// Validates a scene specification.
+    pub fn from_spec(spec: SceneSpec) -> Result<Self> {
+        validate::scene(spec)
+    }
+
+    /// Writes the scene back as TOML text.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.spec).expect("a scene spec always serialises")
+    }
+
+    /// The file it was read from, if any (for messages).
+    pub fn file(&self) -> Option<&str> {
+        self.file.as_deref()
+    }
+
+    /// The specification it was built from.
+    pub fn spec(&self) -> &SceneSpec {
+        &self.spec
+    }
+
+    /// The object, environment, friction, limits and fingers.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Planner settings.
+    pub fn planner(&self) -> &PlannerSettings {
+        &self.planner
+    }
+
+    /// Contact states, in file order.
+    pub fn states(&self) -> &[ContactState] {
+        &self.states
+    }
+
+    /// Start pose of the object.
+    pub fn start(&self) -> &Pose {
+        &self.start
+    }
+
+    /// Goal pose of the object.
+    pub fn goal(&self) -> &Pose {
+        &self.goal
+    }
+
+    /// Finds a state by name.
+    pub fn state_index(&self, name: &str) -> Result<usize> {
+        self.states
+            .iter()
+            .position(|s| s.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = self.states.iter().map(|s| s.name()).collect();
+                Error::argument(
+                    "state",
+                    format!("no state named `{name}` (states: {})", names.join(", ")),
+                )
+            })
+    }
+
+    /// A length scale for geometric tolerances.
+    pub fn length_scale(&self) -> Real {
+        self.world.length_scale()
+    }
+}

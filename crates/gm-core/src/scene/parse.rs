@@ -1,0 +1,162 @@
+//! Reading scene text: TOML into a [`SceneSpec`], with errors that name the
+//! line, column, table and key, the nearest valid key for a misspelt one, and
+//! `--set KEY=VALUE` overrides applied to the parsed table.
+
+use super::spec::SceneSpec;
+use crate::error::SceneError;
+
+/// Parses scene TOML `text` into its specification, applying `overrides`
+/// (dotted keys such as `friction.environment`, array elements as
+/// `state.1.slide`; values in TOML syntax) in order.
+pub fn parse_spec(text: &str, overrides: &[(String, String)]) -> Result<SceneSpec, SceneError> {
+    if overrides.is_empty() {
+        return toml::from_str(text).map_err(|e| toml_error(text, &e));
+    }
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+    for (key, value) in overrides {
+        apply_override(&mut table, key, value)?;
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            SceneError::new(
+                "",
+                format!("{} (after --set overrides)", e.message().trim()),
+            )
+        })
+}
+
+/// Sets `key` (dotted path; numeric segments index arrays) to the TOML `value`.
+fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(), SceneError> {
+    let parsed: toml::Table = toml::from_str(&format!("v = {value}")).map_err(|e| {
+        SceneError::new(
+            key,
+            format!("`{value}` is not a TOML value: {}", e.message().trim()),
+        )
+    })?;
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut root = toml::Value::Table(std::mem::take(table));
+    let done = set_path(&mut root, &parts, parsed["v"].clone());
+    if let toml::Value::Table(t) = root {
+        *table = t;
+    }
+    if done {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            key,
+            "no such place in the scene to override",
+        ))
+    }
+}
+
+/// Sets the value at `path` below `node`; a missing last key of a table is added.
+fn set_path(node: &mut toml::Value, path: &[&str], value: toml::Value) -> bool {
+    let Some((head, rest)) = path.split_first() else {
+        *node = value;
+        return true;
+    };
+    match node {
+        toml::Value::Table(t) if rest.is_empty() => {
+            t.insert(head.to_string(), value);
+            true
+        }
+        toml::Value::Table(t) => t.get_mut(*head).is_some_and(|n| set_path(n, rest, value)),
+        toml::Value::Array(a) => head
+            .parse::<usize>()
+            .ok()
+            .and_then(|i| a.get_mut(i))
+            .is_some_and(|n| set_path(n, rest, value)),
+        _ => false,
+    }
+}
+
+/// Turns a TOML error into a [`SceneError`] with line, column and the table it is in.
+fn toml_error(text: &str, e: &toml::de::Error) -> SceneError {
+    let mut err = SceneError::new("", suggest_key(e.message().trim()));
+    if let Some(span) = e.span() {
+        let before = &text[..span.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        err.location = Some((line, col));
+        // Name the enclosing table, e.g. `[fingers]` or the third `[[state]]`.
+        let mut table = String::new();
+        let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+        let start = span.start.min(text.len());
+        let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+        for l in text[..line_end].lines() {
+            let l = l.trim();
+            if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+                let n = counts.entry(name.trim().to_string()).or_default();
+                table = format!("{}[{}]", name.trim(), *n);
+                *n += 1;
+            } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
+                table = name.trim().to_string();
+            }
+        }
+        err.field = table;
+    }
+    // Name the key on the line the error points at (when it points at a
+    // value), and for "missing field `x`" the field itself.
+    let mut path: Vec<String> = vec![err.field.clone()];
+    if let Some(span) = e.span() {
+        let start = span.start.min(text.len());
+        let line = text[..start].rsplit('\n').next().unwrap_or("");
+        if let Some((key, _)) = line.rsplit_once('=') {
+            let key = key.trim().rsplit([',', '{']).next().unwrap_or("").trim();
+            if !key.is_empty() && !key.starts_with('[') {
+                path.push(key.to_string());
+            }
+        }
+    }
+    if let Some(name) = e
+        .message()
+        .strip_prefix("missing field `")
+        .and_then(|r| r.split('`').next())
+    {
+        path.push(name.to_string());
+    }
+    path.retain(|p| !p.is_empty());
+    err.field = path.join(".");
+    err
+}
+
+/// Adds the nearest valid key to serde's "unknown field `x`, expected one of
+/// `a`, `b`" message.
+fn suggest_key(message: &str) -> String {
+    let Some(rest) = message.strip_prefix("unknown field `") else {
+        return message.to_string();
+    };
+    let Some((key, expected)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let nearest = candidates.iter().min_by_key(|c| edit_distance(key, c));
+    match nearest {
+        Some(n) if edit_distance(key, n) <= key.len().max(2) / 2 + 1 => {
+            format!(
+                "unknown key `{key}` (did you mean `{n}`?); valid keys: {}",
+                candidates.join(", ")
+            )
+        }
+        _ => format!("unknown key `{key}`; valid keys: {}", candidates.join(", ")),
+    }
+}
+
+/// Levenshtein distance, for key suggestions.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (prev + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}

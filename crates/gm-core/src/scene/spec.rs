@@ -1,0 +1,233 @@
+//! The scene file as written: serde types that mirror the TOML format one to
+//! one. [`SceneSpec`] is also what Python's `Scene.to_dict()` returns and what
+//! a plan file embeds. Nothing here is checked; [`super::validate`] does that.
+
+use serde::{Deserialize, Serialize};
+
+use crate::math::Real;
+
+/// The scene file format this version reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Default of [`PlannerSpec::max_candidates`].
+pub const DEFAULT_MAX_CANDIDATES: u64 = 20_000_000;
+
+/// A scene file, field for field. Units: lengths in any consistent unit,
+/// forces in the unit of `object.weight`, angles in degrees.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// File format version; 1 when omitted.
+    #[serde(default = "default_version")]
+    pub version: u32,
+    /// The manipulated object.
+    pub object: ObjectSpec,
+    /// Fixed environment elements (floors, walls, steps).
+    pub environment: Vec<ElementSpec>,
+    /// Coulomb friction coefficients.
+    pub friction: FrictionSpec,
+    /// Upper limits of normal contact forces.
+    pub limits: LimitsSpec,
+    /// The robot fingers and their lattice along the object boundary.
+    pub fingers: FingersSpec,
+    /// Planner settings.
+    pub planner: PlannerSpec,
+    /// The contact states, each with its lattice.
+    pub state: Vec<StateSpec>,
+    /// The start configuration of the object.
+    pub start: PoseSpec,
+    /// The goal configuration of the object.
+    pub goal: PoseSpec,
+}
+
+fn default_version() -> u32 {
+    FORMAT_VERSION
+}
+
+/// `[object]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Vertices of a convex polygon, counter-clockwise, in the object's frame.
+    pub vertices: Vec<[Real; 2]>,
+    /// Weight M·g (force units); gravity acts along -y of the world at the
+    /// polygon's area centroid.
+    pub weight: Real,
+}
+
+/// One `[[environment]]` element: exactly one of `half_plane` or `polygon`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementSpec {
+    /// Name used by contacts (`on = "floor"`, `"step.2"`).
+    pub name: String,
+    /// A solid half-plane (floor, wall).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_plane: Option<HalfPlaneSpec>,
+    /// A solid convex polygon, counter-clockwise vertices in the world frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polygon: Option<Vec<[Real; 2]>>,
+}
+
+/// A half-plane: the solid lies behind `point` against `normal`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HalfPlaneSpec {
+    /// A point on the boundary line, world frame.
+    pub point: [Real; 2],
+    /// Outward normal (pointing out of the solid, into free space); need not be unit.
+    pub normal: [Real; 2],
+}
+
+/// `[friction]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    /// Object-environment coefficient μ.
+    pub environment: Real,
+    /// Object-finger coefficient μ.
+    pub fingers: Real,
+}
+
+/// `[limits]`: f_max of eq. 3 and 6.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSpec {
+    /// Largest normal force at an environment contact.
+    pub environment_normal_force: Real,
+    /// Largest normal force at a finger contact.
+    pub finger_normal_force: Real,
+}
+
+/// `[fingers]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingersSpec {
+    /// Number of fingers N.
+    pub count: usize,
+    /// Radius of each finger disk.
+    pub radius: Real,
+    /// Largest surface-to-surface distance between any two finger disks.
+    pub max_gap: Real,
+    /// Lattice spacing of finger positions along the object boundary.
+    pub spacing: Real,
+}
+
+/// `[planner]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerSpec {
+    /// d_min: the least stability margin along arcs (section 5.3).
+    pub d_min: Real,
+    /// X_regr: the cost of one regrasp (eq. 12).
+    pub regrasp_cost: Real,
+    /// Interior sample points checked on each displacement arc.
+    pub arc_samples: usize,
+    /// Node budget: scenes with more candidates than this are refused before
+    /// any allocation.
+    #[serde(default = "default_max_candidates")]
+    pub max_candidates: u64,
+}
+
+fn default_max_candidates() -> u64 {
+    DEFAULT_MAX_CANDIDATES
+}
+
+/// One `[[state]]`: a contact state and its lattice.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSpec {
+    /// Unique name.
+    pub name: String,
+    /// Which object features touch which environment features.
+    pub contacts: Vec<ContactSpec>,
+    /// The object's orientation θ in degrees: a range or a fixed value; omitted
+    /// when a face contact fixes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<CoordinateSpec>,
+    /// Where the first contact's object point sits along its environment edge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slide: Option<CoordinateSpec>,
+}
+
+/// A contact: `{ vertex, on }`, `{ edge, on }` or `{ env_vertex, on_edge }`.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Object vertex index.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertex: Option<usize>,
+    /// Object edge index (vertex j to j+1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge: Option<usize>,
+    /// Environment edge: a half-plane's name, or `"name.k"` for edge k of a polygon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on: Option<String>,
+    /// Environment corner `"name.k"` (vertex k of polygon `name`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_vertex: Option<String>,
+    /// The object edge the environment corner touches.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_edge: Option<usize>,
+}
+
+/// A coordinate: a fixed value or a lattice range.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum CoordinateSpec {
+    /// A fixed value.
+    Fixed(Real),
+    /// Lattice values `from + k*step` for k = 0, 1, ... up to `to`.
+    Range(RangeSpec),
+}
+
+// By hand rather than `#[serde(untagged)]`, whose error ("data did not match
+// any variant") hides what is wrong inside a range.
+impl<'de> Deserialize<'de> for CoordinateSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = CoordinateSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a range `{ from, to, step }`")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v as Real))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(CoordinateSpec::Fixed(v as Real))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                RangeSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(CoordinateSpec::Range)
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
+/// `{ from, to, step }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub from: Real,
+    /// Last value; `to - from` must be a whole number of steps.
+    pub to: Real,
+    /// Signed step, non-zero, pointing from `from` to `to`.
+    pub step: Real,
+}
+
+/// `[start]` or `[goal]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// `[x, y, theta]`: the object frame's origin, world frame; θ in degrees.
+    pub pose: [Real; 3],
+}

@@ -1,0 +1,659 @@
+//! Validation: a [`SceneSpec`] into a [`Scene`]. Every check names the field
+//! it rejects; polygons must be simple, strictly convex and counter-clockwise.
+
+use std::collections::BTreeSet;
+
+use super::spec::{
+    CoordinateSpec, ElementSpec, FORMAT_VERSION, ObjectSpec, PoseSpec, SceneSpec, StateSpec,
+};
+use super::{PlannerSettings, Scene};
+use crate::contact::state::{angle_close, face_angle};
+use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
+use crate::error::{Result, SceneError};
+use crate::math::{Pose, Real, Vector, cross, right_of, vector};
+use crate::world::{Element, ElementShape, Fingers, Object, World};
+
+/// Validates a scene specification.
+pub fn scene(spec: SceneSpec) -> Result<Scene> {
+    if spec.version != FORMAT_VERSION {
+        return Err(SceneError::new(
+            "version",
+            format!(
+                "format version {} is not supported (this is version {FORMAT_VERSION})",
+                spec.version
+            ),
+        )
+        .into());
+    }
+    let object = build_object(&spec.object)?;
+    let environment = build_environment(&spec.environment)?;
+    let f = &spec.friction;
+    non_negative("friction.environment", f.environment)?;
+    non_negative("friction.fingers", f.fingers)?;
+    positive(
+        "limits.environment_normal_force",
+        spec.limits.environment_normal_force,
+    )?;
+    positive(
+        "limits.finger_normal_force",
+        spec.limits.finger_normal_force,
+    )?;
+    let fingers = build_fingers(&spec, &object)?;
+    let p = &spec.planner;
+    non_negative("planner.d_min", p.d_min)?;
+    positive("planner.regrasp_cost", p.regrasp_cost)?;
+    if p.arc_samples > 1000 {
+        return Err(
+            SceneError::new("planner.arc_samples", "at most 1000 sample points per arc").into(),
+        );
+    }
+    let planner = PlannerSettings {
+        d_min: p.d_min,
+        regrasp_cost: p.regrasp_cost,
+        arc_samples: p.arc_samples,
+        max_candidates: p.max_candidates,
+    };
+    let start = build_pose("start.pose", &spec.start)?;
+    let goal = build_pose("goal.pose", &spec.goal)?;
+    let world = World {
+        object,
+        environment,
+        mu_environment: f.environment,
+        fmax_environment: spec.limits.environment_normal_force,
+        fingers,
+    };
+    if spec.state.is_empty() {
+        return Err(SceneError::new("state", "the scene needs at least one [[state]]").into());
+    }
+    let mut names = BTreeSet::new();
+    let mut states = Vec::new();
+    for (i, s) in spec.state.iter().enumerate() {
+        if !names.insert(s.name.as_str()) {
+            return Err(SceneError::new(
+                format!("state[{i}].name"),
+                format!("duplicate state name `{}`", s.name),
+            )
+            .into());
+        }
+        states.push(state(&world, i, s)?);
+    }
+    Ok(Scene {
+        file: None,
+        spec,
+        world,
+        planner,
+        states,
+        start,
+        goal,
+    })
+}
+
+/// Builds contact state `index` in a world that is already checked.
+fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, SceneError> {
+    let field = format!("state[{index}]");
+    if spec.contacts.is_empty() {
+        return Err(SceneError::new(
+            format!("{field}.contacts"),
+            "a state needs at least one contact",
+        ));
+    }
+    let n = world.object.edge_count();
+    let mut contacts = Vec::new();
+    for (c, cs) in spec.contacts.iter().enumerate() {
+        let f = format!("{field}.contacts[{c}]");
+        let index_in = |what: &str, i: usize| {
+            if i < n {
+                Ok(i)
+            } else {
+                Err(SceneError::new(
+                    format!("{f}.{what}"),
+                    format!(
+                        "the object has {n} {what}s (0 to {}); {i} does not exist",
+                        n - 1
+                    ),
+                ))
+            }
+        };
+        let contact = match (cs.vertex, cs.edge, &cs.on, &cs.env_vertex, cs.on_edge) {
+            (Some(v), None, Some(on), None, None) => StateContact::Vertex {
+                vertex: index_in("vertex", v)?,
+                on: env_edge(world, &format!("{f}.on"), on)?,
+            },
+            (None, Some(e), Some(on), None, None) => StateContact::Edge {
+                edge: index_in("edge", e)?,
+                on: env_edge(world, &format!("{f}.on"), on)?,
+            },
+            (None, None, None, Some(ev), Some(e)) => {
+                let (element, corner) = env_vertex(world, &format!("{f}.env_vertex"), ev)?;
+                StateContact::EnvVertex {
+                    element,
+                    corner,
+                    edge: index_in("on_edge", e)?,
+                }
+            }
+            _ => {
+                return Err(SceneError::new(
+                    f,
+                    "a contact is `{ vertex = i, on = ENV }`, `{ edge = j, on = ENV }` or `{ env_vertex = \"name.k\", on_edge = j }`",
+                ));
+            }
+        };
+        contacts.push(contact);
+    }
+
+    // θ: fixed by the first face contact, or given.
+    let mut face_theta = None;
+    for (c, contact) in contacts.iter().enumerate() {
+        if let StateContact::Edge { edge, on } = contact {
+            let t = face_angle(&world.object, *edge, on);
+            match face_theta {
+                None => face_theta = Some(t),
+                Some(t0) if angle_close(t0, t) => {}
+                Some(t0) => {
+                    return Err(SceneError::new(
+                        format!("{field}.contacts[{c}]"),
+                        format!(
+                            "this face contact needs θ = {t:.6}°, but an earlier one fixes θ = {t0:.6}°"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let theta = match (face_theta, &spec.theta) {
+        (Some(_), Some(_)) => {
+            return Err(SceneError::new(
+                format!("{field}.theta"),
+                "a face contact (`edge = ...`) already fixes θ: omit `theta`",
+            ));
+        }
+        (Some(t), None) => Coordinate::Determined(t),
+        (None, None) => {
+            return Err(SceneError::new(
+                format!("{field}.theta"),
+                "no face contact fixes the orientation: give `theta` as a range or a value (degrees)",
+            ));
+        }
+        (None, Some(t)) => coordinate(&format!("{field}.theta"), t)?,
+    };
+    let slide = match &spec.slide {
+        Some(s) => coordinate(&format!("{field}.slide"), s)?,
+        None => Coordinate::Unused,
+    };
+
+    // Position: one row per contact plus one for slide must make two.
+    let rows = contacts.len() + usize::from(slide != Coordinate::Unused);
+    if rows < 2 {
+        return Err(SceneError::new(
+            format!("{field}.slide"),
+            "the contacts leave the object's position free along their edge: give `slide` as a range or a value",
+        ));
+    }
+    if rows > 2 {
+        return Err(if slide != Coordinate::Unused {
+            SceneError::new(
+                format!("{field}.slide"),
+                "the contacts already fix the object's position: omit `slide`",
+            )
+        } else {
+            SceneError::new(
+                format!("{field}.contacts"),
+                format!(
+                    "{} contacts over-constrain the object's position (at most two point constraints, or one face and one point)",
+                    contacts.len()
+                ),
+            )
+        });
+    }
+    let state = ContactState {
+        name: spec.name.clone(),
+        contacts,
+        theta,
+        slide,
+    };
+    let q = state.lattice_coords(0);
+    if state.pose(&world.object, &q).is_none() {
+        return Err(SceneError::new(
+            format!("{field}.contacts"),
+            "the contacts and `slide` do not determine the object's position (their lines are parallel)",
+        ));
+    }
+    Ok(state)
+}
+
+fn coordinate(field: &str, spec: &CoordinateSpec) -> Result<Coordinate, SceneError> {
+    match spec {
+        CoordinateSpec::Fixed(v) if v.is_finite() => Ok(Coordinate::Fixed(*v)),
+        CoordinateSpec::Fixed(v) => Err(SceneError::new(
+            field,
+            format!("must be a finite number, not {v}"),
+        )),
+        CoordinateSpec::Range(r) => {
+            for (name, v) in [("from", r.from), ("to", r.to), ("step", r.step)] {
+                if !v.is_finite() {
+                    return Err(SceneError::new(
+                        format!("{field}.{name}"),
+                        format!("must be a finite number, not {v}"),
+                    ));
+                }
+            }
+            if r.step == 0.0 {
+                return Err(SceneError::new(format!("{field}.step"), "must not be zero"));
+            }
+            let k = (r.to - r.from) / r.step;
+            if k < -1e-9 {
+                return Err(SceneError::new(
+                    format!("{field}.step"),
+                    format!(
+                        "step {} points away from `to` = {} (from {}): flip its sign",
+                        r.step, r.to, r.from
+                    ),
+                ));
+            }
+            let n = k.round();
+            if (n - k).abs() > 1e-6 {
+                return Err(SceneError::new(
+                    field,
+                    format!(
+                        "the range does not reach its end: {} + k*{} never equals {} (k = {k:.4}); adjust `to` or `step`",
+                        r.from, r.step, r.to
+                    ),
+                ));
+            }
+            if n >= 1e7 {
+                return Err(SceneError::new(
+                    field,
+                    format!("{n} lattice values is too many"),
+                ));
+            }
+            Ok(Coordinate::Range(Range {
+                from: r.from,
+                step: r.step,
+                count: n as usize + 1,
+            }))
+        }
+    }
+}
+
+/// `"name.k"` for edge k of a polygon.
+fn env_edge(world: &World, field: &str, reference: &str) -> Result<EnvEdge, SceneError> {
+    let (name, index) = split_reference(reference);
+    let Some(element) = world.environment.iter().position(|e| e.name == name) else {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "no environment element named `{name}`{}",
+                element_names(world)
+            ),
+        ));
+    };
+    match (&world.environment[element].shape, index) {
+        (ElementShape::HalfPlane { point, normal, .. }, None) => Ok(EnvEdge {
+            element,
+            origin: *point,
+            normal: *normal,
+            length: None,
+        }),
+        (ElementShape::HalfPlane { .. }, Some(_)) => Err(SceneError::new(
+            field,
+            format!("`{name}` is a half-plane: name it without an edge index"),
+        )),
+        (ElementShape::Polygon { .. }, None) => Err(SceneError::new(
+            field,
+            format!("`{name}` is a polygon: name one of its edges as `{name}.k`"),
+        )),
+        (ElementShape::Polygon { vertices, .. }, Some(k)) => {
+            let k = parse_index(field, name, k, vertices.len(), "edge")?;
+            let a = vertices[k];
+            let b = vertices[(k + 1) % vertices.len()];
+            let normal = right_of((b - a).normalize());
+            Ok(EnvEdge {
+                element,
+                origin: a,
+                normal,
+                length: Some((b - a).length()),
+            })
+        }
+    }
+}
+
+/// Resolves an environment corner reference `"name.k"`.
+fn env_vertex(world: &World, field: &str, reference: &str) -> Result<(usize, Vector), SceneError> {
+    let (name, index) = split_reference(reference);
+    let Some(element) = world.environment.iter().position(|e| e.name == name) else {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "no environment element named `{name}`{}",
+                element_names(world)
+            ),
+        ));
+    };
+    match (&world.environment[element].shape, index) {
+        (ElementShape::Polygon { vertices, .. }, Some(k)) => {
+            let k = parse_index(field, name, k, vertices.len(), "vertex")?;
+            Ok((element, vertices[k]))
+        }
+        (ElementShape::Polygon { .. }, None) => Err(SceneError::new(
+            field,
+            format!("name a corner of `{name}` as `{name}.k`"),
+        )),
+        (ElementShape::HalfPlane { .. }, _) => Err(SceneError::new(
+            field,
+            format!("`{name}` is a half-plane: it has no corners"),
+        )),
+    }
+}
+
+fn element_names(world: &World) -> String {
+    let names: Vec<_> = world
+        .environment
+        .iter()
+        .map(|e| format!("`{}`", e.name))
+        .collect();
+    format!(" (elements: {})", names.join(", "))
+}
+
+fn split_reference(reference: &str) -> (&str, Option<&str>) {
+    match reference.rsplit_once('.') {
+        Some((name, k)) => (name, Some(k)),
+        None => (reference, None),
+    }
+}
+
+fn parse_index(
+    field: &str,
+    name: &str,
+    k: &str,
+    len: usize,
+    what: &str,
+) -> Result<usize, SceneError> {
+    match k.parse::<usize>() {
+        Ok(k) if k < len => Ok(k),
+        Ok(k) => Err(SceneError::new(
+            field,
+            format!(
+                "`{name}` has {len} {what}s (0 to {}); {k} does not exist",
+                len - 1
+            ),
+        )),
+        Err(_) => Err(SceneError::new(
+            field,
+            format!("`{k}` is not a {what} index of `{name}`"),
+        )),
+    }
+}
+
+fn finite(field: &str, v: Real) -> Result<Real, SceneError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SceneError::new(
+            field,
+            format!("must be a finite number, not {v}"),
+        ))
+    }
+}
+
+fn positive(field: &str, v: Real) -> Result<Real, SceneError> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SceneError::new(field, format!("must be positive, not {v}")))
+    }
+}
+
+fn non_negative(field: &str, v: Real) -> Result<Real, SceneError> {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(SceneError::new(
+            field,
+            format!("must not be negative, not {v}"),
+        ))
+    }
+}
+
+fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
+    raw.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            finite(&format!("{field}[{i}]"), p[0])?;
+            finite(&format!("{field}[{i}]"), p[1])?;
+            Ok(vector(p[0], p[1]))
+        })
+        .collect()
+}
+
+/// Checks that `v` is a simple, strictly convex, counter-clockwise polygon.
+fn check_convex_polygon(field: &str, v: &[Vector]) -> Result<(), SceneError> {
+    let n = v.len();
+    if n < 3 {
+        return Err(SceneError::new(
+            field,
+            format!("a polygon needs at least 3 vertices, got {n}"),
+        ));
+    }
+    let scale = v
+        .iter()
+        .map(|p| p.length())
+        .fold(0.0, Real::max)
+        .max(1e-300);
+    for i in 0..n {
+        if (v[(i + 1) % n] - v[i]).length() <= 1e-12 * scale {
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "vertices {i} and {} coincide (zero-length edge)",
+                    (i + 1) % n
+                ),
+            ));
+        }
+    }
+    let area: Real = (0..n).map(|i| cross(v[i], v[(i + 1) % n])).sum::<Real>() / 2.0;
+    if area.abs() <= 1e-12 * scale * scale {
+        return Err(SceneError::new(
+            field,
+            "the polygon is degenerate (zero area)",
+        ));
+    }
+    // Signed turning at each vertex and the total winding tell clockwise,
+    // non-convex and self-intersecting polygons apart.
+    let mut turning = 0.0;
+    let mut reflex = None;
+    let mut collinear = None;
+    for i in 0..n {
+        let a = v[(i + 1) % n] - v[i];
+        let b = v[(i + 2) % n] - v[(i + 1) % n];
+        let c = cross(a.normalize(), b.normalize());
+        if c.abs() <= 1e-12 {
+            collinear.get_or_insert((i + 1) % n);
+        } else if (c < 0.0) == (area > 0.0) {
+            reflex.get_or_insert((i + 1) % n);
+        }
+        turning += c.atan2(a.normalize().dot(b.normalize()));
+    }
+    let winding = (turning / std::f64::consts::TAU).round();
+    if winding.abs() != 1.0
+        || reflex.is_some() && (turning.abs() - std::f64::consts::TAU).abs() > 1e-6
+    {
+        return Err(SceneError::new(field, "the polygon is self-intersecting"));
+    }
+    if area < 0.0 {
+        return Err(SceneError::new(
+            field,
+            "vertices are clockwise; list them counter-clockwise",
+        ));
+    }
+    if let Some(i) = reflex {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "the polygon is not convex at vertex {i}; only convex polygons are supported (split an environment polygon into convex elements)"
+            ),
+        ));
+    }
+    if let Some(i) = collinear {
+        return Err(SceneError::new(
+            field,
+            format!("vertex {i} lies on the line of its neighbours; remove it"),
+        ));
+    }
+    Ok(())
+}
+
+fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
+    let vertices = points("object.vertices", &spec.vertices)?;
+    check_convex_polygon("object.vertices", &vertices)?;
+    positive("object.weight", spec.weight)?;
+    let n = vertices.len();
+    let (mut area, mut c) = (0.0, vector(0.0, 0.0));
+    for i in 0..n {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        let w = cross(a, b);
+        area += w / 2.0;
+        c += (a + b) * (w / 6.0);
+    }
+    let centroid = c / area;
+    let mut arc_lengths = vec![0.0];
+    for i in 0..n {
+        let l = (vertices[(i + 1) % n] - vertices[i]).length();
+        arc_lengths.push(arc_lengths[i] + l);
+    }
+    let shape =
+        parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(vertices.clone())
+            .ok_or_else(|| SceneError::new("object.vertices", "parry rejected the polygon"))?;
+    let size = vertices
+        .iter()
+        .map(|v| (*v - centroid).length())
+        .fold(0.0, Real::max);
+    Ok(Object {
+        vertices,
+        centroid,
+        weight: spec.weight,
+        arc_lengths,
+        shape,
+        size,
+    })
+}
+
+fn build_environment(spec: &[ElementSpec]) -> Result<Vec<Element>, SceneError> {
+    if spec.is_empty() {
+        return Err(SceneError::new(
+            "environment",
+            "the scene needs at least one [[environment]] element",
+        ));
+    }
+    let mut names = BTreeSet::new();
+    spec.iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let field = format!("environment[{i}]");
+            if e.name.is_empty() || e.name.contains('.') {
+                return Err(SceneError::new(
+                    format!("{field}.name"),
+                    "names must be non-empty and contain no `.`",
+                ));
+            }
+            if !names.insert(e.name.as_str()) {
+                return Err(SceneError::new(
+                    format!("{field}.name"),
+                    format!("duplicate element name `{}`", e.name),
+                ));
+            }
+            let shape = match (&e.half_plane, &e.polygon) {
+                (Some(h), None) => {
+                    let point = points(&format!("{field}.half_plane.point"), &[h.point])?[0];
+                    let n = points(&format!("{field}.half_plane.normal"), &[h.normal])?[0];
+                    if n.length() <= 1e-300 {
+                        return Err(SceneError::new(
+                            format!("{field}.half_plane.normal"),
+                            "the normal must not be zero",
+                        ));
+                    }
+                    let normal = n.normalize();
+                    ElementShape::HalfPlane {
+                        point,
+                        normal,
+                        shape: parry2d_f64::shape::HalfSpace::new(normal),
+                    }
+                }
+                (None, Some(p)) => {
+                    let f = format!("{field}.polygon");
+                    let vertices = points(&f, p)?;
+                    check_convex_polygon(&f, &vertices)?;
+                    let shape = parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(
+                        vertices.clone(),
+                    )
+                    .ok_or_else(|| SceneError::new(&f, "parry rejected the polygon"))?;
+                    ElementShape::Polygon { vertices, shape }
+                }
+                _ => {
+                    return Err(SceneError::new(
+                        field,
+                        "give exactly one of `half_plane` or `polygon`",
+                    ));
+                }
+            };
+            Ok(Element {
+                name: e.name.clone(),
+                shape,
+            })
+        })
+        .collect()
+}
+
+fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneError> {
+    let f = &spec.fingers;
+    if f.count == 0 || f.count > 8 {
+        return Err(SceneError::new(
+            "fingers.count",
+            format!("between 1 and 8 fingers are supported, not {}", f.count),
+        ));
+    }
+    positive("fingers.radius", f.radius)?;
+    non_negative("fingers.max_gap", f.max_gap)?;
+    positive("fingers.spacing", f.spacing)?;
+    // Disk centres lie on the boundary offset by one radius, a curve of length
+    // P + 2πr; N disks that may not overlap need N·2r of it.
+    let room = object.perimeter() + std::f64::consts::TAU * f.radius;
+    if f.count as Real * 2.0 * f.radius > room {
+        return Err(SceneError::new(
+            "fingers.radius",
+            format!(
+                "{} fingers of radius {} cannot fit around the object without overlapping (they need {:.4} of the {:.4} available)",
+                f.count,
+                f.radius,
+                f.count as Real * 2.0 * f.radius,
+                room
+            ),
+        ));
+    }
+    if f.spacing > object.perimeter() {
+        return Err(SceneError::new(
+            "fingers.spacing",
+            format!(
+                "{} is longer than the object's perimeter {}",
+                f.spacing,
+                object.perimeter()
+            ),
+        ));
+    }
+    Ok(Fingers {
+        count: f.count,
+        radius: f.radius,
+        max_gap: f.max_gap,
+        spacing: f.spacing,
+        mu: spec.friction.fingers,
+        fmax: spec.limits.finger_normal_force,
+    })
+}
+
+fn build_pose(field: &str, spec: &PoseSpec) -> Result<Pose, SceneError> {
+    for v in spec.pose {
+        finite(field, v)?;
+    }
+    Ok(Pose::from_array(spec.pose))
+}

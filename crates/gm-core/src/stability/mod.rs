@@ -1,0 +1,349 @@
+//! The stability LP (section 4, eq. 1-10) and its margin d.
+//!
+//! Entry point: [`Solver::margin`] solves the LP for a list of contacts, a
+//! weight and the point where it acts. This module knows nothing of scenes,
+//! contact states or fingers: a [`Contact`] is a point, an inward normal, μ,
+//! f_max and a mode, and everything here depends on [`crate::math`] alone.
+//! [`crate::assess`] checks whole configurations of a scene with it.
+//!
+//! Each contact has a local frame whose y axis is the object's inward normal
+//! (a force pushing into the object is positive) and whose x axis is that
+//! normal turned by -90°. With f = (f_x, f_y) in that frame the margins are
+//! d_1 = f_y, d_3 = f_max - f_y and, for a sticking contact, the two cone sides
+//! d_2± = (μ f_y ∓ f_x)/√(1+μ²); a sliding contact instead holds f_x = σ μ f_y
+//! (eq. 5). The LP maximises d = min of all margins subject to force and moment
+//! balance with gravity about the centroid. d is free, so an unstable
+//! configuration reports a negative d rather than an infeasible LP; only
+//! impossible balance is infeasible ([`StabilityStatus::NoEquilibrium`]).
+//!
+//! # The force rule
+//! At the maximal d the forces are rarely unique. The reported forces are the
+//! least-norm ones (Euclidean norm of all contact forces) among those whose
+//! margin is at least d - δ, δ = [`FORCE_RULE_TOLERANCE`] · (largest f_max).
+//! That set is a polytope and the norm is strictly convex, so the forces are
+//! unique and do not depend on the solver. They come from a second, small QP.
+//!
+//! # Solvers
+//! [`Solver::Dense`] (the default) solves both problems with the exact dense
+//! methods of [`dense`] and falls back to clarabel's interior-point method
+//! ([`interior_point`], [`Solver::Clarabel`], the reference) where they
+//! report trouble.
+//! A [`CountingSolver`] counts those fallbacks over a planning run.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::math::{Real, Vector, right_of};
+
+pub mod dense;
+pub mod interior_point;
+
+pub use interior_point::stability_margin;
+
+/// δ of the force rule, relative to the largest f_max of the contacts.
+pub const FORCE_RULE_TOLERANCE: Real = 1e-6;
+
+/// Margins within this fraction of the largest f_max of zero are reported as
+/// exactly 0 (the solver's accuracy), so that d > 0 is not decided by noise.
+pub const ZERO_MARGIN: Real = 1e-9;
+
+/// Whether a contact sticks or slides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Static friction: the force lies inside the cone (eq. 1-3).
+    Stick,
+    /// Sliding: the force lies on the cone edge f_x = σ μ f_y (eq. 4-6).
+    Slide {
+        /// σ = ±1, the sign of friction along the local x axis (opposing the slip).
+        sigma: Real,
+    },
+}
+
+/// One contact of a configuration, world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// The contact point.
+    pub point: Vector,
+    /// The object's inward unit normal: the local y axis.
+    pub normal: Vector,
+    /// Friction coefficient μ.
+    pub mu: Real,
+    /// Largest normal force f_max.
+    pub fmax: Real,
+    /// Stick or slide.
+    pub mode: Mode,
+}
+
+impl Contact {
+    /// The world vectors of the local x and y axes.
+    pub(crate) fn axes(&self) -> (Vector, Vector) {
+        (right_of(self.normal), self.normal)
+    }
+
+    /// The force `f` (world) in the local frame.
+    pub fn local(&self, f: Vector) -> (Real, Real) {
+        let (x, y) = self.axes();
+        (x.dot(f), y.dot(f))
+    }
+
+    /// The margins d_ij of force `f` (world), eq. 1-7; for a sliding contact
+    /// the cone edge is an equality and only d_1, d_3 count.
+    pub fn margins(&self, f: Vector) -> Vec<Real> {
+        let (fx, fy) = self.local(f);
+        let k = (1.0 + self.mu * self.mu).sqrt();
+        match self.mode {
+            Mode::Stick => vec![
+                fy,
+                self.fmax - fy,
+                (self.mu * fy - fx) / k,
+                (self.mu * fy + fx) / k,
+            ],
+            Mode::Slide { .. } => vec![fy, self.fmax - fy],
+        }
+    }
+}
+
+/// The outcome of a stability test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilityStatus {
+    /// d > 0.
+    Stable,
+    /// Balance is possible but d ≤ 0.
+    Unstable,
+    /// No contact forces balance gravity, whatever the margins.
+    NoEquilibrium,
+    /// The configuration's geometry is invalid; no LP was solved.
+    InvalidGeometry,
+    /// The solver did not converge (reported, never hidden).
+    SolverFailed,
+}
+
+impl StabilityStatus {
+    /// The name used in files, messages and Python (as serde writes it).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StabilityStatus::Stable => "stable",
+            StabilityStatus::Unstable => "unstable",
+            StabilityStatus::NoEquilibrium => "no_equilibrium",
+            StabilityStatus::InvalidGeometry => "invalid_geometry",
+            StabilityStatus::SolverFailed => "solver_failed",
+        }
+    }
+}
+
+/// The LP's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Margin {
+    /// Stable, unstable, no equilibrium or solver failure.
+    pub status: StabilityStatus,
+    /// The maximal d, when balance is possible.
+    pub d: Option<Real>,
+    /// Contact forces on the object, world frame, by the force rule; empty
+    /// unless requested and balance is possible.
+    pub forces: Vec<Vector>,
+    /// Whether clarabel answered because the dense method reported trouble.
+    pub fallback: bool,
+}
+
+impl Margin {
+    /// A result without a margin (no equilibrium, or solver failure).
+    pub fn unsolved(status: StabilityStatus) -> Self {
+        Self {
+            status,
+            d: None,
+            forces: Vec::new(),
+            fallback: false,
+        }
+    }
+
+    /// d, or -∞ where there is none (for comparisons with d_min).
+    pub fn value(&self) -> Real {
+        self.d.unwrap_or(Real::NEG_INFINITY)
+    }
+}
+
+/// A solved maximal margin as reported, whichever solver found it: within
+/// [`ZERO_MARGIN`] of zero it is zero (a frictionless contact's cone margin is
+/// exactly -|f_x| ≤ 0, not a solver's +1e-10), and d > 0 is stable.
+pub(crate) fn judge(d: Real, contacts: &[Contact]) -> (Real, StabilityStatus) {
+    let fscale = contacts.iter().map(|c| c.fmax).fold(0.0, Real::max);
+    let d = if d.abs() <= ZERO_MARGIN * fscale {
+        0.0
+    } else {
+        d
+    };
+    let status = if d > 0.0 {
+        StabilityStatus::Stable
+    } else {
+        StabilityStatus::Unstable
+    };
+    (d, status)
+}
+
+/// Which LP solver computes margins (`dense` or `clarabel` in files).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// The exact dense methods of [`dense`], falling back to clarabel
+    /// where they report trouble.
+    #[default]
+    Dense,
+    /// Clarabel's interior-point method (the reference).
+    Clarabel,
+}
+
+impl Solver {
+    /// The name used in files, on the command line and in Python.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Solver::Dense => "dense",
+            Solver::Clarabel => "clarabel",
+        }
+    }
+
+    /// The solver named `name` (`"dense"`, `"clarabel"`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Solver::Dense, Solver::Clarabel]
+            .into_iter()
+            .find(|s| s.as_str() == name)
+    }
+}
+
+impl Solver {
+    /// [`stability_margin`] with this solver; [`Margin::fallback`] tells
+    /// whether the dense method handed over to clarabel.
+    pub fn margin(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        with_forces: bool,
+    ) -> Margin {
+        match self {
+            Solver::Dense => dense::stability_margin(contacts, centroid, weight, with_forces)
+                .unwrap_or_else(|| Margin {
+                    fallback: true,
+                    ..stability_margin(contacts, centroid, weight, with_forces)
+                }),
+            Solver::Clarabel => stability_margin(contacts, centroid, weight, with_forces),
+        }
+    }
+}
+
+/// A [`Solver`] shared by the threads of a planning run, counting its
+/// fallbacks from the dense method to clarabel.
+#[derive(Debug, Default)]
+pub struct CountingSolver {
+    solver: Solver,
+    fallbacks: AtomicU64,
+}
+
+impl CountingSolver {
+    /// Counts the fallbacks of `solver`, from zero.
+    pub fn new(solver: Solver) -> Self {
+        Self {
+            solver,
+            fallbacks: AtomicU64::new(0),
+        }
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// [`Solver::margin`], counting a fallback.
+    pub fn margin(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        with_forces: bool,
+    ) -> Margin {
+        let m = self.solver.margin(contacts, centroid, weight, with_forces);
+        if m.fallback {
+            self.fallbacks.fetch_add(1, Ordering::Relaxed);
+        }
+        m
+    }
+
+    /// Fallbacks so far.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vector;
+
+    fn floor_contact(x: Real, mu: Real) -> Contact {
+        Contact {
+            point: vector(x, 0.0),
+            normal: vector(0.0, 1.0),
+            mu,
+            fmax: 10.0,
+            mode: Mode::Stick,
+        }
+    }
+
+    #[test]
+    fn names_are_serde_names() {
+        for s in [
+            StabilityStatus::Stable,
+            StabilityStatus::Unstable,
+            StabilityStatus::NoEquilibrium,
+            StabilityStatus::InvalidGeometry,
+            StabilityStatus::SolverFailed,
+        ] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+        }
+        for s in [Solver::Dense, Solver::Clarabel] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+            assert_eq!(Solver::from_name(s.as_str()), Some(s));
+        }
+    }
+
+    #[test]
+    fn box_on_two_corners_shares_its_weight() {
+        // Symmetric support: each corner carries W/2 = 0.5 with no friction
+        // needed. d = min(0.5, 10 - 0.5, μ·0.5/√(1+μ²)) with μ = 0.5.
+        let c = [floor_contact(-2.0, 0.5), floor_contact(2.0, 0.5)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, true);
+        let expect = 0.5 * 0.5 / (1.25f64).sqrt();
+        assert_eq!(m.status, StabilityStatus::Stable);
+        assert!((m.d.unwrap() - expect).abs() < 1e-7, "{:?}", m.d);
+        for f in &m.forces {
+            assert!((f.y - 0.5).abs() < 1e-6 && f.x.abs() < 1e-6, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn a_single_corner_cannot_balance_an_offset_weight() {
+        let c = [floor_contact(2.0, 0.5)];
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, false);
+        assert_eq!(m.status, StabilityStatus::NoEquilibrium);
+        assert_eq!(m.d, None);
+    }
+
+    #[test]
+    fn no_contacts_means_no_equilibrium() {
+        let m = stability_margin(&[], vector(0.0, 1.0), 1.0, true);
+        assert_eq!(m.status, StabilityStatus::NoEquilibrium);
+    }
+
+    #[test]
+    fn sliding_contacts_need_a_push() {
+        // A box sliding right on two corners: friction -μN on each. Nothing
+        // pushes it, so horizontal balance is impossible.
+        let mut c = [floor_contact(-2.0, 0.5), floor_contact(2.0, 0.5)];
+        for k in &mut c {
+            k.mode = Mode::Slide { sigma: 1.0 };
+        }
+        let m = stability_margin(&c, vector(0.0, 1.0), 1.0, false);
+        assert_eq!(m.status, StabilityStatus::NoEquilibrium);
+    }
+}

@@ -1,0 +1,250 @@
+//! The physical world of a scene: the object, the environment, friction,
+//! force limits and the fingers. Everything the contacts, the lattice and the
+//! graph need to know about the bodies, and nothing about the file they came
+//! from or the contact states chosen in it.
+//!
+//! A [`World`] is built only by validation ([`crate::scene`]), so its
+//! invariants hold: a strictly convex counter-clockwise object with positive
+//! weight, at least one environment element with unique names, finite
+//! non-negative friction and positive force limits.
+
+use crate::math::{Real, Vector, right_of};
+use crate::stability::{Contact, Mode};
+
+/// A convex polygonal object.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub(crate) vertices: Vec<Vector>,
+    pub(crate) centroid: Vector,
+    pub(crate) weight: Real,
+    pub(crate) arc_lengths: Vec<Real>,
+    pub(crate) shape: parry2d_f64::shape::ConvexPolygon,
+    pub(crate) size: Real,
+}
+
+impl Object {
+    /// Vertices, counter-clockwise, object frame.
+    pub fn vertices(&self) -> &[Vector] {
+        &self.vertices
+    }
+
+    /// Area centroid, object frame; gravity acts here.
+    pub fn centroid(&self) -> Vector {
+        self.centroid
+    }
+
+    /// Weight M·g.
+    pub fn weight(&self) -> Real {
+        self.weight
+    }
+
+    /// Arc length from vertex 0 to each vertex, counter-clockwise; one entry
+    /// per vertex plus the perimeter at the end.
+    pub fn arc_lengths(&self) -> &[Real] {
+        &self.arc_lengths
+    }
+
+    /// parry shape of the polygon, object frame.
+    pub fn shape(&self) -> &parry2d_f64::shape::ConvexPolygon {
+        &self.shape
+    }
+
+    /// A length scale (the largest vertex distance from the centroid) for tolerances.
+    pub fn size(&self) -> Real {
+        self.size
+    }
+
+    /// Vertex `i` (taken modulo the vertex count), object frame.
+    pub fn vertex(&self, i: usize) -> Vector {
+        self.vertices[i % self.vertices.len()]
+    }
+
+    /// Number of edges (= vertices).
+    pub fn edge_count(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// Perimeter length.
+    pub fn perimeter(&self) -> Real {
+        *self.arc_lengths.last().expect("at least three vertices")
+    }
+
+    /// Unit direction of edge `j` (vertex j to j+1), object frame.
+    pub fn edge_direction(&self, j: usize) -> Vector {
+        (self.vertex(j + 1) - self.vertex(j)).normalize()
+    }
+
+    /// Outward unit normal of edge `j`, object frame.
+    pub fn edge_normal(&self, j: usize) -> Vector {
+        right_of(self.edge_direction(j))
+    }
+
+    /// Length of edge `j`.
+    pub fn edge_length(&self, j: usize) -> Real {
+        self.arc_lengths[j + 1] - self.arc_lengths[j]
+    }
+}
+
+/// An environment element.
+#[derive(Clone, Debug)]
+pub struct Element {
+    pub(crate) name: String,
+    pub(crate) shape: ElementShape,
+}
+
+/// The geometry of an environment element, world frame.
+#[derive(Clone, Debug)]
+pub enum ElementShape {
+    /// A solid half-plane.
+    HalfPlane {
+        /// A point on its boundary.
+        point: Vector,
+        /// Unit outward normal.
+        normal: Vector,
+        /// parry shape (its boundary passes through the origin; posed at `point`).
+        shape: parry2d_f64::shape::HalfSpace,
+    },
+    /// A solid convex polygon.
+    Polygon {
+        /// Vertices, counter-clockwise.
+        vertices: Vec<Vector>,
+        /// parry shape.
+        shape: parry2d_f64::shape::ConvexPolygon,
+    },
+}
+
+impl Element {
+    /// Its name in the scene file.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its geometry.
+    pub fn shape(&self) -> &ElementShape {
+        &self.shape
+    }
+
+    /// The parry shape and its pose, for geometric queries.
+    pub fn collider(&self) -> (&dyn parry2d_f64::shape::Shape, parry2d_f64::math::Pose) {
+        match &self.shape {
+            ElementShape::HalfPlane { point, shape, .. } => {
+                (shape, parry2d_f64::math::Pose::from_translation(*point))
+            }
+            ElementShape::Polygon { shape, .. } => (shape, parry2d_f64::math::Pose::identity()),
+        }
+    }
+}
+
+/// The fingers: N identical disks, and their lattice along the boundary.
+#[derive(Clone, Debug)]
+pub struct Fingers {
+    pub(crate) count: usize,
+    pub(crate) radius: Real,
+    pub(crate) max_gap: Real,
+    pub(crate) spacing: Real,
+    pub(crate) mu: Real,
+    pub(crate) fmax: Real,
+}
+
+impl Fingers {
+    /// Number of fingers N.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Disk radius.
+    pub fn radius(&self) -> Real {
+        self.radius
+    }
+
+    /// Largest surface-to-surface distance between two finger disks.
+    pub fn max_gap(&self) -> Real {
+        self.max_gap
+    }
+
+    /// Lattice spacing along the boundary.
+    pub fn spacing(&self) -> Real {
+        self.spacing
+    }
+
+    /// μ between object and fingers.
+    pub fn mu(&self) -> Real {
+        self.mu
+    }
+
+    /// f_max of a finger contact.
+    pub fn fmax(&self) -> Real {
+        self.fmax
+    }
+
+    /// The LP contact of a finger touching the object at `point` with the
+    /// object's inward unit normal `inward` (fingers stick on the object).
+    pub fn contact(&self, point: Vector, inward: Vector) -> Contact {
+        Contact {
+            point,
+            normal: inward,
+            mu: self.mu,
+            fmax: self.fmax,
+            mode: Mode::Stick,
+        }
+    }
+}
+
+/// The object, the environment, friction, limits and fingers.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub(crate) object: Object,
+    pub(crate) environment: Vec<Element>,
+    pub(crate) mu_environment: Real,
+    pub(crate) fmax_environment: Real,
+    pub(crate) fingers: Fingers,
+}
+
+impl World {
+    /// The object.
+    pub fn object(&self) -> &Object {
+        &self.object
+    }
+
+    /// Environment elements, in file order.
+    pub fn environment(&self) -> &[Element] {
+        &self.environment
+    }
+
+    /// The environment element named `name`.
+    pub fn element_index(&self, name: &str) -> Option<usize> {
+        self.environment.iter().position(|e| e.name == name)
+    }
+
+    /// μ between object and environment.
+    pub fn mu_environment(&self) -> Real {
+        self.mu_environment
+    }
+
+    /// f_max of an environment contact.
+    pub fn fmax_environment(&self) -> Real {
+        self.fmax_environment
+    }
+
+    /// The fingers.
+    pub fn fingers(&self) -> &Fingers {
+        &self.fingers
+    }
+
+    /// A length scale for geometric tolerances: the object's size.
+    pub fn length_scale(&self) -> Real {
+        self.object.size
+    }
+
+    /// The LP contact of the object touching the environment at `point` with
+    /// inward unit normal `normal`, sticking or sliding.
+    pub fn environment_contact(&self, point: Vector, normal: Vector, mode: Mode) -> Contact {
+        Contact {
+            point,
+            normal,
+            mu: self.mu_environment,
+            fmax: self.fmax_environment,
+            mode,
+        }
+    }
+}
