@@ -1,11 +1,12 @@
 //! End to end: plan a coarse slide-tumble-slide scene, draw it as SVG and
-//! HTML, and check what the pictures contain.
+//! HTML, and check what the pictures contain and that they draw the figure
+//! data.
 
 use std::sync::OnceLock;
 
 use gm_core::lattice::Silent;
 use gm_core::plan::StepKind;
-use gm_core::render::{self, RenderSettings};
+use gm_core::render::{self, Figure, LegendEntry, RenderSettings, ShapeKind};
 use gm_core::{Plan, PlanSettings, PlanStatus, Scene};
 
 /// examples/slide-tumble-slide.toml on a coarse lattice: found, one regrasp,
@@ -193,4 +194,220 @@ fn html_data_cannot_close_its_script() {
         page_data(&html)["plan"]["reason"],
         plan.reason.unwrap().as_str()
     );
+}
+
+/// The numbers of a `points` attribute, as pairs.
+fn pairs(points: &str) -> Vec<(f64, f64)> {
+    points
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').expect("x,y");
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect()
+}
+
+fn attr(node: roxmltree::Node, name: &str) -> f64 {
+    node.attribute(name).expect(name).parse().expect("a number")
+}
+
+/// Whether pixel positions written with one decimal match `(x, y)`, computed
+/// at a scale read from a width also written with one decimal.
+fn near(a: (f64, f64), b: (f64, f64)) -> bool {
+    (a.0 - b.0).abs() <= 0.15 && (a.1 - b.1).abs() <= 0.15
+}
+
+#[test]
+fn figure_json_round_trips() {
+    let plan = slide_tumble_slide();
+    for figure in [
+        render::figure(plan, &RenderSettings::default()),
+        render::figure(&no_plan(), &RenderSettings::default()),
+    ] {
+        let back: Figure = serde_json::from_str(&figure.to_json()).expect("the figure reads back");
+        assert_eq!(back, figure);
+    }
+    let figure = render::figure(plan, &RenderSettings::default());
+    let json: serde_json::Value = serde_json::from_str(&figure.to_json()).unwrap();
+    for key in [
+        "title",
+        "status",
+        "heading",
+        "bounds",
+        "stride",
+        "drawn",
+        "force_scale",
+        "colours",
+        "captions",
+        "environment",
+        "poses",
+        "finger_paths",
+        "steps",
+        "legend",
+    ] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    assert_eq!(json["status"], "found");
+    assert_eq!(json["legend"][0]["kind"], "state");
+    assert_eq!(json["steps"][0]["kind"], "start");
+}
+
+#[test]
+fn figure_decides_steps_bounds_colours_and_geometry() {
+    let plan = slide_tumble_slide();
+    let figure = render::figure(plan, &RenderSettings::default());
+    let moves = plan.steps.len() - 1;
+    assert_eq!(figure.stride, moves.div_ceil(render::STEPS_DRAWN));
+    assert_eq!(figure.steps.len(), plan.steps.len());
+    assert_eq!(figure.drawn.first(), Some(&0));
+    assert_eq!(figure.drawn.last(), Some(&moves));
+    assert_eq!(figure.opacity.len(), figure.drawn.len());
+    let (lo, hi) = (figure.bounds.lo, figure.bounds.hi);
+    let aspect = (hi[0] - lo[0]) / (hi[1] - lo[1]);
+    assert!(
+        (1.0 / 1.2 - 1e-9..=4.0 + 1e-9).contains(&aspect),
+        "{aspect}"
+    );
+    let inside = |p: [f64; 2]| (lo[0]..=hi[0]).contains(&p[0]) && (lo[1]..=hi[1]).contains(&p[1]);
+    for step in &figure.steps {
+        assert!(step.outline.iter().all(|&p| inside(p)));
+        for force in &step.forces {
+            assert!(inside(force.to), "arrow tips are framed");
+        }
+    }
+    // The largest force is drawn half as long as the object is wide.
+    let longest = figure
+        .steps
+        .iter()
+        .flat_map(|s| &s.forces)
+        .map(|f| (f.to[0] - f.from[0]).hypot(f.to[1] - f.from[1]))
+        .fold(0.0, f64::max);
+    assert!((longest - figure.largest_force * figure.force_scale).abs() < 1e-9);
+    // The floor, a half-plane, is clipped to the bounds.
+    let floor = figure
+        .environment
+        .iter()
+        .find(|s| s.kind == ShapeKind::HalfPlane)
+        .expect("a half-plane");
+    assert!(floor.polygon.len() >= 3 && floor.polygon.iter().all(|&p| inside(p)));
+    assert!(floor.boundary.is_some_and(|[a, b]| inside(a) && inside(b)));
+    // One colour per state, used by the steps in that state.
+    assert_eq!(figure.colours.states.len(), plan.scene.state.len());
+    for step in &figure.steps {
+        let state = figure
+            .colours
+            .states
+            .iter()
+            .find(|c| c.name == step.state)
+            .unwrap();
+        assert_eq!(step.colour.stroke, state.stroke);
+        assert_eq!(step.colour.fill, state.fill);
+    }
+    let regrasps: Vec<_> = figure
+        .steps
+        .iter()
+        .filter_map(|s| s.regrasp.as_ref())
+        .collect();
+    assert_eq!(regrasps.len(), 1);
+    assert_eq!(regrasps[0].number, 1);
+    assert!(matches!(
+        figure.legend.last(),
+        Some(LegendEntry::Scale { .. })
+    ));
+    // Without steps: start and goal only, no finger or force keys.
+    let none = render::figure(&no_plan(), &RenderSettings::default());
+    assert!(none.drawn.is_empty() && none.steps.is_empty());
+    assert!(none.captions.steps.is_none());
+    assert!(none.heading.starts_with("no_path: "));
+    assert!(
+        none.legend
+            .iter()
+            .all(|e| matches!(e, LegendEntry::State { .. }))
+    );
+}
+
+#[test]
+fn svg_draws_the_figure_steps_bounds_and_forces() {
+    let plan = slide_tumble_slide();
+    for stride in [None, Some(1), Some(4)] {
+        let settings = RenderSettings {
+            stride,
+            title: None,
+        };
+        let figure = render::figure(plan, &settings);
+        let svg = render::svg(plan, &settings);
+        let doc = roxmltree::Document::parse(&svg).expect("the SVG is well-formed XML");
+
+        // The overview: one outline per drawn step, in the figure's order and fade.
+        let outlines: Vec<roxmltree::Node> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("outline"))
+            .collect();
+        let steps: Vec<usize> = outlines
+            .iter()
+            .map(|n| n.attribute("data-step").unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(steps, figure.drawn, "stride {stride:?}");
+        for (n, o) in outlines.iter().zip(&figure.opacity) {
+            assert_eq!(n.attribute("opacity"), Some(format!("{o:.2}").as_str()));
+        }
+
+        // The panels show the figure's bounds: their clip has its aspect.
+        let clip = doc
+            .descendants()
+            .find(|n| n.attribute("id") == Some("clip-panel"))
+            .and_then(|n| n.first_element_child())
+            .expect("the panel clip");
+        let (w, h) = (attr(clip, "width"), attr(clip, "height"));
+        let (lo, hi) = (figure.bounds.lo, figure.bounds.hi);
+        let k = w / (hi[0] - lo[0]);
+        assert!((h - (hi[1] - lo[1]) * k).abs() <= 0.051);
+        let px = |p: [f64; 2]| ((p[0] - lo[0]) * k, (hi[1] - p[1]) * k);
+
+        // One object per drawn step, at the figure's outline, with its force
+        // arrows from the contact point to the figure's tip.
+        let objects: Vec<roxmltree::Node> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("object"))
+            .collect();
+        assert_eq!(objects.len(), figure.drawn.len());
+        for (object, step) in objects.iter().zip(figure.drawn_steps()) {
+            let drawn = pairs(object.attribute("points").unwrap());
+            assert_eq!(drawn.len(), step.outline.len());
+            for (a, &b) in drawn.iter().zip(&step.outline) {
+                assert!(near(*a, px(b)), "step {}: {a:?} vs {:?}", step.index, px(b));
+            }
+            assert_eq!(object.attribute("fill"), Some(step.colour.fill.as_str()));
+            let arrows: Vec<((f64, f64), (f64, f64))> = object
+                .parent()
+                .unwrap()
+                .children()
+                .filter(|n| n.attribute("class") == Some("force"))
+                .map(|g| {
+                    let line = g.first_element_child().unwrap();
+                    let head = line.next_sibling_element().unwrap();
+                    let tip = pairs(head.attribute("points").unwrap())[0];
+                    ((attr(line, "x1"), attr(line, "y1")), tip)
+                })
+                .collect();
+            let expected: Vec<_> = step
+                .forces
+                .iter()
+                .map(|f| (px(f.from), px(f.to)))
+                .filter(|(a, b)| (b.0 - a.0).hypot(b.1 - a.1) >= 1.0)
+                .collect();
+            assert_eq!(arrows.len(), expected.len(), "step {}", step.index);
+            for ((a, b), (c, d)) in arrows.iter().zip(&expected) {
+                assert!(
+                    near(*a, *c) && near(*b, *d),
+                    "step {}: {a:?} {b:?} vs {c:?} {d:?}",
+                    step.index
+                );
+            }
+        }
+        let Some(LegendEntry::Scale { label, .. }) = figure.legend.last() else {
+            panic!("a scale key");
+        };
+        assert!(text(&doc).contains(label.as_str()));
+    }
 }

@@ -13,9 +13,12 @@
 //!    (sections 5.3 and 6).
 //! 6. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
 //! 7. [`plan`]: the result, its steps and statistics.
-//! 8. [`render`]: the plan as an SVG filmstrip or an animated HTML page.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade.
+//!
+//! Output, after the pipeline: [`render`] draws a plan (a [`Plan`] or a plan
+//! file) as an SVG filmstrip or an animated HTML page, from figure data
+//! ([`render::Figure`]) that it also exports for other plotting tools.
 //!
 //! [`math`] fixes the scalar, vector and pose types; [`error`] the errors;
 //! [`dense`] is the fast exact solver behind [`stability`].

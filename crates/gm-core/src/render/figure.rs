@@ -1,0 +1,1020 @@
+//! The figure data: everything a picture of a plan decides, computed once.
+//!
+//! [`Figure::new`] takes a [`Plan`] and [`RenderSettings`] and fixes the world
+//! bounds, the steps drawn, the force scale, every colour, caption and title,
+//! and the geometry in world coordinates: object outlines, finger disks,
+//! force arrows, regrasp moves, the environment clipped to the bounds and the
+//! legend's entries. The SVG writer, the HTML page and Python's matplotlib
+//! plot (through `gm render --figure` or `Plan.figure()`) only draw it.
+//!
+//! World frame: x right, y up; points are `[x, y]`. Colours are `#rrggbb`.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::{RenderSettings, STEPS_DRAWN};
+use crate::math::{Pose, Real, Vector, vector};
+use crate::plan::{Plan, PlanStatus, StepKind};
+
+/// A world point `[x, y]`.
+pub type Point = [Real; 2];
+
+/// A picture of a plan, ready to draw.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Figure {
+    /// The title, e.g. the plan file's name, or the scene's states.
+    pub title: String,
+    /// The plan's status.
+    pub status: PlanStatus,
+    /// One line for a plot's title: `found · 1 regrasp · 12 steps · cost 3.2`,
+    /// or `no_path: the reason`.
+    pub heading: String,
+    /// The legend's headline lines: the plan's figures, or why there is none.
+    pub headline: Vec<String>,
+    /// The legend's line of scene parameters (friction, limits, fingers).
+    pub parameters: String,
+    /// The world rectangle every view shows: everything drawn, padded, with an
+    /// aspect ratio (width : height) between 1 : 1.2 and 4 : 1.
+    pub bounds: Bounds,
+    /// Every `stride`-th step is drawn.
+    pub stride: usize,
+    /// The steps drawn in the overview and filmstrip, in order: every
+    /// `stride`-th, the start, the last, regrasps and transitions.
+    pub drawn: Vec<usize>,
+    /// The overview's opacity of each drawn step's outline (same order as
+    /// `drawn`), fading in from start to goal.
+    pub opacity: Vec<Real>,
+    /// World length of a force arrow per unit of force.
+    pub force_scale: Real,
+    /// The largest contact force of any step, at least the object's weight;
+    /// drawn half as long as the object is wide.
+    pub largest_force: Real,
+    /// The finger disks' radius, world units.
+    pub finger_radius: Real,
+    /// The palette.
+    pub colours: Colours,
+    /// Captions above the overview and the filmstrip.
+    pub captions: Captions,
+    /// The environment, clipped to the bounds.
+    pub environment: Vec<Shape>,
+    /// The start and goal poses' outlines (drawn dashed).
+    pub poses: Vec<MarkedPose>,
+    /// Each finger's path through every step: polylines, broken where the
+    /// finger is regrasped.
+    pub finger_paths: Vec<Vec<Vec<Point>>>,
+    /// Every step of the plan (`drawn` picks those of the overview and the
+    /// filmstrip; the HTML page animates them all).
+    pub steps: Vec<FigureStep>,
+    /// The legend's keys, in order.
+    pub legend: Vec<LegendEntry>,
+}
+
+/// A world rectangle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    /// The lower left corner.
+    pub lo: Point,
+    /// The upper right corner.
+    pub hi: Point,
+}
+
+/// The colours of a figure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Colours {
+    /// One per contact state, in scene order.
+    pub states: Vec<StateColour>,
+    /// A finger disk.
+    pub finger: Paint,
+    /// A regrasped finger's disk; regrasp marks use its stroke.
+    pub regrasp: Paint,
+    /// Finger forces.
+    pub finger_force: String,
+    /// Environment forces.
+    pub environment_force: String,
+    /// Solid environment (`fill`, hatched with `hatch`) and its boundaries
+    /// (`stroke`).
+    pub environment: Paint,
+    /// The hatch lines of solid environment.
+    pub hatch: String,
+    /// The background of the overview and the panels.
+    pub background: String,
+    /// Text and the centroid mark.
+    pub ink: String,
+    /// Secondary text, start and goal poses.
+    pub muted: String,
+    /// The status badge: green when found, red otherwise.
+    pub status: String,
+}
+
+/// A fill and an outline colour.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Paint {
+    /// Fill colour.
+    pub fill: String,
+    /// Outline colour.
+    pub stroke: String,
+}
+
+/// A contact state's colours: the outline (`stroke`) and the object's fill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StateColour {
+    /// The state's name.
+    pub name: String,
+    /// Outline colour.
+    pub stroke: String,
+    /// The object's fill in this state (the stroke mixed with white).
+    pub fill: String,
+}
+
+/// Captions of the picture's parts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Captions {
+    /// Above the overview.
+    pub overview: String,
+    /// Above the filmstrip; `None` without steps.
+    pub steps: Option<String>,
+}
+
+/// Whether a [`Shape`] came from a half-plane or a polygon.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeKind {
+    /// A half-plane: its solid side within the bounds, and its boundary line.
+    HalfPlane,
+    /// A polygon, as the scene gives it (drawn with its outline).
+    Polygon,
+}
+
+/// One environment element, world frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Shape {
+    /// Half-plane or polygon.
+    pub kind: ShapeKind,
+    /// The solid region: a half-plane's clipped to the bounds (empty if
+    /// outside), a polygon's vertices.
+    pub polygon: Vec<Point>,
+    /// A half-plane's boundary clipped to the bounds; `None` for polygons and
+    /// boundaries outside the bounds.
+    pub boundary: Option<[Point; 2]>,
+}
+
+/// The start or goal pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MarkedPose {
+    /// `start` or `goal`.
+    pub name: String,
+    /// The object's outline.
+    pub outline: Vec<Point>,
+    /// Where its label goes: above the outline's top, at its mean x.
+    pub label_at: Point,
+}
+
+/// One step of the plan, ready to draw.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FigureStep {
+    /// The step's index in the plan.
+    pub index: usize,
+    /// What the step does.
+    pub kind: StepKind,
+    /// The contact state after it.
+    pub state: String,
+    /// The object's colours: its state's.
+    pub colour: Paint,
+    /// A filmstrip panel's border.
+    pub border: String,
+    /// The panel's caption between index and state, e.g. `displace ·` or
+    /// `regrasp 1 (finger 0) ·`.
+    pub caption: String,
+    /// The margin d, formatted (`-` without one).
+    pub d: String,
+    /// One line for a plot of this step: `step 3 · displace · lying · d 0.12`.
+    pub title: String,
+    /// The object's outline.
+    pub outline: Vec<Point>,
+    /// The object's centroid.
+    pub centroid: Point,
+    /// The finger disks (those with a finite centre).
+    pub fingers: Vec<Disk>,
+    /// The contact forces on the object, as arrows from the contact point.
+    pub forces: Vec<Arrow>,
+    /// The move of a regrasp step.
+    pub regrasp: Option<RegraspMove>,
+}
+
+/// A finger disk.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Disk {
+    /// The finger's index.
+    pub finger: usize,
+    /// The disk's centre.
+    pub centre: Point,
+    /// Its radius.
+    pub radius: Real,
+    /// Fill colour.
+    pub fill: String,
+    /// Outline colour.
+    pub stroke: String,
+    /// Whether this step regrasps this finger.
+    pub moved: bool,
+}
+
+/// A force arrow: the force on the object at `from`, scaled by the figure's
+/// `force_scale`, ends at `to`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Arrow {
+    /// `finger` or `environment`.
+    pub kind: String,
+    /// The contact point.
+    pub from: Point,
+    /// The arrow's tip.
+    pub to: Point,
+    /// Its colour.
+    pub colour: String,
+}
+
+/// A regrasp: a finger lifted from `old` and put down at `new` (disk centres).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegraspMove {
+    /// The regrasp's number in the plan, from 1.
+    pub number: usize,
+    /// The finger moved.
+    pub finger: usize,
+    /// Its disk centre before the step.
+    pub old: Point,
+    /// Its disk centre after.
+    pub new: Point,
+    /// The mark's colour.
+    pub colour: String,
+}
+
+/// A key of the legend.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum LegendEntry {
+    /// A contact state: a swatch.
+    State {
+        /// The state's name.
+        label: String,
+        /// Swatch fill.
+        fill: String,
+        /// Swatch outline.
+        stroke: String,
+    },
+    /// A finger disk (plain or regrasped).
+    Finger {
+        /// What it shows.
+        label: String,
+        /// Disk fill.
+        fill: String,
+        /// Disk outline.
+        stroke: String,
+    },
+    /// A kind of force arrow.
+    Force {
+        /// What it shows.
+        label: String,
+        /// Arrow colour.
+        colour: String,
+    },
+    /// The force scale: an arrow of a round `force`, `length` world units long.
+    Scale {
+        /// E.g. `force 5 (weight 1)`.
+        label: String,
+        /// Arrow colour.
+        colour: String,
+        /// The force shown.
+        force: Real,
+        /// Its arrow's world length (`force × force_scale`).
+        length: Real,
+    },
+}
+
+impl Figure {
+    /// The figure of `plan`: `settings` chooses the stride and the title.
+    pub fn new(plan: &Plan, settings: &RenderSettings) -> Self {
+        let scene = &plan.scene;
+        let steps = &plan.steps;
+        let vertices: Vec<Vector> = scene
+            .object
+            .vertices
+            .iter()
+            .map(|v| vector(v[0], v[1]))
+            .collect();
+        let size = vertices
+            .iter()
+            .flat_map(|a| vertices.iter().map(move |b| (*a - *b).length()))
+            .fold(0.0, Real::max)
+            .max(1e-9);
+        let largest_force = steps
+            .iter()
+            .flat_map(|s| &s.stability.contacts)
+            .filter_map(|c| c.force)
+            .map(|f| vector(f[0], f[1]).length())
+            .fold(scene.object.weight, Real::max);
+        // The largest force is drawn half as long as the object is wide.
+        let force_scale = 0.5 * size / largest_force;
+        let moves = steps.len().saturating_sub(1);
+        let stride = settings
+            .stride
+            .unwrap_or_else(|| moves.div_ceil(STEPS_DRAWN))
+            .max(1);
+        let kinds: Vec<StepKind> = steps.iter().map(|s| s.kind).collect();
+        let drawn = drawn_steps(&kinds, stride);
+        let fade = drawn.len().saturating_sub(1).max(1) as Real;
+        let opacity = (0..drawn.len())
+            .map(|n| 0.25 + 0.75 * n as Real / fade)
+            .collect();
+        let (lo, hi) = bounds(plan, &vertices, force_scale, size);
+        let bounds = Bounds {
+            lo: [lo.x, lo.y],
+            hi: [hi.x, hi.y],
+        };
+        let title = settings.title.clone().unwrap_or_else(|| {
+            let names: Vec<&str> = scene.state.iter().map(|s| s.name.as_str()).collect();
+            format!("states {}", names.join(", "))
+        });
+
+        let states: Vec<StateColour> = scene
+            .state
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let c = STATE_COLOURS[i % STATE_COLOURS.len()];
+                StateColour {
+                    name: s.name.clone(),
+                    stroke: c.to_string(),
+                    fill: c.tint(FILL_SHARE).to_string(),
+                }
+            })
+            .collect();
+        let state_paint = |state: &str| {
+            let c = state_colour(&states, state);
+            Paint {
+                fill: c.tint(FILL_SHARE).to_string(),
+                stroke: c.to_string(),
+            }
+        };
+        let found = plan.status == PlanStatus::Found;
+        let colours = Colours {
+            finger: paint(FINGER_FILL, FINGER_STROKE),
+            regrasp: paint(REGRASP.tint(0.3), REGRASP),
+            finger_force: FINGER_FORCE.to_string(),
+            environment_force: ENVIRONMENT_FORCE.to_string(),
+            environment: paint(SOLID, GROUND),
+            hatch: HATCH.to_string(),
+            background: BACKGROUND.to_string(),
+            ink: INK.to_string(),
+            muted: MUTED.to_string(),
+            status: if found { FOUND } else { NOT_FOUND }.to_string(),
+            states: states.clone(),
+        };
+
+        let r = scene.fingers.radius;
+        let mut regrasps = 0;
+        let figure_steps: Vec<FigureStep> = steps
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let a = &s.stability;
+                let number = (s.kind == StepKind::Regrasp).then(|| {
+                    regrasps += 1;
+                    regrasps
+                });
+                let regrasp = number.and_then(|number| {
+                    let f = s.finger_moved?;
+                    let old = steps.get(i.checked_sub(1)?)?.stability.fingers.get(f)?;
+                    let new = a.fingers.get(f)?;
+                    Some(RegraspMove {
+                        number,
+                        finger: f,
+                        old: old.center,
+                        new: new.center,
+                        colour: REGRASP.to_string(),
+                    })
+                });
+                let (border, label, caption) = match s.kind {
+                    StepKind::Start => (MUTED, "start".to_string(), "start ·".to_string()),
+                    StepKind::Displace => (
+                        PANEL_BORDER,
+                        "displace".to_string(),
+                        "displace ·".to_string(),
+                    ),
+                    StepKind::Regrasp => {
+                        let what = format!(
+                            "regrasp {} (finger {})",
+                            number.unwrap_or(0),
+                            s.finger_moved.map_or("?".into(), |f| f.to_string())
+                        );
+                        (REGRASP, what.clone(), format!("{what} ·"))
+                    }
+                    StepKind::Transition => (
+                        state_colour(&states, &s.state),
+                        "transition".to_string(),
+                        "transition →".to_string(),
+                    ),
+                };
+                let d = a.d.map_or("-".into(), |d| number_text(d, 3));
+                let fingers = a
+                    .fingers
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, f)| f.center.iter().all(|c| c.is_finite()))
+                    .map(|(f, finger)| {
+                        let moved = s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+                        let (fill, stroke) = if moved {
+                            (REGRASP.tint(0.3), REGRASP)
+                        } else {
+                            (FINGER_FILL, FINGER_STROKE)
+                        };
+                        Disk {
+                            finger: f,
+                            centre: finger.center,
+                            radius: r,
+                            fill: fill.to_string(),
+                            stroke: stroke.to_string(),
+                            moved,
+                        }
+                    })
+                    .collect();
+                let forces = a
+                    .contacts
+                    .iter()
+                    .filter_map(|c| {
+                        let force = c.force?;
+                        let from = vector(c.point[0], c.point[1]);
+                        let to = from + vector(force[0], force[1]) * force_scale;
+                        let colour = if c.kind == "finger" {
+                            FINGER_FORCE
+                        } else {
+                            ENVIRONMENT_FORCE
+                        };
+                        Some(Arrow {
+                            kind: c.kind.clone(),
+                            from: c.point,
+                            to: [to.x, to.y],
+                            colour: colour.to_string(),
+                        })
+                    })
+                    .collect();
+                FigureStep {
+                    index: i,
+                    kind: s.kind,
+                    state: s.state.clone(),
+                    colour: state_paint(&s.state),
+                    border: border.to_string(),
+                    title: format!("step {i} · {label} · {} · d {d}", s.state),
+                    caption,
+                    d,
+                    outline: points(&outline(&vertices, a.pose)),
+                    centroid: a.centroid,
+                    fingers,
+                    forces,
+                    regrasp,
+                }
+            })
+            .collect();
+
+        // Finger paths through every step, broken where a finger is moved.
+        let finger_paths = (0..scene.fingers.count)
+            .map(|f| {
+                let mut paths: Vec<Vec<Point>> = Vec::new();
+                for (i, s) in steps.iter().enumerate() {
+                    let Some(c) = s.stability.fingers.get(f) else {
+                        continue;
+                    };
+                    if !c.center.iter().all(|v| v.is_finite()) {
+                        continue;
+                    }
+                    let jump = i == 0 || s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+                    match paths.last_mut() {
+                        Some(path) if !jump => path.push(c.center),
+                        _ => paths.push(vec![c.center]),
+                    }
+                }
+                paths
+            })
+            .collect();
+
+        let poses = [("start", scene.start.pose), ("goal", scene.goal.pose)]
+            .into_iter()
+            .map(|(name, pose)| {
+                let outline = outline(&vertices, pose);
+                let top = outline
+                    .iter()
+                    .map(|p| p.y)
+                    .fold(Real::NEG_INFINITY, Real::max);
+                let cx = outline.iter().map(|p| p.x).sum::<Real>() / outline.len() as Real;
+                MarkedPose {
+                    name: name.to_string(),
+                    outline: points(&outline),
+                    label_at: [cx, top],
+                }
+            })
+            .collect();
+
+        let environment = scene
+            .environment
+            .iter()
+            .flat_map(|e| {
+                let half_plane = e.half_plane.as_ref().map(|hp| {
+                    let n = vector(hp.normal[0], hp.normal[1]).normalize_or_zero();
+                    let p = vector(hp.point[0], hp.point[1]);
+                    Shape {
+                        kind: ShapeKind::HalfPlane,
+                        polygon: points(&clip_half_plane(p, n, lo, hi)),
+                        boundary: clip_line(p, vector(-n.y, n.x), lo, hi)
+                            .map(|(a, b)| [[a.x, a.y], [b.x, b.y]]),
+                    }
+                });
+                let polygon = e.polygon.as_ref().map(|poly| Shape {
+                    kind: ShapeKind::Polygon,
+                    polygon: poly.clone(),
+                    boundary: None,
+                });
+                half_plane.into_iter().chain(polygon)
+            })
+            .collect();
+
+        let description = drawn_description(&kinds, stride, drawn.len());
+        let captions = Captions {
+            overview: match (steps.is_empty(), plan.summary.regrasps) {
+                (true, _) => "Start and goal poses (dashed)",
+                (false, 0) => {
+                    "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
+                }
+                _ => {
+                    "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered"
+                }
+            }
+            .to_string(),
+            steps: (!steps.is_empty()).then(|| format!("Steps: {description}")),
+        };
+
+        let status = plan.status.as_str();
+        let (heading, headline) = if found {
+            let cost = plan.summary.cost.unwrap_or(Real::NAN);
+            let regrasps = plan.summary.regrasps;
+            let displacement = cost - regrasps as Real * scene.planner.regrasp_cost;
+            let terms = if regrasps == 0 {
+                "Σ c_disp".to_string()
+            } else {
+                format!(
+                    "{regrasps} × X_regr {:e} + Σ c_disp {}",
+                    scene.planner.regrasp_cost,
+                    number_text(displacement, 3)
+                )
+            };
+            let figures = format!(
+                "{regrasps} regrasp{} · {} steps · cost {}",
+                if regrasps == 1 { "" } else { "s" },
+                plan.summary.steps,
+                number_text(cost, 3),
+            );
+            (
+                format!("{status} · {figures}"),
+                vec![format!("{figures} ({terms})")],
+            )
+        } else {
+            let reason = plan.reason.as_deref().unwrap_or("no reason given");
+            let lines = wrap(reason, 130)
+                .into_iter()
+                .enumerate()
+                .map(|(n, l)| if n == 0 { format!("no plan: {l}") } else { l })
+                .collect();
+            (format!("{status}: {reason}"), lines)
+        };
+        let parameters = format!(
+            "μ environment {} · μ fingers {} · f_max {} / {} · d_min {} · {} finger{} of radius {} · weight {}",
+            number_text(scene.friction.environment, 3),
+            number_text(scene.friction.fingers, 3),
+            number_text(scene.limits.environment_normal_force, 3),
+            number_text(scene.limits.finger_normal_force, 3),
+            number_text(scene.planner.d_min, 4),
+            scene.fingers.count,
+            if scene.fingers.count == 1 { "" } else { "s" },
+            number_text(scene.fingers.radius, 3),
+            number_text(scene.object.weight, 3)
+        );
+
+        let mut legend: Vec<LegendEntry> = states
+            .iter()
+            .map(|s| LegendEntry::State {
+                label: s.name.clone(),
+                fill: s.fill.clone(),
+                stroke: s.stroke.clone(),
+            })
+            .collect();
+        if !steps.is_empty() {
+            legend.push(LegendEntry::Finger {
+                label: "finger".into(),
+                fill: colours.finger.fill.clone(),
+                stroke: colours.finger.stroke.clone(),
+            });
+            if plan.summary.regrasps > 0 {
+                legend.push(LegendEntry::Finger {
+                    label: "finger regrasped (old place dashed)".into(),
+                    fill: colours.regrasp.fill.clone(),
+                    stroke: colours.regrasp.stroke.clone(),
+                });
+            }
+            for (label, colour) in [
+                ("finger force", FINGER_FORCE),
+                ("environment force", ENVIRONMENT_FORCE),
+            ] {
+                legend.push(LegendEntry::Force {
+                    label: label.into(),
+                    colour: colour.to_string(),
+                });
+            }
+            // A round force near 40 % of the largest, its arrow at least
+            // `KEY_PIXELS` long in the SVG's filmstrip.
+            let k = super::svg::filmstrip_scale(&bounds);
+            let force = round_up((0.4 * largest_force).max(KEY_PIXELS / (force_scale * k)));
+            legend.push(LegendEntry::Scale {
+                label: format!(
+                    "force {} (weight {})",
+                    number_text(force, 3),
+                    number_text(scene.object.weight, 3)
+                ),
+                colour: INK.to_string(),
+                force,
+                length: force * force_scale,
+            });
+        }
+
+        Figure {
+            title,
+            status: plan.status,
+            heading,
+            headline,
+            parameters,
+            bounds,
+            stride,
+            drawn,
+            opacity,
+            force_scale,
+            largest_force,
+            finger_radius: r,
+            colours,
+            captions,
+            environment,
+            poses,
+            finger_paths,
+            steps: figure_steps,
+            legend,
+        }
+    }
+
+    /// The figure as JSON text, the format of `gm render --figure`.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("figures serialise")
+    }
+
+    /// The steps drawn in the overview and filmstrip.
+    pub fn drawn_steps(&self) -> impl Iterator<Item = &FigureStep> {
+        self.drawn.iter().map(|&i| &self.steps[i])
+    }
+
+    /// The start or goal pose.
+    pub fn pose(&self, name: &str) -> Option<&MarkedPose> {
+        self.poses.iter().find(|p| p.name == name)
+    }
+}
+
+/// The shortest force key arrow in the SVG, pixels.
+const KEY_PIXELS: Real = 20.0;
+
+/// An sRGB colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Rgb(u8, u8, u8);
+
+impl Rgb {
+    /// The colour mixed with white, `share` of it kept (0..=1).
+    fn tint(self, share: Real) -> Rgb {
+        let mix = |c: u8| (255.0 - (255.0 - c as Real) * share).round() as u8;
+        Rgb(mix(self.0), mix(self.1), mix(self.2))
+    }
+}
+
+impl fmt::Display for Rgb {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
+    }
+}
+
+fn paint(fill: Rgb, stroke: Rgb) -> Paint {
+    Paint {
+        fill: fill.to_string(),
+        stroke: stroke.to_string(),
+    }
+}
+
+/// One colour per contact state, in scene order (then repeating).
+const STATE_COLOURS: [Rgb; 6] = [
+    Rgb(0x2a, 0x9d, 0x8f),
+    Rgb(0x7b, 0x61, 0xc9),
+    Rgb(0x6a, 0x99, 0x4e),
+    Rgb(0xe0, 0x9f, 0x3e),
+    Rgb(0x57, 0x75, 0x90),
+    Rgb(0xbc, 0x6c, 0x25),
+];
+const FINGER_FILL: Rgb = Rgb(0xf3, 0xe3, 0xbd);
+const FINGER_STROKE: Rgb = Rgb(0x8d, 0x6a, 0x2f);
+const REGRASP: Rgb = Rgb(0xd6, 0x33, 0x6c);
+const FINGER_FORCE: Rgb = Rgb(0xe8, 0x59, 0x0c);
+const ENVIRONMENT_FORCE: Rgb = Rgb(0x18, 0x64, 0xab);
+const INK: Rgb = Rgb(0x21, 0x25, 0x29);
+const MUTED: Rgb = Rgb(0x6c, 0x75, 0x7d);
+const GROUND: Rgb = Rgb(0x6f, 0x66, 0x5a);
+const SOLID: Rgb = Rgb(0xef, 0xeb, 0xe4);
+const HATCH: Rgb = Rgb(0xc4, 0xba, 0xab);
+const BACKGROUND: Rgb = Rgb(0xfc, 0xfc, 0xfb);
+const PANEL_BORDER: Rgb = Rgb(0xde, 0xe2, 0xe6);
+const FOUND: Rgb = Rgb(0x2b, 0x8a, 0x3e);
+const NOT_FOUND: Rgb = Rgb(0xc9, 0x2a, 0x2a);
+
+/// Share of the state colour in an object's fill.
+const FILL_SHARE: Real = 0.35;
+
+/// The colour of `state` (the first state's for an unknown name).
+fn state_colour(states: &[StateColour], state: &str) -> Rgb {
+    let i = states.iter().position(|s| s.name == state).unwrap_or(0);
+    STATE_COLOURS[i % STATE_COLOURS.len()]
+}
+
+/// A number with at most `digits` decimals, without trailing zeros.
+pub(super) fn number_text(v: Real, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// The least round number (1, 2 or 5 times a power of ten) at least `f`.
+fn round_up(f: Real) -> Real {
+    if f <= 0.0 || !f.is_finite() {
+        return 1.0;
+    }
+    let p = 10f64.powf(f.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&v| v >= f * (1.0 - 1e-12))
+        .unwrap_or(10.0 * p)
+}
+
+/// The steps to draw, given each step's kind: every `stride`-th, the start,
+/// the last, regrasps and transitions.
+fn drawn_steps(kinds: &[StepKind], stride: usize) -> Vec<usize> {
+    let last = kinds.len().saturating_sub(1);
+    (0..kinds.len())
+        .filter(|&i| {
+            i % stride == 0
+                || i == last
+                || matches!(kinds[i], StepKind::Regrasp | StepKind::Transition)
+        })
+        .collect()
+}
+
+/// "every 3rd step, with ...", for captions.
+fn drawn_description(kinds: &[StepKind], stride: usize, drawn: usize) -> String {
+    let n = kinds.len();
+    if stride == 1 {
+        return format!("every step ({n})");
+    }
+    let every = format!("every {} step", ordinal(stride));
+    let has = |kind| kinds.contains(&kind);
+    let also = match (has(StepKind::Regrasp), has(StepKind::Transition)) {
+        (true, true) => ", regrasps and transitions",
+        (true, false) => " and regrasps",
+        (false, true) => " and transitions",
+        (false, false) => "",
+    };
+    format!("{every}, with the last{also} ({drawn} of {n})")
+}
+
+/// The object's outline (`vertices`, object frame) at `pose`
+/// (`[x, y, theta_deg]`), world frame.
+fn outline(vertices: &[Vector], pose: [Real; 3]) -> Vec<Vector> {
+    let pose = Pose::from_array(pose);
+    vertices.iter().map(|&v| pose.transform_point(v)).collect()
+}
+
+fn points(ps: &[Vector]) -> Vec<Point> {
+    ps.iter().map(|p| [p.x, p.y]).collect()
+}
+
+/// The world bounds around every outline, finger and arrow of `plan` and its
+/// start and goal, padded, with an aspect ratio between 1:1.2 and 4:1.
+fn bounds(plan: &Plan, vertices: &[Vector], force_scale: Real, size: Real) -> (Vector, Vector) {
+    let scene = &plan.scene;
+    let r = scene.fingers.radius;
+    let mut pts: Vec<Vector> = Vec::new();
+    for pose in [scene.start.pose, scene.goal.pose] {
+        pts.extend(outline(vertices, pose));
+    }
+    for step in &plan.steps {
+        pts.extend(outline(vertices, step.stability.pose));
+        for f in &step.stability.fingers {
+            let c = vector(f.center[0], f.center[1]);
+            pts.extend([c - vector(r, r), c + vector(r, r)]);
+        }
+        for c in &step.stability.contacts {
+            if let Some(f) = c.force {
+                pts.push(vector(c.point[0], c.point[1]) + vector(f[0], f[1]) * force_scale);
+            }
+        }
+    }
+    pts.retain(|p| p.x.is_finite() && p.y.is_finite());
+    let (mut lo, mut hi) = (vector(0.0, 0.0), vector(1.0, 1.0));
+    if let Some(&first) = pts.first() {
+        (lo, hi) = pts
+            .iter()
+            .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    }
+    // Without steps there are no fingers to frame: leave room for them.
+    let room = if plan.steps.is_empty() { 2.0 * r } else { 0.0 };
+    let pad = 0.06 * (hi - lo).max_element().max(size) + room;
+    lo -= vector(pad, pad);
+    hi += vector(pad, pad);
+    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+    if w > 4.0 * h {
+        let grow = (w / 4.0 - h) / 2.0;
+        (lo.y, hi.y) = (lo.y - grow, hi.y + grow);
+    } else if h > 1.2 * w {
+        let grow = (h / 1.2 - w) / 2.0;
+        (lo.x, hi.x) = (lo.x - grow, hi.x + grow);
+    }
+    (lo, hi)
+}
+
+/// The solid side of the half-plane through `p` with outward unit normal `n`
+/// (the points `x` with `n · (x - p) <= 0`) within the rectangle `lo`..`hi`,
+/// counter-clockwise; empty when they meet in less than an area.
+fn clip_half_plane(p: Vector, n: Vector, lo: Vector, hi: Vector) -> Vec<Vector> {
+    if n == Vector::ZERO {
+        return Vec::new();
+    }
+    let corners = [lo, vector(hi.x, lo.y), hi, vector(lo.x, hi.y)];
+    let side = |x: Vector| n.dot(x - p);
+    let mut out = Vec::new();
+    for (k, &a) in corners.iter().enumerate() {
+        let b = corners[(k + 1) % corners.len()];
+        let (da, db) = (side(a), side(b));
+        if da <= 0.0 {
+            out.push(a);
+        }
+        if (da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0) {
+            out.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    if out.len() < 3 {
+        out.clear();
+    }
+    out
+}
+
+/// The part of the line through `p` along `t` within the rectangle
+/// `lo`..`hi`; `None` when it misses (Liang and Barsky's method).
+fn clip_line(p: Vector, t: Vector, lo: Vector, hi: Vector) -> Option<(Vector, Vector)> {
+    if t == Vector::ZERO {
+        return None;
+    }
+    let (mut t0, mut t1) = (Real::NEG_INFINITY, Real::INFINITY);
+    for (p, t, lo, hi) in [(p.x, t.x, lo.x, hi.x), (p.y, t.y, lo.y, hi.y)] {
+        if t == 0.0 {
+            if p < lo || p > hi {
+                return None;
+            }
+        } else {
+            let (a, b) = ((lo - p) / t, (hi - p) / t);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+    }
+    (t0 < t1).then(|| (p + t * t0, p + t * t1))
+}
+
+/// 1st, 2nd, 3rd, 4th, ..., 11th, ..., 21st.
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// Splits `text` into lines of at most about `width` characters.
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = vec![String::new()];
+    for word in text.split_whitespace() {
+        let line = lines.last_mut().expect("one line at least");
+        if !line.is_empty() && line.len() + 1 + word.len() > width {
+            lines.push(word.to_string());
+        } else {
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(word);
+        }
+    }
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_drop_trailing_zeros() {
+        assert_eq!(number_text(1.5, 3), "1.5");
+        assert_eq!(number_text(2.0, 3), "2");
+        assert_eq!(number_text(-0.0001, 3), "0");
+        assert_eq!(number_text(0.05, 4), "0.05");
+    }
+
+    #[test]
+    fn round_numbers_are_one_two_or_five() {
+        assert_eq!(round_up(4.3), 5.0);
+        assert_eq!(round_up(5.0), 5.0);
+        assert_eq!(round_up(0.7), 1.0);
+        assert_eq!(round_up(13.0), 20.0);
+        assert_eq!(round_up(0.3), 0.5);
+        assert_eq!(round_up(0.0), 1.0);
+    }
+
+    #[test]
+    fn drawn_steps_keep_regrasps_transitions_and_the_last() {
+        use StepKind::*;
+        let kinds = [
+            Start, Displace, Displace, Transition, Displace, Regrasp, Displace, Displace,
+        ];
+        assert_eq!(drawn_steps(&kinds, 3), vec![0, 3, 5, 6, 7]);
+        assert_eq!(drawn_steps(&kinds, 1), (0..8).collect::<Vec<_>>());
+        assert!(drawn_steps(&[], 2).is_empty());
+        assert_eq!(
+            drawn_description(&kinds, 3, 5),
+            "every 3rd step, with the last, regrasps and transitions (5 of 8)"
+        );
+        assert_eq!(drawn_description(&kinds, 1, 8), "every step (8)");
+    }
+
+    #[test]
+    fn ordinals() {
+        let names: Vec<String> = [1, 2, 3, 4, 11, 12, 13, 21, 22, 101, 111]
+            .map(ordinal)
+            .into();
+        assert_eq!(
+            names,
+            [
+                "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "101st",
+                "111th"
+            ]
+        );
+    }
+
+    #[test]
+    fn tints_mix_with_white() {
+        assert_eq!(Rgb(0, 100, 255).tint(1.0), Rgb(0, 100, 255));
+        assert_eq!(Rgb(0, 100, 255).tint(0.0), Rgb(255, 255, 255));
+        assert_eq!(Rgb(0x2a, 0x9d, 0x8f).to_string(), "#2a9d8f");
+    }
+
+    #[test]
+    fn half_planes_clip_to_the_bounds() {
+        let (lo, hi) = (vector(-1.0, -1.0), vector(3.0, 2.0));
+        // The floor y <= 0: the rectangle's lower part.
+        let floor = clip_half_plane(vector(5.0, 0.0), vector(0.0, 1.0), lo, hi);
+        assert_eq!(
+            floor,
+            [
+                vector(-1.0, -1.0),
+                vector(3.0, -1.0),
+                vector(3.0, 0.0),
+                vector(-1.0, 0.0)
+            ]
+        );
+        let line = clip_line(vector(5.0, 0.0), vector(-1.0, 0.0), lo, hi);
+        assert_eq!(line, Some((vector(3.0, 0.0), vector(-1.0, 0.0))));
+        // A wall x >= 2 (normal -x) keeps the right strip.
+        let wall = clip_half_plane(vector(2.0, 0.0), vector(-1.0, 0.0), lo, hi);
+        assert_eq!(wall.len(), 4);
+        assert!(wall.iter().all(|p| p.x >= 2.0));
+        // Outside the bounds: nothing.
+        let far = vector(0.0, -5.0);
+        assert!(clip_half_plane(far, vector(0.0, 1.0), lo, hi).is_empty());
+        assert_eq!(clip_line(far, vector(1.0, 0.0), lo, hi), None);
+        // A diagonal cut: a triangle.
+        let n = vector(1.0, 1.0).normalize();
+        assert!(clip_half_plane(lo, n, lo, hi).is_empty());
+        let cut = clip_half_plane(vector(0.0, 0.0), n, lo, hi);
+        assert_eq!(cut.len(), 3);
+    }
+}
