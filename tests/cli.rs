@@ -139,3 +139,63 @@ fn render_draws_a_saved_plan_and_rejects_a_bad_one() {
     let (code, _, err) = gm(&["render", &junk, "--svg", &svg]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn failing_to_write_an_output_file_exits_1() {
+    let missing = "/nonexistent-dir/x.json";
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", missing, "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains(missing), "{err}");
+    let plan = temp("write-plan.json");
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    for flag in ["--svg", "--html", "--figure"] {
+        let (code, _, err) = gm(&["render", &plan, flag, missing]);
+        assert_eq!(code, 1, "{flag}: {err}");
+    }
+    // A missing input is still bad input.
+    let (code, _, err) = gm(&["render", "/nonexistent-dir/plan.json", "--svg", missing]);
+    assert_eq!(code, 2, "{err}");
+    let (code, out, _) = gm(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("1 failure (e.g. an output file could not be written)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn render_writes_the_figure_data() {
+    let plan = temp("figure-plan.json");
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let figure = temp("figure.json");
+    let (code, out, err) = gm(&["render", &plan, "--figure", &figure, "--stride", "4"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("wrote"), "{out}");
+    let fig: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&figure).unwrap()).unwrap();
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(fig["stride"], 4);
+    assert_eq!(fig["title"], "figure-plan.json");
+    let steps = plan["steps"].as_array().unwrap().len();
+    assert_eq!(fig["steps"].as_array().unwrap().len(), steps);
+    let drawn: Vec<u64> = fig["drawn"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i.as_u64().unwrap())
+        .collect();
+    assert_eq!(drawn.first(), Some(&0));
+    assert_eq!(drawn.last(), Some(&(steps as u64 - 1)));
+    assert!(fig["force_scale"].as_f64().unwrap() > 0.0);
+    for key in ["lo", "hi"] {
+        assert_eq!(fig["bounds"][key].as_array().unwrap().len(), 2);
+    }
+    let (code, _, err) = gm(&["render", "--help"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = gm(&["render", &temp("figure-plan.json")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--figure"), "{err}");
+}

@@ -24,7 +24,8 @@ macro_rules! outln {
 mod exit {
     /// A plan was found, or the command succeeded.
     pub const OK: u8 = 0;
-    /// Something failed that is not the input's fault (e.g. writing a file).
+    /// Something failed that is not the input's fault: writing an output
+    /// file, or planning was cancelled.
     pub const FAILURE: u8 = 1;
     /// Bad input: the scene, a plan file or an argument.
     pub const BAD_INPUT: u8 = 2;
@@ -44,8 +45,8 @@ mod exit {
     long_about = "Plan graspless manipulation by multiple robot fingers: a planar object is pushed, \
 tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
 (Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
-    after_help = "Exit codes: 0 success (a plan was found), 1 failure, 2 bad input (scene, plan file or argument), \
-3 invalid start, 4 invalid goal, 5 no path."
+    after_help = "Exit codes: 0 success (a plan was found), 1 failure (e.g. an output file could not be written), \
+2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -63,7 +64,8 @@ enum Command {
     Stability(StabilityArgs),
     /// Plan a manipulation from the scene's start pose to its goal pose.
     Plan(PlanArgs),
-    /// Draw a plan file (from `gm plan --out`) as an SVG filmstrip or an animated HTML page.
+    /// Draw a plan file (from `gm plan --out`) as an SVG filmstrip or an animated HTML page,
+    /// or write the figure data they are drawn from as JSON.
     Render(RenderArgs),
 }
 
@@ -117,8 +119,23 @@ struct RenderArgs {
     /// Write a self-contained HTML page that animates the plan to this file.
     #[arg(long)]
     html: Option<PathBuf>,
-    /// Draw every N-th step in the SVG (regrasps, transitions and the goal
-    /// always); default: about ten steps.
+    /// Write the figure data as JSON to this file: what the SVG and the HTML
+    /// page draw, decided once, in world coordinates (x right, y up). Its
+    /// fields: `title`, `status`, `heading`, `headline` and `parameters`
+    /// (legend text); `bounds` (`lo`, `hi`: the world rectangle shown, after
+    /// the aspect clamp); `stride`, `drawn` (the indices of the steps drawn)
+    /// and `opacity` (their overview fade); `force_scale` (world length per
+    /// unit of force), `largest_force`, `finger_radius`; `colours` (per state,
+    /// fingers, regrasps, forces, environment, text); `captions`;
+    /// `environment` (half-planes clipped to the bounds as polygons with their
+    /// boundary segment, polygons as given); `poses` (start and goal
+    /// outlines); `finger_paths`; `steps` (every step: caption, title, colours,
+    /// object outline, centroid, finger disks, force arrows from contact point
+    /// to tip, regrasp move from old to new disk centre); `legend` (keys).
+    #[arg(long, value_name = "FILE")]
+    figure: Option<PathBuf>,
+    /// Draw every N-th step in the SVG and the figure data (regrasps,
+    /// transitions and the goal always); default: about ten steps.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     stride: Option<u64>,
 }
@@ -190,6 +207,41 @@ fn numbers(name: &str, text: &str) -> Result<Vec<Real>, Error> {
                 })
         })
         .collect()
+}
+
+/// Why a command failed: bad input (or a cancelled plan), or an output file
+/// that could not be written.
+enum Failure {
+    /// From gm-core: the scene, a plan file, an argument, or cancellation.
+    Core(Error),
+    /// Writing an output file.
+    Write(Error),
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Core(e)
+    }
+}
+
+impl Failure {
+    fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Write(_) | Failure::Core(Error::Cancelled) => exit::FAILURE,
+            Failure::Core(
+                Error::Scene(_)
+                | Error::Argument { .. }
+                | Error::PlanFile { .. }
+                | Error::Io { .. },
+            ) => exit::BAD_INPUT,
+        }
+    }
+
+    fn error(&self) -> &Error {
+        match self {
+            Failure::Core(e) | Failure::Write(e) => e,
+        }
+    }
 }
 
 fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
@@ -351,7 +403,7 @@ impl Progress for Bar {
     }
 }
 
-fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
+fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
     let scene = args.scene.load()?;
     let bar = Bar::new(args.quiet);
     let settings = PlanSettings {
@@ -360,10 +412,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {
-        std::fs::write(path, plan.to_json()).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        write_file(path, &plan.to_json())?;
     }
     if let Some(path) = &args.svg {
         let settings = RenderSettings {
@@ -449,19 +498,23 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Error> {
     })
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), Error> {
-    std::fs::write(path, text).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
+/// Writes an output file; failing is not the input's fault.
+fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text).map_err(|source| {
+        Failure::Write(Error::Io {
+            path: path.display().to_string(),
+            source,
+        })
     })
 }
 
-fn render(args: &RenderArgs, out: &mut String) -> Result<(), Error> {
-    if args.svg.is_none() && args.html.is_none() {
+fn render(args: &RenderArgs, out: &mut String) -> Result<(), Failure> {
+    if args.svg.is_none() && args.html.is_none() && args.figure.is_none() {
         return Err(Error::argument(
             "gm render",
-            "give --svg FILE, --html FILE or both",
-        ));
+            "give at least one of --svg FILE, --html FILE and --figure FILE",
+        )
+        .into());
     }
     let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
     let settings = RenderSettings {
@@ -474,6 +527,10 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Error> {
     }
     if let Some(path) = &args.html {
         write_file(path, &render::html(&plan, &settings))?;
+        outln!(out, "wrote {}", path.display());
+    }
+    if let Some(path) = &args.figure {
+        write_file(path, &render::figure(&plan, &settings).to_json())?;
         outln!(out, "wrote {}", path.display());
     }
     Ok(())
@@ -490,8 +547,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut out = String::new();
     let result = match &cli.command {
-        Command::Check { scene } => check(scene, &mut out).map(|()| exit::OK),
-        Command::Stability(args) => stability(args, &mut out).map(|()| exit::OK),
+        Command::Check { scene } => check(scene, &mut out)
+            .map(|()| exit::OK)
+            .map_err(Failure::from),
+        Command::Stability(args) => stability(args, &mut out)
+            .map(|()| exit::OK)
+            .map_err(Failure::from),
         Command::Plan(args) => plan(args, &mut out),
         Command::Render(args) => render(args, &mut out).map(|()| exit::OK),
     };
@@ -499,15 +560,9 @@ fn main() -> ExitCode {
     let _ = std::io::stdout().write_all(out.as_bytes());
     match result {
         Ok(code) => ExitCode::from(code),
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(match e {
-                Error::Scene(_) | Error::Argument { .. } | Error::PlanFile { .. } => {
-                    exit::BAD_INPUT
-                }
-                Error::Io { .. } => exit::BAD_INPUT,
-                Error::Cancelled => exit::FAILURE,
-            })
+        Err(failure) => {
+            eprintln!("error: {}", failure.error());
+            ExitCode::from(failure.exit_code())
         }
     }
 }
