@@ -108,6 +108,22 @@ def test_pickle_round_trip(tumbling_plan):
     assert again != graspless.Plan.from_json(tumbling_plan.to_json().replace('"found"', '"no_path"', 1))
 
 
+def test_equality_ignores_timings(tumbling_plan):
+    d = json.loads(tumbling_plan.to_json())
+    d["stats"]["seconds"] = {phase: t + 1.0 for phase, t in d["stats"]["seconds"].items()}
+    slower = graspless.Plan.from_json(json.dumps(d))
+    assert slower.stats["seconds"] != tumbling_plan.stats["seconds"]
+    assert slower == tumbling_plan
+    d["stats"]["seconds"] = {}
+    assert graspless.Plan.from_json(json.dumps(d)) == tumbling_plan
+    # Anything else still counts, statistics included.
+    d["stats"]["lp_solves"] += 1
+    assert graspless.Plan.from_json(json.dumps(d)) != tumbling_plan
+    d = json.loads(tumbling_plan.to_json())
+    d["steps"][1]["cost"] += 1e-9
+    assert graspless.Plan.from_json(json.dumps(d)) != tumbling_plan
+
+
 def test_invalid_goal_is_a_status_with_empty_arrays(tumbling):
     p = graspless.plan(coarse(tumbling, goal=[3.0, 2.0, -91.0]))
     assert p.status == "invalid_goal"
@@ -131,6 +147,8 @@ def test_threads_do_not_change_the_plan(tumbling):
     assert one.status == "found"
     assert one.steps == two.steps and one.cost == two.cost
     assert (one.stats["threads"], two.stats["threads"]) == (1, 2)
+    # Planned again, only the timings differ: the plans are equal.
+    assert graspless.plan(scene, threads=1) == one
 
 
 def test_gil_is_released_while_planning(tumbling):

@@ -1,4 +1,4 @@
-"""graspless.plot: matplotlib pictures of a plan (skipped without matplotlib)."""
+"""graspless.plot: matplotlib pictures of a plan's figure data (skipped without matplotlib)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import shutil
 import subprocess
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Dict
+from typing import Any, Dict, List, Optional
 
 import pytest
 
@@ -35,6 +35,8 @@ def load_plot() -> ModuleType:
 
 
 def gm() -> str | None:
+    if os.environ.get("GM"):
+        return os.environ["GM"]
     target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
     for candidate in (target / "debug" / "gm", target / "release" / "gm"):
         if candidate.is_file():
@@ -59,58 +61,131 @@ def plan_json(tmp_path_factory: pytest.TempPathFactory) -> str:
     return str(graspless.plan(graspless.Scene.from_toml(str(TUMBLING))).to_json())
 
 
+def gm_figure(plan_json: str, tmp_path: Path, stride: Optional[int] = None) -> Dict[str, Any]:
+    """`gm render --figure` of the plan."""
+    exe = gm()
+    if exe is None:
+        pytest.skip("no gm binary: build it with `cargo build -p gm-cli` or set GM")
+    plan, out = tmp_path / "plan.json", tmp_path / "figure.json"
+    plan.write_text(plan_json)
+    args = [exe, "render", str(plan), "--figure", str(out)]
+    if stride is not None:
+        args += ["--stride", str(stride)]
+    subprocess.run(args, check=True, capture_output=True)
+    figure: Dict[str, Any] = json.loads(out.read_text())
+    return figure
+
+
+def figure_of(plan_json: str, tmp_path: Path, stride: Optional[int] = None) -> Dict[str, Any]:
+    """The plan's figure data, from the CLI or else the binding."""
+    if gm() is not None:
+        return gm_figure(plan_json, tmp_path, stride)
+    graspless = pytest.importorskip("graspless")
+    figure: Dict[str, Any] = graspless.Plan.from_json(plan_json).figure(stride)
+    return figure
+
+
 def patches_of(ax: Any, kind: str) -> int:
     return sum(type(p).__name__ == kind for p in ax.patches)
 
 
-def test_overview_draws_an_outline_per_drawn_step(plan_json: str) -> None:
+def outlines_of(ax: Any) -> List[Any]:
+    return [p for p in ax.patches if type(p).__name__ == "Polygon" and not p.get_fill()]
+
+
+def test_overview_draws_an_outline_per_drawn_step(plan_json: str, tmp_path: Path) -> None:
     plot = load_plot()
     plan: Dict[str, Any] = json.loads(plan_json)
     assert plan["status"] == "found"
-    ax = plot.plot_plan(plan, stride=2)
+    figure = figure_of(plan_json, tmp_path, stride=2)
     steps = plan["steps"]
     drawn = [i for i in range(len(steps)) if i % 2 == 0 or i == len(steps) - 1]
-    outlines = [p for p in ax.patches if type(p).__name__ == "Polygon" and not p.get_fill()]
+    assert figure["drawn"] == drawn
+    ax = plot.plot_figure(figure)
     # The drawn steps' outlines, plus the start and goal poses.
+    outlines = outlines_of(ax)
     assert len(outlines) == len(drawn) + 2
     assert patches_of(ax, "Circle") == plan["scene"]["fingers"]["count"]
+    assert ax.get_title() == figure["heading"]
     assert "found" in ax.get_title()
     assert ax.get_aspect() == 1.0
+    lo, hi = figure["bounds"]["lo"], figure["bounds"]["hi"]
+    assert ax.get_xlim() == (lo[0], hi[0]) and ax.get_ylim() == (lo[1], hi[1])
     plt.close(ax.figure)
 
 
-def test_a_step_shows_fingers_and_forces(plan_json: str) -> None:
+def test_a_step_shows_fingers_and_forces(plan_json: str, tmp_path: Path) -> None:
     plot = load_plot()
     plan = json.loads(plan_json)
+    figure = figure_of(plan_json, tmp_path)
     fig, ax = plt.subplots()
-    assert plot.plot_plan(plan, ax=ax, step=3) is ax
+    assert plot.plot_figure(figure, ax=ax, step=3) is ax
     assert patches_of(ax, "Circle") == plan["scene"]["fingers"]["count"]
     forces = [c for c in plan["steps"][3]["contacts"] if c.get("force") is not None]
     arrows = [t for t in ax.texts if getattr(t, "arrow_patch", None) is not None]
-    assert len(arrows) == len(forces) > 0
+    assert len(arrows) == len(forces) == len(figure["steps"][3]["forces"]) > 0
+    # Each arrow runs from its contact point to the figure's tip.
+    for arrow, force in zip(arrows, figure["steps"][3]["forces"]):
+        assert tuple(arrow.xy) == tuple(force["to"])
+        assert tuple(arrow.xyann) == tuple(force["from"])
     assert ax.get_title().startswith("step 3 · displace")
+    assert ax.get_title() == figure["steps"][3]["title"]
     fig.savefig(Path(os.devnull), format="png")
     plt.close(fig)
 
 
-def test_no_plan_shows_start_goal_and_reason(plan_json: str) -> None:
+def test_no_plan_shows_start_goal_and_reason(plan_json: str, tmp_path: Path) -> None:
     plot = load_plot()
     plan = json.loads(plan_json)
     plan.update(status="no_path", reason="no luck", steps=[])
-    ax = plot.plot_plan(plan)
+    plan["summary"]["cost"] = None
+    figure = figure_of(json.dumps(plan), tmp_path)
+    assert figure["drawn"] == [] and figure["steps"] == []
+    ax = plot.plot_figure(figure)
     assert ax.get_title() == "no_path: no luck"
     assert patches_of(ax, "Circle") == 0
+    assert len(outlines_of(ax)) == 2
     plt.close(ax.figure)
 
 
-def test_plan_plot_and_to_svg(plan_json: str) -> None:
+def test_the_bounds_keep_the_aspect_clamp(plan_json: str, tmp_path: Path) -> None:
+    figure = figure_of(plan_json, tmp_path)
+    lo, hi = figure["bounds"]["lo"], figure["bounds"]["hi"]
+    aspect = (hi[0] - lo[0]) / (hi[1] - lo[1])
+    assert 1 / 1.2 - 1e-9 <= aspect <= 4 + 1e-9
+
+
+@pytest.mark.parametrize("stride", [None, 1, 3])
+def test_plan_figure_is_gm_render_figure(plan_json: str, tmp_path: Path, stride: Optional[int]) -> None:
+    graspless = pytest.importorskip("graspless")
+    ours = graspless.Plan.from_json(plan_json).figure(stride)
+    theirs = gm_figure(plan_json, tmp_path, stride)
+    # gm render titles the picture with the plan file's name.
+    assert theirs.pop("title") == "plan.json"
+    assert ours.pop("title").startswith("states ")
+    assert ours == theirs
+    assert ours["stride"] == (stride or ours["stride"])
+
+
+def test_plan_plot_draws_the_figure(plan_json: str) -> None:
     graspless = pytest.importorskip("graspless")
     plan = graspless.Plan.from_json(plan_json)
-    ax = plan.plot()
-    assert ax.patches
+    figure = plan.figure(stride=4)
+    ax = plan.plot(stride=4)
+    outlines = outlines_of(ax)[2:]  # after the start and goal poses
+    assert len(outlines) == len(figure["drawn"])
+    for patch, i, alpha in zip(outlines, figure["drawn"], figure["opacity"]):
+        s = figure["steps"][i]
+        assert [tuple(p) for p in patch.get_xy()[:-1]] == [tuple(p) for p in s["outline"]]
+        assert matplotlib.colors.to_hex(patch.get_edgecolor()) == s["colour"]["stroke"]
+        assert patch.get_alpha() == alpha
+    lo, hi = figure["bounds"]["lo"], figure["bounds"]["hi"]
+    assert ax.get_xlim() == (lo[0], hi[0]) and ax.get_ylim() == (lo[1], hi[1])
     plt.close(ax.figure)
     fig, ax = plt.subplots()
     assert plan.plot(ax, step=2) is ax
+    assert ax.get_title() == figure["steps"][2]["title"]
     plt.close(fig)
     svg = plan.to_svg(stride=5)
     assert svg.lstrip().startswith("<svg") and svg.rstrip().endswith("</svg>")
+    assert svg.count('class="outline"') == len(plan.figure(stride=5)["drawn"])

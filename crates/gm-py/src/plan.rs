@@ -117,7 +117,8 @@ pub fn plan(
 ///
 /// Array attributes have one row per step, K = len(steps), starting at the
 /// start configuration; N is the number of fingers. Plans compare equal when
-/// their contents are equal, and pickle.
+/// their contents are equal apart from timings (`stats["seconds"]`), and
+/// pickle.
 #[pyclass(frozen, module = "graspless")]
 pub struct Plan {
     inner: gm_core::Plan,
@@ -144,6 +145,29 @@ impl Plan {
         }
         PyArray1::from_vec(py, flat).reshape([self.inner.steps.len(), n, 2])
     }
+}
+
+/// Whether `a` and `b` are equal but for their timings (`stats.seconds`).
+fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
+    // Destructured, so that a new field cannot be left out of the comparison.
+    let gm_core::Plan {
+        status,
+        reason,
+        summary,
+        stats,
+        steps,
+        scene,
+    } = a;
+    let untimed = |s: &gm_core::plan::Stats| gm_core::plan::Stats {
+        seconds: Default::default(),
+        ..s.clone()
+    };
+    *status == b.status
+        && *reason == b.reason
+        && *summary == b.summary
+        && *steps == b.steps
+        && *scene == b.scene
+        && untimed(stats) == untimed(&b.stats)
 }
 
 #[pymethods]
@@ -254,10 +278,29 @@ impl Plan {
         guard(py, || Ok(gm_core::render::svg(&self.inner, &settings)))
     }
 
+    /// The figure data that `to_svg()` draws, as a dict: the format of
+    /// `gm render --figure` (whose help lists the fields). World bounds, the
+    /// steps drawn (every `stride`-th, about ten by default, always keeping
+    /// the start, the last step, regrasps and state changes), the force scale,
+    /// colours, captions, and each step's outline, finger disks, force arrows
+    /// and regrasp move in world coordinates. The title names the scene's
+    /// states.
+    #[pyo3(signature = (stride=None))]
+    fn figure<'py>(&self, py: Python<'py>, stride: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
+        let settings = gm_core::render::RenderSettings {
+            stride,
+            ..Default::default()
+        };
+        let value = guard(py, || {
+            to_json_value(&gm_core::render::figure(&self.inner, &settings))
+        })?;
+        json_to_py(py, &value)
+    }
+
     /// Draws the plan with matplotlib (`pip install 'graspless[plot]'`) into
     /// `ax`, or a new figure's axes when `ax` is None, and returns the axes.
     /// Without `step`, the overview of every `stride`-th step; with `step=i`,
-    /// step i with its finger disks and force arrows.
+    /// step i with its finger disks and force arrows. It draws `figure(stride)`.
     #[pyo3(signature = (ax=None, *, step=None, stride=None))]
     fn plot<'py>(
         &self,
@@ -266,21 +309,19 @@ impl Plan {
         step: Option<usize>,
         stride: Option<usize>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let plan = py
-            .import("json")?
-            .call_method1("loads", (self.inner.to_json(),))?;
+        let figure = self.figure(py, stride)?;
         let kwargs = pyo3::types::PyDict::new(py);
         kwargs.set_item("step", step)?;
-        kwargs.set_item("stride", stride)?;
         py.import("graspless.plot")?
-            .getattr("plot_plan")?
-            .call((plan, ax), Some(&kwargs))
+            .getattr("plot_figure")?
+            .call((figure, ax), Some(&kwargs))
     }
 
+    /// Equal contents, timings (`stats["seconds"]`) aside.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<Plan>()
-            .is_ok_and(|o| o.get().inner == self.inner)
+            .is_ok_and(|o| same_but_timings(&o.get().inner, &self.inner))
     }
 
     fn __repr__(&self) -> String {
