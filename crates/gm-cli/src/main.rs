@@ -119,8 +119,10 @@ struct RenderArgs {
     /// Write a self-contained HTML page that animates the plan to this file.
     #[arg(long)]
     html: Option<PathBuf>,
-    /// Write the figure data as JSON to this file: what the SVG and the HTML
-    /// page draw, decided once, in world coordinates (x right, y up). Its
+    /// Write the figure data that the SVG and the HTML page draw as JSON to
+    /// this file (`--help` lists its fields).
+    ///
+    /// The data is decided once, in world coordinates (x right, y up). Its
     /// fields: `title`, `status`, `heading`, `headline` and `parameters`
     /// (legend text); `bounds` (`lo`, `hi`: the world rectangle shown, after
     /// the aspect clamp); `stride`, `drawn` (the indices of the steps drawn)
