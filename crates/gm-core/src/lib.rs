@@ -20,9 +20,13 @@
 //! 9. [`plan`]: the result, its steps and statistics.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
-//! [`progress`] reports on it. [`render`] draws a plan: figure data, SVG and
-//! an HTML page. [`math`] fixes the scalar, vector and pose types; [`error`]
-//! the errors.
+//! [`progress`] reports on it.
+//!
+//! Output, after the pipeline: [`render`] draws a plan (a [`Plan`] or a plan
+//! file) as an SVG filmstrip or an animated HTML page, from figure data
+//! ([`render::Figure`]) that it also exports for other plotting tools.
+//!
+//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
 
 pub mod assess;
 pub mod contact;
