@@ -630,7 +630,10 @@ impl Figure {
             }
             // A round force near 40 % of the largest, its arrow at least
             // `KEY_PIXELS` long in the SVG's filmstrip.
-            let k = super::svg::filmstrip_scale(&bounds);
+            let k = super::layout::filmstrip_scale(
+                bounds.hi[0] - bounds.lo[0],
+                bounds.hi[1] - bounds.lo[1],
+            );
             let force = round_up((0.4 * largest_force).max(KEY_PIXELS / (force_scale * k)));
             legend.push(LegendEntry::Scale {
                 label: format!(

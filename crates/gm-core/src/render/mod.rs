@@ -15,6 +15,7 @@
 
 mod figure;
 mod html;
+mod layout;
 mod svg;
 
 pub use figure::{

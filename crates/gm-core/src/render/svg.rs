@@ -11,6 +11,7 @@
 use std::fmt::Write as _;
 
 use super::figure::{Bounds, Figure, FigureStep, LegendEntry, Point, ShapeKind};
+use super::layout::{GAP, MARGIN, WIDTH, panel_width};
 use crate::math::Real;
 use crate::plan::StepKind;
 
@@ -21,14 +22,6 @@ macro_rules! put {
     }};
 }
 
-/// The SVG's width, pixels.
-const WIDTH: Real = 1080.0;
-/// Its margin, pixels.
-const MARGIN: Real = 20.0;
-/// Largest width of a filmstrip panel, pixels.
-const FILM_PANEL: Real = 340.0;
-/// Space between panels, pixels.
-const GAP: Real = 12.0;
 /// Height of a panel's caption, pixels.
 const CAPTION: Real = 20.0;
 pub(super) const FONT: &str = "system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif";
@@ -39,7 +32,9 @@ pub(super) fn document(fig: &Figure) -> String {
     let inner = WIDTH - 2.0 * MARGIN;
     let mut body = String::new();
     let mut y = MARGIN;
-    let panel = View::of(&fig.bounds, panel_width(&fig.bounds, inner));
+    let b = &fig.bounds;
+    let aspect = (b.hi[0] - b.lo[0]) / (b.hi[1] - b.lo[1]);
+    let panel = View::of(b, panel_width(aspect, inner));
     y += legend(&mut body, fig, MARGIN, y, inner, panel.k);
     body.push('\n');
     y += 14.0;
@@ -96,27 +91,6 @@ pub(super) fn document(fig: &Figure) -> String {
     out.push_str(&body);
     out.push_str("\n</svg>\n");
     out
-}
-
-/// Pixels per world unit in the filmstrip's panels, for `bounds`.
-pub(super) fn filmstrip_scale(bounds: &Bounds) -> Real {
-    View::of(bounds, panel_width(bounds, WIDTH - 2.0 * MARGIN)).k
-}
-
-/// A filmstrip panel's width: as many columns as keep panels about 160
-/// pixels high, at most [`FILM_PANEL`] wide.
-fn panel_width(bounds: &Bounds, inner: Real) -> Real {
-    let aspect = (bounds.hi[0] - bounds.lo[0]) / (bounds.hi[1] - bounds.lo[1]);
-    let width = |c: Real| (inner - (c - 1.0) * GAP) / c;
-    let columns = (1..=6)
-        .map(|c| c as Real)
-        .filter(|&c| width(c) <= FILM_PANEL)
-        .min_by(|&a, &b| {
-            let off = |c: Real| (width(c) / aspect - 160.0).abs();
-            off(a).total_cmp(&off(b))
-        })
-        .unwrap_or(6.0);
-    width(columns)
 }
 
 /// Escapes text for SVG and HTML content and attribute values.
