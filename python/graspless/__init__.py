@@ -9,6 +9,9 @@ Kijimoto, Aiyama and Arai, ICRA 2001). The API mirrors the ``gm`` command:
 - :func:`stability` is ``gm stability``: the margin d and contact forces of
   one configuration, as a :class:`Stability`.
 - :func:`plan` is ``gm plan``: a :class:`Plan` from the start to the goal pose.
+- :func:`sweep` plans one scene under many override sets, on a local process
+  pool or any ``concurrent.futures`` executor (a dask.distributed cluster's
+  among them).
 
 Errors derive from :class:`GrasplessError`: :class:`SceneError` for a bad
 scene, :class:`ArgumentError` for a bad query argument,
@@ -31,6 +34,7 @@ from ._graspless import (
     plan,
     stability,
 )
+from .sweep import sweep
 
 __all__ = [
     "ArgumentError",
@@ -45,4 +49,5 @@ __all__ = [
     "__version__",
     "plan",
     "stability",
+    "sweep",
 ]

@@ -75,6 +75,36 @@ impl Scene {
         .map(|inner| Self { inner })
     }
 
+    /// This scene with overrides set, as `gm --set KEY=VALUE` sets them: keys
+    /// are dotted paths (`"friction.environment"`, `"state.0.slide"`), values
+    /// plain Python numbers, strings, lists or dicts. Raises `SceneError`
+    /// naming the key when it does not exist or the result is invalid.
+    fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let pairs: Vec<(String, serde_json::Value)> = pythonize::depythonize(overrides)
+            .map_err(|e| {
+                crate::errors::to_py_err(
+                    py,
+                    Error::argument("overrides", format!("give a dict of key -> value: {e}")),
+                )
+            })
+            .map(|m: std::collections::BTreeMap<String, serde_json::Value>| {
+                m.into_iter().collect()
+            })?;
+        guard(py, || {
+            let texts = pairs
+                .iter()
+                .map(|(key, value)| {
+                    let v = toml::Value::try_from(value).map_err(|e| {
+                        SceneError::new(key, format!("{value} has no TOML form: {e}"))
+                    })?;
+                    Ok((key.clone(), v.to_string()))
+                })
+                .collect::<Result<Vec<_>, SceneError>>()?;
+            self.inner.with_overrides(&texts)
+        })
+        .map(|inner| Self { inner })
+    }
+
     /// The scene's fields as a dict of plain Python values, laid out as the
     /// TOML file (angles in degrees).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

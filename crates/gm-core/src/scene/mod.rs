@@ -106,6 +106,14 @@ impl Scene {
         validate::scene(spec)
     }
 
+    /// This scene with `key = value` overrides set (the syntax of
+    /// [`Scene::from_toml_file_with`]), validated again. Errors name the key.
+    pub fn with_overrides(&self, overrides: &[(String, String)]) -> Result<Self> {
+        let mut scene = Self::from_toml_str_with(&self.to_toml_string(), None, overrides)?;
+        scene.file = self.file.clone();
+        Ok(scene)
+    }
+
     /// Writes the scene back as TOML text.
     pub fn to_toml_string(&self) -> String {
         toml::to_string(&self.spec).expect("a scene spec always serialises")
