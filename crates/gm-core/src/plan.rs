@@ -147,6 +147,18 @@ pub enum StepKind {
     Transition,
 }
 
+impl StepKind {
+    /// The name used in files, messages and Python (as serde writes it).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StepKind::Start => "start",
+            StepKind::Displace => "displace",
+            StepKind::Regrasp => "regrasp",
+            StepKind::Transition => "transition",
+        }
+    }
+}
+
 /// One step of a plan: the configuration reached and its static forces.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Step {
@@ -189,5 +201,30 @@ impl Plan {
             path: path.into(),
             reason: e.to_string(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_serde_names() {
+        for s in [
+            PlanStatus::Found,
+            PlanStatus::InvalidStart,
+            PlanStatus::InvalidGoal,
+            PlanStatus::NoPath,
+        ] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+        }
+        for k in [
+            StepKind::Start,
+            StepKind::Displace,
+            StepKind::Regrasp,
+            StepKind::Transition,
+        ] {
+            assert_eq!(serde_json::to_value(k).unwrap(), k.as_str());
+        }
     }
 }
