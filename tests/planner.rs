@@ -23,6 +23,75 @@ fn close(a: &[Real], b: &[Real]) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
 }
 
+/// A displacement's forces during motion: balance, limits, cones; a sliding
+/// contact on the cone edge with friction against the slip, a sticking one
+/// not slipping, and no environment contact moving along its normal. Other
+/// steps carry none.
+fn check_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
+    let Some(m) = &step.motion else {
+        assert_ne!(step.kind, StepKind::Displace, "step {k}: no motion");
+        return;
+    };
+    assert_eq!(
+        step.kind,
+        StepKind::Displace,
+        "step {k}: motion on a non-displacement"
+    );
+    assert_eq!(m.status, StabilityStatus::Stable, "step {k}");
+    let d = m.d.unwrap();
+    assert!(d > scene.planner().d_min, "step {k}: d {d} during motion");
+    let s = &step.stability;
+    let (origin, omega) = ([s.pose[0], s.pose[1]], m.velocity[2].to_radians());
+    let size = scene.world().object().size();
+    let speed = m.velocity[0].hypot(m.velocity[1]) + omega.abs() * size;
+    let (mut fx, mut fy, mut moment) = (0.0, 0.0, 0.0);
+    for c in &m.contacts {
+        let f = c.force.unwrap();
+        fx += f[0];
+        fy += f[1];
+        moment += (c.point[0] - s.centroid[0]) * f[1] - (c.point[1] - s.centroid[1]) * f[0];
+        let n = c.normal;
+        let normal = f[0] * n[0] + f[1] * n[1];
+        let tangential = f[0] * n[1] - f[1] * n[0];
+        let slack = 1e-6 * c.fmax + 1e-8;
+        assert!(normal >= d - slack && normal <= c.fmax - d + slack);
+        // The object point's velocity at the contact: v + ω × r.
+        let r = [c.point[0] - origin[0], c.point[1] - origin[1]];
+        let v = [m.velocity[0] - omega * r[1], m.velocity[1] + omega * r[0]];
+        let slip = v[0] * n[1] - v[1] * n[0];
+        match c.mode {
+            ContactMode::Slide => {
+                assert!(
+                    (tangential.abs() - c.mu * normal).abs() <= slack,
+                    "step {k}: a sliding contact off its cone edge"
+                );
+                assert!(tangential * slip < 0.0, "step {k}: friction along the slip");
+            }
+            ContactMode::Stick => {
+                assert!(tangential.abs() <= c.mu * normal + slack, "step {k}");
+                if c.kind == gm_core::assess::ContactKind::Environment {
+                    assert!(
+                        slip.abs() <= 1e-9 * speed,
+                        "step {k}: a sticking contact slips"
+                    );
+                }
+            }
+        }
+        if c.kind == gm_core::assess::ContactKind::Environment {
+            let approach = v[0] * n[0] + v[1] * n[1];
+            assert!(
+                approach.abs() <= 1e-9 * speed,
+                "step {k}: contact breaks or penetrates"
+            );
+        }
+    }
+    let weight = scene.world().object().weight();
+    assert!(
+        fx.abs() < 1e-8 && (fy - weight).abs() < 1e-8 && moment.abs() < 1e-8,
+        "step {k}: forces during motion do not balance gravity"
+    );
+}
+
 /// Every invariant a found plan must satisfy.
 fn check_plan(scene: &Scene, plan: &Plan) {
     assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
@@ -74,6 +143,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 && moment.abs() < 1e-8,
             "step {k}"
         );
+        check_motion(scene, k, step);
         if k == 0 {
             continue;
         }
@@ -190,6 +260,27 @@ fn slide_tumble_slide_slides_then_tumbles_then_slides() {
     let mut visited: Vec<&str> = plan.steps.iter().map(|s| s.state.as_str()).collect();
     visited.dedup();
     assert_eq!(visited, ["lying", "pivot", "standing"]);
+    // Sliding the box needs more push than holding it: the finger forces of
+    // a sliding step differ from its static ones, and the floor contacts slide.
+    let sliding: Vec<_> = plan
+        .steps
+        .iter()
+        .filter_map(|s| s.motion.as_ref().map(|m| (s, m)))
+        .filter(|(_, m)| m.contacts.iter().any(|c| c.mode == ContactMode::Slide))
+        .collect();
+    assert!(!sliding.is_empty(), "no step slides");
+    for (s, m) in sliding {
+        let push = |cs: &[gm_core::assess::ContactReport]| -> Real {
+            cs.iter()
+                .filter(|c| c.kind == gm_core::assess::ContactKind::Finger)
+                .map(|c| c.force.unwrap()[0].hypot(c.force.unwrap()[1]))
+                .sum()
+        };
+        assert!(
+            (push(&m.contacts) - push(&s.stability.contacts)).abs() > 1e-3,
+            "a sliding step's fingers push as if it stood still"
+        );
+    }
 }
 
 #[test]

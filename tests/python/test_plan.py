@@ -164,3 +164,30 @@ def test_gil_is_released_while_planning(tumbling):
     worker.join()
     # With the GIL held for the whole plan, this thread could not run at all.
     assert ticks > 20
+
+
+def test_motion_forces_are_the_steps_motion(slide_tumble_slide_plan):
+    p = slide_tumble_slide_plan
+    steps = p.steps
+    k, n = len(steps), p.scene.finger_count
+    assert p.motion_forces.shape == (k, n, 2)
+    assert p.motion_margins.shape == (k,)
+    for i, s in enumerate(steps):
+        m = s["motion"]
+        if s["kind"] != "displace":
+            assert m is None
+            assert np.isnan(p.motion_forces[i]).all() and np.isnan(p.motion_margins[i])
+            continue
+        forces = [c["force"] for c in m["contacts"] if c["kind"] == "finger"]
+        np.testing.assert_array_equal(p.motion_forces[i], forces)
+        assert p.motion_margins[i] == m["d"] > 0
+    # While the box slides on the floor its floor contacts slide, and the
+    # fingers push differently from when it stands still.
+    sliding = [
+        i
+        for i, s in enumerate(steps)
+        if s["motion"] and any(c["mode"] == "slide" for c in s["motion"]["contacts"])
+    ]
+    assert sliding
+    for i in sliding:
+        assert not np.allclose(p.motion_forces[i], p.finger_forces[i], atol=1e-3)

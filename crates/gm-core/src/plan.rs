@@ -6,11 +6,11 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::assess::Assessment;
+use crate::assess::{Assessment, ContactReport};
 use crate::error::{Error, Result};
 use crate::math::Real;
 use crate::scene::SceneSpec;
-use crate::stability::Solver;
+use crate::stability::{Solver, StabilityStatus};
 
 /// The outcome of planning. Only [`PlanStatus::Found`] carries steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -175,6 +175,27 @@ pub struct Step {
     /// The configuration's static stability, as `gm stability --json` reports it.
     #[serde(flatten)]
     pub stability: Assessment,
+    /// For a displacement: the margin and forces at the step's configuration
+    /// while the object moves as the step moves it (environment contacts
+    /// slide where the motion makes them slide). `None` for the start,
+    /// regrasps and transitions.
+    #[serde(default)]
+    pub motion: Option<Motion>,
+}
+
+/// The stability of a configuration under the motion that reaches it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Motion {
+    /// The object's velocity `[dx, dy, dtheta]` per lattice step of the
+    /// displacement (dtheta in degrees), at the step's configuration.
+    pub velocity: [Real; 3],
+    /// Stable unless the arc's check failed, which a plan never holds.
+    pub status: StabilityStatus,
+    /// The margin d under the motion (> d_min on every plan step).
+    pub d: Option<Real>,
+    /// Every contact with its mode under the motion and its force by the force
+    /// rule; environment contacts first, then fingers, as in the static report.
+    pub contacts: Vec<ContactReport>,
 }
 
 impl Plan {

@@ -8,12 +8,14 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::assess::assess;
-use crate::contact::{Axis, Coordinate, FingerPoint};
+use crate::contact::{Axis, Coordinate, Coords, FingerPoint};
 use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
 use crate::lattice::{self, Sampling};
 use crate::math::{Pose, Real};
-use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
+use crate::plan::{
+    ArcStats, Memory, Motion, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary,
+};
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
@@ -275,6 +277,12 @@ fn report(
             .map(|&c| cells[c as usize].u)
             .collect();
         let stability = assess(scene, s, &coords, &us, None, solver);
+        let motion = arc.and_then(|a| match a.kind {
+            ArcKind::Displace { axis, forward, .. } => {
+                Some(motion(scene, s, &coords, &us, axis, forward, solver))
+            }
+            _ => None,
+        });
         steps.push(Step {
             kind,
             state: state.name().to_string(),
@@ -282,6 +290,7 @@ fn report(
             finger_moved,
             cost: step_cost,
             stability,
+            motion,
         });
     }
     let regrasps = steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
@@ -296,6 +305,39 @@ fn report(
         },
         stats: empty_stats(),
         steps,
+    }
+}
+
+/// The stability at `coords` of state `s` with fingers at `us` while the
+/// object moves one lattice step along `axis`, forwards or backwards: the
+/// arc's own motion, as its check solved it.
+fn motion(
+    scene: &Scene,
+    s: usize,
+    coords: &Coords,
+    us: &[Real],
+    axis: Axis,
+    forward: bool,
+    solver: &Solver,
+) -> Motion {
+    let state = &scene.states()[s];
+    let step = match state.coordinate(axis) {
+        Coordinate::Range(r) => r.step,
+        _ => unreachable!("displacements run along lattice axes"),
+    };
+    let object = scene.world().object();
+    let pose = state
+        .pose(object, coords)
+        .expect("plan steps have valid poses");
+    let twist = state
+        .twist(object, coords, &pose, axis)
+        .scaled(if forward { step } else { -step });
+    let a = assess(scene, s, coords, us, Some(&twist), solver);
+    Motion {
+        velocity: [twist.linear.x, twist.linear.y, twist.angular.to_degrees()],
+        status: a.status,
+        d: a.d,
+        contacts: a.contacts,
     }
 }
 

@@ -255,6 +255,35 @@ impl Plan {
         })
     }
 
+    /// Each finger's force on the object while the object moves, per step,
+    /// world frame, (K, N, 2): the force rule under the displacement's own
+    /// motion (environment contacts sliding where it slides them). NaN for
+    /// the start, regrasps and transitions, which have no motion.
+    #[getter]
+    fn motion_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<Real>>> {
+        self.per_finger(py, |step, i| {
+            step.motion.as_ref().and_then(|m| {
+                m.contacts
+                    .iter()
+                    .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
+                    .and_then(|c| c.force)
+            })
+        })
+    }
+
+    /// The margin d per step while the object moves, (K,); NaN where a step
+    /// has no motion.
+    #[getter]
+    fn motion_margins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        let d: Vec<Real> = self
+            .inner
+            .steps
+            .iter()
+            .map(|s| s.motion.as_ref().and_then(|m| m.d).unwrap_or(Real::NAN))
+            .collect();
+        PyArray1::from_vec(py, d)
+    }
+
     /// The plan as JSON text, the format of `gm plan --out`.
     fn to_json(&self, py: Python<'_>) -> PyResult<String> {
         guard(py, || Ok(self.inner.to_json()))
