@@ -251,8 +251,8 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.load()?;
     let world = scene.world();
     let (object, fingers) = (world.object(), world.fingers());
-    let cells = gm_core::lattice::finger_cells(object, fingers.spacing());
-    let placements = (cells.len() as u64).pow(fingers.count() as u32);
+    let size = gm_core::lattice::LatticeSize::of(world, scene.states());
+    let placements = size.cells.saturating_pow(fingers.count() as u32);
     outln!(out, "{}: ok", args.scene.display());
     outln!(
         out,
@@ -262,7 +262,7 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
         object.weight(),
         fingers.count(),
         fingers.radius(),
-        cells.len()
+        size.cells
     );
     let mut total = 0u64;
     for st in scene.states() {
@@ -281,8 +281,8 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
                 Unused => format!("{} determined by the contacts", axis.name()),
             }
         };
-        let candidates = st.lattice_size() as u64 * placements;
-        total += candidates;
+        let candidates = (st.lattice_size() as u64).saturating_mul(placements);
+        total = total.saturating_add(candidates);
         outln!(
             out,
             "state {}: {} DOF ({}; {}), {} lattice points x {} finger placements = {} candidates",
@@ -296,6 +296,19 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
         );
     }
     outln!(out, "total: {total} candidates");
+    // Over a budget, the sizes above are printed and the error follows.
+    let budget = gm_core::planner::budget(&scene)?;
+    let mib = gm_core::planner::bytes;
+    outln!(
+        out,
+        "memory: at most {} to sample the nodes; the graph adds at most {} bytes per valid node ({} if every candidate were valid); budget {}",
+        mib(budget.sampling_bytes),
+        budget.graph_bytes_per_node,
+        budget
+            .worst_case_bytes()
+            .map_or("more than 2^64 bytes".to_string(), mib),
+        mib(scene.planner().max_memory)
+    );
     Ok(())
 }
 
@@ -482,9 +495,10 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
     outln!(out, "seconds: {}", secs.join(", "));
     outln!(
         out,
-        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node){}",
+        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node; estimated at most {}){}",
         (st.memory.nodes + st.memory.arcs + st.memory.graph) as f64 / (1 << 20) as f64,
         st.memory.bytes_per_valid_node,
+        gm_core::planner::bytes(st.memory.estimate),
         peak_memory().map_or(String::new(), |kib| format!(
             "; process peak {:.1} MiB",
             kib as f64 / 1024.0

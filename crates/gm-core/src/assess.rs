@@ -333,8 +333,14 @@ pub fn assess_query(
         None => Ok(()),
     };
     let (mut theta, mut slide) = (None, None);
-    for (coordinate, value) in &query.coords {
+    for (k, (coordinate, value)) in query.coords.iter().enumerate() {
         finite(A::Coords, &[*value])?;
+        if query.coords[..k].iter().any(|(c, _)| c == coordinate) {
+            return Err(QueryError::new(
+                A::Coords,
+                format!("`{coordinate}` is given twice; give each coordinate once"),
+            ));
+        }
         match coordinate.as_str() {
             "theta" => theta = Some(*value),
             "slide" => slide = Some(*value),

@@ -3,6 +3,7 @@
 //! Outcomes of planning ("no plan exists", "the start is invalid") are not
 //! errors; they are [`crate::plan::PlanStatus`] values.
 
+use std::borrow::Cow;
 use std::fmt;
 
 /// A scene that cannot be used, with the place and the reason.
@@ -38,14 +39,14 @@ impl SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.file.as_deref().unwrap_or("scene"))?;
+        f.write_str(&printable(self.file.as_deref().unwrap_or("scene")))?;
         if let Some((line, col)) = self.location {
             write!(f, ":{line}:{col}")?;
         }
         if !self.field.is_empty() {
-            write!(f, ": {}", self.field)?;
+            write!(f, ": {}", printable(&self.field))?;
         }
-        write!(f, ": {}", self.reason)
+        write!(f, ": {}", printable(&self.reason))
     }
 }
 
@@ -58,7 +59,7 @@ pub enum Error {
     #[error("{0}")]
     Scene(#[from] SceneError),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", printable(path))]
     Io {
         /// The file.
         path: String,
@@ -66,7 +67,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A query argument (state name, coordinates, finger positions) is wrong.
-    #[error("{name}: {reason}")]
+    #[error("{}: {}", printable(name), printable(reason))]
     Argument {
         /// The argument, e.g. `--coords` or `state`.
         name: String,
@@ -74,7 +75,7 @@ pub enum Error {
         reason: String,
     },
     /// A plan file could not be read.
-    #[error("{path}: {reason}")]
+    #[error("{}: {}", printable(path), printable(reason))]
     PlanFile {
         /// The file.
         path: String,
@@ -98,3 +99,23 @@ impl Error {
 
 /// `Result` with gm-core's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// `text` with its control characters escaped (`\u{7}`, `\n`), so that a
+/// name or path from the input cannot move the cursor or forge lines where
+/// it is printed.
+pub fn printable(text: &str) -> Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return Cow::Borrowed(text);
+    }
+    Cow::Owned(
+        text.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().collect()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect(),
+    )
+}

@@ -102,6 +102,43 @@ pub struct Arcs {
     pub lp_solves: u64,
 }
 
+/// An upper bound on the bytes that [`build_graph`] and the search add per
+/// valid node, for `fingers` fingers and `states` contact states. A node has
+/// at most two displacement arcs per axis (one pair with each lattice
+/// neighbour it tests), two regrasp arcs per finger, one hub per finger, and
+/// transition arcs to each other state (taken twice, for poses repeated
+/// within a state). Vectors that grow by doubling count twice, and once
+/// more for the copy while they move; maps count twice their entries.
+pub fn bytes_per_node(fingers: usize, states: usize) -> u64 {
+    use std::mem::size_of;
+    let n = fingers as u64;
+    let other_states = states.saturating_sub(1) as u64;
+    let heap = crate::lattice::heap;
+    let arc = size_of::<Arc>() as u64;
+    let displace = 4;
+    let regrasp = 2 * n;
+    let transition = 2 * other_states;
+    let arcs = displace + regrasp + transition;
+    let usable = 1;
+    let tests = 2 * size_of::<Result<Vec<(Axis, ArcTest)>>>() as u64
+        + heap(2 * size_of::<(Axis, ArcTest)>() as u64);
+    let arc_list = 3 * arcs * arc + 2 * (regrasp + transition) * arc;
+    let group_key = size_of::<((u16, u32, u8, Vec<u16>), Vec<u32>)>() as u64;
+    let groups = n * (2 * group_key + heap(2 * n) + 2 * 4);
+    let holds = n * (2 * size_of::<(u16, u32, Vec<u16>)>() as u64 + heap(2 * n));
+    let margins = n * (size_of::<Result<Real>>() + size_of::<Real>()) as u64;
+    let hubs = 2 * n * size_of::<Hub>() as u64;
+    let keyed = 2 * size_of::<((i64, i64, i64), &[u16], u16, u32)>() as u64;
+    // The search: its edge list and compressed graph (a row offset per node,
+    // a column and a weight per arc), a heap entry per arc and a score and a
+    // predecessor per node, hubs included.
+    let edge = size_of::<(u32, u32, (Real, ArcKind))>() as u64;
+    let weight = size_of::<(Real, ArcKind)>() as u64 + 4;
+    let graph_nodes = 1 + n;
+    let search = arcs * (edge + weight + 2 * 24) + graph_nodes * (8 + 2 * 2 * 24);
+    usable + tests + arc_list + groups + holds + margins + hubs + keyed + search
+}
+
 /// A pose key that matches equal poses computed by different states.
 pub fn pose_key(pose: &Pose, scale: Real) -> (i64, i64, i64) {
     let q = 1e-6 * scale;

@@ -8,20 +8,33 @@
 use rayon::prelude::*;
 
 use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, PlacedFinger};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SceneError};
 use crate::math::{Pose, Real};
 use crate::progress::Progress;
 use crate::stability::{Contact, CountingSolver};
-use crate::world::{Object, World};
+use crate::world::{MAX_FINGER_CELLS, Object, World};
 
 /// The finger lattice: each edge split into `round(length / spacing)` equal
 /// cells (at least one), a finger at each cell centre, so never on a vertex.
-/// Cells are in counter-clockwise order from vertex 0.
-pub fn finger_cells(object: &Object, spacing: Real) -> Vec<FingerPoint> {
+/// Cells are in counter-clockwise order from vertex 0. Counted before they
+/// are placed: more than [`MAX_FINGER_CELLS`] is an error, not an allocation.
+pub fn finger_cells(object: &Object, spacing: Real) -> Result<Vec<FingerPoint>> {
+    let count = object
+        .finger_cell_count(spacing)
+        .filter(|&c| c <= MAX_FINGER_CELLS)
+        .ok_or_else(|| {
+            SceneError::new(
+                "fingers.spacing",
+                format!("{spacing} gives more than {MAX_FINGER_CELLS} finger cells"),
+            )
+        })?;
     let mut cells = Vec::new();
+    reserve(&mut cells, count, "finger cells")?;
     for edge in 0..object.edge_count() {
         let length = object.edge_length(edge);
-        let n = ((length / spacing).round() as usize).max(1);
+        let n = object
+            .edge_cell_count(edge, spacing)
+            .expect("counted above") as usize;
         for k in 0..n {
             let u = object.arc_lengths[edge] + (k as Real + 0.5) * length / n as Real;
             cells.push(FingerPoint {
@@ -33,7 +46,109 @@ pub fn finger_cells(object: &Object, spacing: Real) -> Vec<FingerPoint> {
             });
         }
     }
-    cells
+    Ok(cells)
+}
+
+/// Reserves room for `additional` more elements, or says why it cannot: a
+/// size that comes from the input never aborts the process.
+pub(crate) fn reserve<T>(v: &mut Vec<T>, additional: u64, what: &str) -> Result<()> {
+    usize::try_from(additional)
+        .ok()
+        .and_then(|n| v.try_reserve_exact(n).ok())
+        .ok_or_else(|| {
+            SceneError::new(
+                "planner.max_memory",
+                format!(
+                    "cannot reserve memory for {additional} {what}; coarsen the lattice or lower the budget"
+                ),
+            )
+            .into()
+        })
+}
+
+/// The sizes of a scene's lattice, computed without building it; `None`
+/// where a count overflows 64 bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LatticeSize {
+    /// Finger cells C along the boundary.
+    pub cells: u64,
+    /// Fingers N.
+    pub fingers: usize,
+    /// Object lattice points of all states.
+    pub lattice_points: u64,
+    /// The most lattice points of one state.
+    pub largest_state: u64,
+    /// Lattice points × C^N, summed over the states.
+    pub candidates: Option<u64>,
+    /// Lattice points × C!/(C-N)!: the most nodes there can be (a node's
+    /// fingers are on distinct cells).
+    pub max_nodes: Option<u64>,
+    /// Lattice points × C!/(N!(C-N)!): the most finger sets, each solved once.
+    pub max_sets: Option<u64>,
+}
+
+impl LatticeSize {
+    /// Counts the lattice of `states` in `world`.
+    pub fn of(world: &World, states: &[ContactState]) -> Self {
+        let n = world.fingers.count;
+        let cells = world
+            .object
+            .finger_cell_count(world.fingers.spacing)
+            .unwrap_or(u64::MAX);
+        let placements = cells.checked_pow(n as u32);
+        let falling = (0..n as u64).try_fold(1u64, |p, k| p.checked_mul(cells.saturating_sub(k)));
+        let factorial: u64 = (1..=n as u64).product();
+        let binomial = falling.map(|f| f / factorial);
+        let points: Vec<u64> = states.iter().map(|s| s.lattice_size() as u64).collect();
+        let lattice_points = points.iter().fold(0u64, |a, &b| a.saturating_add(b));
+        let times = |per: Option<u64>| per.and_then(|per| lattice_points.checked_mul(per));
+        Self {
+            cells,
+            fingers: n,
+            lattice_points,
+            largest_state: points.iter().copied().max().unwrap_or(0),
+            candidates: times(placements),
+            max_nodes: times(falling),
+            max_sets: times(binomial),
+        }
+    }
+
+    /// An upper bound on the bytes that [`sample_nodes`] holds at its peak:
+    /// every lattice point's sample, the tasks and their results, and the
+    /// nodes and candidates as if every candidate with distinct cells were
+    /// valid. `None` when it overflows.
+    pub fn sampling_bytes(&self) -> Option<u64> {
+        use std::mem::size_of;
+        let n = self.fingers as u64;
+        let c = self.cells;
+        // A sample, its finger placements and at most four environment
+        // contacts (two contacts, a face contact counting its two ends).
+        let per_point = (size_of::<PoseSample>() as u64)
+            .checked_add(heap(
+                c.checked_mul(size_of::<Option<PlacedFinger>>() as u64)?,
+            ))?
+            .checked_add(heap(4 * size_of::<Contact>() as u64))?
+            // One task per (lattice point, first cell), and its result.
+            .checked_add(c.checked_mul(
+                (size_of::<(usize, usize)>() + size_of::<Result<(Vec<Candidate>, u64)>>()) as u64,
+            )?)?;
+        let candidate = size_of::<Candidate>() as u64 + heap(2 * n) + heap(8 * n);
+        // Node arrays (state, pose, key, d; cells and forces N each), twice
+        // over while they grow, and the state's candidates in one vector.
+        let per_node = 2 * (2 + 4 + 8 + 8 + 10 * n) + candidate;
+        // Each finger set's candidate, in a vector that grows by doubling.
+        let per_set = 2 * candidate;
+        per_point
+            .checked_mul(self.lattice_points)?
+            .checked_add(per_node.checked_mul(self.max_nodes?)?)?
+            .checked_add(per_set.checked_mul(self.max_sets?)?)
+    }
+}
+
+/// Bytes an allocation of `bytes` takes from the allocator, conservatively
+/// (16-byte granules, a header, at least 32).
+pub(crate) fn heap(bytes: u64) -> u64 {
+    bytes.saturating_add(8 + 15).max(32) / 16 * 16
 }
 
 /// What one object lattice point of a state looks like: its pose, its
@@ -229,15 +344,25 @@ pub fn sample_nodes(
     let total: u64 = states.iter().map(|s| (s.lattice_size() * c) as u64).sum();
     progress.start("nodes", total);
     for (s, state) in states.iter().enumerate() {
-        let poses: Vec<PoseSample> = (0..state.lattice_size())
-            .into_par_iter()
-            .map(|i| sample_pose(world, state, i, cells))
-            .collect();
+        let size = state.lattice_size();
+        let mut poses: Vec<PoseSample> = Vec::new();
+        reserve(&mut poses, size as u64, "lattice points")?;
+        poses.par_extend(
+            (0..size)
+                .into_par_iter()
+                .map(|i| sample_pose(world, state, i, cells)),
+        );
         // One task per (lattice point, lowest finger cell).
-        let tasks: Vec<(usize, usize)> = (0..poses.len())
-            .flat_map(|p| (0..c).map(move |f| (p, f)))
-            .collect();
-        let results: Vec<Result<(Vec<Candidate>, u64)>> = tasks
+        let mut tasks: Vec<(usize, usize)> = Vec::new();
+        reserve(
+            &mut tasks,
+            (poses.len() as u64).saturating_mul(c as u64),
+            "tasks",
+        )?;
+        tasks.extend((0..poses.len()).flat_map(|p| (0..c).map(move |f| (p, f))));
+        let mut results: Vec<Result<(Vec<Candidate>, u64)>> = Vec::new();
+        reserve(&mut results, tasks.len() as u64, "task results")?;
+        tasks
             .par_iter()
             .map(|&(p, first)| {
                 if progress.cancelled() {
@@ -247,14 +372,20 @@ pub fn sample_nodes(
                 progress.advance(1);
                 Ok(out)
             })
-            .collect();
+            .collect_into_vec(&mut results);
+        drop(tasks);
         let mut count = StateCounts {
             candidates: poses.len() as u64 * placements,
             ..Default::default()
         };
+        let mut results: Vec<(Vec<Candidate>, u64)> = results.into_iter().collect::<Result<_>>()?;
+        let labelled = results
+            .iter()
+            .fold(0u64, |a, (sets, _)| a.saturating_add(sets.len() as u64))
+            .saturating_mul(labellings.len() as u64);
         let mut found = Vec::new();
-        for r in results {
-            let (sets, lps) = r?;
+        reserve(&mut found, labelled, "nodes")?;
+        for (sets, lps) in results.drain(..) {
             count.geometry_ok += lps;
             // The fingers are identical disks: every labelling of a finger set
             // is a node of its own, with the same margin and permuted forces.
@@ -270,6 +401,14 @@ pub fn sample_nodes(
             }
         }
         found.sort_unstable_by_key(|cand| candidate_key(cand.pose, &cand.cells, c));
+        let more = found.len() as u64;
+        let per = more.saturating_mul(n as u64);
+        reserve(&mut nodes.state, more, "nodes")?;
+        reserve(&mut nodes.pose, more, "nodes")?;
+        reserve(&mut nodes.key, more, "nodes")?;
+        reserve(&mut nodes.d, more, "nodes")?;
+        reserve(&mut nodes.cells, per, "finger cells of nodes")?;
+        reserve(&mut nodes.finger_force, per, "finger forces of nodes")?;
         for cand in found {
             nodes.state.push(s as u16);
             nodes.pose.push(cand.pose as u32);

@@ -32,6 +32,7 @@ pub mod assess;
 pub mod contact;
 pub mod error;
 pub mod graph;
+pub mod input;
 pub mod lattice;
 pub mod math;
 pub mod plan;

@@ -7,9 +7,12 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::assess::Assessment;
+use std::path::Path;
+
 use crate::error::{Error, Result};
+use crate::input::{self, MAX_INPUT_BYTES, ReadFailure};
 use crate::math::Real;
-use crate::scene::SceneSpec;
+use crate::scene::{Scene, SceneSpec};
 use crate::stability::Solver;
 
 /// The outcome of planning. Only [`PlanStatus::Found`] carries steps.
@@ -107,6 +110,11 @@ pub struct Memory {
     pub graph: u64,
     /// (nodes + arcs + graph) / valid nodes.
     pub bytes_per_valid_node: Real,
+    /// The bound checked against `planner.max_memory` once the valid nodes
+    /// were known: what sampling holds plus the most the graph and the search
+    /// could add.
+    #[serde(default)]
+    pub estimate: u64,
 }
 
 /// Statistics of one state.
@@ -171,23 +179,135 @@ impl Plan {
         serde_json::to_string_pretty(self).expect("plans serialise")
     }
 
-    /// Reads a plan written by [`Plan::to_json`].
+    /// Reads a plan written by [`Plan::to_json`], and checks it (see
+    /// [`Plan::check`]).
     pub fn from_json(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| Error::PlanFile {
-            path: "plan".into(),
-            reason: e.to_string(),
-        })
+        Self::parse(text, "plan")
     }
 
-    /// Reads a plan file.
+    /// Reads a plan file (a regular file of at most [`MAX_INPUT_BYTES`]) and
+    /// checks it.
     pub fn from_json_file(path: &str) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.into(),
-            source,
+        let text = input::read_text(Path::new(path), MAX_INPUT_BYTES).map_err(|e| match e {
+            ReadFailure::Io(source) => Error::Io {
+                path: path.into(),
+                source,
+            },
+            ReadFailure::Refused(reason) => Error::PlanFile {
+                path: path.into(),
+                reason,
+            },
         })?;
-        serde_json::from_str(&text).map_err(|e| Error::PlanFile {
+        Self::parse(&text, path)
+    }
+
+    fn parse(text: &str, path: &str) -> Result<Self> {
+        let fail = |reason: String| Error::PlanFile {
             path: path.into(),
-            reason: e.to_string(),
-        })
+            reason,
+        };
+        input::check_text_len(text, MAX_INPUT_BYTES).map_err(|r| fail(format!("the text {r}")))?;
+        let plan: Plan = serde_json::from_str(text).map_err(|e| fail(e.to_string()))?;
+        plan.check().map_err(fail)?;
+        Ok(plan)
+    }
+
+    /// Checks what a drawing relies on: the embedded scene is valid, every
+    /// step names one of its states and elements and has one entry per
+    /// finger, and every number is finite (and drawn ones at most
+    /// [`MAX_PLAN_COORDINATE`] in size).
+    pub fn check(&self) -> Result<(), String> {
+        let scene = Scene::from_spec(self.scene.clone()).map_err(|e| match e {
+            Error::Scene(s) if s.field.is_empty() => format!("scene: {}", s.reason),
+            Error::Scene(s) => format!("scene.{}: {}", s.field, s.reason),
+            other => format!("scene: {other}"),
+        })?;
+        let n = scene.world().fingers().count();
+        let finite = |field: &str, values: &[Real], bound: Real| match values
+            .iter()
+            .find(|v| !v.is_finite() || v.abs() > bound)
+        {
+            Some(v) if v.is_finite() => Err(format!(
+                "{field}: {v} is larger than {bound:e} in magnitude"
+            )),
+            Some(v) => Err(format!("{field}: must be a finite number, not {v}")),
+            None => Ok(()),
+        };
+        let big = Real::MAX;
+        finite(
+            "summary.cost",
+            &self.summary.cost.into_iter().collect::<Vec<_>>(),
+            big,
+        )?;
+        if self.status == PlanStatus::Found && self.steps.is_empty() {
+            return Err("steps: a found plan has at least its start step".into());
+        }
+        if self.status != PlanStatus::Found && !self.steps.is_empty() {
+            return Err(format!(
+                "steps: a plan with status `{}` has no steps",
+                self.status.as_str()
+            ));
+        }
+        for (i, step) in self.steps.iter().enumerate() {
+            let at = format!("steps[{i}]");
+            scene.state_index(&step.state).map_err(|_| {
+                format!("{at}.state: the scene has no state named `{}`", step.state)
+            })?;
+            let a = &step.stability;
+            if a.fingers.len() != n {
+                return Err(format!(
+                    "{at}.fingers: {} fingers, but the scene has {n}",
+                    a.fingers.len()
+                ));
+            }
+            if let Some(j) = step.finger_moved.filter(|&j| j >= n) {
+                return Err(format!(
+                    "{at}.finger_moved: finger {j} does not exist (the scene has {n})"
+                ));
+            }
+            finite(&format!("{at}.cost"), &[step.cost], big)?;
+            finite(
+                &format!("{at}.d"),
+                &a.d.into_iter().collect::<Vec<_>>(),
+                big,
+            )?;
+            for (k, v) in &step.coords {
+                finite(&format!("{at}.coords.{k}"), &[*v], MAX_PLAN_COORDINATE)?;
+            }
+            finite(&format!("{at}.pose"), &a.pose, MAX_PLAN_COORDINATE)?;
+            finite(&format!("{at}.centroid"), &a.centroid, MAX_PLAN_COORDINATE)?;
+            for (k, f) in a.fingers.iter().enumerate() {
+                let field = format!("{at}.fingers[{k}]");
+                finite(&field, &[f.u], MAX_PLAN_COORDINATE)?;
+                finite(&field, &f.point, MAX_PLAN_COORDINATE)?;
+                finite(&field, &f.center, MAX_PLAN_COORDINATE)?;
+            }
+            for (k, c) in a.contacts.iter().enumerate() {
+                let field = format!("{at}.contacts[{k}]");
+                if let Some(j) = c.finger.filter(|&j| j >= n) {
+                    return Err(format!(
+                        "{field}.finger: finger {j} does not exist (the scene has {n})"
+                    ));
+                }
+                if let Some(e) = &c.element
+                    && !scene.spec().environment.iter().any(|x| &x.name == e)
+                {
+                    return Err(format!(
+                        "{field}.element: the scene has no element named `{e}`"
+                    ));
+                }
+                finite(&field, &c.point, MAX_PLAN_COORDINATE)?;
+                finite(&field, &c.normal, MAX_PLAN_COORDINATE)?;
+                finite(&field, &[c.mu, c.fmax], big)?;
+                if let Some(force) = &c.force {
+                    finite(&format!("{field}.force"), force, MAX_PLAN_COORDINATE)?;
+                }
+            }
+        }
+        Ok(())
     }
 }
+
+/// The largest coordinate or force a plan file may hold: drawing it must not
+/// overflow.
+pub const MAX_PLAN_COORDINATE: Real = 1e15;

@@ -11,7 +11,7 @@ use crate::assess::assess;
 use crate::contact::{Axis, Coordinate, FingerPoint};
 use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
-use crate::lattice::{self, Sampling};
+use crate::lattice::{self, LatticeSize, Sampling};
 use crate::math::{Pose, Real};
 use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
 use crate::progress::{Progress, Silent};
@@ -57,23 +57,32 @@ fn plan_in_pool(
     let world = scene.world();
     let states = scene.states();
     let planner = scene.planner();
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing());
-    let candidates = lattice::candidate_count(world, states, cells.len());
-    if candidates > planner.max_candidates {
-        return Err(SceneError::new(
-            "planner.max_candidates",
-            format!(
-                "the lattice has {candidates} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
-                planner.max_candidates
-            ),
-        )
-        .into());
-    }
+    let budget = budget(scene)?;
+    let candidates = budget.size.candidates.expect("checked by the budget");
+    let cells = lattice::finger_cells(world.object(), world.fingers().spacing())?;
     let solver = &CountingSolver::new(settings.solver);
 
     let t = Instant::now();
     let sampling = lattice::sample_nodes(world, states, &cells, solver, progress)?;
     seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
+
+    // Now that the valid nodes are known, the graph's share of the budget.
+    let sampled = sampled_bytes(&sampling);
+    let graph_bound = (sampling.nodes.len() as u64).saturating_mul(budget.graph_bytes_per_node);
+    let estimate = sampled.saturating_add(graph_bound);
+    if estimate > planner.max_memory {
+        return Err(SceneError::new(
+            "planner.max_memory",
+            format!(
+                "the {} valid nodes take {} and their graph could take up to {} more, over the budget of {}; coarsen the lattice or raise the budget",
+                sampling.nodes.len(),
+                bytes(sampled),
+                bytes(graph_bound),
+                bytes(planner.max_memory)
+            ),
+        )
+        .into());
+    }
 
     let t = Instant::now();
     let arcs = graph::build_graph(world, states, planner, &cells, &sampling, solver, progress)?;
@@ -96,7 +105,10 @@ fn plan_in_pool(
             .collect(),
         arcs: arcs.counts,
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
-        memory: memory(&sampling, &arcs),
+        memory: Memory {
+            estimate,
+            ..memory(&sampling, &arcs)
+        },
         fallbacks: solver.fallbacks(),
         threads,
         solver: *solver.solver(),
@@ -157,6 +169,113 @@ fn plan_in_pool(
     Ok(plan)
 }
 
+/// What planning a scene may take, from its lattice alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// The lattice's sizes.
+    pub size: LatticeSize,
+    /// An upper bound on the bytes held while sampling the nodes.
+    pub sampling_bytes: u64,
+    /// An upper bound on the bytes the graph and the search add per valid node.
+    pub graph_bytes_per_node: u64,
+}
+
+impl Budget {
+    /// An upper bound on the peak bytes of planning if every candidate with
+    /// distinct finger cells were a valid node; `None` when it overflows.
+    pub fn worst_case_bytes(&self) -> Option<u64> {
+        self.size
+            .max_nodes?
+            .checked_mul(self.graph_bytes_per_node)?
+            .checked_add(self.sampling_bytes)
+    }
+}
+
+/// Sizes the scene's lattice arithmetically and checks it against the node
+/// budget (`planner.max_candidates`) and the memory budget
+/// (`planner.max_memory`) before anything is allocated. The graph's share is
+/// checked again by [`plan`] once the valid nodes are known.
+pub fn budget(scene: &Scene) -> Result<Budget> {
+    let world = scene.world();
+    let planner = scene.planner();
+    let size = LatticeSize::of(world, scene.states());
+    let over = |field: &str, reason: String| -> Error {
+        let e = SceneError::new(field, reason);
+        match scene.file() {
+            Some(f) => e.in_file(f),
+            None => e,
+        }
+        .into()
+    };
+    let candidates = match size.candidates {
+        Some(c) if c <= planner.max_candidates => c,
+        c => {
+            return Err(over(
+                "planner.max_candidates",
+                format!(
+                    "the lattice has {} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
+                    c.map_or("more than 2^64".to_string(), |c| c.to_string()),
+                    planner.max_candidates
+                ),
+            ));
+        }
+    };
+    // Node arrays index lattice points as u32 and finger cells as u16.
+    if size.largest_state > u64::from(u32::MAX) {
+        return Err(over(
+            "state",
+            format!(
+                "a state has {} lattice points, more than the {} the planner can index",
+                size.largest_state,
+                u32::MAX
+            ),
+        ));
+    }
+    let sampling = size.sampling_bytes().filter(|&b| b <= planner.max_memory);
+    let Some(sampling_bytes) = sampling else {
+        return Err(over(
+            "planner.max_memory",
+            format!(
+                "sampling the {candidates} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+                size.sampling_bytes()
+                    .map_or("more than 2^64 bytes".to_string(), bytes),
+                bytes(planner.max_memory)
+            ),
+        ));
+    };
+    Ok(Budget {
+        size,
+        sampling_bytes,
+        graph_bytes_per_node: graph::bytes_per_node(world.fingers().count(), scene.states().len()),
+    })
+}
+
+/// `n` bytes for messages, in MiB or GiB.
+pub fn bytes(n: u64) -> String {
+    if n >= 1 << 30 {
+        format!("{:.1} GiB", n as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", n as f64 / (1u64 << 20) as f64)
+    }
+}
+
+/// Bytes the sampling holds after it is done: the nodes and every lattice
+/// point's sample (from their capacities).
+fn sampled_bytes(sampling: &Sampling) -> u64 {
+    use std::mem::size_of;
+    let poses: u64 = sampling
+        .poses
+        .iter()
+        .flatten()
+        .map(|p| {
+            (size_of::<lattice::PoseSample>()
+                + p.fingers.capacity() * size_of::<Option<crate::contact::PlacedFinger>>()
+                + p.contacts.capacity() * size_of::<crate::stability::Contact>()) as u64
+        })
+        .sum();
+    sampling.nodes.heap_bytes() + poses
+}
+
 /// What the nodes, the arc list and the search's compressed graph hold: the
 /// graph has a row offset per node and a target and a cost per arc.
 fn memory(sampling: &Sampling, arcs: &Arcs) -> Memory {
@@ -173,6 +292,7 @@ fn memory(sampling: &Sampling, arcs: &Arcs) -> Memory {
         arcs: arc_list,
         graph,
         bytes_per_valid_node: (nodes + arc_list + graph) as Real / valid,
+        estimate: 0,
     }
 }
 

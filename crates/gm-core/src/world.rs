@@ -83,7 +83,25 @@ impl Object {
     pub fn edge_length(&self, j: usize) -> Real {
         self.arc_lengths[j + 1] - self.arc_lengths[j]
     }
+
+    /// Finger cells on edge `j` at `spacing`: `round(length / spacing)`, at
+    /// least one; `None` when that is not an exact integer (over 2^53).
+    pub fn edge_cell_count(&self, j: usize, spacing: Real) -> Option<u64> {
+        let n = (self.edge_length(j) / spacing).round().max(1.0);
+        (n.is_finite() && n <= 9_007_199_254_740_992.0).then_some(n as u64)
+    }
+
+    /// Finger cells along the whole boundary at `spacing`, counted without
+    /// placing them; `None` when the count overflows.
+    pub fn finger_cell_count(&self, spacing: Real) -> Option<u64> {
+        (0..self.edge_count()).try_fold(0u64, |total, j| {
+            total.checked_add(self.edge_cell_count(j, spacing)?)
+        })
+    }
 }
+
+/// The most finger cells a scene may have: node arrays index them as `u16`.
+pub const MAX_FINGER_CELLS: u64 = 1 << 16;
 
 /// An environment element.
 #[derive(Clone, Debug)]

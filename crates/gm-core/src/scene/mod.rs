@@ -16,6 +16,7 @@ use std::path::Path;
 
 use crate::contact::ContactState;
 use crate::error::{Error, Result, SceneError};
+use crate::input::{self, MAX_INPUT_BYTES, ReadFailure};
 use crate::math::{Pose, Real};
 use crate::world::World;
 
@@ -24,9 +25,9 @@ pub mod spec;
 pub mod validate;
 
 pub use spec::{
-    ContactSpec, CoordinateSpec, DEFAULT_MAX_CANDIDATES, ElementSpec, FORMAT_VERSION, FingersSpec,
-    FrictionSpec, HalfPlaneSpec, LimitsSpec, ObjectSpec, PlannerSpec, PoseSpec, RangeSpec,
-    SceneSpec, StateSpec,
+    ContactSpec, CoordinateSpec, DEFAULT_MAX_CANDIDATES, DEFAULT_MAX_MEMORY, ElementSpec,
+    FORMAT_VERSION, FingersSpec, FrictionSpec, HalfPlaneSpec, LimitsSpec, ObjectSpec, PlannerSpec,
+    PoseSpec, RangeSpec, SceneSpec, StateSpec,
 };
 
 /// Planner settings, checked; read through [`Scene::planner`].
@@ -40,6 +41,8 @@ pub struct PlannerSettings {
     pub arc_samples: usize,
     /// Node budget (candidates).
     pub max_candidates: u64,
+    /// Memory budget in bytes.
+    pub max_memory: u64,
 }
 
 /// A validated scene.
@@ -69,9 +72,14 @@ impl Scene {
     ) -> Result<Self> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: name.clone(),
-            source,
+        let text = input::read_text(path, MAX_INPUT_BYTES).map_err(|e| match e {
+            ReadFailure::Io(source) => Error::Io {
+                path: name.clone(),
+                source,
+            },
+            ReadFailure::Refused(reason) => {
+                SceneError::new("", reason).in_file(name.clone()).into()
+            }
         })?;
         Self::from_toml_str_with(&text, Some(name), overrides)
     }
@@ -92,6 +100,8 @@ impl Scene {
             Some(f) => e.in_file(f.clone()),
             None => e,
         };
+        input::check_text_len(text, MAX_INPUT_BYTES)
+            .map_err(|reason| attribute(SceneError::new("", format!("the text {reason}"))))?;
         let spec = parse::parse_spec(text, overrides).map_err(attribute)?;
         let mut scene = Self::from_spec(spec).map_err(|e| match e {
             Error::Scene(s) => Error::Scene(attribute(s)),

@@ -16,14 +16,40 @@ pub fn parse_spec(text: &str, overrides: &[(String, String)]) -> Result<SceneSpe
     for (key, value) in overrides {
         apply_override(&mut table, key, value)?;
     }
-    toml::Value::Table(table)
+    toml::Value::Table(table.clone())
         .try_into()
-        .map_err(|e: toml::de::Error| {
-            SceneError::new(
-                "",
-                format!("{} (after --set overrides)", e.message().trim()),
-            )
-        })
+        .map_err(|_: toml::de::Error| override_error(&table, overrides))
+}
+
+/// Names the field an override broke: the table is written out again and
+/// read with positions, so the error can name its table and key; when that
+/// field is one an override set, the override is named too.
+fn override_error(table: &toml::Table, overrides: &[(String, String)]) -> SceneError {
+    let text = toml::to_string(table).unwrap_or_default();
+    let mut err = match toml::from_str::<SceneSpec>(&text) {
+        Err(e) => toml_error(&text, &e),
+        Ok(_) => SceneError::new("", "the overridden scene cannot be read"),
+    };
+    // Positions in the rewritten text mean nothing to the user.
+    err.location = None;
+    let dotted = |f: &str| f.replace('[', ".").replace(']', "");
+    let field = dotted(&err.field);
+    let culprit = overrides.iter().rev().find(|(k, _)| {
+        let k = dotted(k);
+        !field.is_empty()
+            && (field == k
+                || field.starts_with(&format!("{k}."))
+                || k.starts_with(&format!("{field}.")))
+    });
+    if let Some((key, value)) = culprit {
+        if err.field.is_empty() {
+            err.field = key.clone();
+        }
+        err.reason = format!("{} (set by --set {key}={value})", err.reason);
+    } else {
+        err.reason = format!("{} (after --set overrides)", err.reason);
+    }
+    err
 }
 
 /// Sets `key` (dotted path; numeric segments index arrays) to the TOML `value`.

@@ -12,6 +12,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Default of [`PlannerSpec::max_candidates`].
 pub const DEFAULT_MAX_CANDIDATES: u64 = 20_000_000;
 
+/// Default of [`PlannerSpec::max_memory`]: 4 GiB.
+pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
+
 /// A scene file, field for field. Units: lengths in any consistent unit,
 /// forces in the unit of `object.weight`, angles in degrees.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -49,6 +52,7 @@ fn default_version() -> u32 {
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
     /// Vertices of a convex polygon, counter-clockwise, in the object's frame.
+    #[serde(deserialize_with = "strict::points")]
     pub vertices: Vec<[Real; 2]>,
     /// Weight M·g (force units); gravity acts along -y of the world at the
     /// polygon's area centroid.
@@ -65,7 +69,11 @@ pub struct ElementSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub half_plane: Option<HalfPlaneSpec>,
     /// A solid convex polygon, counter-clockwise vertices in the world frame.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "strict::some_points"
+    )]
     pub polygon: Option<Vec<[Real; 2]>>,
 }
 
@@ -74,8 +82,10 @@ pub struct ElementSpec {
 #[serde(deny_unknown_fields)]
 pub struct HalfPlaneSpec {
     /// A point on the boundary line, world frame.
+    #[serde(deserialize_with = "strict::array")]
     pub point: [Real; 2],
     /// Outward normal (pointing out of the solid, into free space); need not be unit.
+    #[serde(deserialize_with = "strict::array")]
     pub normal: [Real; 2],
 }
 
@@ -127,6 +137,15 @@ pub struct PlannerSpec {
     /// any allocation.
     #[serde(default = "default_max_candidates")]
     pub max_candidates: u64,
+    /// Memory budget in bytes: scenes whose planning could need more (by a
+    /// conservative estimate from the lattice) are refused before any
+    /// allocation.
+    #[serde(default = "default_max_memory")]
+    pub max_memory: u64,
+}
+
+fn default_max_memory() -> u64 {
+    DEFAULT_MAX_MEMORY
 }
 
 fn default_max_candidates() -> u64 {
@@ -229,5 +248,44 @@ pub struct RangeSpec {
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
     /// `[x, y, theta]`: the object frame's origin, world frame; θ in degrees.
+    #[serde(deserialize_with = "strict::array")]
     pub pose: [Real; 3],
+}
+
+/// Fixed-length arrays read strictly: serde's own `[T; N]` stops after N
+/// elements, and the TOML reader then drops the rest without a word.
+mod strict {
+    use serde::{Deserialize, Deserializer, de::Error as _};
+
+    use crate::math::Real;
+
+    /// Exactly `N` numbers.
+    struct Exact<const N: usize>([Real; N]);
+
+    impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            let v = Vec::<Real>::deserialize(d)?;
+            let len = v.len();
+            <[Real; N]>::try_from(v).map(Exact).map_err(|_| {
+                D::Error::invalid_length(len, &format!("an array of exactly {N} numbers").as_str())
+            })
+        }
+    }
+
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[Real; N], D::Error> {
+        Exact::<N>::deserialize(d).map(|e| e.0)
+    }
+
+    pub fn points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[Real; 2]>, D::Error> {
+        Ok(Vec::<Exact<2>>::deserialize(d)?
+            .into_iter()
+            .map(|e| e.0)
+            .collect())
+    }
+
+    pub fn some_points<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Option<Vec<[Real; 2]>>, D::Error> {
+        points(d).map(Some)
+    }
 }

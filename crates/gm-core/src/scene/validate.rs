@@ -11,7 +11,7 @@ use crate::contact::state::{angle_close, face_angle};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, cross, right_of, vector};
-use crate::world::{Element, ElementShape, Fingers, Object, World};
+use crate::world::{Element, ElementShape, Fingers, MAX_FINGER_CELLS, Object, World};
 
 /// Validates a scene specification.
 pub fn scene(spec: SceneSpec) -> Result<Scene> {
@@ -52,6 +52,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         regrasp_cost: p.regrasp_cost,
         arc_samples: p.arc_samples,
         max_candidates: p.max_candidates,
+        max_memory: p.max_memory,
     };
     let start = build_pose("start.pose", &spec.start)?;
     let goal = build_pose("goal.pose", &spec.goal)?;
@@ -68,6 +69,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
     let mut names = BTreeSet::new();
     let mut states = Vec::new();
     for (i, s) in spec.state.iter().enumerate() {
+        control_free(&format!("state[{i}].name"), &s.name)?;
         if !names.insert(s.name.as_str()) {
             return Err(SceneError::new(
                 format!("state[{i}].name"),
@@ -101,6 +103,12 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
     let mut contacts = Vec::new();
     for (c, cs) in spec.contacts.iter().enumerate() {
         let f = format!("{field}.contacts[{c}]");
+        if let Some(k) = spec.contacts[..c].iter().position(|other| other == cs) {
+            return Err(SceneError::new(
+                f,
+                format!("duplicated contact: the same as contacts[{k}]; list each contact once"),
+            ));
+        }
         let index_in = |what: &str, i: usize| {
             if i < n {
                 Ok(i)
@@ -384,6 +392,23 @@ fn parse_index(
     }
 }
 
+/// Refuses names with control characters, which would garble messages and
+/// drawings wherever they are printed.
+fn control_free(field: &str, name: &str) -> Result<(), SceneError> {
+    match name.chars().position(char::is_control) {
+        Some(k) => Err(SceneError::new(
+            field,
+            format!(
+                "names must not contain control characters (`{}` at character {k})",
+                name.chars()
+                    .nth(k)
+                    .map_or(String::new(), |c| c.escape_default().collect())
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 fn finite(field: &str, v: Real) -> Result<Real, SceneError> {
     if v.is_finite() {
         Ok(v)
@@ -557,6 +582,7 @@ fn build_environment(spec: &[ElementSpec]) -> Result<Vec<Element>, SceneError> {
                     "names must be non-empty and contain no `.`",
                 ));
             }
+            control_free(&format!("{field}.name"), &e.name)?;
             if !names.insert(e.name.as_str()) {
                 return Err(SceneError::new(
                     format!("{field}.name"),
@@ -628,6 +654,21 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
                 f.radius,
                 f.count as Real * 2.0 * f.radius,
                 room
+            ),
+        ));
+    }
+    // Finger cells are indexed by u16 in the node arrays; counted without
+    // placing them, so a tiny spacing allocates nothing.
+    let cells = object.finger_cell_count(f.spacing);
+    if cells.is_none_or(|c| c > MAX_FINGER_CELLS) {
+        let count = cells.map_or("more than 2^53".to_string(), |c| c.to_string());
+        return Err(SceneError::new(
+            "fingers.spacing",
+            format!(
+                "{} gives {count} finger cells along the boundary, more than the {} the planner can index; use a spacing of at least {}",
+                f.spacing,
+                MAX_FINGER_CELLS,
+                object.perimeter() / MAX_FINGER_CELLS as Real
             ),
         ));
     }
