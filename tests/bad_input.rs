@@ -361,3 +361,351 @@ fn errors_name_the_file() {
         "{e}"
     );
 }
+
+// ---- Bounded memory and input size ----
+
+#[test]
+fn a_tiny_finger_spacing_is_refused_before_any_cell_is_placed() {
+    // 12 / 1e-9 = 1.2e10 cells would be hundreds of gigabytes of finger
+    // points; the count is arithmetic, so the refusal allocates nothing.
+    for spacing in ["1e-9", "1e-7"] {
+        expect(
+            edit(TUMBLING, "spacing = 0.25", &format!("spacing = {spacing}")),
+            "fingers.spacing",
+            "more than the 65536 the planner can index",
+        );
+    }
+    // The lattice itself refuses a spacing that slipped past validation.
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let r = gm_core::lattice::finger_cells(scene.world().object(), 1e-9);
+    assert!(
+        matches!(r, Err(Error::Scene(ref e)) if e.field == "fingers.spacing"),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn a_lattice_over_the_memory_budget_is_refused_up_front() {
+    // 12000 cells, 31 lattice points, 2 fingers: 4.46e9 candidates. With the
+    // node budget raised out of the way, the memory estimate refuses it.
+    let scene = edit(
+        TUMBLING,
+        "arc_samples = 3",
+        "arc_samples = 3\nmax_candidates = 1000000000000",
+    )
+    .unwrap()
+    .to_toml_string()
+    .replace("spacing = 0.25", "spacing = 0.001");
+    let scene = Scene::from_toml_str(&scene).unwrap();
+    let size = gm_core::lattice::LatticeSize::of(scene.world(), scene.states());
+    assert_eq!(size.cells, 12000);
+    assert_eq!(size.candidates, Some(31 * 12000 * 12000));
+    // Distinct cells only: 12000 · 11999 placements, half of them as sets.
+    assert_eq!(size.max_nodes, Some(31 * 12000 * 11999));
+    assert_eq!(size.max_sets, Some(31 * 12000 * 11999 / 2));
+    match Planner::new(&scene).plan() {
+        Err(Error::Scene(e)) => {
+            assert_eq!(e.field, "planner.max_memory", "{e}");
+            assert!(e.reason.contains("over the budget of 4.0 GiB"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A budget below what the shipped scene needs refuses it too.
+    let small = edit(
+        TUMBLING,
+        "arc_samples = 3",
+        "arc_samples = 3\nmax_memory = 1000000",
+    )
+    .unwrap();
+    match gm_core::planner::budget(&small) {
+        Err(Error::Scene(e)) => assert_eq!(e.field, "planner.max_memory", "{e}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_memory_estimate_bounds_what_the_planner_holds() {
+    for text in [TUMBLING, THREE] {
+        let scene = Scene::from_toml_str(text).unwrap();
+        let budget = gm_core::planner::budget(&scene).unwrap();
+        let plan = Planner::new(&scene).threads(2).plan().unwrap();
+        let m = &plan.stats.memory;
+        // The data structures, measured from their capacities, stay under
+        // the bound checked before the graph was built ...
+        assert!(m.nodes + m.arcs + m.graph <= m.estimate, "{m:?}");
+        // ... which is at most the bound from the lattice alone.
+        assert!(
+            m.estimate <= budget.worst_case_bytes().unwrap(),
+            "{m:?} {budget:?}"
+        );
+        // The sampling bound covers the nodes as if every candidate were valid.
+        let size = budget.size;
+        assert!(size.max_nodes.unwrap() <= size.candidates.unwrap());
+        assert!(m.nodes <= budget.sampling_bytes);
+        assert!(plan.stats.valid_nodes <= size.max_nodes.unwrap());
+    }
+}
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("gm-bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Runs `f` on another thread and fails the test if it has not returned in a
+/// minute: a guard against blocking forever, not a measure of speed.
+fn without_blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(60))
+        .expect("reading the input blocked")
+}
+
+fn refused_file(r: Result<Scene, Error>, reason: &str) {
+    match r {
+        Err(Error::Scene(e)) => {
+            assert!(e.file.is_some(), "{e}");
+            assert!(e.reason.contains(reason), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_without_a_writer_is_refused_at_once() {
+    let fifo = temp_path("scene.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let path = fifo.clone();
+    let r = without_blocking(move || Scene::from_toml_file(&path));
+    refused_file(r, "is a FIFO (named pipe), not a regular file");
+    let path = fifo.display().to_string();
+    let r = without_blocking(move || gm_core::Plan::from_json_file(&path));
+    assert!(
+        matches!(r, Err(Error::PlanFile { ref reason, .. }) if reason.contains("FIFO")),
+        "{r:?}"
+    );
+    std::fs::remove_file(&fifo).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn devices_and_directories_are_refused() {
+    let r = without_blocking(|| Scene::from_toml_file("/dev/zero"));
+    refused_file(r, "is a character device, not a regular file");
+    let r = without_blocking(|| gm_core::Plan::from_json_file("/dev/zero"));
+    assert!(
+        matches!(r, Err(Error::PlanFile { ref reason, .. }) if reason.contains("character device")),
+        "{r:?}"
+    );
+    refused_file(
+        Scene::from_toml_file(std::env::temp_dir()),
+        "is a directory",
+    );
+}
+
+#[test]
+fn a_file_over_the_size_limit_is_refused_unread() {
+    // A sparse file: its length is over the limit, its blocks are not written.
+    let path = temp_path("huge.toml");
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(gm_core::input::MAX_INPUT_BYTES + 1).unwrap();
+    drop(f);
+    refused_file(
+        Scene::from_toml_file(&path),
+        "over the input limit of 67108864 bytes",
+    );
+    let r = gm_core::Plan::from_json_file(&path.display().to_string());
+    assert!(
+        matches!(r, Err(Error::PlanFile { ref reason, .. }) if reason.contains("input limit")),
+        "{r:?}"
+    );
+    std::fs::remove_file(&path).unwrap();
+    // Text given directly is held to the same limit.
+    let big = " ".repeat(gm_core::input::MAX_INPUT_BYTES as usize + 1);
+    match Scene::from_toml_str(&big) {
+        Err(Error::Scene(e)) => assert!(e.reason.contains("input limit"), "{e}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(gm_core::Plan::from_json(&big).is_err());
+}
+
+// ---- Strict parsing ----
+
+#[test]
+fn fixed_length_arrays_are_not_cut_short() {
+    let vertices = "vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]";
+    expect(
+        edit(
+            TUMBLING,
+            vertices,
+            "vertices = [[-2, -1, 5], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]",
+        ),
+        "object.vertices",
+        "invalid length 3, expected an array of exactly 2 numbers",
+    );
+    expect(
+        edit(
+            TUMBLING,
+            vertices,
+            "vertices = [[-2.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]",
+        ),
+        "object.vertices",
+        "invalid length 1",
+    );
+    expect(
+        edit(TUMBLING, "pose = [0.0, 1.0, 0.0]", "pose = [0, 1, 0, 99]"),
+        "start.pose",
+        "invalid length 4, expected an array of exactly 3 numbers",
+    );
+    expect(
+        edit(TUMBLING, "point = [0.0, 0.0]", "point = [0.0, 0.0, 1.0]"),
+        // The inline table's key is named without its parent key.
+        "environment[0].point",
+        "invalid length 3",
+    );
+    let step = "half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }";
+    expect(
+        edit(
+            TUMBLING,
+            step,
+            "polygon = [[0, 0], [2, 0, 0], [2, 1], [0, 1]]",
+        ),
+        "environment[0].polygon",
+        "invalid length 3",
+    );
+}
+
+#[test]
+fn a_duplicated_contact_is_named() {
+    expect(
+        edit(
+            TUMBLING,
+            "contacts = [{ vertex = 1, on = \"floor\" }]",
+            "contacts = [{ vertex = 1, on = \"floor\" }, { vertex = 1, on = \"floor\" }]",
+        ),
+        "state[0].contacts[1]",
+        "duplicated contact: the same as contacts[0]",
+    );
+}
+
+#[test]
+fn control_characters_in_names_are_refused_and_escaped_where_printed() {
+    expect(
+        edit(TUMBLING, "name = \"pivot\"", "name = \"piv\\u001b[2Jot\""),
+        "state[0].name",
+        "names must not contain control characters (`\\u{1b}` at character 3)",
+    );
+    expect(
+        edit(TUMBLING, "name = \"floor\"", "name = \"flo\\nor\""),
+        "environment[0].name",
+        "control characters",
+    );
+    // Names the user types are escaped in messages.
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let e = scene.state_index("a\u{7}\nb").unwrap_err().to_string();
+    assert!(!e.chars().any(char::is_control), "{e:?}");
+    assert!(e.contains("a\\u{7}\\nb"), "{e}");
+}
+
+#[test]
+fn an_override_error_names_its_key() {
+    let over = |k: &str, v: &str| vec![(k.to_string(), v.to_string())];
+    let r = Scene::from_toml_str_with(TUMBLING, None, &over("fingers.count", "\"two\""));
+    let Err(Error::Scene(e)) = r else {
+        panic!("{r:?}")
+    };
+    assert_eq!(e.field, "fingers.count", "{e}");
+    assert!(e.reason.contains("--set fingers.count=\"two\""), "{e}");
+    let r = Scene::from_toml_str_with(TUMBLING, None, &over("state.0.slide", "true"));
+    let Err(Error::Scene(e)) = r else {
+        panic!("{r:?}")
+    };
+    assert_eq!(e.field, "state[0].slide", "{e}");
+    assert!(e.reason.contains("--set state.0.slide=true"), "{e}");
+    let r = Scene::from_toml_str_with(TUMBLING, None, &over("friction.enviroment", "0.2"));
+    let Err(Error::Scene(e)) = r else {
+        panic!("{r:?}")
+    };
+    assert_eq!(e.field, "friction", "{e}");
+    assert!(e.reason.contains("did you mean `environment`?"), "{e}");
+    assert!(e.reason.contains("--set friction.enviroment=0.2"), "{e}");
+    assert_eq!(e.location, None);
+}
+
+#[test]
+fn a_coordinate_given_twice_is_refused() {
+    use gm_core::assess::{Query, QueryArgument, assess_query};
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let query = Query {
+        state: "pivot".into(),
+        coords: vec![("theta".into(), -30.0), ("theta".into(), -60.0)],
+        fingers: vec![10.5, 9.0],
+        velocity: None,
+    };
+    let e = assess_query(&scene, &query, &Default::default()).unwrap_err();
+    assert_eq!(e.argument, QueryArgument::Coords);
+    assert!(e.reason.contains("`theta` is given twice"), "{}", e.reason);
+}
+
+// ---- Plan files ----
+
+fn saved_plan() -> serde_json::Value {
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let plan = Planner::new(&scene).threads(1).plan().unwrap();
+    serde_json::from_str(&plan.to_json()).unwrap()
+}
+
+fn refused_plan(plan: &serde_json::Value, reason: &str) {
+    match gm_core::Plan::from_json(&plan.to_string()) {
+        Err(Error::PlanFile { reason: r, .. }) => {
+            assert!(r.contains(reason), "`{r}` lacks `{reason}`")
+        }
+        other => panic!("{:?}", other.map(|p| p.status)),
+    }
+}
+
+#[test]
+fn a_plan_file_is_checked_before_it_is_drawn() {
+    let good = saved_plan();
+    assert!(gm_core::Plan::from_json(&good.to_string()).is_ok());
+
+    let mut p = good.clone();
+    p["scene"]["object"]["weight"] = serde_json::json!(-1.0);
+    refused_plan(&p, "scene.object.weight: must be positive");
+
+    let mut p = good.clone();
+    p["steps"][3]["fingers"].as_array_mut().unwrap().pop();
+    refused_plan(&p, "steps[3].fingers: 1 fingers, but the scene has 2");
+
+    let mut p = good.clone();
+    p["steps"][2]["finger_moved"] = serde_json::json!(5);
+    refused_plan(&p, "steps[2].finger_moved: finger 5 does not exist");
+
+    let mut p = good.clone();
+    p["steps"][1]["state"] = serde_json::json!("lying");
+    refused_plan(&p, "steps[1].state: the scene has no state named `lying`");
+
+    let mut p = good.clone();
+    p["steps"][1]["pose"][0] = serde_json::json!(1e300);
+    refused_plan(&p, "steps[1].pose: 1e300 is larger than 1e15");
+
+    let mut p = good.clone();
+    p["steps"][0]["contacts"][0]["force"] = serde_json::json!([0.0, 1e200]);
+    refused_plan(&p, "steps[0].contacts[0].force");
+
+    // JSON has no NaN; a file that writes one is refused by the reader.
+    let text = good.to_string().replacen("\"cost\":0.0", "\"cost\":NaN", 1);
+    assert!(text.contains("NaN"));
+    assert!(matches!(
+        gm_core::Plan::from_json(&text),
+        Err(Error::PlanFile { .. })
+    ));
+}

@@ -199,3 +199,171 @@ fn render_writes_the_figure_data() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--figure"), "{err}");
 }
+
+/// Runs `gm` and fails if it has not finished in a minute (then kills it): a
+/// guard against blocking forever, not a measure of speed.
+fn gm_guarded(args: &[&str]) -> (i32, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gm"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("gm runs");
+    for _ in 0..600 {
+        if child.try_wait().unwrap().is_some() {
+            let out = child.wait_with_output().unwrap();
+            return (
+                out.status.code().unwrap_or(-1),
+                String::from_utf8_lossy(&out.stdout).into_owned(),
+                String::from_utf8_lossy(&out.stderr).into_owned(),
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    child.kill().unwrap();
+    panic!("gm {args:?} blocked");
+}
+
+#[test]
+fn a_tiny_spacing_or_a_huge_lattice_is_refused_with_exit_2() {
+    for spacing in ["1e-9", "1e-7"] {
+        let set = format!("fingers.spacing={spacing}");
+        for cmd in ["check", "plan"] {
+            let (code, _, err) = gm_guarded(&[cmd, "examples/tumbling.toml", "--set", &set]);
+            assert_eq!(code, 2, "{err}");
+            assert!(
+                err.contains("examples/tumbling.toml: fingers.spacing:")
+                    && err.contains("more than the 65536 the planner can index"),
+                "{err}"
+            );
+        }
+    }
+    let (code, out, err) = gm_guarded(&[
+        "check",
+        "examples/tumbling.toml",
+        "--set",
+        "fingers.spacing=0.001",
+        "--set",
+        "planner.max_candidates=1000000000000",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(out.contains("total: 4464000000 candidates"), "{out}");
+    assert!(
+        err.contains("planner.max_memory: sampling the 4464000000 candidates"),
+        "{err}"
+    );
+    let (code, out, err) = gm(&["check", "examples/tumbling.toml"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("memory: at most ") && out.contains("budget 4.0 GiB"),
+        "{out}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn special_files_are_refused_at_once() {
+    let fifo = temp("scene.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (code, _, err) = gm_guarded(&["check", &fifo]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("is a FIFO (named pipe), not a regular file"),
+        "{err}"
+    );
+    let svg = temp("fifo.svg");
+    let (code, _, err) = gm_guarded(&["render", &fifo, "--svg", &svg]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("FIFO"), "{err}");
+    std::fs::remove_file(&fifo).unwrap();
+    let (code, _, err) = gm_guarded(&["plan", "/dev/zero"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("/dev/zero: is a character device"), "{err}");
+}
+
+#[test]
+fn duplicate_coordinates_and_override_errors_are_named() {
+    let (code, _, err) = gm(&[
+        "stability",
+        "examples/tumbling.toml",
+        "--state",
+        "pivot",
+        "--coords",
+        "theta=-30,theta=-60",
+        "--fingers",
+        "10.5,9",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--coords: `theta` is given twice"), "{err}");
+    let (code, _, err) = gm(&[
+        "check",
+        "examples/tumbling.toml",
+        "--set",
+        "fingers.count=\"two\"",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("examples/tumbling.toml: fingers.count: invalid type")
+            && err.contains("(set by --set fingers.count=\"two\")"),
+        "{err}"
+    );
+    // A name with an escape sequence is escaped in the message.
+    let (code, _, err) = gm(&[
+        "stability",
+        "examples/tumbling.toml",
+        "--state",
+        "\u{1b}[2J",
+        "--fingers",
+        "10.5,9",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
+}
+
+#[test]
+fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
+    let plan = temp("checked-plan.json");
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let svg = temp("checked.svg");
+    let (code, _, err) = gm(&["render", &plan, "--svg", &svg]);
+    assert_eq!(code, 0, "{err}");
+    let drawn = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        !drawn.contains("NaN") && !drawn.contains("inf"),
+        "an SVG with NaN"
+    );
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let cases: [(&str, fn(&mut serde_json::Value)); 3] = [
+        ("steps[1].fingers: 3 fingers, but the scene has 2", |p| {
+            let f = p["steps"][1]["fingers"][0].clone();
+            p["steps"][1]["fingers"].as_array_mut().unwrap().push(f);
+        }),
+        ("scene.fingers.count: between 1 and 8 fingers", |p| {
+            p["scene"]["fingers"]["count"] = serde_json::json!(0);
+        }),
+        ("steps[2].centroid: 1e300 is larger", |p| {
+            p["steps"][2]["centroid"][1] = serde_json::json!(1e300);
+        }),
+    ];
+    for (reason, spoil) in cases {
+        let mut bad = good.clone();
+        spoil(&mut bad);
+        let path = temp("spoilt-plan.json");
+        std::fs::write(&path, bad.to_string()).unwrap();
+        let _ = std::fs::remove_file(&svg);
+        let (code, _, err) = gm(&["render", &path, "--svg", &svg]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(reason), "`{err}` lacks `{reason}`");
+        assert!(!std::path::Path::new(&svg).exists(), "drew a refused plan");
+    }
+}

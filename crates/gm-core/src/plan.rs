@@ -228,7 +228,7 @@ impl Plan {
             .find(|v| !v.is_finite() || v.abs() > bound)
         {
             Some(v) if v.is_finite() => Err(format!(
-                "{field}: {v} is larger than {bound:e} in magnitude"
+                "{field}: {v:e} is larger than {bound:e} in magnitude"
             )),
             Some(v) => Err(format!("{field}: must be a finite number, not {v}")),
             None => Ok(()),
