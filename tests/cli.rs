@@ -343,7 +343,8 @@ fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
     );
     let good: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
-    let cases: [(&str, fn(&mut serde_json::Value)); 3] = [
+    type Spoil = fn(&mut serde_json::Value);
+    let cases: [(&str, Spoil); 3] = [
         ("steps[1].fingers: 3 fingers, but the scene has 2", |p| {
             let f = p["steps"][1]["fingers"][0].clone();
             p["steps"][1]["fingers"].as_array_mut().unwrap().push(f);
