@@ -239,15 +239,6 @@ impl Plan {
             &self.summary.cost.into_iter().collect::<Vec<_>>(),
             big,
         )?;
-        if self.status == PlanStatus::Found && self.steps.is_empty() {
-            return Err("steps: a found plan has at least its start step".into());
-        }
-        if self.status != PlanStatus::Found && !self.steps.is_empty() {
-            return Err(format!(
-                "steps: a plan with status `{}` has no steps",
-                self.status.as_str()
-            ));
-        }
         for (i, step) in self.steps.iter().enumerate() {
             let at = format!("steps[{i}]");
             scene.state_index(&step.state).map_err(|_| {
