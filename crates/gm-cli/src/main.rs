@@ -60,6 +60,11 @@ enum Command {
     Check {
         #[command(flatten)]
         scene: SceneArgs,
+        /// Draw the scene as SVG into this file: the environment, the start
+        /// and goal poses, and each state's object outline at the ends of its
+        /// coordinate ranges.
+        #[arg(long)]
+        svg: Option<PathBuf>,
     },
     /// The stability margin d at one configuration, with every contact force.
     Stability(StabilityArgs),
@@ -247,7 +252,7 @@ impl Failure {
     }
 }
 
-fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
+fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), Failure> {
     let scene = args.load()?;
     let world = scene.world();
     let (object, fingers) = (world.object(), world.fingers());
@@ -285,9 +290,10 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
         total += candidates;
         outln!(
             out,
-            "state {}: {} DOF ({}; {}), {} lattice points x {} finger placements = {} candidates",
+            "state {}: {} DOF of the contact state, {} sampled on the lattice ({}; {}), {} lattice points x {} finger placements = {} candidates",
             st.name(),
             st.degrees_of_freedom(),
+            st.axes().len(),
             describe(Axis::Theta),
             describe(Axis::Slide),
             st.lattice_size(),
@@ -296,7 +302,67 @@ fn check(args: &SceneArgs, out: &mut String) -> Result<(), Error> {
         );
     }
     outln!(out, "total: {total} candidates");
+    let budget = scene.planner().max_candidates;
+    if total > budget {
+        outln!(
+            out,
+            "warning: the lattice has {total} candidates, more than planner.max_candidates = {budget}: `gm plan` will refuse it"
+        );
+    }
+    if let Some(path) = svg {
+        let settings = RenderSettings {
+            title: args.scene.file_name().map(|n| n.to_string_lossy().into()),
+            ..Default::default()
+        };
+        let mut notes = vec![format!(
+            "{} states · {total} candidates · start and goal dashed, each state's outline at the ends of its coordinate ranges",
+            scene.states().len()
+        )];
+        if total > budget {
+            notes.push(format!(
+                "over the budget planner.max_candidates = {budget}: `gm plan` will refuse it"
+            ));
+        }
+        let svg = render::scene_svg(scene.spec(), &range_ends(&scene), notes, &settings);
+        write_file(path, &svg)?;
+        outln!(out, "wrote {}", path.display());
+    }
     Ok(())
+}
+
+/// Each state's object pose at the ends of its coordinate ranges (every
+/// combination of first and last lattice value), labelled with the values.
+fn range_ends(scene: &Scene) -> Vec<render::Extra> {
+    use gm_core::contact::{Coordinate, Coords};
+    let mut out = Vec::new();
+    for st in scene.states() {
+        let ends = |c: &Coordinate| -> Vec<Option<Real>> {
+            match c {
+                Coordinate::Range(r) => vec![Some(r.value(0)), Some(r.value(r.count - 1))],
+                other => vec![other.value(0)],
+            }
+        };
+        for theta in ends(st.coordinate(Axis::Theta)) {
+            for slide in ends(st.coordinate(Axis::Slide)) {
+                let Some(theta) = theta else { continue };
+                let coords = Coords { theta, slide };
+                let Some(pose) = st.pose(scene.world().object(), &coords) else {
+                    continue;
+                };
+                let mut label = vec![st.name().to_string()];
+                for axis in st.axes() {
+                    label.push(format!("{} {}", axis.name(), coords.get(axis)));
+                }
+                out.push(render::Extra {
+                    name: label.join(" "),
+                    state: st.name().to_string(),
+                    pose: pose.to_array(),
+                    emphasis: false,
+                });
+            }
+        }
+    }
+    out
 }
 
 fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
@@ -466,6 +532,14 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         st.arcs.regrasp_groups,
         st.arcs.transition
     );
+    if !st.transitions.is_empty() {
+        let pairs: Vec<String> = st
+            .transitions
+            .iter()
+            .map(|t| format!("{} -> {} {}", t.from, t.to, t.count))
+            .collect();
+        outln!(out, "transitions: {}", pairs.join(", "));
+    }
     let secs: Vec<String> = st
         .seconds
         .iter()
@@ -550,9 +624,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut out = String::new();
     let result = match &cli.command {
-        Command::Check { scene } => check(scene, &mut out)
-            .map(|()| exit::OK)
-            .map_err(Failure::from),
+        Command::Check { scene, svg } => check(scene, svg.as_deref(), &mut out).map(|()| exit::OK),
         Command::Stability(args) => stability(args, &mut out)
             .map(|()| exit::OK)
             .map_err(Failure::from),

@@ -376,6 +376,25 @@ pub fn assess_query(
             })
         }
     };
+    // The state assumes every contact holds: a motion must keep each contact
+    // point on its environment edge, neither driving it in nor lifting it off.
+    if let Some(tw) = &twist {
+        let st = &scene.states()[state];
+        if let Some(pose) = st.pose(scene.world().object(), &coords)
+            && let Err(fault @ GeometryFault::ContactMoves { contact, .. }) =
+                st.environment_contacts(scene.world(), &pose, Some(tw))
+        {
+            return Err(QueryError::new(
+                A::Velocity,
+                format!(
+                    "in state `{}`, contact {contact} ({}): {}",
+                    st.name(),
+                    st.contact_label(scene.world(), contact),
+                    fault.describe(scene.world())
+                ),
+            ));
+        }
+    }
     Ok(assess(
         scene,
         state,

@@ -100,6 +100,8 @@ pub struct Arcs {
     pub counts: ArcStats,
     /// LPs solved while building arcs.
     pub lp_solves: u64,
+    /// Directed transition arcs per (from state, to state), in state order.
+    pub transitions: BTreeMap<(u16, u16), u64>,
 }
 
 /// A pose key that matches equal poses computed by different states.
@@ -192,6 +194,11 @@ pub fn build_graph(
 
     let transitions = transition_arcs(world, sampling, &usable);
     counts.transition = transitions.len() as u64;
+    let mut per_pair = BTreeMap::new();
+    for a in &transitions {
+        let pair = (nodes.state[a.from as usize], nodes.state[a.to as usize]);
+        *per_pair.entry(pair).or_insert(0) += 1;
+    }
     arcs.extend(transitions);
 
     Ok(Arcs {
@@ -199,6 +206,7 @@ pub fn build_graph(
         hubs,
         counts,
         lp_solves,
+        transitions: per_pair,
     })
 }
 

@@ -11,7 +11,7 @@ use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, Pla
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real};
 use crate::progress::Progress;
-use crate::stability::{Contact, CountingSolver};
+use crate::stability::{Contact, CountingSolver, StabilityStatus};
 use crate::world::{Object, World};
 
 /// The finger lattice: each edge split into `round(length / spacing)` equal
@@ -183,6 +183,88 @@ pub struct StateCounts {
     pub valid: u64,
     /// Candidates whose geometry passed, so an LP was solved.
     pub geometry_ok: u64,
+    /// What became of each finger set, for the reasons of a failed plan.
+    pub outcomes: Outcomes,
+}
+
+/// What became of the finger sets (each set once, not once per labelling) of
+/// some lattice points: the first geometric fault that rejected them, or the
+/// outcome of their LP.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outcomes {
+    /// Finger sets considered.
+    pub sets: u64,
+    /// Sets at lattice points where the object itself cannot be.
+    pub object_fault: u64,
+    /// The first reason the object could not be at a lattice point.
+    pub first_object_fault: Option<GeometryFault>,
+    /// Sets where a finger disk penetrates the environment.
+    pub finger_penetrates: u64,
+    /// Sets where two finger disks overlap.
+    pub fingers_overlap: u64,
+    /// Sets where two fingers stand more than `max_gap` apart.
+    pub fingers_too_far: u64,
+    /// Sets whose contact forces cannot balance gravity.
+    pub no_equilibrium: u64,
+    /// Sets where balance is possible but d ≤ 0.
+    pub unstable: u64,
+    /// Sets whose LP did not converge.
+    pub solver_failed: u64,
+    /// Sets with d > 0.
+    pub stable: u64,
+    /// The largest d among the sets whose LP had a margin.
+    pub best_d: Option<Real>,
+}
+
+impl Outcomes {
+    /// Adds `other`'s counts to these.
+    pub fn add(&mut self, other: &Outcomes) {
+        self.sets += other.sets;
+        self.object_fault += other.object_fault;
+        if self.first_object_fault.is_none() {
+            self.first_object_fault = other.first_object_fault.clone();
+        }
+        self.finger_penetrates += other.finger_penetrates;
+        self.fingers_overlap += other.fingers_overlap;
+        self.fingers_too_far += other.fingers_too_far;
+        self.no_equilibrium += other.no_equilibrium;
+        self.unstable += other.unstable;
+        self.solver_failed += other.solver_failed;
+        self.stable += other.stable;
+        self.best_d = match (self.best_d, other.best_d) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+    }
+
+    /// Sets rejected by geometry before any LP.
+    pub fn geometry_faults(&self) -> u64 {
+        self.object_fault + self.finger_penetrates + self.fingers_overlap + self.fingers_too_far
+    }
+}
+
+/// The number of k-subsets of n things.
+fn binomial(n: usize, k: usize) -> u64 {
+    if k > n {
+        return 0;
+    }
+    (0..k).fold(1u64, |acc, i| {
+        acc.saturating_mul((n - i) as u64) / (i as u64 + 1)
+    })
+}
+
+/// What becomes of every finger set at lattice point `sample` (for reasons).
+pub fn pose_outcomes(
+    world: &World,
+    sample: &PoseSample,
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+) -> Outcomes {
+    let mut out = Outcomes::default();
+    for first in 0..cells.len() {
+        out.add(&sample_task(world, sample, 0, first, cells, solver).1);
+    }
+    out
 }
 
 /// The result of [`sample_nodes`].
@@ -237,7 +319,7 @@ pub fn sample_nodes(
         let tasks: Vec<(usize, usize)> = (0..poses.len())
             .flat_map(|p| (0..c).map(move |f| (p, f)))
             .collect();
-        let results: Vec<Result<(Vec<Candidate>, u64)>> = tasks
+        let results: Vec<Result<(Vec<Candidate>, Outcomes)>> = tasks
             .par_iter()
             .map(|&(p, first)| {
                 if progress.cancelled() {
@@ -254,8 +336,9 @@ pub fn sample_nodes(
         };
         let mut found = Vec::new();
         for r in results {
-            let (sets, lps) = r?;
-            count.geometry_ok += lps;
+            let (sets, outcomes) = r?;
+            count.geometry_ok += outcomes.sets - outcomes.geometry_faults();
+            count.outcomes.add(&outcomes);
             // The fingers are identical disks: every labelling of a finger set
             // is a node of its own, with the same margin and permuted forces.
             for set in &sets {
@@ -328,37 +411,52 @@ fn sample_task(
     first: usize,
     cells: &[FingerPoint],
     solver: &CountingSolver,
-) -> (Vec<Candidate>, u64) {
+) -> (Vec<Candidate>, Outcomes) {
     let mut found = Vec::new();
-    let mut lps = 0;
-    let Ok(pose) = &sample.pose else {
-        return (found, 0);
-    };
-    if sample.fingers[first].is_none() {
-        return (found, 0);
-    }
     let n = world.fingers.count;
     let c = cells.len();
+    // The sets whose lowest cell is `first`.
+    let sets = binomial(c.saturating_sub(first + 1), n - 1);
+    let mut out = Outcomes {
+        sets,
+        ..Default::default()
+    };
+    let pose = match &sample.pose {
+        Ok(pose) => pose,
+        Err(fault) => {
+            out.object_fault = sets;
+            out.first_object_fault = (sets > 0).then(|| fault.clone());
+            return (found, out);
+        }
+    };
+    if sample.fingers[first].is_none() {
+        out.finger_penetrates = sets;
+        return (found, out);
+    }
     let centroid = pose.transform_point(world.object.centroid);
     // chosen[0] = first < chosen[1] < ... < chosen[n-1], advanced like an odometer.
     let mut chosen: Vec<usize> = (first..first + n).collect();
     if chosen[n - 1] >= c {
-        return (found, 0);
+        return (found, out);
     }
     'set: loop {
         let mut contacts = sample.contacts.clone();
         let mut ok = true;
         for (k, &cell) in chosen.iter().enumerate() {
             let Some(f) = &sample.fingers[cell] else {
+                out.finger_penetrates += 1;
                 ok = false;
                 break;
             };
             for (l, &other) in chosen[..k].iter().enumerate() {
                 let g = sample.fingers[other].as_ref().expect("checked above");
-                if contact::check_finger_pair(world, (l, g), (k, f)).is_err() {
-                    ok = false;
-                    break;
+                match contact::check_finger_pair(world, (l, g), (k, f)) {
+                    Ok(()) => continue,
+                    Err(GeometryFault::FingersOverlap { .. }) => out.fingers_overlap += 1,
+                    Err(_) => out.fingers_too_far += 1,
                 }
+                ok = false;
+                break;
             }
             if !ok {
                 break;
@@ -366,8 +464,16 @@ fn sample_task(
             contacts.push(f.contact(&world.fingers));
         }
         if ok {
-            lps += 1;
             let margin = solver.margin(&contacts, centroid, world.object.weight, true);
+            match margin.status {
+                StabilityStatus::Stable => out.stable += 1,
+                StabilityStatus::Unstable => out.unstable += 1,
+                StabilityStatus::NoEquilibrium => out.no_equilibrium += 1,
+                _ => out.solver_failed += 1,
+            }
+            if let Some(d) = margin.d {
+                out.best_d = Some(out.best_d.map_or(d, |b: Real| b.max(d)));
+            }
             if let Some(d) = margin.d.filter(|&d| d > 0.0) {
                 let forces = margin.forces[sample.contacts.len()..]
                     .iter()
@@ -397,5 +503,5 @@ fn sample_task(
             k -= 1;
         }
     }
-    (found, lps)
+    (found, out)
 }

@@ -51,9 +51,48 @@ pub struct Plan {
     pub stats: Stats,
     /// The steps, starting at the start configuration; empty unless found.
     pub steps: Vec<Step>,
+    /// For [`PlanStatus::NoPath`]: the poses the start reached, for drawing
+    /// the failure; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reached: Option<Reached>,
     /// The scene planned, so that a plan file is self-contained (for rendering
     /// and replay).
     pub scene: SceneSpec,
+}
+
+/// Where the start got when no path joins it to the goal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reached {
+    /// Each state the start reached, in scene order.
+    pub states: Vec<ReachedState>,
+    /// The reached pose nearest the goal (position plus object size × angle).
+    pub furthest: ReachedPose,
+}
+
+/// The poses the start reached in one state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReachedState {
+    /// State name.
+    pub name: String,
+    /// Nodes reached (finger placements counted).
+    pub nodes: u64,
+    /// Distinct object poses reached, `[x, y, theta]`.
+    pub pose_count: u64,
+    /// Up to [`REACHED_SAMPLES`] of them, spread evenly in lattice order
+    /// and including both ends.
+    pub poses: Vec<[Real; 3]>,
+}
+
+/// How many reached poses a plan keeps per state.
+pub const REACHED_SAMPLES: usize = 12;
+
+/// One pose of one state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReachedPose {
+    /// State name.
+    pub state: String,
+    /// `[x, y, theta]`.
+    pub pose: [Real; 3],
 }
 
 /// A plan's headline figures.
@@ -80,6 +119,9 @@ pub struct Stats {
     pub states: Vec<StateStats>,
     /// Arcs by kind.
     pub arcs: ArcStats,
+    /// Directed transition arcs per pair of states that have any.
+    #[serde(default)]
+    pub transitions: Vec<TransitionStats>,
     /// Stability LPs solved.
     pub lp_solves: u64,
     /// Memory held by the graph's data structures.
@@ -118,6 +160,17 @@ pub struct StateStats {
     pub candidates: u64,
     /// Valid nodes (d > 0).
     pub valid_nodes: u64,
+}
+
+/// Directed transition arcs from one state to another.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TransitionStats {
+    /// The state the transitions leave.
+    pub from: String,
+    /// The state they enter.
+    pub to: String,
+    /// How many.
+    pub count: u64,
 }
 
 /// Arc counts by kind.

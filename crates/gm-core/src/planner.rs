@@ -13,7 +13,10 @@ use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
 use crate::lattice::{self, Sampling};
 use crate::math::{Pose, Real};
-use crate::plan::{ArcStats, Memory, Plan, PlanStatus, StateStats, Stats, Step, StepKind, Summary};
+use crate::plan::{
+    ArcStats, Memory, Plan, PlanStatus, REACHED_SAMPLES, Reached, ReachedPose, ReachedState,
+    StateStats, Stats, Step, StepKind, Summary, TransitionStats,
+};
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
@@ -95,6 +98,15 @@ fn plan_in_pool(
             })
             .collect(),
         arcs: arcs.counts,
+        transitions: arcs
+            .transitions
+            .iter()
+            .map(|(&(from, to), &count)| TransitionStats {
+                from: states[from as usize].name().to_string(),
+                to: states[to as usize].name().to_string(),
+                count,
+            })
+            .collect(),
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
         memory: memory(&sampling, &arcs),
         fallbacks: solver.fallbacks(),
@@ -111,13 +123,13 @@ fn plan_in_pool(
         no_plan(
             scene,
             PlanStatus::InvalidStart,
-            endpoint_reason(scene, &sampling, scene.start(), "start"),
+            endpoint_reason(scene, &cells, &sampling, solver, scene.start(), "start"),
         )
     } else if goals.is_empty() {
         no_plan(
             scene,
             PlanStatus::InvalidGoal,
-            endpoint_reason(scene, &sampling, scene.goal(), "goal"),
+            endpoint_reason(scene, &cells, &sampling, solver, scene.goal(), "goal"),
         )
     } else {
         let graph_nodes = nodes.len() + arcs.hubs.len();
@@ -139,11 +151,14 @@ fn plan_in_pool(
                 cost,
                 solver.solver(),
             ),
-            SearchOutcome::NoPath { reached } => no_plan(
-                scene,
-                PlanStatus::NoPath,
-                no_path_reason(scene, &sampling, &reached, goals.len()),
-            ),
+            SearchOutcome::NoPath { reached } => Plan {
+                reached: reached_poses(scene, &sampling, &reached),
+                ..no_plan(
+                    scene,
+                    PlanStatus::NoPath,
+                    no_path_reason(scene, &sampling, &reached, goals.len()),
+                )
+            },
         };
         seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
         plan
@@ -183,6 +198,7 @@ fn empty_stats() -> Stats {
         usable_nodes: 0,
         states: Vec::new(),
         arcs: ArcStats::default(),
+        transitions: Vec::new(),
         lp_solves: 0,
         memory: Memory::default(),
         fallbacks: 0,
@@ -204,6 +220,7 @@ fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
         },
         stats: empty_stats(),
         steps: Vec::new(),
+        reached: None,
     }
 }
 
@@ -296,12 +313,20 @@ fn report(
         },
         stats: empty_stats(),
         steps,
+        reached: None,
     }
 }
 
 /// Why no node has `pose`: which states have it on their lattice and how many
 /// nodes there are, or the nearest lattice pose.
-fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str) -> String {
+fn endpoint_reason(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    sampling: &Sampling,
+    solver: &CountingSolver,
+    pose: &Pose,
+    which: &str,
+) -> String {
     let scale = scene.length_scale();
     let key = graph::pose_key(pose, scale);
     let nodes = &sampling.nodes;
@@ -324,6 +349,13 @@ fn endpoint_reason(scene: &Scene, sampling: &Sampling, pose: &Pose, which: &str)
                         "the object cannot be there: {}",
                         fault.describe(scene.world())
                     ),
+                    Ok(_) if here.is_empty() => {
+                        let outcomes = lattice::pose_outcomes(scene.world(), sample, cells, solver);
+                        format!(
+                            "0 valid nodes (d > 0): {}",
+                            why_unstable(scene, s, &outcomes)
+                        )
+                    }
                     Ok(_) => format!(
                         "{} valid nodes (d > 0), {usable} with d > d_min = {}",
                         here.len(),
@@ -403,14 +435,188 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
             }
         ));
     }
-    format!(
+    let mut reason = format!(
         "the start reaches {total} nodes ({}) but none of the {goals} goal nodes",
         if parts.is_empty() {
             "none".to_string()
         } else {
             parts.join("; ")
         }
-    )
+    );
+    for (s, st) in scene.states().iter().enumerate() {
+        let counts = &sampling.counts[s];
+        if counts.valid == 0 {
+            reason.push_str(&format!(
+                "; state `{}` has no node with d > 0: {}",
+                st.name(),
+                why_unstable(scene, s, &counts.outcomes)
+            ));
+        }
+    }
+    reason
+}
+
+/// The poses the start reached, per state, and the one nearest the goal.
+fn reached_poses(scene: &Scene, sampling: &Sampling, reached: &[u32]) -> Option<Reached> {
+    let nodes = &sampling.nodes;
+    let scale = scene.length_scale();
+    let goal = scene.goal();
+    let mut states = Vec::new();
+    let mut furthest: Option<(Real, ReachedPose)> = None;
+    for (s, st) in scene.states().iter().enumerate() {
+        let mut lattice: Vec<usize> = reached
+            .iter()
+            .map(|&g| g as usize)
+            .filter(|&g| g < nodes.len() && nodes.state[g] as usize == s)
+            .map(|g| nodes.pose[g] as usize)
+            .collect();
+        let count = lattice.len() as u64;
+        if lattice.is_empty() {
+            continue;
+        }
+        lattice.sort_unstable();
+        lattice.dedup();
+        let poses: Vec<[Real; 3]> = lattice
+            .iter()
+            .filter_map(|&p| sampling.poses[s][p].pose.as_ref().ok())
+            .map(|p| p.to_array())
+            .collect();
+        for pose in &poses {
+            let p = Pose::from_array(*pose);
+            let dist = (p.position - goal.position).length()
+                + scale
+                    * ((p.theta_deg - goal.theta_deg + 180.0).rem_euclid(360.0) - 180.0)
+                        .abs()
+                        .to_radians();
+            if furthest.as_ref().is_none_or(|(d, _)| dist < *d) {
+                furthest = Some((
+                    dist,
+                    ReachedPose {
+                        state: st.name().to_string(),
+                        pose: *pose,
+                    },
+                ));
+            }
+        }
+        let k = poses.len();
+        let picks = REACHED_SAMPLES.min(k);
+        let sample: Vec<[Real; 3]> = (0..picks)
+            .map(|i| {
+                let at = if picks == 1 {
+                    0
+                } else {
+                    i * (k - 1) / (picks - 1)
+                };
+                poses[at]
+            })
+            .collect();
+        states.push(ReachedState {
+            name: st.name().to_string(),
+            nodes: count,
+            pose_count: k as u64,
+            poses: sample,
+        });
+    }
+    furthest.map(|(_, furthest)| Reached { states, furthest })
+}
+
+/// Why no finger set of `outcomes` (lattice points of state `s`) is stable,
+/// in mechanical terms: the geometric fault that rejects them, or what keeps
+/// the margin d from exceeding 0.
+fn why_unstable(scene: &Scene, s: usize, o: &lattice::Outcomes) -> String {
+    let world = scene.world();
+    let state = &scene.states()[s];
+    let fingers = world.fingers();
+    if o.sets == 0 {
+        return "there are no finger sets to try".to_string();
+    }
+    let solved = o.sets - o.geometry_faults();
+    if solved == 0 {
+        let mut faults = vec![
+            (
+                o.object_fault,
+                match &o.first_object_fault {
+                    Some(f) => format!("the object cannot be there ({})", f.describe(world)),
+                    None => "the object cannot be there".to_string(),
+                },
+            ),
+            (
+                o.finger_penetrates,
+                "a finger disk penetrates the environment".to_string(),
+            ),
+            (o.fingers_overlap, "two finger disks overlap".to_string()),
+            (
+                o.fingers_too_far,
+                format!(
+                    "two fingers are more than max_gap = {} apart ({})",
+                    fingers.max_gap(),
+                    fingers.gap().as_str()
+                ),
+            ),
+        ];
+        faults.retain(|(n, _)| *n > 0);
+        faults.sort_by(|a, b| b.0.cmp(&a.0));
+        let list: Vec<String> = faults
+            .iter()
+            .map(|(n, what)| format!("{what}: {n}"))
+            .collect();
+        return format!(
+            "all {} finger sets fail the geometry before any LP, most often because {} ({})",
+            o.sets,
+            faults[0].1,
+            list.join(", ")
+        );
+    }
+    let mut why = Vec::new();
+    let env_points = state.contact_elements().len();
+    if world.mu_environment() == 0.0 && env_points > 0 {
+        why.push(
+            "μ_env = 0: a sticking environment contact's cone margins (μ f_n ∓ f_t)/√(1+μ²) sum to 0, so one of them is at most 0 and d cannot exceed 0"
+                .to_string(),
+        );
+    }
+    if fingers.mu() == 0.0 {
+        why.push(
+            "μ_fingers = 0: a finger contact's cone margins (μ f_n ∓ f_t)/√(1+μ²) sum to 0, so one of them is at most 0 and d cannot exceed 0"
+                .to_string(),
+        );
+    }
+    let capacity =
+        env_points as Real * world.fmax_environment() + fingers.count() as Real * fingers.fmax();
+    if capacity < world.object().weight() {
+        why.push(format!(
+            "the normal force limits sum to {capacity}, less than the weight {}",
+            world.object().weight()
+        ));
+    }
+    let best = o.best_d.map_or("no LP had a margin".to_string(), |d| {
+        format!("the largest margin found is d = {d:.4}")
+    });
+    let lp = format!(
+        "of {} finger sets, {} fail the geometry, {} cannot balance gravity (no equilibrium), {} balance it only with d ≤ 0{}; {best}",
+        o.sets,
+        o.geometry_faults(),
+        o.no_equilibrium,
+        o.unstable,
+        if o.solver_failed > 0 {
+            format!(", {} LPs failed", o.solver_failed)
+        } else {
+            String::new()
+        }
+    );
+    if why.is_empty() {
+        if o.no_equilibrium == solved {
+            why.push(
+                "no contact forces within the friction cones and force limits balance gravity at any configuration with valid geometry".to_string(),
+            );
+        } else {
+            why.push(
+                "wherever balance is possible, some contact is at its friction cone's edge, at zero normal force or at its force limit"
+                    .to_string(),
+            );
+        }
+    }
+    format!("{} ({lp})", why.join("; "))
 }
 
 /// The planner for the common case: a scene and its settings.

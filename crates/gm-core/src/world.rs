@@ -135,12 +135,34 @@ impl Element {
     }
 }
 
+/// Which distance between two fingers `max_gap` bounds (the paper says only
+/// that "the distance between the fingers must be smaller than 2").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FingerGap {
+    /// From disk surface to disk surface: the centres' distance less 2r.
+    #[default]
+    Surface,
+    /// Between the fingers' contact points on the object boundary.
+    ContactPoints,
+}
+
+impl FingerGap {
+    /// The name used in scene files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            FingerGap::Surface => "surface",
+            FingerGap::ContactPoints => "contact_points",
+        }
+    }
+}
+
 /// The fingers: N identical disks, and their lattice along the boundary.
 #[derive(Clone, Debug)]
 pub struct Fingers {
     pub(crate) count: usize,
     pub(crate) radius: Real,
     pub(crate) max_gap: Real,
+    pub(crate) gap: FingerGap,
     pub(crate) spacing: Real,
     pub(crate) mu: Real,
     pub(crate) fmax: Real,
@@ -157,9 +179,14 @@ impl Fingers {
         self.radius
     }
 
-    /// Largest surface-to-surface distance between two finger disks.
+    /// Largest distance between two fingers, measured as [`Fingers::gap`] says.
     pub fn max_gap(&self) -> Real {
         self.max_gap
+    }
+
+    /// Which distance `max_gap` bounds.
+    pub fn gap(&self) -> FingerGap {
+        self.gap
     }
 
     /// Lattice spacing along the boundary.

@@ -157,6 +157,7 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
         summary,
         stats,
         steps,
+        reached,
         scene,
     } = a;
     let untimed = |s: &gm_core::plan::Stats| gm_core::plan::Stats {
@@ -167,6 +168,7 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
         && *reason == b.reason
         && *summary == b.summary
         && *steps == b.steps
+        && *reached == b.reached
         && *scene == b.scene
         && untimed(stats) == untimed(&b.stats)
 }

@@ -12,7 +12,7 @@ use parry2d_f64::shape::Ball;
 
 use crate::math::{Pose, Real, Vector};
 use crate::stability::Contact;
-use crate::world::{Fingers, Object, World};
+use crate::world::{FingerGap, Fingers, Object, World};
 
 /// Geometric tolerance relative to the object's size: touching within this is
 /// contact, deeper is penetration.
@@ -96,6 +96,15 @@ pub enum GeometryFault {
         /// Index in the state's contacts.
         contact: usize,
     },
+    /// Under the given motion, the object point of contact `contact` moves
+    /// into its environment edge (negative normal velocity) or away from it
+    /// (positive: the contact would break).
+    ContactMoves {
+        /// Index in the state's contacts.
+        contact: usize,
+        /// The point's velocity along the object's inward normal.
+        normal_velocity: Real,
+    },
     /// The object penetrates an environment element.
     ObjectPenetrates {
         /// Element index.
@@ -142,6 +151,18 @@ impl GeometryFault {
             GeometryFault::OffEdge { contact } => {
                 format!("contact {contact} falls off the end of its environment edge")
             }
+            GeometryFault::ContactMoves {
+                contact,
+                normal_velocity,
+            } if *normal_velocity < 0.0 => format!(
+                "the motion drives contact {contact}'s point into its environment edge (normal velocity {normal_velocity:.6})"
+            ),
+            GeometryFault::ContactMoves {
+                contact,
+                normal_velocity,
+            } => format!(
+                "the motion moves contact {contact}'s point away from its environment edge (normal velocity {normal_velocity:.6}): the contact would break, but the state assumes that all of its contacts hold"
+            ),
             GeometryFault::ObjectPenetrates { element, depth } => {
                 format!("the object penetrates `{}` by {depth:.3e}", name(element))
             }
@@ -154,8 +175,12 @@ impl GeometryFault {
             GeometryFault::FingersOverlap { a, b } => format!("fingers {a} and {b} overlap"),
             GeometryFault::FingersTooFar { a, b } => {
                 format!(
-                    "fingers {a} and {b} are more than max_gap = {} apart",
-                    world.fingers.max_gap
+                    "fingers {a} and {b} are more than max_gap = {} apart ({})",
+                    world.fingers.max_gap,
+                    match world.fingers.gap {
+                        FingerGap::Surface => "disk surface to disk surface",
+                        FingerGap::ContactPoints => "between their contact points",
+                    }
                 )
             }
         }
@@ -215,7 +240,9 @@ pub fn check_finger(
     Ok(())
 }
 
-/// Whether two finger disks neither overlap nor stand more than `max_gap` apart.
+/// Whether two finger disks neither overlap nor stand more than `max_gap`
+/// apart, measured disk surface to disk surface or between their contact
+/// points as [`Fingers::gap`](crate::world::Fingers::gap) says.
 pub fn check_finger_pair(
     world: &World,
     a: (usize, &PlacedFinger),
@@ -225,10 +252,29 @@ pub fn check_finger_pair(
     let ball = Ball::new(world.fingers.radius);
     let pa = parry2d_f64::math::Pose::from_translation(a.1.center);
     let pb = parry2d_f64::math::Pose::from_translation(b.1.center);
-    match query::contact(&pa, &ball, &pb, &ball, world.fingers.max_gap + tol) {
-        Ok(Some(c)) if c.dist < -tol => Err(GeometryFault::FingersOverlap { a: a.0, b: b.0 }),
-        Ok(Some(_)) => Ok(()),
-        _ => Err(GeometryFault::FingersTooFar { a: a.0, b: b.0 }),
+    let far = match world.fingers.gap {
+        FingerGap::Surface => {
+            match query::contact(&pa, &ball, &pb, &ball, world.fingers.max_gap + tol) {
+                Ok(Some(c)) if c.dist < -tol => {
+                    return Err(GeometryFault::FingersOverlap { a: a.0, b: b.0 });
+                }
+                Ok(Some(_)) => false,
+                _ => true,
+            }
+        }
+        FingerGap::ContactPoints => {
+            if let Ok(Some(c)) = query::contact(&pa, &ball, &pb, &ball, 0.0)
+                && c.dist < -tol
+            {
+                return Err(GeometryFault::FingersOverlap { a: a.0, b: b.0 });
+            }
+            (a.1.point - b.1.point).length() > world.fingers.max_gap + tol
+        }
+    };
+    if far {
+        Err(GeometryFault::FingersTooFar { a: a.0, b: b.0 })
+    } else {
+        Ok(())
     }
 }
 

@@ -190,6 +190,22 @@ impl ContactState {
         &self.contacts
     }
 
+    /// Contact `c` in words, e.g. "object vertex 1 on `floor`".
+    pub fn contact_label(&self, world: &World, c: usize) -> String {
+        let name = |e: usize| world.environment[e].name.as_str();
+        match &self.contacts[c] {
+            StateContact::Vertex { vertex, on } => {
+                format!("object vertex {vertex} on `{}`", name(on.element))
+            }
+            StateContact::Edge { edge, on } => {
+                format!("object edge {edge} on `{}`", name(on.element))
+            }
+            StateContact::EnvVertex { element, edge, .. } => {
+                format!("a corner of `{}` on object edge {edge}", name(*element))
+            }
+        }
+    }
+
     /// The environment element of each LP contact that
     /// [`ContactState::environment_contacts`] lists, in its order (a face
     /// contact gives two).
@@ -276,7 +292,9 @@ impl ContactState {
     }
 
     /// Coordinates from user-given values, checking that exactly the state's
-    /// given coordinates are present. Fixed coordinates may be omitted.
+    /// given coordinates are present. Any value is accepted for a coordinate
+    /// the state samples or holds fixed; fixed ones may be omitted (they take
+    /// the state's value). A coordinate the contacts fix may not be given.
     pub fn coords_from(&self, theta: Option<Real>, slide: Option<Real>) -> Result<Coords, String> {
         let pick = |name: &str, c: &Coordinate, v: Option<Real>| -> Result<Option<Real>, String> {
             match (c, v) {
@@ -285,11 +303,8 @@ impl ContactState {
                     Err(format!("state `{}` needs `{name}`", self.name))
                 }
                 (Coordinate::Fixed(f), None) => Ok(Some(*f)),
-                (Coordinate::Fixed(f), Some(v)) if v == *f => Ok(Some(v)),
-                (Coordinate::Fixed(f), Some(v)) => Err(format!(
-                    "state `{}` holds `{name}` at {f}; {v} is not in the state",
-                    self.name
-                )),
+                // The planner holds it at one value; a query may try any other.
+                (Coordinate::Fixed(_), Some(v)) => Ok(Some(v)),
                 (Coordinate::Determined(f), None) => Ok(Some(*f)),
                 (Coordinate::Determined(f), Some(_)) => Err(format!(
                     "in state `{}` the contacts fix `{name}` at {f}: omit it",
@@ -410,7 +425,10 @@ impl ContactState {
 
     /// The environment contact points at `pose`, with their contact normals
     /// (the object's inward normal) and, under the object velocity `twist`,
-    /// whether each slides. Fails when a contact falls off its environment edge.
+    /// whether each slides. Fails when a contact falls off its environment edge,
+    /// or when `twist` moves a contact point into its environment edge or away
+    /// from it ([`GeometryFault::ContactMoves`]): the state assumes that all of
+    /// its contacts hold, so a motion must keep every contact point on its edge.
     pub fn environment_contacts(
         &self,
         world: &World,
@@ -428,6 +446,7 @@ impl ContactState {
                     if !on.covers(on.tangent().dot(p - on.origin), tol) {
                         return Err(GeometryFault::OffEdge { contact: c });
                     }
+                    check_motion(world, c, p, on.normal, pose, twist)?;
                     out.push(environment_contact(world, p, on.normal, pose, twist));
                 }
                 StateContact::Edge { edge, on } => {
@@ -444,6 +463,7 @@ impl ContactState {
                     }
                     for s in [lo, hi] {
                         let p = on.origin + t * s;
+                        check_motion(world, c, p, on.normal, pose, twist)?;
                         out.push(environment_contact(world, p, on.normal, pose, twist));
                     }
                 }
@@ -454,6 +474,7 @@ impl ContactState {
                         return Err(GeometryFault::OffEdge { contact: c });
                     }
                     let inward = -r.apply(object.edge_normal(*edge));
+                    check_motion(world, c, *corner, inward, pose, twist)?;
                     out.push(environment_contact(world, *corner, inward, pose, twist));
                 }
             }
@@ -497,6 +518,37 @@ pub(crate) fn face_angle(object: &Object, edge: usize, on: &EnvEdge) -> Real {
 pub(crate) fn angle_close(a: Real, b: Real) -> bool {
     let d = (a - b).rem_euclid(360.0);
     d.min(360.0 - d) < 1e-7
+}
+
+/// Relative tolerance on a contact point's normal velocity: below
+/// `MOTION_TOLERANCE` × (|v| + |ω| size) it counts as zero.
+pub const MOTION_TOLERANCE: Real = 1e-9;
+
+/// Whether `twist` keeps the object point at `point` on its environment edge:
+/// its velocity along the contact normal `normal` (the object's inward normal)
+/// must vanish. Positive normal velocity separates the contact, negative
+/// drives the object into the environment.
+fn check_motion(
+    world: &World,
+    contact: usize,
+    point: Vector,
+    normal: Vector,
+    pose: &Pose,
+    twist: Option<&Twist>,
+) -> Result<(), GeometryFault> {
+    let Some(tw) = twist else {
+        return Ok(());
+    };
+    let v = tw.velocity_at(pose.position, point);
+    let vn = normal.dot(v);
+    let scale = tw.linear.length() + tw.angular.abs() * world.object.size;
+    if vn.abs() > MOTION_TOLERANCE * scale {
+        return Err(GeometryFault::ContactMoves {
+            contact,
+            normal_velocity: vn,
+        });
+    }
+    Ok(())
 }
 
 fn environment_contact(

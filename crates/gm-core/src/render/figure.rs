@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 use super::{RenderSettings, STEPS_DRAWN};
 use crate::assess::ContactKind;
 use crate::math::{Pose, Real, Vector, vector};
-use crate::plan::{Plan, PlanStatus, StepKind};
+use crate::plan::{Plan, PlanStatus, Step, StepKind, Summary};
+use crate::scene::SceneSpec;
 
 /// A world point `[x, y]`.
 pub type Point = [Real; 2];
@@ -26,8 +27,8 @@ pub type Point = [Real; 2];
 pub struct Figure {
     /// The title, e.g. the plan file's name, or the scene's states.
     pub title: String,
-    /// The plan's status.
-    pub status: PlanStatus,
+    /// The plan's status; `None` in a picture of a scene alone (`gm check --svg`).
+    pub status: Option<PlanStatus>,
     /// One line for a plot's title: `found · 1 regrasp · 12 steps · cost 3.2`,
     /// or `no_path: the reason`.
     pub heading: String,
@@ -61,6 +62,11 @@ pub struct Figure {
     pub environment: Vec<Shape>,
     /// The start and goal poses' outlines (drawn dashed).
     pub poses: Vec<MarkedPose>,
+    /// Extra outlines: for a plan without a path, a sample of the poses the
+    /// start reached and the furthest of them; for a scene, each state's
+    /// coordinate ranges at their ends.
+    #[serde(default)]
+    pub outlines: Vec<Outline>,
     /// Each finger's path through every step: polylines, broken where the
     /// finger is regrasped.
     pub finger_paths: Vec<Vec<Vec<Point>>>,
@@ -169,6 +175,24 @@ pub struct MarkedPose {
     pub outline: Vec<Point>,
     /// Where its label goes: above the outline's top, at its mean x.
     pub label_at: Point,
+}
+
+/// An extra outline of the object: a pose the start reached when there is no
+/// path, or (in `gm check`'s picture) the end of a state's coordinate range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outline {
+    /// Its label; empty for an unlabelled one.
+    pub name: String,
+    /// The contact state it belongs to.
+    pub state: String,
+    /// The object's outline.
+    pub outline: Vec<Point>,
+    /// Where its label goes: above the outline's top, at its mean x.
+    pub label_at: Point,
+    /// Stroke colour (its state's).
+    pub stroke: String,
+    /// Drawn bolder: the furthest pose reached.
+    pub emphasis: bool,
 }
 
 /// One step of the plan, ready to draw.
@@ -292,10 +316,67 @@ pub enum LegendEntry {
 }
 
 impl Figure {
-    /// The figure of `plan`: `settings` chooses the stride and the title.
+    /// The figure of `plan`: `settings` chooses the stride and the title. A
+    /// plan without a path also shows the poses the start reached.
     pub fn new(plan: &Plan, settings: &RenderSettings) -> Self {
-        let scene = &plan.scene;
-        let steps = &plan.steps;
+        let mut extra = Vec::new();
+        if let Some(reached) = &plan.reached {
+            for st in &reached.states {
+                for pose in &st.poses {
+                    extra.push(Extra {
+                        name: String::new(),
+                        state: st.name.clone(),
+                        pose: *pose,
+                        emphasis: false,
+                    });
+                }
+            }
+            extra.push(Extra {
+                name: "furthest reached".to_string(),
+                state: reached.furthest.state.clone(),
+                pose: reached.furthest.pose,
+                emphasis: true,
+            });
+        }
+        let head = Head::Plan {
+            status: plan.status,
+            reason: plan.reason.as_deref(),
+            summary: &plan.summary,
+        };
+        Self::build(&plan.scene, &plan.steps, head, &extra, settings)
+    }
+
+    /// A picture of a scene without a plan: the environment, the start and
+    /// goal poses and the outlines in `extra`, with `notes` as the headline.
+    pub fn scene(
+        scene: &SceneSpec,
+        extra: &[Extra],
+        notes: Vec<String>,
+        settings: &RenderSettings,
+    ) -> Self {
+        Self::build(scene, &[], Head::Scene { notes }, extra, settings)
+    }
+
+    fn build(
+        scene: &SceneSpec,
+        steps: &[Step],
+        head: Head,
+        extra: &[Extra],
+        settings: &RenderSettings,
+    ) -> Self {
+        let no_summary = Summary {
+            regrasps: 0,
+            steps: 0,
+            cost: None,
+        };
+        let (status, reason, summary) = match &head {
+            Head::Plan {
+                status,
+                reason,
+                summary,
+            } => (Some(*status), *reason, *summary),
+            Head::Scene { .. } => (None, None, &no_summary),
+        };
         let vertices: Vec<Vector> = scene
             .object
             .vertices
@@ -326,7 +407,9 @@ impl Figure {
         let opacity = (0..drawn.len())
             .map(|n| 0.25 + 0.75 * n as Real / fade)
             .collect();
-        let (lo, hi) = bounds(plan, &vertices, force_scale, size);
+        let extra_outlines: Vec<Vec<Vector>> =
+            extra.iter().map(|e| outline(&vertices, e.pose)).collect();
+        let (lo, hi) = bounds(scene, steps, &extra_outlines, &vertices, force_scale, size);
         let bounds = Bounds {
             lo: [lo.x, lo.y],
             hi: [hi.x, hi.y],
@@ -356,7 +439,7 @@ impl Figure {
                 stroke: c.to_string(),
             }
         };
-        let found = plan.status == PlanStatus::Found;
+        let found = status == Some(PlanStatus::Found);
         let colours = Colours {
             finger: paint(FINGER_FILL, FINGER_STROKE),
             regrasp: paint(REGRASP.tint(0.3), REGRASP),
@@ -367,7 +450,12 @@ impl Figure {
             background: BACKGROUND.to_string(),
             ink: INK.to_string(),
             muted: MUTED.to_string(),
-            status: if found { FOUND } else { NOT_FOUND }.to_string(),
+            status: match status {
+                Some(PlanStatus::Found) => FOUND,
+                Some(_) => NOT_FOUND,
+                None => MUTED,
+            }
+            .to_string(),
             states: states.clone(),
         };
 
@@ -514,6 +602,23 @@ impl Figure {
             })
             .collect();
 
+        let outlines = extra
+            .iter()
+            .zip(&extra_outlines)
+            .map(|(e, o)| {
+                let top = o.iter().map(|p| p.y).fold(Real::NEG_INFINITY, Real::max);
+                let cx = o.iter().map(|p| p.x).sum::<Real>() / o.len() as Real;
+                Outline {
+                    name: e.name.clone(),
+                    state: e.state.clone(),
+                    outline: points(o),
+                    label_at: [cx, top],
+                    stroke: state_colour(&states, &e.state).to_string(),
+                    emphasis: e.emphasis,
+                }
+            })
+            .collect();
+
         let environment = scene
             .environment
             .iter()
@@ -539,7 +644,7 @@ impl Figure {
 
         let description = drawn_description(&kinds, stride, drawn.len());
         let captions = Captions {
-            overview: match (steps.is_empty(), plan.summary.regrasps) {
+            overview: match (steps.is_empty(), summary.regrasps) {
                 (true, _) => "Start and goal poses (dashed)",
                 (false, 0) => {
                     "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
@@ -552,10 +657,12 @@ impl Figure {
             steps: (!steps.is_empty()).then(|| format!("Steps: {description}")),
         };
 
-        let status = plan.status.as_str();
-        let (heading, headline) = if found {
-            let cost = plan.summary.cost.unwrap_or(Real::NAN);
-            let regrasps = plan.summary.regrasps;
+        let status_text = status.map_or("scene", |s| s.as_str());
+        let (heading, headline) = if let Head::Scene { notes } = head {
+            (format!("scene · {}", notes.join(" · ")), notes)
+        } else if found {
+            let cost = summary.cost.unwrap_or(Real::NAN);
+            let regrasps = summary.regrasps;
             let displacement = cost - regrasps as Real * scene.planner.regrasp_cost;
             let terms = if regrasps == 0 {
                 "Σ c_disp".to_string()
@@ -569,21 +676,21 @@ impl Figure {
             let figures = format!(
                 "{regrasps} regrasp{} · {} steps · cost {}",
                 if regrasps == 1 { "" } else { "s" },
-                plan.summary.steps,
+                summary.steps,
                 number_text(cost, 3),
             );
             (
-                format!("{status} · {figures}"),
+                format!("{status_text} · {figures}"),
                 vec![format!("{figures} ({terms})")],
             )
         } else {
-            let reason = plan.reason.as_deref().unwrap_or("no reason given");
+            let reason = reason.unwrap_or("no reason given");
             let lines = wrap(reason, 130)
                 .into_iter()
                 .enumerate()
                 .map(|(n, l)| if n == 0 { format!("no plan: {l}") } else { l })
                 .collect();
-            (format!("{status}: {reason}"), lines)
+            (format!("{status_text}: {reason}"), lines)
         };
         let parameters = format!(
             "μ environment {} · μ fingers {} · f_max {} / {} · d_min {} · {} finger{} of radius {} · weight {}",
@@ -612,7 +719,7 @@ impl Figure {
                 fill: colours.finger.fill.clone(),
                 stroke: colours.finger.stroke.clone(),
             });
-            if plan.summary.regrasps > 0 {
+            if summary.regrasps > 0 {
                 legend.push(LegendEntry::Finger {
                     label: "finger regrasped (old place dashed)".into(),
                     fill: colours.regrasp.fill.clone(),
@@ -646,7 +753,7 @@ impl Figure {
 
         Figure {
             title,
-            status: plan.status,
+            status,
             heading,
             headline,
             parameters,
@@ -661,6 +768,7 @@ impl Figure {
             captions,
             environment,
             poses,
+            outlines,
             finger_paths,
             steps: figure_steps,
             legend,
@@ -681,6 +789,31 @@ impl Figure {
     pub fn pose(&self, name: &str) -> Option<&MarkedPose> {
         self.poses.iter().find(|p| p.name == name)
     }
+}
+
+/// What the legend heads: a plan's outcome, or a scene's notes.
+enum Head<'a> {
+    Plan {
+        status: PlanStatus,
+        reason: Option<&'a str>,
+        summary: &'a Summary,
+    },
+    Scene {
+        notes: Vec<String>,
+    },
+}
+
+/// An extra object outline to draw (see [`Outline`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Extra {
+    /// Its label; empty for none.
+    pub name: String,
+    /// Its contact state (for the colour).
+    pub state: String,
+    /// The pose `[x, y, theta]`.
+    pub pose: [Real; 3],
+    /// Drawn bolder.
+    pub emphasis: bool,
 }
 
 /// The shortest force key arrow in the SVG, pixels.
@@ -811,14 +944,23 @@ fn points(ps: &[Vector]) -> Vec<Point> {
 
 /// The world bounds around every outline, finger and arrow of `plan` and its
 /// start and goal, padded, with an aspect ratio between 1:1.2 and 4:1.
-fn bounds(plan: &Plan, vertices: &[Vector], force_scale: Real, size: Real) -> (Vector, Vector) {
-    let scene = &plan.scene;
+fn bounds(
+    scene: &SceneSpec,
+    steps: &[Step],
+    extra: &[Vec<Vector>],
+    vertices: &[Vector],
+    force_scale: Real,
+    size: Real,
+) -> (Vector, Vector) {
     let r = scene.fingers.radius;
     let mut pts: Vec<Vector> = Vec::new();
     for pose in [scene.start.pose, scene.goal.pose] {
         pts.extend(outline(vertices, pose));
     }
-    for step in &plan.steps {
+    for o in extra {
+        pts.extend(o);
+    }
+    for step in steps {
         pts.extend(outline(vertices, step.stability.pose));
         for f in &step.stability.fingers {
             let c = vector(f.center[0], f.center[1]);
@@ -838,7 +980,7 @@ fn bounds(plan: &Plan, vertices: &[Vector], force_scale: Real, size: Real) -> (V
             .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
     }
     // Without steps there are no fingers to frame: leave room for them.
-    let room = if plan.steps.is_empty() { 2.0 * r } else { 0.0 };
+    let room = if steps.is_empty() { 2.0 * r } else { 0.0 };
     let pad = 0.06 * (hi - lo).max_element().max(size) + room;
     lo -= vector(pad, pad);
     hi += vector(pad, pad);

@@ -18,11 +18,12 @@ mod html;
 mod svg;
 
 pub use figure::{
-    Arrow, Bounds, Captions, Colours, Disk, Figure, FigureStep, LegendEntry, MarkedPose, Paint,
-    Point, RegraspMove, Shape, ShapeKind, StateColour,
+    Arrow, Bounds, Captions, Colours, Disk, Extra, Figure, FigureStep, LegendEntry, MarkedPose,
+    Outline, Paint, Point, RegraspMove, Shape, ShapeKind, StateColour,
 };
 
 use crate::plan::Plan;
+use crate::scene::SceneSpec;
 
 /// Which steps a picture draws, and its title.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -59,4 +60,16 @@ pub fn svg(plan: &Plan, settings: &RenderSettings) -> String {
 /// the page honours `#step=N` (and `?step=N`) and `#play` in its URL.
 pub fn html(plan: &Plan, settings: &RenderSettings) -> String {
     html::page(plan, &figure(plan, settings))
+}
+
+/// A scene without a plan as a standalone SVG document: the environment, the
+/// start and goal poses (dashed), the outlines in `extra` and `notes` in the
+/// legend (what `gm check --svg` draws).
+pub fn scene_svg(
+    scene: &SceneSpec,
+    extra: &[Extra],
+    notes: Vec<String>,
+    settings: &RenderSettings,
+) -> String {
+    svg::document(&Figure::scene(scene, extra, notes, settings))
 }

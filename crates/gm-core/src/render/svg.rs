@@ -284,8 +284,27 @@ pub(super) fn environment(out: &mut String, fig: &Figure, view: &View, clip: &st
     out.push_str("</g>");
 }
 
-/// The start and goal poses, dashed.
+/// The start and goal poses, dashed, and the extra outlines in their states'
+/// colours (the emphasised one bolder, with its label).
 pub(super) fn start_and_goal(out: &mut String, fig: &Figure, view: &View) {
+    for o in &fig.outlines {
+        let (width, opacity) = if o.emphasis { (2.4, 1.0) } else { (1.0, 0.6) };
+        put!(
+            out,
+            r#"<polygon class="outline" points="{}" fill="none" stroke="{}" stroke-width="{width}" opacity="{opacity}"/>"#,
+            view.points(&o.outline),
+            escape(&o.stroke)
+        );
+        if !o.name.is_empty() {
+            let (x, y) = view.at(o.label_at);
+            put!(
+                out,
+                r#"<text x="{x:.1}" y="{:.1}" class="small" text-anchor="middle">{}</text>"#,
+                y - 5.0,
+                escape(&o.name)
+            );
+        }
+    }
     for pose in &fig.poses {
         put!(
             out,
@@ -502,7 +521,7 @@ pub(super) fn legend(
         y + 18.0,
         escape(&fig.title)
     );
-    let status = fig.status.as_str();
+    let status = fig.status.map_or("scene", |s| s.as_str());
     let badge_w = 16.0 + 8.0 * status.len() as Real;
     put!(
         out,

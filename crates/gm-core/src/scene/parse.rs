@@ -7,7 +7,8 @@ use crate::error::SceneError;
 
 /// Parses scene TOML `text` into its specification, applying `overrides`
 /// (dotted keys such as `friction.environment`, array elements as
-/// `state.1.slide`; values in TOML syntax) in order.
+/// `state.1.slide` or by name as `state.pivot.slide`; values in TOML syntax)
+/// in order.
 pub fn parse_spec(text: &str, overrides: &[(String, String)]) -> Result<SceneSpec, SceneError> {
     if overrides.is_empty() {
         return toml::from_str(text).map_err(|e| toml_error(text, &e));
@@ -62,11 +63,16 @@ fn set_path(node: &mut toml::Value, path: &[&str], value: toml::Value) -> bool {
             true
         }
         toml::Value::Table(t) => t.get_mut(*head).is_some_and(|n| set_path(n, rest, value)),
-        toml::Value::Array(a) => head
-            .parse::<usize>()
-            .ok()
-            .and_then(|i| a.get_mut(i))
-            .is_some_and(|n| set_path(n, rest, value)),
+        // An array element by index, or a table in it by its `name` (states).
+        toml::Value::Array(a) => match head.parse::<usize>() {
+            Ok(i) => a.get_mut(i),
+            Err(_) => a.iter_mut().find(|n| {
+                n.get("name")
+                    .and_then(toml::Value::as_str)
+                    .is_some_and(|name| name == *head)
+            }),
+        }
+        .is_some_and(|n| set_path(n, rest, value)),
         _ => false,
     }
 }

@@ -107,10 +107,19 @@ pub struct FingersSpec {
     pub count: usize,
     /// Radius of each finger disk.
     pub radius: Real,
-    /// Largest surface-to-surface distance between any two finger disks.
+    /// Largest distance between any two fingers, measured as `gap` says.
     pub max_gap: Real,
     /// Lattice spacing of finger positions along the object boundary.
     pub spacing: Real,
+    /// Which distance `max_gap` bounds: `"surface"` (disk surface to disk
+    /// surface, the default) or `"contact_points"` (between the fingers'
+    /// contact points on the object).
+    #[serde(default = "default_gap")]
+    pub gap: String,
+}
+
+fn default_gap() -> String {
+    "surface".to_string()
 }
 
 /// `[planner]`.

@@ -11,7 +11,7 @@ use crate::contact::state::{angle_close, face_angle};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, cross, right_of, vector};
-use crate::world::{Element, ElementShape, Fingers, Object, World};
+use crate::world::{Element, ElementShape, FingerGap, Fingers, Object, World};
 
 /// Validates a scene specification.
 pub fn scene(spec: SceneSpec) -> Result<Scene> {
@@ -108,7 +108,8 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
                 Err(SceneError::new(
                     format!("{f}.{what}"),
                     format!(
-                        "the object has {n} {what}s (0 to {}); {i} does not exist",
+                        "the object has {n} {} (0 to {}); {i} does not exist",
+                        plural(what),
                         n - 1
                     ),
                 ))
@@ -205,6 +206,29 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             )
         });
     }
+    // A corner contact's slide is the corner's place along the object edge.
+    if let Some(StateContact::EnvVertex { edge, .. }) = contacts.first()
+        && slide != Coordinate::Unused
+    {
+        let length = world.object.edge_length(*edge);
+        let tol = 1e-9 * world.object.size;
+        let (lo, hi) = match slide {
+            Coordinate::Range(r) => {
+                let (a, b) = (r.value(0), r.value(r.count - 1));
+                (a.min(b), a.max(b))
+            }
+            Coordinate::Fixed(v) => (v, v),
+            _ => unreachable!("a given slide is a range or a value"),
+        };
+        if lo < -tol || hi > length + tol {
+            return Err(SceneError::new(
+                format!("{field}.slide"),
+                format!(
+                    "the corner's place along object edge {edge} must lie in [0, {length}] (the edge's length); the slide runs from {lo} to {hi}"
+                ),
+            ));
+        }
+    }
     let state = ContactState {
         name: spec.name.clone(),
         contacts,
@@ -272,6 +296,14 @@ fn coordinate(field: &str, spec: &CoordinateSpec) -> Result<Coordinate, SceneErr
                 count: n as usize + 1,
             }))
         }
+    }
+}
+
+/// The plural of an index's noun: "vertices", "edges".
+fn plural(what: &str) -> &'static str {
+    match what {
+        "vertex" => "vertices",
+        _ => "edges",
     }
 }
 
@@ -373,7 +405,8 @@ fn parse_index(
         Ok(k) => Err(SceneError::new(
             field,
             format!(
-                "`{name}` has {len} {what}s (0 to {}); {k} does not exist",
+                "`{name}` has {len} {} (0 to {}); {k} does not exist",
+                plural(what),
                 len - 1
             ),
         )),
@@ -641,10 +674,23 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
             ),
         ));
     }
+    let gap = match f.gap.as_str() {
+        "surface" => FingerGap::Surface,
+        "contact_points" => FingerGap::ContactPoints,
+        other => {
+            return Err(SceneError::new(
+                "fingers.gap",
+                format!(
+                    "`{other}` is not a distance between fingers: use \"surface\" (disk surface to disk surface) or \"contact_points\" (between the contact points on the object)"
+                ),
+            ));
+        }
+    };
     Ok(Fingers {
         count: f.count,
         radius: f.radius,
         max_gap: f.max_gap,
+        gap,
         spacing: f.spacing,
         mu: spec.friction.fingers,
         fmax: spec.limits.finger_normal_force,
