@@ -155,7 +155,7 @@ fn contacts_must_name_what_exists() {
     expect(
         edit(TUMBLING, "vertex = 1,", "vertex = 4,"),
         "state[0].contacts[0].vertex",
-        "has 4 vertexs (0 to 3); 4",
+        "has 4 vertices (0 to 3); 4",
     );
     expect(
         edit(TUMBLING, "on = \"floor\" }", "on = \"flor\" }"),
@@ -293,7 +293,7 @@ fn fingers_too_large_for_the_object_are_rejected() {
         "cannot fit around the object",
     );
     expect(
-        edit(TUMBLING, "spacing = 0.25", "spacing = 13.0"),
+        edit(TUMBLING, "spacing = 0.2 ", "spacing = 13.0 "),
         "fingers.spacing",
         "longer than the object's perimeter",
     );
@@ -301,6 +301,61 @@ fn fingers_too_large_for_the_object_are_rejected() {
         edit(TUMBLING, "count = 2", "count = 0"),
         "fingers.count",
         "between 1 and 8",
+    );
+}
+
+#[test]
+fn an_unknown_finger_gap_reading_is_rejected() {
+    expect(
+        edit(
+            TUMBLING,
+            "spacing = 0.2 ",
+            "spacing = 0.2\ngap = \"centres\" ",
+        ),
+        "fingers.gap",
+        "`centres` is not a distance between fingers: use \"surface\"",
+    );
+    for ok in ["surface", "contact_points"] {
+        let scene = edit(
+            TUMBLING,
+            "spacing = 0.2 ",
+            &format!("spacing = 0.2\ngap = \"{ok}\" "),
+        )
+        .unwrap();
+        assert_eq!(scene.world().fingers().gap().as_str(), ok);
+    }
+}
+
+/// The tumbling scene with a block whose corner 3 is at (5, 1), and a second
+/// state where that corner touches the object's bottom edge (length 4) at
+/// `slide` from vertex 0.
+fn corner_scene(slide: &str) -> Result<Scene, Error> {
+    let post = "[[environment]]\nname = \"post\"\npolygon = [[5.0, 0.0], [6.0, 0.0], [6.0, 1.0], [5.0, 1.0]]\n\n[friction]";
+    let with_post = TUMBLING.replacen("[friction]", post, 1);
+    let state = format!(
+        "[[state]]\nname = \"corner\"\ncontacts = [{{ env_vertex = \"post.3\", on_edge = 0 }}]\ntheta = 0.0\nslide = {slide}\n\n[start]"
+    );
+    edit(&with_post, "[start]", &state)
+}
+
+#[test]
+fn a_corner_contact_beyond_its_edge_is_rejected() {
+    assert!(corner_scene("2.0").is_ok());
+    assert!(corner_scene("{ from = 0.0, to = 4.0, step = 0.5 }").is_ok());
+    expect(
+        corner_scene("5.0"),
+        "state[1].slide",
+        "must lie in [0, 4] (the edge's length); the slide runs from 5 to 5",
+    );
+    expect(
+        corner_scene("{ from = 0.5, to = 4.5, step = 0.5 }"),
+        "state[1].slide",
+        "the slide runs from 0.5 to 4.5",
+    );
+    expect(
+        corner_scene("{ from = 2.0, to = -1.0, step = -1.0 }"),
+        "state[1].slide",
+        "the slide runs from -1 to 2",
     );
 }
 
@@ -331,7 +386,7 @@ fn a_lattice_over_the_node_budget_is_refused_before_sampling() {
             assert_eq!(e.field, "planner.max_candidates");
             assert!(
                 e.reason
-                    .contains("71424 candidates, more than the budget of 1000"),
+                    .contains("111600 candidates, more than the budget of 1000"),
                 "{e}"
             );
         }

@@ -25,12 +25,247 @@ fn temp(name: &str) -> String {
 fn check_prints_each_state() {
     let (code, out, _) = gm(&["check", "examples/slide-tumble-slide.toml"]);
     assert_eq!(code, 0);
+    // The pivot state: θ and slide are the contact state's two freedoms; only
+    // θ is sampled (slide is held at 2).
     assert!(
-        out.contains("state pivot: 2 DOF")
-            && out.contains("31 lattice points x 2304 finger placements"),
+        out.contains("state pivot: 2 DOF of the contact state, 1 sampled on the lattice")
+            && out.contains("state lying: 1 DOF of the contact state, 1 sampled on the lattice")
+            && out.contains("31 lattice points x 3600 finger placements"),
         "{out}"
     );
-    assert!(out.contains("total: 122112 candidates"));
+    // 60 finger cells: 3600 placements per pose; 9 + 31 + 13 lattice points.
+    assert!(out.contains("total: 190800 candidates"), "{out}");
+    assert!(!out.contains("warning"), "{out}");
+    // The two freedoms, both sampled.
+    let (code, out, err) = gm(&[
+        "check",
+        "examples/tumbling.toml",
+        "--set",
+        "state.pivot.slide={ from = 1.0, to = 2.0, step = 0.5 }",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("state pivot: 2 DOF of the contact state, 2 sampled on the lattice"),
+        "{out}"
+    );
+}
+
+#[test]
+fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
+    let svg = temp("check.svg");
+    let (code, out, err) = gm(&[
+        "check",
+        "examples/slide-tumble-slide.toml",
+        "--svg",
+        &svg,
+        "--set",
+        "planner.max_candidates=190799",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains(
+            "warning: the lattice has 190800 candidates, more than planner.max_candidates = 190799"
+        ),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // Start and goal, and each state's outline at both ends of its range.
+    assert_eq!(
+        text.matches(r#"class="extra-outline""#).count(),
+        6,
+        "{text}"
+    );
+    for label in [
+        "lying slide -6",
+        "lying slide -2",
+        "pivot theta 0",
+        "pivot theta -90",
+        "standing slide 2",
+        "standing slide 8",
+        ">start<",
+        ">goal<",
+    ] {
+        assert!(text.contains(label), "{label}");
+    }
+    assert!(text.contains("gm plan` will refuse it"));
+    // The budget itself is not over it.
+    let (code, out, _) = gm(&[
+        "check",
+        "examples/slide-tumble-slide.toml",
+        "--set",
+        "planner.max_candidates=190800",
+    ]);
+    assert_eq!(code, 0);
+    assert!(!out.contains("warning"), "{out}");
+    // `gm plan` refuses what `gm check` warned of.
+    let (code, _, err) = gm(&[
+        "plan",
+        "examples/slide-tumble-slide.toml",
+        "--set",
+        "planner.max_candidates=190799",
+        "-q",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("planner.max_candidates"), "{err}");
+}
+
+#[test]
+fn the_summary_counts_transitions_per_pair_of_states() {
+    let out_file = temp("transitions.json");
+    let (code, out, err) = gm(&[
+        "plan",
+        "examples/slide-tumble-slide.toml",
+        "--out",
+        &out_file,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
+    let pairs = plan["stats"]["transitions"].as_array().unwrap();
+    let total: u64 = pairs.iter().map(|p| p["count"].as_u64().unwrap()).sum();
+    assert_eq!(total, plan["stats"]["arcs"]["transition"].as_u64().unwrap());
+    // Lying and standing share no configuration; the others join both ways
+    // with equal counts.
+    let count = |from: &str, to: &str| {
+        pairs
+            .iter()
+            .find(|p| p["from"] == from && p["to"] == to)
+            .map(|p| p["count"].as_u64().unwrap())
+    };
+    assert_eq!(count("lying", "standing"), None);
+    assert_eq!(count("lying", "pivot"), count("pivot", "lying"));
+    assert_eq!(count("standing", "pivot"), count("pivot", "standing"));
+    assert!(count("lying", "pivot").unwrap() > 0);
+    assert!(count("pivot", "standing").unwrap() > 0);
+    let line = format!(
+        "transitions: lying -> pivot {}, pivot -> lying {}, pivot -> standing {}, standing -> pivot {}",
+        count("lying", "pivot").unwrap(),
+        count("pivot", "lying").unwrap(),
+        count("pivot", "standing").unwrap(),
+        count("standing", "pivot").unwrap()
+    );
+    assert!(out.contains(&line), "{out}");
+}
+
+#[test]
+fn a_velocity_that_breaks_or_penetrates_a_contact_is_refused() {
+    let query = |velocity: &str| {
+        gm(&[
+            "stability",
+            "examples/tumbling.toml",
+            "--state",
+            "pivot",
+            "--coords",
+            "theta=-30",
+            "--fingers",
+            "7.5,10.5",
+            "--velocity",
+            velocity,
+        ])
+    };
+    // Straight down drives the pivot corner into the floor.
+    let (code, _, err) = query("0,-1,0");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--velocity")
+            && err.contains("contact 0 (object vertex 1 on `floor`)")
+            && err.contains("into its environment edge"),
+        "{err}"
+    );
+    // Straight up lifts it off.
+    let (code, _, err) = query("0,1,0");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("contact 0 (object vertex 1 on `floor`)") && err.contains("would break"),
+        "{err}"
+    );
+    // Turning about the origin at θ = -30° moves the corner off the floor line.
+    let (code, _, err) = query("0,0,1");
+    assert_eq!(code, 2, "{err}");
+    // Sliding along the floor, or turning about the corner, keeps the contact:
+    // v = ω × (o - c) with the corner c at (2, 0) and the origin o at
+    // c - R(-30°) (2, -1) = (0.767949, 1.866025) gives
+    // v = ω (-1.866025, -1.232051) per radian.
+    let floor = |out: &str| {
+        out.lines()
+            .find(|l| l.contains("floor"))
+            .unwrap()
+            .to_string()
+    };
+    let (code, out, err) = query("1,0,0");
+    assert_eq!(code, 0, "{err}");
+    assert!(floor(&out).contains("slide"), "{out}");
+    let w = 1f64.to_radians();
+    let (code, out, err) = query(&format!(
+        "{},{},1",
+        -1.8660254037844386 * w,
+        -1.2320508075688772 * w
+    ));
+    assert_eq!(code, 0, "{err}");
+    assert!(floor(&out).contains("stick"), "{out}");
+}
+
+#[test]
+fn stability_takes_any_value_of_a_fixed_coordinate() {
+    // The pivot state holds slide at 2; a query may put the corner elsewhere,
+    // which moves the object by the difference.
+    let at = |coords: &str| {
+        let (code, out, err) = gm(&[
+            "stability",
+            "examples/tumbling.toml",
+            "--state",
+            "pivot",
+            "--coords",
+            coords,
+            "--fingers",
+            "7.5,10.5",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (v["pose"][0].as_f64().unwrap(), v["d"].as_f64().unwrap())
+    };
+    let (x2, d2) = at("theta=-30");
+    let (x_same, d_same) = at("theta=-30,slide=2");
+    let (x1, d1) = at("theta=-30,slide=1.25");
+    assert_eq!((x2, d2), (x_same, d_same));
+    assert!((x2 - x1 - 0.75).abs() < 1e-12, "{x2} {x1}");
+    // On a flat floor the statics do not depend on where the corner is.
+    assert!((d2 - d1).abs() < 1e-9, "{d2} {d1}");
+    // A coordinate the contacts fix is still refused.
+    let (code, _, err) = gm(&[
+        "stability",
+        "examples/slide-tumble-slide.toml",
+        "--state",
+        "lying",
+        "--coords",
+        "theta=3,slide=-4",
+        "--fingers",
+        "7.5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("the contacts fix `theta` at 0: omit it"),
+        "{err}"
+    );
+}
+
+#[test]
+fn overrides_address_a_state_by_name_or_index() {
+    let check = |set: &str| gm(&["check", "examples/slide-tumble-slide.toml", "--set", set]);
+    let (code, by_name, err) = check("state.pivot.theta={ from = 0.0, to = -90.0, step = -9.0 }");
+    assert_eq!(code, 0, "{err}");
+    let (code, by_index, err) = check("state.1.theta={ from = 0.0, to = -90.0, step = -9.0 }");
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(by_name, by_index);
+    assert!(
+        by_name.contains("theta 11 values from 0 to -90"),
+        "{by_name}"
+    );
+    let (code, _, err) = check("state.tipping.slide=1");
+    assert_eq!(code, 2);
+    assert!(err.contains("state.tipping.slide"), "{err}");
 }
 
 #[test]
@@ -109,13 +344,22 @@ fn plan_exit_codes_tell_the_outcomes_apart() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(plan["status"], "found");
     assert_eq!(plan["steps"][0]["kind"], "start");
-    for (set, code_expected, status) in [
-        ("start.pose=[0.0, 1.5, 0.0]", 3, "invalid_start"),
-        ("goal.pose=[3.0, 2.0, -91.0]", 4, "invalid_goal"),
-        ("friction.environment=0.2", 5, "no_path"),
+    for (sets, code_expected, status) in [
+        (&["start.pose=[0.0, 1.5, 0.0]"][..], 3, "invalid_start"),
+        (&["goal.pose=[3.0, 2.0, -91.0]"], 4, "invalid_goal"),
+        // Slippery, on the coarser finger lattice.
+        (
+            &["friction.environment=0.2", "fingers.spacing=0.25"],
+            5,
+            "no_path",
+        ),
     ] {
-        let (code, stdout, err) = gm(&["plan", "examples/tumbling.toml", "--set", set, "--quiet"]);
-        assert_eq!(code, code_expected, "{set}: {err}");
+        let mut args = vec!["plan", "examples/tumbling.toml", "--quiet"];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        let (code, stdout, err) = gm(&args);
+        assert_eq!(code, code_expected, "{sets:?}: {err}");
         assert!(stdout.contains(&format!("status: {status}")), "{stdout}");
         assert!(stdout.contains("reason: "), "{stdout}");
     }

@@ -60,7 +60,15 @@ fn zero_friction_leaves_no_stable_node() {
     let scene = Scene::from_spec(spec).unwrap();
     let plan = Planner::new(&scene).plan().unwrap();
     assert_eq!(plan.status, PlanStatus::InvalidStart);
-    assert!(plan.reason.unwrap().contains("0 valid nodes (d > 0)"));
+    let reason = plan.reason.unwrap();
+    assert!(reason.contains("0 valid nodes (d > 0)"), "{reason}");
+    // The reason says why in mechanical terms, for both frictions.
+    assert!(
+        reason.contains("μ_env = 0: a sticking environment contact's cone margins")
+            && reason.contains("μ_fingers = 0")
+            && reason.contains("d cannot exceed 0"),
+        "{reason}"
+    );
     assert_eq!(plan.stats.valid_nodes, 0);
     let a = assess(
         &scene,
@@ -192,4 +200,57 @@ fn scaled_scenes_give_the_same_plan_up_to_scale() {
             );
         }
     }
+}
+
+#[test]
+fn zero_environment_friction_alone_is_named_as_the_cause() {
+    let mut spec = tumbling();
+    spec.friction.environment = 0.0;
+    let scene = Scene::from_spec(spec).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::InvalidStart);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains("μ_env = 0") && !reason.contains("μ_fingers = 0"),
+        "{reason}"
+    );
+    // Every finger set at the start pose is counted once: C(60, 2) = 1770.
+    assert!(reason.contains("of 1770 finger sets"), "{reason}");
+    // Independently: no finger pair at the start pose has d > 0.
+    let q = Coords {
+        theta: 0.0,
+        slide: Some(2.0),
+    };
+    for (a, b) in [(7.5, 10.5), (6.1, 9.9), (1.0, 5.0)] {
+        let s = assess(&scene, 0, &q, &[a, b], None, &Solver::default());
+        assert!(s.d.is_none_or(|d| d <= 1e-12), "{a}, {b}: {:?}", s.d);
+    }
+}
+
+#[test]
+fn a_state_that_sinks_into_the_floor_is_explained_by_its_geometry() {
+    // Tipping the other way about the bottom-right corner drives vertex 0
+    // into the floor: no candidate of that state passes the geometry. The
+    // plan still fails for another reason (the coarse lattice at μ = 0.2),
+    // and the reason names both.
+    let mut spec: SceneSpec =
+        toml::from_str(include_str!("../examples/slide-tumble-slide.toml")).unwrap();
+    spec.fingers.spacing = 0.25;
+    let mut sunk = spec.state[1].clone();
+    sunk.name = "sunk".into();
+    sunk.theta = Some(CoordinateSpec::Range(gm_core::scene::RangeSpec {
+        from: 3.0,
+        to: 30.0,
+        step: 3.0,
+    }));
+    spec.state.push(sunk);
+    let scene = Scene::from_spec(spec).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::NoPath, "{:?}", plan.reason);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains("state `sunk` has no node with d > 0: all 11280 finger sets fail the geometry before any LP, most often because the object cannot be there (the object penetrates `floor`"),
+        "{reason}"
+    );
+    assert!(!reason.contains("state `pivot` has no node"), "{reason}");
 }

@@ -2,7 +2,7 @@
 //! outcome is known by hand, checking every invariant of a plan.
 
 use gm_core::assess::{ContactMode, assess};
-use gm_core::math::Real;
+use gm_core::math::{Real, vector};
 use gm_core::plan::{Plan, PlanStatus, StepKind};
 use gm_core::scene::SceneSpec;
 use gm_core::stability::{Solver, StabilityStatus};
@@ -266,36 +266,178 @@ fn plan_files_round_trip() {
 }
 
 #[test]
-fn on_a_lattice_of_the_papers_size_slippery_tumbling_needs_regrasps() {
+fn slippery_tumbling_needs_regrasps_where_grippy_tumbling_needs_none() {
     // Section 7.2: at μ_env = 0.2 the plan is "more careful", with more
-    // regrasps than at 0.5. With fingers every 0.125 (96 cells) it is so.
-    let fine = |mu: Real| {
+    // regrasps than at 0.5. The shipped lattice (fingers every 0.2, 60 cells)
+    // shows it: none at 0.5, two at 0.2.
+    let at = |mu: Real| {
         let mut spec = example("tumbling");
-        spec.fingers.spacing = 0.125;
         spec.friction.environment = mu;
         plan(spec, 2)
     };
-    let (scene, grippy) = fine(0.5);
+    let (scene, grippy) = at(0.5);
     check_plan(&scene, &grippy);
-    let (scene, slippery) = fine(0.2);
+    assert_eq!(scene.world().mu_environment(), 0.5, "the shipped friction");
+    let (scene, slippery) = at(0.2);
     check_plan(&scene, &slippery);
     assert_eq!(grippy.summary.regrasps, 0);
-    assert!(
-        slippery.summary.regrasps > grippy.summary.regrasps,
-        "{}",
-        slippery.summary.regrasps
-    );
+    assert_eq!(slippery.summary.regrasps, 2);
+    assert_eq!(slippery.stats.candidates, 111_600);
 }
 
 #[test]
-fn on_a_lattice_of_the_papers_size_slippery_composite_manipulation_slides_tumbles_and_slides() {
-    let mut spec = example("slide-tumble-slide");
-    spec.fingers.spacing = 0.125;
-    spec.friction.environment = 0.2;
+fn the_shipped_composite_manipulation_is_the_papers_at_mu_0_2() {
+    let spec = example("slide-tumble-slide");
+    assert_eq!(spec.friction.environment, 0.2);
     let (scene, plan) = plan(spec, 2);
     check_plan(&scene, &plan);
     let mut visited: Vec<&str> = plan.steps.iter().map(|s| s.state.as_str()).collect();
     visited.dedup();
     assert_eq!(visited, ["lying", "pivot", "standing"]);
-    assert!(plan.summary.regrasps >= 1);
+    assert_eq!(plan.summary.regrasps, 2);
+    assert_eq!(plan.stats.candidates, 190_800);
+    // The regrasps happen during the tumble, where the pivot carries the box.
+    assert!(
+        plan.steps
+            .iter()
+            .filter(|s| s.kind == StepKind::Regrasp)
+            .all(|s| s.state == "pivot")
+    );
+}
+
+#[test]
+fn on_the_coarser_finger_lattice_both_slippery_results_fail_with_a_reason() {
+    for name in ["tumbling", "slide-tumble-slide"] {
+        let mut spec = example(name);
+        spec.fingers.spacing = 0.25;
+        spec.friction.environment = 0.2;
+        let (scene, plan) = plan(spec, 2);
+        assert_eq!(plan.status, PlanStatus::NoPath, "{name}");
+        let reason = plan.reason.as_deref().unwrap();
+        assert!(
+            reason.contains("pivot:") && reason.contains("theta -39 to 0"),
+            "{reason}"
+        );
+        // The reached poses are kept for drawing: each one a pose of a node the
+        // start reached, the furthest the one nearest the goal.
+        let reached = plan
+            .reached
+            .as_ref()
+            .expect("no_path keeps what was reached");
+        let pivot = reached.states.iter().find(|s| s.name == "pivot").unwrap();
+        assert_eq!(pivot.pose_count, 14, "θ = 0, -3, ..., -39");
+        assert_eq!(pivot.poses.len(), 12);
+        assert_eq!(pivot.poses.first().unwrap()[2], 0.0);
+        assert_eq!(pivot.poses.last().unwrap()[2], -39.0);
+        assert_eq!(reached.furthest.state, "pivot");
+        assert_eq!(reached.furthest.pose[2], -39.0);
+        let st = &scene.states()[scene.state_index("pivot").unwrap()];
+        let q = st.coords_from(Some(-39.0), None).unwrap();
+        let expect = st.pose(scene.world().object(), &q).unwrap().to_array();
+        assert!(close(&reached.furthest.pose, &expect));
+        let back = Plan::from_json(&plan.to_json()).unwrap();
+        assert_eq!(back.reached, plan.reached);
+    }
+}
+
+#[test]
+fn plans_without_a_reached_field_still_load() {
+    let (_, plan) = plan(example("tumbling"), 2);
+    let mut v = serde_json::to_value(&plan).unwrap();
+    assert!(v.get("reached").is_none(), "found plans carry none");
+    v["stats"].as_object_mut().unwrap().remove("transitions");
+    let back: Plan = serde_json::from_value(v).unwrap();
+    assert!(back.stats.transitions.is_empty() && back.reached.is_none());
+}
+
+#[test]
+fn measuring_the_gap_between_contact_points_is_stricter_than_between_disk_surfaces() {
+    // Disks of radius 1 with contact points p and outward normals n have
+    // centres c = p + n, so |c_a - c_b| <= |p_a - p_b| + |n_a - n_b| <= 2 + 2:
+    // contact points at most 2 apart are disks at most 2 apart surface to
+    // surface, while two disks side by side on an edge, 1 apart surface to
+    // surface, have contact points 3 apart. The contact-point reading admits
+    // a strict subset of the finger sets.
+    let mut spec = example("tumbling");
+    let (_, surface) = plan(spec.clone(), 2);
+    spec.fingers.gap = "contact_points".to_string();
+    let (scene, points) = plan(spec, 2);
+    check_plan(&scene, &points);
+    assert!(points.stats.valid_nodes < surface.stats.valid_nodes);
+    for step in &points.steps {
+        let f = &step.stability.fingers;
+        let dist = ((f[0].point[0] - f[1].point[0]).powi(2)
+            + (f[0].point[1] - f[1].point[1]).powi(2))
+        .sqrt();
+        assert!(dist <= 2.0 + 1e-6, "contact points {dist} apart");
+    }
+}
+
+#[test]
+fn no_displacement_of_any_example_moves_a_contact_off_or_into_its_edge() {
+    // Every displacement arc moves the object along one lattice axis with the
+    // state's own kinematics, so the check that refuses impossible velocity
+    // queries must pass at every lattice point and every arc sample of every
+    // example; a state whose twist broke a contact would lose its arcs.
+    use gm_core::contact::{Coordinate, GeometryFault};
+    for name in ["tumbling", "slide-tumble-slide", "tumbling-three-fingers"] {
+        let scene = Scene::from_spec(example(name)).unwrap();
+        let world = scene.world();
+        let samples = scene.planner().arc_samples;
+        let mut checked = 0;
+        for st in scene.states() {
+            for axis in st.axes() {
+                let Coordinate::Range(r) = st.coordinate(axis) else {
+                    unreachable!()
+                };
+                for p in 0..st.lattice_size() {
+                    let Some(q) = st.neighbour(p, axis, true) else {
+                        continue;
+                    };
+                    let (a, b) = (st.lattice_coords(p), st.lattice_coords(q));
+                    for k in 0..samples + 2 {
+                        let c = a.lerp(&b, k as Real / (samples + 1) as Real);
+                        let pose = st.pose(world.object(), &c).unwrap();
+                        let twist = st.twist(world.object(), &c, &pose, axis).scaled(r.step);
+                        match st.environment_contacts(world, &pose, Some(&twist)) {
+                            Err(f @ GeometryFault::ContactMoves { .. }) => {
+                                panic!("{name}, {}: {}", st.name(), f.describe(world))
+                            }
+                            _ => checked += 1,
+                        }
+                        // Independently, by finite differences of the pose
+                        // alone: the object point at each contact, carried a
+                        // fraction h of the step on, leaves its edge only to
+                        // second order in h.
+                        let h = 1e-6;
+                        let next = st.pose(world.object(), &c.lerp(&b, h)).unwrap();
+                        let Ok(now) = st.environment_contacts(world, &pose, None) else {
+                            continue;
+                        };
+                        for x in &now {
+                            let (t0, t1) =
+                                (pose.theta_deg.to_radians(), next.theta_deg.to_radians());
+                            let d = x.point - pose.position;
+                            let body = vector(
+                                t0.cos() * d.x + t0.sin() * d.y,
+                                -t0.sin() * d.x + t0.cos() * d.y,
+                            );
+                            let moved = next.position
+                                + vector(
+                                    t1.cos() * body.x - t1.sin() * body.y,
+                                    t1.sin() * body.x + t1.cos() * body.y,
+                                );
+                            let rate = x.normal.dot(moved - x.point) / h;
+                            assert!(
+                                rate.abs() < 1e-4,
+                                "{name}, {}: normal rate {rate}",
+                                st.name()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 0, "{name}");
+    }
 }

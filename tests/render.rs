@@ -9,8 +9,8 @@ use gm_core::progress::Silent;
 use gm_core::render::{self, Figure, LegendEntry, RenderSettings, ShapeKind};
 use gm_core::{Plan, PlanSettings, PlanStatus, Scene};
 
-/// examples/slide-tumble-slide.toml on a coarse lattice: found, one regrasp,
-/// two transitions, in a second or two.
+/// examples/slide-tumble-slide.toml on a coarse lattice at μ_env = 0.5:
+/// found, one regrasp, two transitions, in a second or two.
 fn slide_tumble_slide() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| {
@@ -21,6 +21,7 @@ fn slide_tumble_slide() -> &'static Plan {
                 "/../../examples/slide-tumble-slide.toml"
             ),
             &[
+                set("friction.environment", "0.5"),
                 set("fingers.spacing", "0.5"),
                 set("state.0.slide.step", "1.0"),
                 set("state.1.theta.step", "-9.0"),
@@ -125,6 +126,82 @@ fn svg_of_no_plan_shows_start_goal_and_reason() {
     let words = text(&doc);
     assert!(words.contains("no_path"));
     assert!(words.contains("<but> none of the goal's & more"));
+}
+
+/// examples/slide-tumble-slide.toml on the coarser finger lattice (0.25),
+/// where the start cannot get past θ = -39° in the pivot state: no path.
+fn no_path() -> &'static Plan {
+    static PLAN: OnceLock<Plan> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let scene = Scene::from_toml_file_with(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../examples/slide-tumble-slide.toml"
+            ),
+            &[("fingers.spacing".to_string(), "0.25".to_string())],
+        )
+        .expect("the example loads");
+        let plan = gm_core::planner::plan(&scene, &PlanSettings::default(), &Silent)
+            .expect("planning runs");
+        assert_eq!(plan.status, PlanStatus::NoPath, "{:?}", plan.reason);
+        plan
+    })
+}
+
+#[test]
+fn a_failed_plan_draws_the_poses_the_start_reached_and_the_furthest() {
+    let plan = no_path();
+    let reached = plan
+        .reached
+        .as_ref()
+        .expect("no_path keeps what was reached");
+    let samples: usize = reached.states.iter().map(|s| s.poses.len()).sum();
+    let figure = render::figure(plan, &RenderSettings::default());
+    assert_eq!(figure.outlines.len(), samples + 1);
+    let furthest: Vec<_> = figure.outlines.iter().filter(|o| o.emphasis).collect();
+    assert_eq!(furthest.len(), 1);
+    assert_eq!(furthest[0].name, "furthest reached");
+    assert_eq!(furthest[0].state, "pivot");
+    // Its outline is the box at the furthest pose: vertex 1, the pivot, on the
+    // floor at x = 2, and the box turned by θ = -39°.
+    let [x, y, t] = reached.furthest.pose;
+    assert_eq!(t, -39.0);
+    let (s, c) = t.to_radians().sin_cos();
+    let v1 = furthest[0].outline[1];
+    assert!((v1[0] - 2.0).abs() < 1e-9 && v1[1].abs() < 1e-9, "{v1:?}");
+    assert!((v1[0] - (x + 2.0 * c + s)).abs() < 1e-9);
+    assert!((v1[1] - (y + 2.0 * s - c)).abs() < 1e-9);
+    // Every outline is in its state's colour and inside the bounds.
+    for o in &figure.outlines {
+        let colour = figure
+            .colours
+            .states
+            .iter()
+            .find(|s| s.name == o.state)
+            .unwrap();
+        assert_eq!(o.stroke, colour.stroke);
+        for p in &o.outline {
+            assert!(p[0] >= figure.bounds.lo[0] && p[0] <= figure.bounds.hi[0]);
+            assert!(p[1] >= figure.bounds.lo[1] && p[1] <= figure.bounds.hi[1]);
+        }
+    }
+    // The SVG and the page draw them beside start and goal.
+    let svg = render::svg(plan, &RenderSettings::default());
+    let doc = roxmltree::Document::parse(&svg).expect("the SVG is well-formed XML");
+    assert_eq!(class_count(&doc, "extra-outline"), samples + 1);
+    assert_eq!(class_count(&doc, "goal"), 1);
+    assert!(text(&doc).contains("furthest reached"));
+    let html = render::html(plan, &RenderSettings::default());
+    assert_eq!(
+        html.matches(r#"class="extra-outline""#).count(),
+        samples + 1
+    );
+    // A found plan has none.
+    assert!(
+        render::figure(slide_tumble_slide(), &RenderSettings::default())
+            .outlines
+            .is_empty()
+    );
 }
 
 /// The JSON inside `<script type="application/json" id="plan-data">`.

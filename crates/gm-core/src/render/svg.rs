@@ -291,7 +291,7 @@ pub(super) fn start_and_goal(out: &mut String, fig: &Figure, view: &View) {
         let (width, opacity) = if o.emphasis { (2.4, 1.0) } else { (1.0, 0.6) };
         put!(
             out,
-            r#"<polygon class="outline" points="{}" fill="none" stroke="{}" stroke-width="{width}" opacity="{opacity}"/>"#,
+            r#"<polygon class="extra-outline" points="{}" fill="none" stroke="{}" stroke-width="{width}" opacity="{opacity}"/>"#,
             view.points(&o.outline),
             escape(&o.stroke)
         );
