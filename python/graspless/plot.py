@@ -225,6 +225,32 @@ def plot_figure(
             fontsize=8,
         )
 
+    # Extra outlines: the poses the start reached when there is no path, the
+    # furthest of them bolder and labelled.
+    for extra in figure.get("outlines", []):
+        ax.add_patch(
+            patches.Polygon(
+                extra["outline"],
+                closed=True,
+                fill=False,
+                edgecolor=extra["stroke"],
+                lw=2.4 if extra["emphasis"] else 1.0,
+                alpha=1.0 if extra["emphasis"] else 0.6,
+                zorder=2,
+            )
+        )
+        if extra["name"]:
+            ax.annotate(
+                extra["name"],
+                tuple(extra["label_at"]),
+                xytext=(0, 3),
+                textcoords="offset points",
+                ha="center",
+                va="bottom",
+                color=extra["stroke"],
+                fontsize=8,
+            )
+
     kinds = ["state", "finger"]
     if figure["status"] != "found":
         ax.set_title(figure["heading"], fontsize=10, color=colours["status"], wrap=True)

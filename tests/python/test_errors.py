@@ -106,7 +106,9 @@ def test_scene_dict_that_is_no_table(d):
         ("nope", {"theta": -30}, [7.75, 10.25], None, None, "state"),
         ("pivot", {"phi": -30}, [7.75, 10.25], None, None, "coords"),
         ("pivot", {}, [7.75, 10.25], None, None, "coords"),
-        ("pivot", {"theta": -30, "slide": 3.0}, [7.75, 10.25], None, None, "coords"),
+        # Down into the floor at the pivot, and up off it.
+        ("pivot", {"theta": -30}, [7.75, 10.25], [0.0, -1.0, 0.0], None, "velocity"),
+        ("pivot", {"theta": -30}, [7.75, 10.25], [0.0, 1.0, 0.0], None, "velocity"),
         ("pivot", {"theta": float("nan")}, [7.75, 10.25], None, None, "coords"),
         ("pivot", {"theta": -30}, [7.75, 9.0, 10.25], None, None, "fingers"),
         ("pivot", {"theta": -30}, [7.75, float("inf")], None, None, "fingers"),

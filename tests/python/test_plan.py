@@ -37,10 +37,13 @@ def test_examples_agree_with_gm_plan(name, plan_fixture, gm_plan_json, request):
         assert [f["u"] for f in a["fingers"]] == [f["u"] for f in b["fingers"]]
 
 
-def test_slide_tumble_slide_regrasps_once(slide_tumble_slide_plan):
+def test_slide_tumble_slide_regrasps_twice(slide_tumble_slide_plan):
+    # The paper's composite manipulation at mu_env = 0.2: sliding, tumbling
+    # with two regrasps, sliding.
     p = slide_tumble_slide_plan
     kinds = [s["kind"] for s in p.steps]
-    assert p.regrasps == kinds.count("regrasp") == 1
+    assert p.regrasps == kinds.count("regrasp") == 2
+    assert {s["state"] for s in p.steps if s["kind"] == "regrasp"} == {"pivot"}
     assert kinds.count("transition") == 2
     assert [s["state"] for s in p.steps][0] == "lying"
     assert [s["state"] for s in p.steps][-1] == "standing"
@@ -164,3 +167,30 @@ def test_gil_is_released_while_planning(tumbling):
     worker.join()
     # With the GIL held for the whole plan, this thread could not run at all.
     assert ticks > 20
+
+
+def test_stats_count_transitions_per_pair(slide_tumble_slide_plan):
+    stats = slide_tumble_slide_plan.stats
+    pairs = {(t["from"], t["to"]): t["count"] for t in stats["transitions"]}
+    assert sum(pairs.values()) == stats["arcs"]["transition"]
+    assert set(pairs) == {
+        ("lying", "pivot"),
+        ("pivot", "lying"),
+        ("pivot", "standing"),
+        ("standing", "pivot"),
+    }
+    assert pairs["lying", "pivot"] == pairs["pivot", "lying"]
+
+
+def test_a_failed_plan_keeps_and_draws_what_the_start_reached(slide_tumble_slide):
+    d = slide_tumble_slide.to_dict()
+    d["fingers"]["spacing"] = 0.25
+    p = graspless.plan(graspless.Scene.from_dict(d))
+    assert p.status == "no_path"
+    reached = json.loads(p.to_json())["reached"]
+    assert reached["furthest"]["state"] == "pivot"
+    assert reached["furthest"]["pose"][2] == -39.0
+    figure = p.figure()
+    samples = sum(len(s["poses"]) for s in reached["states"])
+    assert len(figure["outlines"]) == samples + 1
+    assert [o["name"] for o in figure["outlines"] if o["emphasis"]] == ["furthest reached"]

@@ -148,6 +148,37 @@ def test_no_plan_shows_start_goal_and_reason(plan_json: str, tmp_path: Path) -> 
     plt.close(ax.figure)
 
 
+def test_no_path_draws_the_poses_the_start_reached(tmp_path: Path) -> None:
+    # The composite scene on the coarser finger lattice has no path; its plan
+    # keeps the poses the start reached, and the plot draws them and the
+    # furthest beside start and goal.
+    exe = gm()
+    scene = REPO / "examples" / "slide-tumble-slide.toml"
+    if exe is not None:
+        out = tmp_path / "no-path.json"
+        run = subprocess.run(
+            [exe, "plan", str(scene), "--quiet", "--set", "fingers.spacing=0.25", "--out", str(out)],
+            capture_output=True,
+        )
+        assert run.returncode == 5, run.stderr
+        plan_json = out.read_text()
+    else:
+        graspless = pytest.importorskip("graspless")
+        d = graspless.Scene.from_toml(str(scene)).to_dict()
+        d["fingers"]["spacing"] = 0.25
+        plan_json = graspless.plan(graspless.Scene.from_dict(d)).to_json()
+    figure = figure_of(plan_json, tmp_path)
+    reached = json.loads(plan_json)["reached"]
+    samples = sum(len(s["poses"]) for s in reached["states"])
+    assert len(figure["outlines"]) == samples + 1
+    plot = load_plot()
+    ax = plot.plot_figure(figure)
+    assert len(outlines_of(ax)) == 2 + samples + 1
+    labels = [t.get_text() for t in ax.texts]
+    assert "furthest reached" in labels
+    plt.close(ax.figure)
+
+
 def test_the_bounds_keep_the_aspect_clamp(plan_json: str, tmp_path: Path) -> None:
     figure = figure_of(plan_json, tmp_path)
     lo, hi = figure["bounds"]["lo"], figure["bounds"]["hi"]

@@ -135,3 +135,12 @@ def test_finger_positions_wrap_around_the_perimeter(tumbling, held):
     assert wrapped.d == held.d
     assert [f["u"] for f in wrapped.to_dict()["fingers"]] == FINGERS
     assert repr(held).startswith('Stability(status="stable"')
+
+
+def test_a_held_coordinate_takes_any_value(tumbling):
+    # The pivot state holds slide at 2; a query may put the corner at 3,
+    # which shifts the object by 1 and leaves the statics on a flat floor.
+    at_2 = graspless.stability(tumbling, "pivot", {"theta": THETA}, FINGERS)
+    at_3 = graspless.stability(tumbling, "pivot", {"theta": THETA, "slide": 3.0}, FINGERS)
+    assert at_3.pose[0] == pytest.approx(at_2.pose[0] + 1.0, abs=1e-12)
+    assert at_3.d == pytest.approx(at_2.d, abs=1e-9)
