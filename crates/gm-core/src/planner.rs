@@ -555,7 +555,7 @@ fn why_unstable(scene: &Scene, s: usize, o: &lattice::Outcomes) -> String {
             ),
         ];
         faults.retain(|(n, _)| *n > 0);
-        faults.sort_by(|a, b| b.0.cmp(&a.0));
+        faults.sort_by_key(|f| std::cmp::Reverse(f.0));
         let list: Vec<String> = faults
             .iter()
             .map(|(n, what)| format!("{what}: {n}"))
