@@ -327,19 +327,22 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
         write_file(path, &svg)?;
         outln!(out, "wrote {}", path.display());
     }
-    // Over the memory budget, what is above is printed and the error follows.
-    let budget = gm_core::planner::budget(&scene)?;
-    let mib = gm_core::planner::bytes;
-    outln!(
-        out,
-        "memory: at most {} to sample the nodes; the graph adds at most {} bytes per valid node ({} if every candidate were valid); budget {}",
-        mib(budget.sampling_bytes),
-        budget.graph_bytes_per_node,
-        budget
-            .worst_case_bytes()
-            .map_or("more than 2^64 bytes".to_string(), mib),
-        mib(scene.planner().max_memory)
-    );
+    // A lattice over max_candidates was warned of above; over the memory
+    // budget, what is above is printed and the error follows.
+    if total <= max_candidates {
+        let budget = gm_core::planner::budget(&scene)?;
+        let mib = gm_core::planner::bytes;
+        outln!(
+            out,
+            "memory: at most {} to sample the nodes; the graph adds at most {} bytes per valid node ({} if every candidate were valid); budget {}",
+            mib(budget.sampling_bytes),
+            budget.graph_bytes_per_node,
+            budget
+                .worst_case_bytes()
+                .map_or("more than 2^64 bytes".to_string(), mib),
+            mib(scene.planner().max_memory)
+        );
+    }
     Ok(())
 }
 
