@@ -65,7 +65,7 @@
 
 use std::cell::RefCell;
 
-use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
+use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, cone_norm, judge};
 use crate::math::{Real, Vector, cross, right_of};
 
 /// The most contacts the dense method takes; larger sets go to clarabel.
@@ -175,7 +175,7 @@ impl Problem {
         for c in contacts {
             let (x, y) = (right_of(c.normal), c.normal);
             let r = c.point - centroid;
-            let k = (1.0 + c.mu * c.mu).sqrt();
+            let k = cone_norm(c.mu);
             // W R: the world force and its moment per unit of variable v.
             let mut column = |v: usize, dir: Vector| {
                 self.eq[0][v] = dir.x;
@@ -220,7 +220,13 @@ impl Problem {
         for (row, b) in self.eq.iter_mut().zip(&mut self.rhs) {
             // A zero row (the moment row with every contact at the centroid)
             // has b = 0 and holds anyway.
-            let norm = dot(&row[..v], &row[..v]).sqrt();
+            // Where the plain norm overflows (huge μ), it is taken scaled by
+            // the largest entry.
+            let mut norm = dot(&row[..v], &row[..v]).sqrt();
+            if !norm.is_finite() {
+                let big = row[..v].iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+                norm = big * row[..v].iter().map(|x| (x / big).powi(2)).sum::<Real>().sqrt();
+            }
             if norm > 0.0 {
                 row[..v].iter_mut().for_each(|x| *x /= norm);
                 *b /= norm;

@@ -11,7 +11,7 @@ use clarabel::solver::{
     SolverStatus, SupportedConeT, ZeroConeT,
 };
 
-use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
+use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, cone_norm, judge};
 use crate::math::{Real, Vector, cross};
 
 fn settings() -> DefaultSettings<Real> {
@@ -128,7 +128,7 @@ fn constraints(contacts: &[Contact], centroid: Vector, weight: Real) -> Constrai
     let equalities = rows.len();
     // A f - c ≥ d, written as -(A f) + d ≤ -c.
     for (i, c) in contacts.iter().enumerate() {
-        let k = (1.0 + c.mu * c.mu).sqrt();
+        let k = cone_norm(c.mu);
         let mut lower = zero();
         lower[2 * i + 1] = -1.0;
         lower[2 * n] = 1.0;

@@ -91,7 +91,7 @@ impl Contact {
     /// the cone edge is an equality and only d_1, d_3 count.
     pub fn margins(&self, f: Vector) -> Vec<Real> {
         let (fx, fy) = self.local(f);
-        let k = (1.0 + self.mu * self.mu).sqrt();
+        let k = cone_norm(self.mu);
         match self.mode {
             Mode::Stick => vec![
                 fy,
@@ -102,6 +102,11 @@ impl Contact {
             Mode::Slide { .. } => vec![fy, self.fmax - fy],
         }
     }
+}
+
+/// √(1+μ²), the norm of a cone side's row, without overflow for huge μ.
+pub(crate) fn cone_norm(mu: Real) -> Real {
+    mu.hypot(1.0)
 }
 
 /// The outcome of a stability test.
@@ -212,9 +217,52 @@ impl Solver {
 }
 
 impl Solver {
-    /// [`stability_margin`] with this solver; [`Margin::fallback`] tells
-    /// whether the dense method handed over to clarabel.
+    /// [`stability_margin`] with this solver, in the units of the module
+    /// docs' *Scale*; [`Margin::fallback`] tells whether the dense method
+    /// handed over to clarabel.
     pub fn margin(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        with_forces: bool,
+    ) -> Margin {
+        let Some(units) = Units::of(contacts, centroid, weight) else {
+            return self.solve(contacts, centroid, weight, with_forces);
+        };
+        let scaled = units.contacts(contacts, centroid, Some(FMAX_CAP));
+        let zero = Vector::default();
+        let capped = scaled.iter().zip(contacts).any(|(s, c)| s.fmax < c.fmax / units.force);
+        let mut m = self.solve(&scaled, zero, 1.0, with_forces);
+        if capped && m.d.is_some() {
+            // v(c), the largest d with every f_max capped at c, is concave
+            // and nondecreasing in c (the LP's value is concave and
+            // nondecreasing in the right-hand sides, and min(f_max, c) is
+            // concave in c). If v(2C) = v(C), concavity gives v(c) ≤ v(2C)
+            // for every c > 2C and monotonicity v(c) ≥ v(C): the caps never
+            // bind and d is the uncapped one. The forces are the uncapped
+            // ones too when no capped row is active at them: the force-rule
+            // QP is convex, so its minimum without an inactive row is the same.
+            let doubled = units.contacts(contacts, centroid, Some(2.0 * FMAX_CAP));
+            let check = self.solve(&doubled, zero, 1.0, false);
+            let same_d = check.status == m.status
+                && (check.value() - m.value()).abs() <= ZERO_MARGIN * FMAX_CAP;
+            let floor = m.value() - FORCE_RULE_TOLERANCE * FMAX_CAP;
+            let inactive = m.forces.iter().zip(&scaled).zip(contacts).all(|((f, s), c)| {
+                s.fmax >= c.fmax / units.force
+                    || s.fmax - s.local(*f).1 > floor + ZERO_MARGIN * FMAX_CAP
+            });
+            if !(same_d && inactive) {
+                let uncapped = units.contacts(contacts, centroid, None);
+                m = self.solve(&uncapped, zero, 1.0, with_forces);
+            }
+            m.fallback |= check.fallback;
+        }
+        units.back(m)
+    }
+
+    /// One solve in the given units.
+    fn solve(
         &self,
         contacts: &[Contact],
         centroid: Vector,
@@ -229,6 +277,66 @@ impl Solver {
                 }),
             Solver::Clarabel => stability_margin(contacts, centroid, weight, with_forces),
         }
+    }
+}
+
+/// f_max above this many weights is capped while solving (module docs).
+pub const FMAX_CAP: Real = 1024.0;
+
+/// The force and length units of one LP: powers of two, so that scaling by
+/// them is exact.
+#[derive(Clone, Copy, Debug)]
+struct Units {
+    force: Real,
+    length: Real,
+}
+
+/// The power of two nearest `x` (positive and finite).
+fn power_of_two(x: Real) -> Real {
+    Real::exp2(x.log2().round())
+}
+
+impl Units {
+    /// The weight and the largest distance of a contact from the centroid;
+    /// `None` when they cannot serve as units (the LP is then solved as
+    /// given and reports the trouble).
+    fn of(contacts: &[Contact], centroid: Vector, weight: Real) -> Option<Self> {
+        let spread = contacts
+            .iter()
+            .map(|c| (c.point.x - centroid.x).hypot(c.point.y - centroid.y))
+            .fold(0.0, Real::max);
+        let usable = |x: Real| x.is_normal() && x > 0.0;
+        let ok = usable(weight)
+            && spread.is_finite()
+            && contacts
+                .iter()
+                .all(|c| c.fmax.is_finite() && c.mu.is_finite() && c.point.is_finite());
+        ok.then(|| Units {
+            force: power_of_two(weight),
+            length: if usable(spread) { power_of_two(spread) } else { 1.0 },
+        })
+    }
+
+    /// `contacts` in these units about the centroid, f_max capped at `cap`.
+    fn contacts(&self, contacts: &[Contact], centroid: Vector, cap: Option<Real>) -> Vec<Contact> {
+        contacts
+            .iter()
+            .map(|c| {
+                let fmax = c.fmax / self.force;
+                Contact {
+                    point: (c.point - centroid) / self.length,
+                    fmax: cap.map_or(fmax, |cap| fmax.min(cap)),
+                    ..*c
+                }
+            })
+            .collect()
+    }
+
+    /// A margin found in these units, in the caller's.
+    fn back(&self, mut m: Margin) -> Margin {
+        m.d = m.d.map(|d| d * self.force);
+        m.forces.iter_mut().for_each(|f| *f *= self.force);
+        m
     }
 }
 
