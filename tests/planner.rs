@@ -148,7 +148,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                     hold.d.unwrap() > d_min,
                     "step {k}: the remaining fingers do not hold the object"
                 );
-                assert_eq!(step.cost, scene.planner().regrasp_cost);
+                assert_eq!(step.cost, scene.planner().regrasp_cost.unwrap_or(0.0));
             }
             StepKind::Transition => {
                 assert_ne!(step.state, prev.state);

@@ -453,7 +453,8 @@ fn regrasp_arcs(
     let margins: Vec<Real> = margins.into_iter().collect::<Result<_>>()?;
     let lp_solves = holds.len() as u64;
 
-    let half = settings.regrasp_cost / 2.0;
+    // Without X_regr, regrasp arcs cost no c_disp; the search counts them.
+    let half = settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
     let mut hubs = Vec::new();
     let mut arcs = Vec::new();
     for ((s, p, j, others), members) in groups {

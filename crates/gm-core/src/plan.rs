@@ -63,7 +63,9 @@ pub struct Summary {
     pub regrasps: usize,
     /// Number of moves after the start (displacements, regrasps, transitions).
     pub steps: usize,
-    /// Total cost: X_regr per regrasp plus Σ c_disp (eq. 11-12); `None` without a plan.
+    /// Total cost, always finite: X_regr per regrasp plus Σ c_disp (eq. 11-12)
+    /// when the scene gives X_regr; without it, paths compare as the pair
+    /// (`regrasps`, Σ c_disp) and this is Σ c_disp alone. `None` without a plan.
     pub cost: Option<Real>,
 }
 
@@ -158,7 +160,8 @@ pub struct Step {
     pub coords: BTreeMap<String, Real>,
     /// The finger a regrasp moves.
     pub finger_moved: Option<usize>,
-    /// c_disp of a displacement (eq. 11), X_regr of a regrasp, 0 otherwise.
+    /// c_disp of a displacement (eq. 11), X_regr of a regrasp (0 when the scene
+    /// gives none), 0 otherwise.
     pub cost: Real,
     /// The configuration's static stability, as `gm stability --json` reports it.
     #[serde(flatten)]

@@ -121,7 +121,8 @@ fn plan_in_pool(
         )
     } else {
         let graph_nodes = nodes.len() + arcs.hubs.len();
-        let outcome = search::search(graph_nodes, arcs.arcs, &starts, &goals);
+        let lexicographic = scene.planner().regrasp_cost.is_none();
+        let outcome = search::search(graph_nodes, arcs.arcs, &starts, &goals, lexicographic);
         seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
         let t = Instant::now();
         let plan = match outcome {
@@ -136,7 +137,7 @@ fn plan_in_pool(
                 &arcs.hubs,
                 &path,
                 &path_arcs,
-                cost,
+                cost.sum,
                 solver.solver(),
             ),
             SearchOutcome::NoPath { reached } => no_plan(

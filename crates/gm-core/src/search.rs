@@ -3,6 +3,11 @@
 //! Entry points: [`endpoint_nodes`] finds the nodes at a pose; [`search`] joins
 //! a virtual start to every start node and every goal node to a virtual goal,
 //! and runs Dijkstra's method over the graph.
+//!
+//! Path costs are [`PathCost`]s: with X_regr given, the paper's weighted sum
+//! X_regr · regrasps + Σ c_disp (eq. 11-12) alone; without it, the pair
+//! (regrasps, Σ c_disp) compared lexicographically, so that no number of
+//! regrasps is ever traded for load.
 
 use petgraph::csr::Csr;
 use petgraph::visit::{Bfs, EdgeRef};
@@ -26,13 +31,35 @@ pub fn endpoint_nodes(sampling: &Sampling, pose: &Pose, scale: Real, d_min: Real
         .collect()
 }
 
+/// The cost of a path: the regrasp-hub arcs it takes (two per regrasp),
+/// counted only when paths compare lexicographically, then the sum of its arc
+/// costs. Ordered lexicographically (the derived order of its fields).
+#[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
+pub struct PathCost {
+    /// Regrasp-hub arcs, or 0 under the weighted sum.
+    pub hub_arcs: u64,
+    /// Σ arc costs: Σ c_disp, plus X_regr / 2 per hub arc under the weighted sum.
+    pub sum: Real,
+}
+
+impl std::ops::Add for PathCost {
+    type Output = PathCost;
+
+    fn add(self, other: PathCost) -> PathCost {
+        PathCost {
+            hub_arcs: self.hub_arcs + other.hub_arcs,
+            sum: self.sum + other.sum,
+        }
+    }
+}
+
 /// The outcome of [`search`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum SearchOutcome {
     /// The least-cost path, virtual start and goal removed.
     Found {
         /// Its cost.
-        cost: Real,
+        cost: PathCost,
         /// Graph nodes from a start node to a goal node.
         path: Vec<u32>,
         /// The arc into each node of `path` after the first.
@@ -46,7 +73,8 @@ pub enum SearchOutcome {
 }
 
 /// Dijkstra's method from a virtual start joined to `starts` to a virtual
-/// goal joined from `goals`, over `graph_nodes` nodes and `arcs`.
+/// goal joined from `goals`, over `graph_nodes` nodes and `arcs`; with
+/// `lexicographic`, regrasps are counted first (see [`PathCost`]).
 ///
 /// petgraph's A* with a zero heuristic is Dijkstra's method and, unlike
 /// `petgraph::algo::dijkstra`, returns the path. Ties are broken by the order
@@ -56,6 +84,7 @@ pub fn search(
     mut arcs: Vec<Arc>,
     starts: &[u32],
     goals: &[u32],
+    lexicographic: bool,
 ) -> SearchOutcome {
     let start = graph_nodes as u32;
     let goal = start + 1;
@@ -79,7 +108,19 @@ pub fn search(
     drop(edges);
     if (goal as usize) < graph.node_count()
         && let Some((cost, path)) =
-            petgraph::algo::astar(&graph, start, |n| n == goal, |e| e.weight().0, |_| 0.0)
+            petgraph::algo::astar(
+                &graph,
+                start,
+                |n| n == goal,
+                |e| {
+                    let (sum, kind) = *e.weight();
+                    PathCost {
+                        hub_arcs: u64::from(lexicographic && kind == ArcKind::Regrasp),
+                        sum,
+                    }
+                },
+                |_| PathCost::default(),
+            )
     {
         let path = path[1..path.len() - 1].to_vec();
         // Each pair of nodes has one arc (duplicates were removed above).

@@ -556,15 +556,12 @@ impl Figure {
         let (heading, headline) = if found {
             let cost = plan.summary.cost.unwrap_or(Real::NAN);
             let regrasps = plan.summary.regrasps;
-            let displacement = cost - regrasps as Real * scene.planner.regrasp_cost;
-            let terms = if regrasps == 0 {
-                "Σ c_disp".to_string()
-            } else {
-                format!(
-                    "{regrasps} × X_regr {:e} + Σ c_disp {}",
-                    scene.planner.regrasp_cost,
-                    number_text(displacement, 3)
-                )
+            let terms = match scene.planner.regrasp_cost {
+                Some(x) if regrasps > 0 => format!(
+                    "{regrasps} × X_regr {x:e} + Σ c_disp {}",
+                    number_text(cost - regrasps as Real * x, 3)
+                ),
+                _ => "Σ c_disp".to_string(),
             };
             let figures = format!(
                 "{regrasps} regrasp{} · {} steps · cost {}",

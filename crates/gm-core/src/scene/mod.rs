@@ -34,8 +34,8 @@ pub use spec::{
 pub struct PlannerSettings {
     /// d_min (section 5.3).
     pub d_min: Real,
-    /// X_regr (eq. 12).
-    pub regrasp_cost: Real,
+    /// X_regr (eq. 12); `None` compares paths as (regrasps, Σ c_disp).
+    pub regrasp_cost: Option<Real>,
     /// Interior sample points per displacement arc.
     pub arc_samples: usize,
     /// Node budget (candidates).

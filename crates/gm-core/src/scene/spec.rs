@@ -119,8 +119,11 @@ pub struct FingersSpec {
 pub struct PlannerSpec {
     /// d_min: the least stability margin along arcs (section 5.3).
     pub d_min: Real,
-    /// X_regr: the cost of one regrasp (eq. 12).
-    pub regrasp_cost: Real,
+    /// X_regr: the cost of one regrasp (eq. 12), for the paper's weighted sum
+    /// X_regr · regrasps + Σ c_disp. Omitted, paths compare as the pair
+    /// (regrasps, Σ c_disp), lexicographically.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regrasp_cost: Option<Real>,
     /// Interior sample points checked on each displacement arc.
     pub arc_samples: usize,
     /// Node budget: scenes with more candidates than this are refused before

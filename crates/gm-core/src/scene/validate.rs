@@ -41,7 +41,9 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
     let fingers = build_fingers(&spec, &object)?;
     let p = &spec.planner;
     non_negative("planner.d_min", p.d_min)?;
-    positive("planner.regrasp_cost", p.regrasp_cost)?;
+    if let Some(x) = p.regrasp_cost {
+        regrasp_cost(x, &object)?;
+    }
     if p.arc_samples > 1000 {
         return Err(
             SceneError::new("planner.arc_samples", "at most 1000 sample points per arc").into(),
@@ -393,6 +395,30 @@ fn finite(field: &str, v: Real) -> Result<Real, SceneError> {
             format!("must be a finite number, not {v}"),
         ))
     }
+}
+
+/// The largest X_regr, in units of weight × object size (the scale of one
+/// c_disp): below it a sum of X_regr over a thousand regrasps still resolves
+/// c_disp to better than 1e-3 of that unit, and no sum overflows.
+pub const MAX_REGRASP_COST: Real = 1e9;
+
+/// X_regr: positive, and small enough that X_regr · regrasps + Σ c_disp
+/// neither overflows nor rounds Σ c_disp away.
+fn regrasp_cost(x: Real, object: &Object) -> Result<Real, SceneError> {
+    let field = "planner.regrasp_cost";
+    positive(field, x)?;
+    let limit = MAX_REGRASP_COST * object.weight() * object.size();
+    if x > limit {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "{x:e} is more than {MAX_REGRASP_COST:e} × weight × object size = {limit:e}: sums \
+                 with c_disp would lose it to rounding or overflow; omit planner.regrasp_cost to \
+                 compare paths by (regrasps, Σ c_disp) exactly"
+            ),
+        ));
+    }
+    Ok(x)
 }
 
 fn positive(field: &str, v: Real) -> Result<Real, SceneError> {
