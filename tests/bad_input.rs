@@ -361,3 +361,47 @@ fn errors_name_the_file() {
         "{e}"
     );
 }
+
+#[test]
+fn a_regrasp_cost_whose_sums_lose_c_disp_is_refused() {
+    for x in ["1.7e308", "1e300", "1e10"] {
+        expect(
+            edit(
+                TUMBLING,
+                "regrasp_cost = 1e7",
+                &format!("regrasp_cost = {x}"),
+            ),
+            "planner.regrasp_cost",
+            "omit planner.regrasp_cost to compare paths by (regrasps, Σ c_disp) exactly",
+        );
+    }
+    // The bound is 1e9 × weight × object size (√5 for the 4 × 2 box).
+    assert!(edit(TUMBLING, "regrasp_cost = 1e7", "regrasp_cost = 2.2e9").is_ok());
+    assert!(edit(TUMBLING, "regrasp_cost = 1e7", "").is_ok());
+    expect(
+        edit(TUMBLING, "regrasp_cost = 1e7", "regrasp_cost = 0.0"),
+        "planner.regrasp_cost",
+        "must be positive",
+    );
+}
+
+#[test]
+fn very_large_limits_and_friction_are_not_errors() {
+    for (from, to) in [
+        (
+            "environment_normal_force = 10.0",
+            "environment_normal_force = 1e300",
+        ),
+        ("finger_normal_force = 10.0", "finger_normal_force = 1e300"),
+        ("environment = 0.5", "environment = 1e200"),
+    ] {
+        let scene = edit(TUMBLING, from, to).unwrap();
+        let plan = Planner::new(&scene).plan().unwrap();
+        assert_eq!(
+            plan.status,
+            gm_core::plan::PlanStatus::Found,
+            "{to}: {:?}",
+            plan.reason
+        );
+    }
+}

@@ -107,20 +107,19 @@ pub fn search(
         Csr::from_sorted_edges(&edges).expect("arcs are sorted by (from, to)");
     drop(edges);
     if (goal as usize) < graph.node_count()
-        && let Some((cost, path)) =
-            petgraph::algo::astar(
-                &graph,
-                start,
-                |n| n == goal,
-                |e| {
-                    let (sum, kind) = *e.weight();
-                    PathCost {
-                        hub_arcs: u64::from(lexicographic && kind == ArcKind::Regrasp),
-                        sum,
-                    }
-                },
-                |_| PathCost::default(),
-            )
+        && let Some((cost, path)) = petgraph::algo::astar(
+            &graph,
+            start,
+            |n| n == goal,
+            |e| {
+                let (sum, kind) = *e.weight();
+                PathCost {
+                    hub_arcs: u64::from(lexicographic && kind == ArcKind::Regrasp),
+                    sum,
+                }
+            },
+            |_| PathCost::default(),
+        )
     {
         let path = path[1..path.len() - 1].to_vec();
         // Each pair of nodes has one arc (duplicates were removed above).

@@ -62,6 +62,9 @@
 //! margins are relative to F, the largest of the weight and the f_max, and
 //! the checks' to the largest of F and the forces found, since rounding grows
 //! with the numbers involved (nearly singular balance needs forces ≫ F).
+//! [`crate::stability::Solver::margin`] hands over contacts in units of the
+//! weight, with any f_max far above it capped, so F stays near the forces
+//! that matter.
 
 use std::cell::RefCell;
 
@@ -225,7 +228,12 @@ impl Problem {
             let mut norm = dot(&row[..v], &row[..v]).sqrt();
             if !norm.is_finite() {
                 let big = row[..v].iter().fold(0.0, |m: Real, x| m.max(x.abs()));
-                norm = big * row[..v].iter().map(|x| (x / big).powi(2)).sum::<Real>().sqrt();
+                norm = big
+                    * row[..v]
+                        .iter()
+                        .map(|x| (x / big).powi(2))
+                        .sum::<Real>()
+                        .sqrt();
             }
             if norm > 0.0 {
                 row[..v].iter_mut().for_each(|x| *x /= norm);

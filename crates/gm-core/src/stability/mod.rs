@@ -19,9 +19,22 @@
 //! # The force rule
 //! At the maximal d the forces are rarely unique. The reported forces are the
 //! least-norm ones (Euclidean norm of all contact forces) among those whose
-//! margin is at least d - δ, δ = [`FORCE_RULE_TOLERANCE`] · (largest f_max).
+//! margin is at least d - δ, δ = [`FORCE_RULE_TOLERANCE`] · F, F the largest
+//! f_max of the contacts but at most [`FMAX_CAP`] · W (see *Scale*).
 //! That set is a polytope and the norm is strictly convex, so the forces are
 //! unique and do not depend on the solver. They come from a second, small QP.
+//!
+//! # Scale
+//! [`Solver::margin`] solves each LP in its own units: forces in the weight W
+//! and lengths in the largest distance of a contact from the centroid, both
+//! rounded to powers of two so that scaling is exact, and scales d and the
+//! forces back. Scaling every force or every length therefore changes
+//! nothing but the units of the answer. An f_max above [`FMAX_CAP`] · W is
+//! capped there while solving, so that a limit far above anything balance
+//! needs leaves the tolerances (relative to the f_max solved with) alone; the
+//! cap is kept only where it provably does not bind (see the proof in
+//! [`Solver::margin`]), else the LP is solved uncapped. Cone rows use
+//! hypot(1, μ), finite for any finite μ.
 //!
 //! # Solvers
 //! [`Solver::Dense`] (the default) solves both problems with the exact dense
@@ -231,9 +244,12 @@ impl Solver {
             return self.solve(contacts, centroid, weight, with_forces);
         };
         let scaled = units.contacts(contacts, centroid, Some(FMAX_CAP));
-        let zero = Vector::default();
-        let capped = scaled.iter().zip(contacts).any(|(s, c)| s.fmax < c.fmax / units.force);
-        let mut m = self.solve(&scaled, zero, 1.0, with_forces);
+        let (zero, w) = (Vector::default(), weight / units.force);
+        let capped = scaled
+            .iter()
+            .zip(contacts)
+            .any(|(s, c)| s.fmax < c.fmax / units.force);
+        let mut m = self.solve(&scaled, zero, w, with_forces);
         if capped && m.d.is_some() {
             // v(c), the largest d with every f_max capped at c, is concave
             // and nondecreasing in c (the LP's value is concave and
@@ -244,17 +260,22 @@ impl Solver {
             // ones too when no capped row is active at them: the force-rule
             // QP is convex, so its minimum without an inactive row is the same.
             let doubled = units.contacts(contacts, centroid, Some(2.0 * FMAX_CAP));
-            let check = self.solve(&doubled, zero, 1.0, false);
+            let check = self.solve(&doubled, zero, w, false);
             let same_d = check.status == m.status
                 && (check.value() - m.value()).abs() <= ZERO_MARGIN * FMAX_CAP;
             let floor = m.value() - FORCE_RULE_TOLERANCE * FMAX_CAP;
-            let inactive = m.forces.iter().zip(&scaled).zip(contacts).all(|((f, s), c)| {
-                s.fmax >= c.fmax / units.force
-                    || s.fmax - s.local(*f).1 > floor + ZERO_MARGIN * FMAX_CAP
-            });
+            let inactive = m
+                .forces
+                .iter()
+                .zip(&scaled)
+                .zip(contacts)
+                .all(|((f, s), c)| {
+                    s.fmax >= c.fmax / units.force
+                        || s.fmax - s.local(*f).1 > floor + ZERO_MARGIN * FMAX_CAP
+                });
             if !(same_d && inactive) {
                 let uncapped = units.contacts(contacts, centroid, None);
-                m = self.solve(&uncapped, zero, 1.0, with_forces);
+                m = self.solve(&uncapped, zero, w, with_forces);
             }
             m.fallback |= check.fallback;
         }
@@ -313,7 +334,11 @@ impl Units {
                 .all(|c| c.fmax.is_finite() && c.mu.is_finite() && c.point.is_finite());
         ok.then(|| Units {
             force: power_of_two(weight),
-            length: if usable(spread) { power_of_two(spread) } else { 1.0 },
+            length: if usable(spread) {
+                power_of_two(spread)
+            } else {
+                1.0
+            },
         })
     }
 
