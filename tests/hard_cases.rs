@@ -146,6 +146,8 @@ fn scaled(s: Real) -> SceneSpec {
         p[0] *= s;
         p[1] *= s;
     }
+    // X_regr is a cost like c_disp: force × length.
+    spec.planner.regrasp_cost = spec.planner.regrasp_cost.map(|x| x * s);
     spec
 }
 
