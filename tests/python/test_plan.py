@@ -164,3 +164,26 @@ def test_gil_is_released_while_planning(tumbling):
     worker.join()
     # With the GIL held for the whole plan, this thread could not run at all.
     assert ticks > 20
+
+
+def test_without_regrasp_cost_the_cost_is_the_load_and_pickles(slide_tumble_slide, slide_tumble_slide_plan):
+    d = slide_tumble_slide.to_dict()
+    x = d["planner"].pop("regrasp_cost")
+    scene = graspless.Scene.from_dict(d)
+    assert "regrasp_cost" not in scene.to_dict()["planner"]
+    p = graspless.plan(scene)
+    weighted = slide_tumble_slide_plan
+    assert p.status == "found" and p.regrasps == weighted.regrasps
+    assert isinstance(p.cost, float) and np.isfinite(p.cost)
+    assert p.cost == pytest.approx(weighted.cost - x * weighted.regrasps, rel=1e-9)
+    assert json.loads(p.to_json())["summary"]["cost"] is not None
+    again = pickle.loads(pickle.dumps(p))
+    assert again == p and again.cost == p.cost
+
+
+def test_a_regrasp_cost_that_swamps_the_load_is_refused(tumbling):
+    d = tumbling.to_dict()
+    d["planner"]["regrasp_cost"] = 1.7e308
+    with pytest.raises(graspless.SceneError) as e:
+        graspless.Scene.from_dict(d)
+    assert "planner.regrasp_cost" in str(e.value)

@@ -192,7 +192,9 @@ impl Plan {
         self.inner.summary.regrasps
     }
 
-    /// Total cost: X_regr per regrasp plus the displacement costs (eq. 11-12);
+    /// Total cost, always finite: X_regr per regrasp plus the displacement
+    /// costs (eq. 11-12), or the displacement costs alone when the scene gives
+    /// no `planner.regrasp_cost` (paths then compare as (regrasps, cost));
     /// None without a plan.
     #[getter]
     fn cost(&self) -> Option<Real> {
