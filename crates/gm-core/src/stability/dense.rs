@@ -62,10 +62,13 @@
 //! margins are relative to F, the largest of the weight and the f_max, and
 //! the checks' to the largest of F and the forces found, since rounding grows
 //! with the numbers involved (nearly singular balance needs forces ≫ F).
+//! [`crate::stability::Solver::margin`] hands over contacts in units of the
+//! weight, with any f_max far above it capped, so F stays near the forces
+//! that matter.
 
 use std::cell::RefCell;
 
-use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, judge};
+use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, cone_norm, judge};
 use crate::math::{Real, Vector, cross, right_of};
 
 /// The most contacts the dense method takes; larger sets go to clarabel.
@@ -175,7 +178,7 @@ impl Problem {
         for c in contacts {
             let (x, y) = (right_of(c.normal), c.normal);
             let r = c.point - centroid;
-            let k = (1.0 + c.mu * c.mu).sqrt();
+            let k = cone_norm(c.mu);
             // W R: the world force and its moment per unit of variable v.
             let mut column = |v: usize, dir: Vector| {
                 self.eq[0][v] = dir.x;
@@ -220,7 +223,18 @@ impl Problem {
         for (row, b) in self.eq.iter_mut().zip(&mut self.rhs) {
             // A zero row (the moment row with every contact at the centroid)
             // has b = 0 and holds anyway.
-            let norm = dot(&row[..v], &row[..v]).sqrt();
+            // Where the plain norm overflows (huge μ), it is taken scaled by
+            // the largest entry.
+            let mut norm = dot(&row[..v], &row[..v]).sqrt();
+            if !norm.is_finite() {
+                let big = row[..v].iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+                norm = big
+                    * row[..v]
+                        .iter()
+                        .map(|x| (x / big).powi(2))
+                        .sum::<Real>()
+                        .sqrt();
+            }
             if norm > 0.0 {
                 row[..v].iter_mut().for_each(|x| *x /= norm);
                 *b /= norm;
