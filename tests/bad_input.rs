@@ -425,7 +425,7 @@ fn a_tiny_finger_spacing_is_refused_before_any_cell_is_placed() {
     // points; the count is arithmetic, so the refusal allocates nothing.
     for spacing in ["1e-9", "1e-7"] {
         expect(
-            edit(TUMBLING, "spacing = 0.25", &format!("spacing = {spacing}")),
+            edit(TUMBLING, "spacing = 0.2", &format!("spacing = {spacing}")),
             "fingers.spacing",
             "more than the 65536 the planner can index",
         );
@@ -450,7 +450,7 @@ fn a_lattice_over_the_memory_budget_is_refused_up_front() {
     )
     .unwrap()
     .to_toml_string()
-    .replace("spacing = 0.25", "spacing = 0.001");
+    .replace("spacing = 0.2", "spacing = 0.001");
     let scene = Scene::from_toml_str(&scene).unwrap();
     let size = gm_core::lattice::LatticeSize::of(scene.world(), scene.states());
     assert_eq!(size.cells, 12000);
