@@ -488,3 +488,47 @@ fn svg_draws_the_figure_steps_bounds_and_forces() {
         assert!(text(&doc).contains(label.as_str()));
     }
 }
+
+#[test]
+fn a_sliding_step_draws_its_forces_during_motion_and_says_so() {
+    use gm_core::render::ForcesShown;
+    let plan = slide_tumble_slide();
+    let fig = Figure::new(plan, &RenderSettings::default());
+    let scale = fig.force_scale;
+    let mut moving = 0;
+    for (f, s) in fig.steps.iter().zip(&plan.steps) {
+        // The arrows are the forces of the report they claim to show.
+        let contacts = match f.forces_shown {
+            ForcesShown::Motion => {
+                moving += 1;
+                assert_eq!(s.kind, StepKind::Displace);
+                assert!(f.caption.contains("(moving)"), "{}", f.caption);
+                let m = s.motion.as_ref().unwrap();
+                // Motion is shown only where it differs from the static forces.
+                assert!(m.contacts.iter().zip(&s.stability.contacts).any(|(a, b)| {
+                    a.mode != b.mode
+                        || (a.force.unwrap()[0] - b.force.unwrap()[0]).abs() > 1e-9
+                }));
+                &m.contacts
+            }
+            ForcesShown::Static => {
+                assert!(!f.caption.contains("(moving)"));
+                &s.stability.contacts
+            }
+        };
+        assert_eq!(f.forces.len(), contacts.len());
+        for (arrow, c) in f.forces.iter().zip(contacts) {
+            let force = c.force.unwrap();
+            assert!((arrow.to[0] - arrow.from[0] - force[0] * scale).abs() < 1e-9);
+            assert!((arrow.to[1] - arrow.from[1] - force[1] * scale).abs() < 1e-9);
+        }
+    }
+    // The box slides on the floor before and after the tumble: those steps
+    // draw their push, and the legend says what the marked steps show.
+    assert!(moving > 0, "no sliding step is drawn with its forces during motion");
+    assert!(fig.headline.iter().any(|l| l.contains("(moving)")));
+    let svg = render::svg(plan, &RenderSettings::default());
+    assert!(svg.contains("(moving)"));
+    let html = render::html(plan, &RenderSettings::default());
+    assert!(html.contains(r#"id="forces-title""#));
+}

@@ -221,10 +221,45 @@ pub struct FigureStep {
     pub centroid: Point,
     /// The finger disks (those with a finite centre).
     pub fingers: Vec<Disk>,
-    /// The contact forces on the object, as arrows from the contact point.
+    /// The contact forces on the object, as arrows from the contact point:
+    /// those during motion where a displacement's differ from its static
+    /// ones, else the static ones (see `forces_shown`).
     pub forces: Vec<Arrow>,
+    /// Which forces `forces` holds.
+    pub forces_shown: ForcesShown,
     /// The move of a regrasp step.
     pub regrasp: Option<RegraspMove>,
+}
+
+/// Which of a step's forces a figure draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForcesShown {
+    /// The forces that hold the object still at the step's configuration.
+    Static,
+    /// The forces while the object moves as the displacement moves it, drawn
+    /// where they differ from the static ones (a sliding step's push).
+    Motion,
+}
+
+/// Whether a displacement's forces during motion differ from its static
+/// ones by more than drawing can hide (1e-6 of the largest force).
+fn motion_differs(step: &crate::plan::Step, largest: Real) -> bool {
+    let Some(m) = &step.motion else {
+        return false;
+    };
+    let static_ = &step.stability.contacts;
+    m.contacts.len() != static_.len()
+        || m.contacts.iter().zip(static_).any(|(a, b)| {
+            a.mode != b.mode
+                || match (a.force, b.force) {
+                    (Some(f), Some(g)) => {
+                        (f[0] - g[0]).abs().max((f[1] - g[1]).abs()) > 1e-6 * largest
+                    }
+                    (None, None) => false,
+                    _ => true,
+                }
+        })
 }
 
 /// A finger disk.
@@ -390,7 +425,10 @@ impl Figure {
             .max(1e-9);
         let largest_force = steps
             .iter()
-            .flat_map(|s| &s.stability.contacts)
+            .flat_map(|s| {
+                let moving = s.motion.iter().flat_map(|m| &m.contacts);
+                s.stability.contacts.iter().chain(moving)
+            })
             .filter_map(|c| c.force)
             .map(|f| vector(f[0], f[1]).length())
             .fold(scene.object.weight, Real::max);
@@ -482,8 +520,14 @@ impl Figure {
                         colour: REGRASP.to_string(),
                     })
                 });
+                let moving = motion_differs(s, largest_force);
                 let (border, label, caption) = match s.kind {
                     StepKind::Start => (MUTED, "start".to_string(), "start ·".to_string()),
+                    StepKind::Displace if moving => (
+                        PANEL_BORDER,
+                        "displace, forces during motion".to_string(),
+                        "displace (moving) ·".to_string(),
+                    ),
                     StepKind::Displace => (
                         PANEL_BORDER,
                         "displace".to_string(),
@@ -503,7 +547,12 @@ impl Figure {
                         "transition →".to_string(),
                     ),
                 };
-                let d = a.d.map_or("-".into(), |d| number_text(d, 3));
+                // The margin drawn is the one of the forces drawn.
+                let shown_d = match (&s.motion, moving) {
+                    (Some(m), true) => m.d,
+                    _ => a.d,
+                };
+                let d = shown_d.map_or("-".into(), |d| number_text(d, 3));
                 let fingers = a
                     .fingers
                     .iter()
@@ -526,8 +575,11 @@ impl Figure {
                         }
                     })
                     .collect();
-                let forces = a
-                    .contacts
+                let (shown, forces_shown) = match (&s.motion, moving) {
+                    (Some(m), true) => (&m.contacts, ForcesShown::Motion),
+                    _ => (&a.contacts, ForcesShown::Static),
+                };
+                let forces = shown
                     .iter()
                     .filter_map(|c| {
                         let force = c.force?;
@@ -559,6 +611,7 @@ impl Figure {
                     centroid: a.centroid,
                     fingers,
                     forces,
+                    forces_shown,
                     regrasp,
                 }
             })
@@ -676,10 +729,17 @@ impl Figure {
                 summary.steps,
                 number_text(cost, 3),
             );
-            (
-                format!("{status_text} · {figures}"),
-                vec![format!("{figures} ({terms})")],
-            )
+            let mut lines = vec![format!("{figures} ({terms})")];
+            if figure_steps
+                .iter()
+                .any(|s| s.forces_shown == ForcesShown::Motion)
+            {
+                lines.push(
+                    "forces hold the object still, except on displacements marked (moving): there they are the forces while it moves"
+                        .to_string(),
+                );
+            }
+            (format!("{status_text} · {figures}"), lines)
         } else {
             let reason = reason.unwrap_or("no reason given");
             let lines = wrap(reason, 130)

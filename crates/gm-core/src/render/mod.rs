@@ -19,8 +19,8 @@ mod layout;
 mod svg;
 
 pub use figure::{
-    Arrow, Bounds, Captions, Colours, Disk, Extra, Figure, FigureStep, LegendEntry, MarkedPose,
-    Outline, Paint, Point, RegraspMove, Shape, ShapeKind, StateColour,
+    Arrow, Bounds, Captions, Colours, Disk, Extra, Figure, FigureStep, ForcesShown, LegendEntry,
+    MarkedPose, Outline, Paint, Point, RegraspMove, Shape, ShapeKind, StateColour,
 };
 
 use crate::plan::Plan;

@@ -34,13 +34,19 @@
     kind.textContent = step.kind + (step.kind === "regrasp" ? " (finger " + step.finger_moved + ")" : "");
     kind.className = "kind-" + step.kind;
     $("step-state").textContent = step.state;
-    $("step-d").textContent = fmt(step.d, 4);
+    // A displacement shows its forces while the object moves; other steps
+    // their static forces. The heading says which.
+    const moving = step.motion || null;
+    $("forces-title").textContent = moving ? "Contact forces during motion" : "Contact forces (static)";
+    $("step-d").textContent = moving
+      ? fmt(moving.d, 4) + " moving (" + fmt(step.d, 4) + " static)"
+      : fmt(step.d, 4);
     $("step-cost").textContent = fmt(step.cost, 4);
     $("step-pose").textContent =
       "x " + fmt(step.pose[0], 3) + ", y " + fmt(step.pose[1], 3) + ", \u03b8 " + fmt(step.pose[2], 1) + "\u00b0";
     const body = document.querySelector("#forces tbody");
     body.replaceChildren();
-    for (const c of step.contacts) {
+    for (const c of moving ? moving.contacts : step.contacts) {
       const row = document.createElement("tr");
       const who = c.kind === "finger" ? "finger " + c.finger : c.element;
       cell(row, who, c.kind);
