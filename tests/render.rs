@@ -506,8 +506,7 @@ fn a_sliding_step_draws_its_forces_during_motion_and_says_so() {
                 let m = s.motion.as_ref().unwrap();
                 // Motion is shown only where it differs from the static forces.
                 assert!(m.contacts.iter().zip(&s.stability.contacts).any(|(a, b)| {
-                    a.mode != b.mode
-                        || (a.force.unwrap()[0] - b.force.unwrap()[0]).abs() > 1e-9
+                    a.mode != b.mode || (a.force.unwrap()[0] - b.force.unwrap()[0]).abs() > 1e-9
                 }));
                 &m.contacts
             }
@@ -525,7 +524,10 @@ fn a_sliding_step_draws_its_forces_during_motion_and_says_so() {
     }
     // The box slides on the floor before and after the tumble: those steps
     // draw their push, and the legend says what the marked steps show.
-    assert!(moving > 0, "no sliding step is drawn with its forces during motion");
+    assert!(
+        moving > 0,
+        "no sliding step is drawn with its forces during motion"
+    );
     assert!(fig.headline.iter().any(|l| l.contains("(moving)")));
     let svg = render::svg(plan, &RenderSettings::default());
     assert!(svg.contains("(moving)"));

@@ -320,15 +320,7 @@ fn plural(what: &str) -> &'static str {
 /// `"name.k"` for edge k of a polygon.
 fn env_edge(world: &World, field: &str, reference: &str) -> Result<EnvEdge, SceneError> {
     let (name, index) = split_reference(reference);
-    let Some(element) = world.environment.iter().position(|e| e.name == name) else {
-        return Err(SceneError::new(
-            field,
-            format!(
-                "no environment element named `{name}`{}",
-                element_names(world)
-            ),
-        ));
-    };
+    let element = element_named(world, field, name)?;
     match (&world.environment[element].shape, index) {
         (ElementShape::HalfPlane { point, normal, .. }, None) => Ok(EnvEdge {
             element,
@@ -359,18 +351,28 @@ fn env_edge(world: &World, field: &str, reference: &str) -> Result<EnvEdge, Scen
     }
 }
 
+/// The index of the environment element `name`, or an error naming `field`
+/// and the elements there are.
+fn element_named(world: &World, field: &str, name: &str) -> Result<usize, SceneError> {
+    world
+        .environment
+        .iter()
+        .position(|e| e.name == name)
+        .ok_or_else(|| {
+            SceneError::new(
+                field,
+                format!(
+                    "no environment element named `{name}`{}",
+                    element_names(world)
+                ),
+            )
+        })
+}
+
 /// Resolves an environment corner reference `"name.k"`.
 fn env_vertex(world: &World, field: &str, reference: &str) -> Result<(usize, Vector), SceneError> {
     let (name, index) = split_reference(reference);
-    let Some(element) = world.environment.iter().position(|e| e.name == name) else {
-        return Err(SceneError::new(
-            field,
-            format!(
-                "no environment element named `{name}`{}",
-                element_names(world)
-            ),
-        ));
-    };
+    let element = element_named(world, field, name)?;
     match (&world.environment[element].shape, index) {
         (ElementShape::Polygon { vertices, .. }, Some(k)) => {
             let k = parse_index(field, name, k, vertices.len(), "vertex")?;
