@@ -73,6 +73,29 @@ enum Command {
     /// Draw a plan file (from `gm plan --out`) as an SVG filmstrip or an animated HTML page,
     /// or write the figure data they are drawn from as JSON.
     Render(RenderArgs),
+    /// Export a found plan's trajectory for a robot: the object's pose and each
+    /// finger's disk centre, turning angle, force and contact, sampled in time.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The plan file (JSON, from `gm plan --out`).
+    plan: PathBuf,
+    /// Write the trajectory as CSV to this file.
+    ///
+    /// Columns: `phase` (the step reached; 0 for the start sample), `kind`,
+    /// `s` (time within the phase, in (0, 1]), `t` (phase - 1 + s), the
+    /// object's `x`, `y`, `theta` (degrees), then per finger i `cx_i`, `cy_i`
+    /// (disk centre), `turn_i` (turning angle, degrees), `fx_i`, `fy_i` (force
+    /// on the object; NaN while lifted), `contact_i` (1 touching, 0 lifted),
+    /// and `path_found` (0 on a regrasp whose finger has no collision-free
+    /// path inside the workspace; its lifted centres are then NaN).
+    #[arg(long, value_name = "FILE")]
+    csv: PathBuf,
+    /// Samples per step (at least 1).
+    #[arg(long, value_name = "K", default_value_t = 10)]
+    samples: u64,
 }
 
 #[derive(Args)]
@@ -630,6 +653,34 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Failure> {
     Ok(())
 }
 
+fn export(args: &ExportArgs, out: &mut String) -> Result<(), Failure> {
+    let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
+    let samples = usize::try_from(args.samples).unwrap_or(usize::MAX);
+    let trajectory = gm_core::trajectory::trajectory(&plan, samples).map_err(|e| match e {
+        Error::Argument { name, reason } => Error::argument(
+            if name == "samples" {
+                "--samples".to_string()
+            } else {
+                args.plan.display().to_string()
+            },
+            reason,
+        ),
+        other => other,
+    })?;
+    write_file(&args.csv, &trajectory.to_csv())?;
+    for note in &trajectory.notes {
+        outln!(out, "warning: {note}");
+    }
+    outln!(
+        out,
+        "wrote {} ({} samples, {} per step)",
+        args.csv.display(),
+        trajectory.samples.len(),
+        trajectory.samples_per_step
+    );
+    Ok(())
+}
+
 /// The process's peak resident memory in KiB, where the system reports it (Linux).
 fn peak_memory() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -647,6 +698,7 @@ fn main() -> ExitCode {
             .map_err(Failure::from),
         Command::Plan(args) => plan(args, &mut out),
         Command::Render(args) => render(args, &mut out).map(|()| exit::OK),
+        Command::Export(args) => export(args, &mut out).map(|()| exit::OK),
     };
     // A closed pipe (`gm ... | head`) is not an error worth a panic.
     let _ = std::io::stdout().write_all(out.as_bytes());

@@ -24,7 +24,9 @@
 //!
 //! Output, after the pipeline: [`render`] draws a plan (a [`Plan`] or a plan
 //! file) as an SVG filmstrip or an animated HTML page, from figure data
-//! ([`render::Figure`]) that it also exports for other plotting tools.
+//! ([`render::Figure`]) that it also exports for other plotting tools;
+//! [`trajectory`] samples a plan in time for a robot: the object's pose,
+//! each finger's disk centre and force, and collision-free regrasp paths.
 //!
 //! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
 
@@ -42,6 +44,7 @@ pub mod render;
 pub mod scene;
 pub mod search;
 pub mod stability;
+pub mod trajectory;
 pub mod world;
 
 pub use error::{Error, Result, SceneError};

@@ -174,6 +174,9 @@ impl FingerGap {
     }
 }
 
+/// `fingers.clearance` when the scene omits it, as a multiple of the radius.
+pub const DEFAULT_CLEARANCE: Real = 0.5;
+
 /// The fingers: N identical disks, and their lattice along the boundary.
 #[derive(Clone, Debug)]
 pub struct Fingers {
@@ -182,6 +185,7 @@ pub struct Fingers {
     pub(crate) max_gap: Real,
     pub(crate) gap: FingerGap,
     pub(crate) spacing: Real,
+    pub(crate) clearance: Real,
     pub(crate) mu: Real,
     pub(crate) fmax: Real,
 }
@@ -210,6 +214,12 @@ impl Fingers {
     /// Lattice spacing along the boundary.
     pub fn spacing(&self) -> Real {
         self.spacing
+    }
+
+    /// How far a regrasping finger lifts off the boundary
+    /// (`fingers.clearance`, by default [`DEFAULT_CLEARANCE`] × radius).
+    pub fn clearance(&self) -> Real {
+        self.clearance
     }
 
     /// μ between object and fingers.

@@ -126,6 +126,11 @@ pub struct FingersSpec {
     /// contact points on the object).
     #[serde(default = "default_gap")]
     pub gap: String,
+    /// How far a regrasping finger lifts off the boundary before it travels
+    /// around the object (trajectories only; the planner ignores it).
+    /// Omitted, half the radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<Real>,
 }
 
 fn default_gap() -> String {

@@ -11,7 +11,9 @@ use crate::contact::state::{angle_close, face_angle};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, cross, right_of, vector};
-use crate::world::{Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object, World};
+use crate::world::{
+    DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object, World,
+};
 
 /// Validates a scene specification.
 pub fn scene(spec: SceneSpec) -> Result<Scene> {
@@ -701,6 +703,9 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
     positive("fingers.radius", f.radius)?;
     non_negative("fingers.max_gap", f.max_gap)?;
     positive("fingers.spacing", f.spacing)?;
+    if let Some(c) = f.clearance {
+        non_negative("fingers.clearance", c)?;
+    }
     // Disk centres lie on the boundary offset by one radius, a curve of length
     // P + 2πr; N disks that may not overlap need N·2r of it.
     let room = object.perimeter() + std::f64::consts::TAU * f.radius;
@@ -759,6 +764,7 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
         max_gap: f.max_gap,
         gap,
         spacing: f.spacing,
+        clearance: f.clearance.unwrap_or(DEFAULT_CLEARANCE * f.radius),
         mu: spec.friction.fingers,
         fmax: spec.limits.finger_normal_force,
     })

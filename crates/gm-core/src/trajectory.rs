@@ -1,0 +1,619 @@
+//! Finger trajectories of a found plan, time-parametrised for a robot:
+//! what `gm export --csv` writes and Python's `Plan.trajectory` returns.
+//!
+//! Entry point: [`trajectory`].
+//!
+//! **Parametrisation.** Phase k (k ≥ 1) is the move from step k-1 to step k;
+//! its local time s runs over (0, 1], sampled at s = i/K, i = 1..K, and the
+//! global time is t = k - 1 + s. One more sample, phase 0 at t = s = 0, is the
+//! start configuration. So a plan of S steps gives 1 + K (S - 1) samples, and
+//! the sample at s = 1 of phase k is step k's configuration exactly.
+//!
+//! - A **displacement** interpolates the state's coordinates linearly,
+//!   q(s) = q_{k-1} + s (q_k - q_{k-1}); the pose is the state's pose at q(s)
+//!   and the fingers are carried along at their arc lengths. The forces are
+//!   those during the motion: the force rule with the environment contacts
+//!   sliding or sticking under the step's own velocity.
+//! - A **transition** is instantaneous: the object and the fingers stay, and
+//!   every sample holds step k's static forces.
+//! - A **regrasp** moves one finger j while the object and the others stay.
+//!   The finger lifts along its outward normal by `fingers.clearance`,
+//!   travels along the shortest path that keeps its disk `clearance` away
+//!   from the object and off the environment and the other fingers, and
+//!   descends along its new place's normal. The path is parametrised by arc
+//!   length: s = 0 at the old place, s = 1 at the new one. While lifted, the
+//!   finger has no force (NaN, `contact` 0) and the others hold the object
+//!   with the forces of the hold without it.
+//!
+//! **Path search.** A visibility graph: its nodes are the lifted start and
+//! end points and the vertices of polygons circumscribing the obstacles as
+//! the disk centre sees them (the object inflated by radius + clearance,
+//! environment polygons by the radius, the other fingers' disks by twice the
+//! radius; arcs of the rounded corners are replaced by tangent segments, and
+//! pushed out a little further), kept where the disk fits; its edges are the
+//! segments along which parry's shape cast finds the disk touching nothing;
+//! Dijkstra's method (petgraph's A* with a zero heuristic) finds the
+//! shortest. Everything stays inside a box around the environment polygons
+//! and every pose of the plan, widened by the object's size plus four radii
+//! and the clearance. When no path exists there, the regrasp's phase is marked
+//! `path_found = false` and the lifted samples of the finger have no centre
+//! (NaN): the export never draws a path through an obstacle.
+//!
+//! The disk's turning angle about its centre is 0 throughout: fingers do not
+//! roll on the object.
+
+use parry2d_f64::math::Pose as ParryPose;
+use parry2d_f64::query::{self, ShapeCastOptions};
+use parry2d_f64::shape::{Ball, Shape};
+
+use crate::assess::{ContactKind, assess};
+use crate::contact::geometry::GEOMETRY_TOLERANCE;
+use crate::contact::{Axis, Coords, FingerPoint};
+use crate::error::{Error, Result};
+use crate::math::{Pose, Real, Vector, vector};
+use crate::plan::{Plan, PlanStatus, Step, StepKind};
+use crate::scene::Scene;
+
+/// The most samples a trajectory may hold (after the start sample).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// One sample of a trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// The step this phase reaches (0 for the start sample).
+    pub phase: usize,
+    /// The kind of that step.
+    pub kind: StepKind,
+    /// Local time in the phase, (0, 1] (0 for the start sample).
+    pub s: Real,
+    /// Global time `phase - 1 + s` (0 for the start sample).
+    pub t: Real,
+    /// The object's pose `[x, y, theta]`, theta in degrees.
+    pub pose: [Real; 3],
+    /// Per finger.
+    pub fingers: Vec<FingerSample>,
+    /// False only on a regrasp whose finger has no collision-free path.
+    pub path_found: bool,
+}
+
+/// One finger at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerSample {
+    /// Disk centre, world frame; NaN while lifted on a regrasp without a path.
+    pub center: [Real; 2],
+    /// The disk's turning angle about its centre, degrees (0: no rolling).
+    pub turn: Real,
+    /// Force on the object, world frame; NaN while lifted or where no force
+    /// was solved.
+    pub force: [Real; 2],
+    /// Whether the finger touches the object.
+    pub contact: bool,
+}
+
+/// A plan's trajectory: [`Sample`]s in time order, and what could not be done.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Samples per phase.
+    pub samples_per_step: usize,
+    /// 1 + K (steps - 1) samples.
+    pub samples: Vec<Sample>,
+    /// One sentence per regrasp without a collision-free path.
+    pub notes: Vec<String>,
+}
+
+/// The trajectory of a found plan with `samples` samples per phase. An
+/// argument error for `samples == 0` or a plan that was not found.
+pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
+    if samples == 0 {
+        return Err(Error::argument(
+            "samples",
+            "must be at least 1 (samples per step)",
+        ));
+    }
+    if plan.status != PlanStatus::Found {
+        return Err(Error::argument(
+            "plan",
+            format!(
+                "the plan's status is `{}`: only a found plan has a trajectory",
+                plan.status.as_str()
+            ),
+        ));
+    }
+    let phases = plan.steps.len().saturating_sub(1);
+    if samples.checked_mul(phases).is_none_or(|n| n > MAX_SAMPLES) {
+        return Err(Error::argument(
+            "samples",
+            format!(
+                "{samples} per step over the plan's {phases} moves is more than the {MAX_SAMPLES} samples a trajectory may hold"
+            ),
+        ));
+    }
+    let scene = Scene::from_spec(plan.scene.clone())?;
+    let solver = plan.stats.solver;
+    let box_ = workspace(&scene, plan);
+    let mut out = Vec::with_capacity(1 + samples * plan.steps.len().saturating_sub(1));
+    let mut notes = Vec::new();
+    let Some(first) = plan.steps.first() else {
+        return Ok(Trajectory {
+            samples_per_step: samples,
+            samples: out,
+            notes,
+        });
+    };
+    out.push(still(first, 0, 0.0, 0.0, &static_forces(first)));
+    for (k, pair) in plan.steps.windows(2).enumerate() {
+        let (prev, step) = (&pair[0], &pair[1]);
+        let phase = k + 1;
+        let times = (1..=samples).map(|i| i as Real / samples as Real);
+        match step.kind {
+            StepKind::Displace => {
+                for s in times {
+                    out.push(displaced(&scene, prev, step, phase, s, &solver)?);
+                }
+            }
+            StepKind::Regrasp => {
+                let j = step.finger_moved.ok_or_else(|| {
+                    Error::argument(
+                        "plan",
+                        format!("steps[{phase}]: a regrasp without finger_moved"),
+                    )
+                })?;
+                let path = regrasp_path(&scene, prev, step, j, &box_);
+                if path.is_none() {
+                    notes.push(format!(
+                        "phase {phase}: finger {j} has no collision-free path from its old place to its new one inside the workspace [{:.3}, {:.3}] x [{:.3}, {:.3}]",
+                        box_.0.x, box_.1.x, box_.0.y, box_.1.y
+                    ));
+                }
+                // The hold without finger j: the other fingers' forces while it is lifted.
+                let hold = hold_forces(&scene, step, j, &solver)?;
+                let last = static_forces(step);
+                for s in times {
+                    let mut sample = still(step, phase, s, phase as Real - 1.0 + s, &last);
+                    sample.path_found = path.is_some();
+                    if s < 1.0 {
+                        for (i, f) in sample.fingers.iter_mut().enumerate() {
+                            f.force = hold[i];
+                        }
+                        let f = &mut sample.fingers[j];
+                        f.contact = false;
+                        f.force = [Real::NAN; 2];
+                        f.center = path
+                            .as_ref()
+                            .map_or([Real::NAN; 2], |p| arr(point_along(p, s)));
+                    }
+                    out.push(sample);
+                }
+            }
+            StepKind::Transition | StepKind::Start => {
+                let f = static_forces(step);
+                for s in times {
+                    out.push(still(step, phase, s, phase as Real - 1.0 + s, &f));
+                }
+            }
+        }
+    }
+    Ok(Trajectory {
+        samples_per_step: samples,
+        samples: out,
+        notes,
+    })
+}
+
+fn arr(v: Vector) -> [Real; 2] {
+    [v.x, v.y]
+}
+
+/// Each finger's static force at `step`, NaN where none was solved.
+fn static_forces(step: &Step) -> Vec<[Real; 2]> {
+    finger_forces(&step.stability.contacts, step.stability.fingers.len())
+}
+
+fn finger_forces(contacts: &[crate::assess::ContactReport], n: usize) -> Vec<[Real; 2]> {
+    (0..n)
+        .map(|i| {
+            contacts
+                .iter()
+                .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
+                .and_then(|c| c.force)
+                .unwrap_or([Real::NAN; 2])
+        })
+        .collect()
+}
+
+/// A sample at `step`'s configuration, every finger touching.
+fn still(step: &Step, phase: usize, s: Real, t: Real, forces: &[[Real; 2]]) -> Sample {
+    Sample {
+        phase,
+        kind: step.kind,
+        s,
+        t,
+        pose: step.stability.pose,
+        fingers: step
+            .stability
+            .fingers
+            .iter()
+            .zip(forces)
+            .map(|(f, force)| FingerSample {
+                center: f.center,
+                turn: 0.0,
+                force: *force,
+                contact: true,
+            })
+            .collect(),
+        path_found: true,
+    }
+}
+
+fn step_coords(scene: &Scene, state: usize, step: &Step, phase: usize) -> Result<Coords> {
+    scene.states()[state]
+        .coords_from(
+            step.coords.get("theta").copied(),
+            step.coords.get("slide").copied(),
+        )
+        .map_err(|r| Error::argument("plan", format!("steps[{phase}].coords: {r}")))
+}
+
+/// A sample at local time `s` of the displacement from `prev` to `step`.
+fn displaced(
+    scene: &Scene,
+    prev: &Step,
+    step: &Step,
+    phase: usize,
+    s: Real,
+    solver: &crate::stability::Solver,
+) -> Result<Sample> {
+    let st = scene.state_index(&step.state)?;
+    let state = &scene.states()[st];
+    let object = scene.world().object();
+    let bad = |r: &str| Error::argument("plan", format!("steps[{phase}]: {r}"));
+    let a = step_coords(scene, st, prev, phase - 1)?;
+    let b = step_coords(scene, st, step, phase)?;
+    let (axis, delta) = if a.theta != b.theta {
+        (Axis::Theta, b.theta - a.theta)
+    } else {
+        (Axis::Slide, b.get(Axis::Slide) - a.get(Axis::Slide))
+    };
+    // s = 1 is the step itself, bit for bit.
+    let q = if s == 1.0 { b } else { a.lerp(&b, s) };
+    let pose = state
+        .pose(object, &q)
+        .ok_or_else(|| bad("the contacts do not determine the pose"))?;
+    let twist = state.twist(object, &q, &pose, axis).scaled(delta);
+    let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
+    let report = assess(scene, st, &q, &us, Some(&twist), solver);
+    let forces = finger_forces(&report.contacts, us.len());
+    let radius = scene.world().fingers().radius();
+    let fingers = us
+        .iter()
+        .zip(forces)
+        .map(|(&u, force)| {
+            let center = FingerPoint::at(object, u)
+                .map_or([Real::NAN; 2], |p| arr(p.placed(&pose, radius).center));
+            FingerSample {
+                center,
+                turn: 0.0,
+                force,
+                contact: true,
+            }
+        })
+        .collect();
+    Ok(Sample {
+        phase,
+        kind: step.kind,
+        s,
+        t: phase as Real - 1.0 + s,
+        pose: pose.to_array(),
+        fingers,
+        path_found: true,
+    })
+}
+
+/// The other fingers' forces at `step` while finger `j` is lifted; NaN for
+/// finger `j` (and for all where no force was solved).
+fn hold_forces(
+    scene: &Scene,
+    step: &Step,
+    j: usize,
+    solver: &crate::stability::Solver,
+) -> Result<Vec<[Real; 2]>> {
+    let st = scene.state_index(&step.state)?;
+    let q = step_coords(scene, st, step, 0)?;
+    let n = step.stability.fingers.len();
+    let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
+    let us: Vec<Real> = others
+        .iter()
+        .map(|&i| step.stability.fingers[i].u)
+        .collect();
+    let report = assess(scene, st, &q, &us, None, solver);
+    let solved = finger_forces(&report.contacts, us.len());
+    let mut out = vec![[Real::NAN; 2]; n];
+    for (k, &i) in others.iter().enumerate() {
+        out[i] = solved[k];
+    }
+    Ok(out)
+}
+
+/// The point at fraction `s` of a polyline's length.
+fn point_along(path: &[Vector], s: Real) -> Vector {
+    let total: Real = path.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+    let mut left = s * total;
+    for w in path.windows(2) {
+        let l = (w[1] - w[0]).length();
+        if left <= l && l > 0.0 {
+            return w[0] + (w[1] - w[0]) * (left / l);
+        }
+        left -= l;
+    }
+    *path.last().expect("a path has points")
+}
+
+/// The box the paths stay in: the environment polygons and every pose's
+/// object outline, widened by the object's size plus four radii and the
+/// clearance.
+fn workspace(scene: &Scene, plan: &Plan) -> (Vector, Vector) {
+    let world = scene.world();
+    let object = world.object();
+    let mut lo = vector(Real::INFINITY, Real::INFINITY);
+    let mut hi = -lo;
+    let mut add = |p: Vector| {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    };
+    for e in world.environment() {
+        if let crate::world::ElementShape::Polygon { vertices, .. } = e.shape() {
+            vertices.iter().for_each(|&v| add(v));
+        }
+    }
+    for step in &plan.steps {
+        let pose = Pose::from_array(step.stability.pose);
+        object
+            .vertices()
+            .iter()
+            .for_each(|&v| add(pose.transform_point(v)));
+    }
+    let f = world.fingers();
+    let pad = object.size() + 4.0 * f.radius() + f.clearance();
+    (lo - vector(pad, pad), hi + vector(pad, pad))
+}
+
+/// An obstacle as the moving disk sees it: a parry shape at a pose, and how
+/// far the disk must keep from it.
+struct Obstacle<'a> {
+    shape: &'a dyn Shape,
+    pose: ParryPose,
+    keep: Real,
+}
+
+/// The moving finger's path for the regrasp into `step`: from its disk centre
+/// at `prev`, lifted, around the obstacles, down to its centre at `step`.
+/// `None` when no collision-free path exists inside `box_`.
+fn regrasp_path(
+    scene: &Scene,
+    prev: &Step,
+    step: &Step,
+    j: usize,
+    box_: &(Vector, Vector),
+) -> Option<Vec<Vector>> {
+    let world = scene.world();
+    let object = world.object();
+    let fingers = world.fingers();
+    let (r, clearance) = (fingers.radius(), fingers.clearance());
+    let tol = GEOMETRY_TOLERANCE * object.size();
+    let pose = Pose::from_array(step.stability.pose);
+    let start = prev.stability.fingers.get(j)?;
+    let end = step.stability.fingers.get(j)?;
+    let placed = |u: Real| FingerPoint::at(object, u).map(|p| p.placed(&pose, r));
+    let (a, b) = (placed(start.u)?, placed(end.u)?);
+    let lift_a = a.center - a.inward * clearance;
+    let lift_b = b.center - b.inward * clearance;
+    let finger_ball = Ball::new(r);
+    let mut obstacles = vec![Obstacle {
+        shape: object.shape(),
+        pose: pose.to_parry(),
+        keep: clearance,
+    }];
+    for e in world.environment() {
+        let (shape, epose) = e.collider();
+        obstacles.push(Obstacle {
+            shape,
+            pose: epose,
+            keep: 0.0,
+        });
+    }
+    let others: Vec<Vector> = step
+        .stability
+        .fingers
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != j)
+        .map(|(_, f)| vector(f.center[0], f.center[1]))
+        .collect();
+    for &c in &others {
+        obstacles.push(Obstacle {
+            shape: &finger_ball,
+            pose: ParryPose::from_translation(c),
+            keep: 0.0,
+        });
+    }
+    // The disk must keep `keep` from each obstacle; within `tol` counts as clear.
+    let clear = |from: Vector, to: Vector, obstacles: &[Obstacle]| {
+        obstacles.iter().all(|o| {
+            let ball = Ball::new(r + o.keep - tol);
+            let at = ParryPose::from_translation(from);
+            match query::cast_shapes(
+                &o.pose,
+                vector(0.0, 0.0),
+                o.shape,
+                &at,
+                to - from,
+                &ball,
+                ShapeCastOptions::with_max_time_of_impact(1.0),
+            ) {
+                Ok(Some(_)) | Err(_) => false,
+                Ok(None) => true,
+            }
+        })
+    };
+    // Lifting and descending: away from the object along its normal, so only
+    // the environment and the other fingers can block them (the object check
+    // keeps the disk's contact distance, not the clearance).
+    let touching: Vec<Obstacle> = obstacles
+        .iter()
+        .map(|o| Obstacle {
+            shape: o.shape,
+            pose: o.pose,
+            keep: 0.0,
+        })
+        .collect();
+    if !clear(a.center, lift_a, &touching) || !clear(b.center, lift_b, &touching) {
+        return None;
+    }
+    let inside =
+        |p: Vector| p.x >= box_.0.x && p.y >= box_.0.y && p.x <= box_.1.x && p.y <= box_.1.y;
+    let mut nodes = vec![lift_a, lift_b];
+    let push = 1.02;
+    // The object's corners, rounded by r + clearance: tangent points every ≤ 30°.
+    let grow = r + clearance;
+    let n = object.edge_count();
+    for i in 0..n {
+        let v = pose.transform_point(object.vertex(i));
+        let rot = pose.rotation();
+        let na = rot.apply(object.edge_normal((i + n - 1) % n));
+        let nb = rot.apply(object.edge_normal(i));
+        corner_points(&mut nodes, v, na, nb, grow * push + tol);
+    }
+    for e in world.environment() {
+        if let crate::world::ElementShape::Polygon { vertices, .. } = e.shape() {
+            let m = vertices.len();
+            for i in 0..m {
+                let v = vertices[i];
+                let edge_normal = |k: usize| {
+                    let d = (vertices[(k + 1) % m] - vertices[k]).normalize();
+                    vector(d.y, -d.x)
+                };
+                corner_points(
+                    &mut nodes,
+                    v,
+                    edge_normal((i + m - 1) % m),
+                    edge_normal(i),
+                    r * push + tol,
+                );
+            }
+        }
+    }
+    for &c in &others {
+        // A disk of radius 2r, circumscribed by an octagon.
+        let k = 8;
+        let big = 2.0 * r * push / (std::f64::consts::PI / k as Real).cos() + tol;
+        for i in 0..k {
+            let phi = std::f64::consts::TAU * i as Real / k as Real;
+            nodes.push(c + vector(phi.cos(), phi.sin()) * big);
+        }
+    }
+    let fits = |p: Vector| {
+        obstacles.iter().all(|o| {
+            let ball = Ball::new(r + o.keep - tol);
+            query::intersection_test(&o.pose, o.shape, &ParryPose::from_translation(p), &ball)
+                .is_ok_and(|i| !i.intersecting)
+        })
+    };
+    let keep: Vec<bool> = nodes
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| i < 2 || (inside(p) && fits(p)))
+        .collect();
+    if !fits(lift_a) || !fits(lift_b) {
+        return None;
+    }
+    let mut graph = petgraph::graph::UnGraph::<Vector, Real>::new_undirected();
+    let ids: Vec<_> = nodes.iter().map(|&p| graph.add_node(p)).collect();
+    for i in 0..nodes.len() {
+        if !keep[i] {
+            continue;
+        }
+        for k in i + 1..nodes.len() {
+            if keep[k] && clear(nodes[i], nodes[k], &obstacles) {
+                graph.add_edge(ids[i], ids[k], (nodes[k] - nodes[i]).length());
+            }
+        }
+    }
+    let (_, route) =
+        petgraph::algo::astar(&graph, ids[0], |g| g == ids[1], |e| *e.weight(), |_| 0.0)?;
+    let mut path = vec![a.center];
+    path.extend(route.iter().map(|&g| graph[g]));
+    path.push(b.center);
+    Some(path)
+}
+
+/// Points circumscribing the arc of radius `d` about corner `v` between the
+/// outward normals `na` and `nb` (counter-clockwise from `na` to `nb`): the
+/// segments between consecutive points, and from the first and last along
+/// the edges, lie outside the rounded corner.
+fn corner_points(out: &mut Vec<Vector>, v: Vector, na: Vector, nb: Vector, d: Real) {
+    let a0 = na.y.atan2(na.x);
+    let turn = (nb.y.atan2(nb.x) - a0).rem_euclid(std::f64::consts::TAU);
+    let pieces = (turn / 30f64.to_radians()).ceil().max(1.0) as usize;
+    let half = turn / (2.0 * pieces as Real);
+    let reach = d / half.cos();
+    out.push(v + na * d);
+    for i in 0..pieces {
+        let phi = a0 + half * (2 * i + 1) as Real;
+        out.push(v + vector(phi.cos(), phi.sin()) * reach);
+    }
+    out.push(v + nb * d);
+}
+
+impl Trajectory {
+    /// The CSV header: `phase,kind,s,t,x,y,theta`, then per finger i
+    /// `cx_i,cy_i,turn_i,fx_i,fy_i,contact_i`, then `path_found`.
+    pub fn csv_header(&self) -> String {
+        let n = self.samples.first().map_or(0, |s| s.fingers.len());
+        let mut cols: Vec<String> = ["phase", "kind", "s", "t", "x", "y", "theta"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for i in 0..n {
+            for c in ["cx", "cy", "turn", "fx", "fy", "contact"] {
+                cols.push(format!("{c}_{i}"));
+            }
+        }
+        cols.push("path_found".into());
+        cols.join(",")
+    }
+
+    /// The samples as CSV text, one row per sample after the header; NaN is
+    /// written `NaN`.
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = self.csv_header();
+        out.push('\n');
+        for s in &self.samples {
+            let _ = write!(
+                out,
+                "{},{},{},{},{},{},{}",
+                s.phase,
+                s.kind.as_str(),
+                s.s,
+                s.t,
+                s.pose[0],
+                s.pose[1],
+                s.pose[2]
+            );
+            for f in &s.fingers {
+                let _ = write!(
+                    out,
+                    ",{},{},{},{},{},{}",
+                    f.center[0],
+                    f.center[1],
+                    f.turn,
+                    f.force[0],
+                    f.force[1],
+                    u8::from(f.contact)
+                );
+            }
+            let _ = writeln!(out, ",{}", u8::from(s.path_found));
+        }
+        out
+    }
+}
