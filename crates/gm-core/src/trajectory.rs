@@ -101,9 +101,20 @@ pub struct Trajectory {
     pub notes: Vec<String>,
 }
 
-/// The trajectory of a found plan with `samples` samples per phase. An
-/// argument error for `samples == 0` or a plan that was not found.
+/// The trajectory of a found plan with `samples` samples per phase, regrasp
+/// paths inside the default workspace (see the module docs). An argument
+/// error for `samples == 0` or a plan that was not found.
 pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
+    trajectory_within(plan, samples, None)
+}
+
+/// [`trajectory`] with the regrasp paths kept inside the box `(lo, hi)`
+/// instead of the default workspace.
+pub fn trajectory_within(
+    plan: &Plan,
+    samples: usize,
+    workspace_box: Option<(Vector, Vector)>,
+) -> Result<Trajectory> {
     if samples == 0 {
         return Err(Error::argument(
             "samples",
@@ -130,7 +141,7 @@ pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
     }
     let scene = Scene::from_spec(plan.scene.clone())?;
     let solver = plan.stats.solver;
-    let box_ = workspace(&scene, plan);
+    let box_ = workspace_box.unwrap_or_else(|| workspace(&scene, plan));
     let mut out = Vec::with_capacity(1 + samples * plan.steps.len().saturating_sub(1));
     let mut notes = Vec::new();
     let Some(first) = plan.steps.first() else {
@@ -521,9 +532,9 @@ fn regrasp_path(
     let keep: Vec<bool> = nodes
         .iter()
         .enumerate()
-        .map(|(i, &p)| i < 2 || (inside(p) && fits(p)))
+        .map(|(i, &p)| inside(p) && (i < 2 || fits(p)))
         .collect();
-    if !fits(lift_a) || !fits(lift_b) {
+    if !keep[0] || !keep[1] || !fits(lift_a) || !fits(lift_b) {
         return None;
     }
     let mut graph = petgraph::graph::UnGraph::<Vector, Real>::new_undirected();

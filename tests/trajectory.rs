@@ -1,0 +1,296 @@
+//! Trajectories of found plans: every sample's geometry, checked with parry
+//! and by hand apart from the code under test, the object at the plan's
+//! poses at step boundaries, the forces during motion, regrasp paths that
+//! avoid every obstacle, and refused requests.
+
+use gm_core::assess::ContactKind;
+use gm_core::contact::{FingerPoint, PlacedFinger, check_geometry};
+use gm_core::math::{Pose, Real, vector};
+use gm_core::plan::{Plan, PlanStatus, StepKind};
+use gm_core::trajectory::{Trajectory, trajectory, trajectory_within};
+use gm_core::world::ElementShape;
+use gm_core::{Error, Planner, Scene};
+use parry2d_f64::query;
+use parry2d_f64::shape::Ball;
+
+fn scene(overrides: &[(&str, &str)]) -> Scene {
+    let overrides: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scene::from_toml_file_with("../../examples/tumbling.toml", &overrides).unwrap()
+}
+
+/// Tumbling on a slippery floor: two regrasps.
+fn slippery() -> (Scene, Plan) {
+    let scene = scene(&[("friction.environment", "0.2")]);
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found);
+    assert_eq!(plan.summary.regrasps, 2);
+    (scene, plan)
+}
+
+fn finger_force(contacts: &[gm_core::assess::ContactReport], i: usize) -> [Real; 2] {
+    contacts
+        .iter()
+        .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
+        .and_then(|c| c.force)
+        .unwrap()
+}
+
+/// Every sample: the object does not penetrate the environment; touching
+/// fingers pass the configuration check; a lifted disk penetrates neither
+/// the object, nor the environment, nor another disk (parry distances and
+/// half-plane arithmetic, not the exporter's own queries).
+fn check_samples(scene: &Scene, plan: &Plan, t: &Trajectory) -> usize {
+    let world = scene.world();
+    let object = world.object();
+    let r = world.fingers().radius();
+    let tol = 1e-6 * object.size();
+    let mut lifted = 0;
+    for (k, s) in t.samples.iter().enumerate() {
+        let pose = Pose::from_array(s.pose);
+        let step = &plan.steps[s.phase];
+        let mut touching: Vec<PlacedFinger> = Vec::new();
+        for (i, f) in s.fingers.iter().enumerate() {
+            assert_eq!(f.turn, 0.0);
+            let c = vector(f.center[0], f.center[1]);
+            if f.contact {
+                // The disk touches the object at the step's arc length.
+                let placed = FingerPoint::at(object, step.stability.fingers[i].u)
+                    .unwrap()
+                    .placed(&pose, r);
+                assert!(
+                    (placed.center - c).length() < 1e-9,
+                    "sample {k}, finger {i}"
+                );
+                touching.push(placed);
+                continue;
+            }
+            lifted += 1;
+            assert!(f.force[0].is_nan() && f.force[1].is_nan());
+            if !s.path_found {
+                assert!(c.x.is_nan());
+                continue;
+            }
+            let ball = Ball::new(r);
+            let at = parry2d_f64::math::Pose::from_translation(c);
+            // parry's contact query: a negative distance is the penetration depth.
+            let depth = |p: &parry2d_f64::math::Pose, shape: &dyn parry2d_f64::shape::Shape| {
+                query::contact(p, shape, &at, &ball, 0.0)
+                    .unwrap()
+                    .map_or(0.0, |c| -c.dist)
+            };
+            let d = depth(&pose.to_parry(), object.shape());
+            assert!(d <= tol, "sample {k}: finger {i} in the object by {d}");
+            for e in world.environment() {
+                match e.shape() {
+                    ElementShape::HalfPlane { point, normal, .. } => {
+                        let h = normal.dot(c - *point);
+                        assert!(h >= r - tol, "sample {k}: finger {i} in `{}`", e.name());
+                    }
+                    ElementShape::Polygon { shape, .. } => {
+                        let id = parry2d_f64::math::Pose::identity();
+                        let d = depth(&id, shape);
+                        assert!(d <= tol, "sample {k}: finger {i} in `{}`", e.name());
+                    }
+                }
+            }
+            for (m, g) in s.fingers.iter().enumerate().filter(|&(m, _)| m != i) {
+                let gap = (vector(g.center[0], g.center[1]) - c).length();
+                assert!(
+                    gap >= 2.0 * r - tol,
+                    "sample {k}: fingers {i} and {m} overlap"
+                );
+            }
+        }
+        check_geometry(world, &pose, &touching)
+            .unwrap_or_else(|e| panic!("sample {k}: {}", e.describe(world)));
+    }
+    lifted
+}
+
+#[test]
+fn every_sample_is_valid_and_steps_are_hit_exactly() {
+    let (scene, plan) = slippery();
+    let k = 6;
+    let t = trajectory(&plan, k).unwrap();
+    assert_eq!(t.samples.len(), 1 + k * (plan.steps.len() - 1));
+    assert!(t.notes.is_empty(), "{:?}", t.notes);
+    let lifted = check_samples(&scene, &plan, &t);
+    // Two regrasps, each with k - 1 lifted samples.
+    assert_eq!(lifted, 2 * (k - 1));
+    for (n, s) in t.samples.iter().enumerate() {
+        let expect_phase = n.div_ceil(k);
+        assert_eq!(s.phase, expect_phase);
+        let step = &plan.steps[s.phase];
+        assert_eq!(s.kind, step.kind);
+        assert!((s.t - (s.phase as Real - 1.0 + s.s).max(0.0)).abs() < 1e-12);
+        if s.s == 1.0 || n == 0 {
+            // At a step boundary: the plan's pose and disk centres.
+            assert_eq!(s.pose, step.stability.pose, "sample {n}");
+            for (f, g) in s.fingers.iter().zip(&step.stability.fingers) {
+                assert!(f.contact);
+                assert!((f.center[0] - g.center[0]).abs() < 1e-12);
+                assert!((f.center[1] - g.center[1]).abs() < 1e-12);
+            }
+        }
+        match step.kind {
+            StepKind::Displace if s.s == 1.0 => {
+                // The forces during motion of the plan's step.
+                let m = step.motion.as_ref().unwrap();
+                for (i, f) in s.fingers.iter().enumerate() {
+                    let want = finger_force(&m.contacts, i);
+                    assert!((f.force[0] - want[0]).abs() < 1e-9, "sample {n}");
+                    assert!((f.force[1] - want[1]).abs() < 1e-9, "sample {n}");
+                }
+            }
+            StepKind::Displace => {
+                // Between lattice points the object moves: a pose of neither end.
+                let prev = &plan.steps[s.phase - 1].stability.pose;
+                assert!(s.pose != *prev && s.pose != step.stability.pose);
+                assert!(s.fingers.iter().all(|f| f.force[0].is_finite()));
+            }
+            StepKind::Regrasp | StepKind::Transition => {
+                assert_eq!(s.pose, step.stability.pose);
+            }
+            StepKind::Start => {}
+        }
+    }
+    // The regrasping finger leaves its old place and reaches its new one, and
+    // its path is not the straight segment between them (that crosses the box).
+    for (p, step) in plan.steps.iter().enumerate() {
+        if step.kind != StepKind::Regrasp {
+            continue;
+        }
+        let j = step.finger_moved.unwrap();
+        let lifted: Vec<_> = t
+            .samples
+            .iter()
+            .filter(|s| s.phase == p && !s.fingers[j].contact)
+            .collect();
+        assert_eq!(lifted.len(), k - 1);
+        assert!(lifted.iter().all(|s| s.fingers[j].center[0].is_finite()));
+    }
+}
+
+#[test]
+fn dense_samples_stay_clear_and_the_lift_is_the_clearance() {
+    let (_, plan) = slippery();
+    let clearance = 0.3;
+    let mut spec = plan.scene.clone();
+    spec.fingers.clearance = Some(clearance);
+    let mut plan = plan;
+    plan.scene = spec;
+    let scene = Scene::from_spec(plan.scene.clone()).unwrap();
+    assert_eq!(scene.world().fingers().clearance(), clearance);
+    let k = 60;
+    let t = trajectory(&plan, k).unwrap();
+    check_samples(&scene, &plan, &t);
+    // Away from its ends, the moving disk keeps the clearance from the object.
+    let world = scene.world();
+    let r = world.fingers().radius();
+    let mut far = 0;
+    for s in &t.samples {
+        for f in s.fingers.iter().filter(|f| !f.contact) {
+            let at = parry2d_f64::math::Pose::from_translation(vector(f.center[0], f.center[1]));
+            let pose = Pose::from_array(s.pose).to_parry();
+            let d = query::distance(&pose, world.object().shape(), &at, &Ball::new(r))
+                .unwrap()
+                .distance;
+            assert!(d <= 1e3, "{d}");
+            if d >= clearance * (1.0 - 1e-6) {
+                far += 1;
+            }
+        }
+    }
+    assert!(
+        far > 2 * (k - 1) / 2,
+        "{far} of {} lifted samples",
+        2 * (k - 1)
+    );
+}
+
+#[test]
+fn the_default_clearance_is_half_the_radius() {
+    let scene = scene(&[]);
+    let r = scene.world().fingers().radius();
+    assert_eq!(scene.world().fingers().clearance(), 0.5 * r);
+    let err = Scene::from_toml_file_with(
+        "../../examples/tumbling.toml",
+        &[("fingers.clearance".into(), "-0.1".into())],
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("fingers.clearance"), "{err}");
+}
+
+#[test]
+fn no_path_inside_the_workspace_is_said_not_drawn() {
+    let (_, plan) = slippery();
+    // A box around the start pose only: no way around the object inside it.
+    let lo = vector(-1.0, -1.0);
+    let hi = vector(1.0, 1.0);
+    let t = trajectory_within(&plan, 4, Some((lo, hi))).unwrap();
+    assert_eq!(t.notes.len(), 2, "{:?}", t.notes);
+    assert!(
+        t.notes[0].contains("no collision-free path"),
+        "{}",
+        t.notes[0]
+    );
+    let marked: Vec<_> = t.samples.iter().filter(|s| !s.path_found).collect();
+    assert_eq!(marked.len(), 2 * 4);
+    for s in marked {
+        assert_eq!(s.kind, StepKind::Regrasp);
+        let j = plan.steps[s.phase].finger_moved.unwrap();
+        if s.s < 1.0 {
+            assert!(s.fingers[j].center.iter().all(|v| v.is_nan()));
+        }
+    }
+    let csv = t.to_csv();
+    assert!(csv.lines().skip(1).any(|l| l.ends_with(",0")));
+}
+
+#[test]
+fn bad_requests_are_argument_errors() {
+    let (_, plan) = slippery();
+    match trajectory(&plan, 0) {
+        Err(Error::Argument { name, reason }) => {
+            assert_eq!(name, "samples");
+            assert!(reason.contains("at least 1"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        trajectory(&plan, usize::MAX),
+        Err(Error::Argument { .. })
+    ));
+    let none = Planner::new(&scene(&[
+        ("friction.environment", "0.2"),
+        ("fingers.spacing", "0.25"),
+    ]))
+    .plan()
+    .unwrap();
+    assert_eq!(none.status, PlanStatus::NoPath);
+    match trajectory(&none, 3) {
+        Err(Error::Argument { reason, .. }) => assert!(reason.contains("`no_path`"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn csv_has_a_header_and_one_row_per_sample() {
+    let (_, plan) = slippery();
+    let t = trajectory(&plan, 3).unwrap();
+    let csv = t.to_csv();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "phase,kind,s,t,x,y,theta,cx_0,cy_0,turn_0,fx_0,fy_0,contact_0,cx_1,cy_1,turn_1,fx_1,fy_1,contact_1,path_found"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1 + 3 * (plan.steps.len() - 1));
+    assert!(rows.iter().all(|r| r.len() == 20));
+    assert_eq!(rows[0][1], "start");
+    let x: Real = rows[3][4].parse().unwrap();
+    assert_eq!(x, plan.steps[1].stability.pose[0]);
+}
