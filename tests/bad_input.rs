@@ -808,3 +808,41 @@ fn very_large_limits_and_friction_are_not_errors() {
         );
     }
 }
+
+#[test]
+fn trajectory_requests_are_checked() {
+    use gm_core::plan::PlanStatus;
+    use gm_core::trajectory::trajectory;
+    expect(
+        edit(TUMBLING, "spacing = ", "clearance = -0.1\nspacing = "),
+        "fingers.clearance",
+        "must not be negative",
+    );
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found);
+    let Err(Error::Argument { name, reason }) = trajectory(&plan, 0) else {
+        panic!("--samples 0 accepted")
+    };
+    assert_eq!(
+        (name.as_str(), reason.as_str()),
+        ("samples", "must be at least 1 (samples per step)")
+    );
+    let none = Planner::new(
+        &scene
+            .with_overrides(&[
+                ("friction.environment".into(), "0.2".into()),
+                ("fingers.spacing".into(), "0.25".into()),
+            ])
+            .unwrap(),
+    )
+    .plan()
+    .unwrap();
+    let Err(Error::Argument { reason, .. }) = trajectory(&none, 5) else {
+        panic!("a no_path plan has a trajectory")
+    };
+    assert_eq!(
+        reason,
+        "the plan's status is `no_path`: only a found plan has a trajectory"
+    );
+}

@@ -612,3 +612,53 @@ fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
         assert!(!std::path::Path::new(&svg).exists(), "drew a refused plan");
     }
 }
+
+#[test]
+fn export_writes_the_trajectory_and_refuses_bad_requests() {
+    let plan = temp("export-plan.json");
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]);
+    assert_eq!(code, 0, "{err}");
+    let csv = temp("export.csv");
+    let (code, out, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "4"]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("phase,kind,s,t,x,y,theta,cx_0,cy_0,turn_0,fx_0,fy_0,contact_0,")
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let steps = json["steps"].as_array().unwrap().len();
+    assert_eq!(lines.count(), 1 + 4 * (steps - 1));
+    assert!(
+        out.contains(&format!("{} samples, 4 per step", 1 + 4 * (steps - 1))),
+        "{out}"
+    );
+    // --samples 0 is refused.
+    let (code, _, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--samples: must be at least 1"), "{err}");
+    // A plan that was not found has no trajectory.
+    let none = temp("export-none.json");
+    let (code, _, _) = gm(&[
+        "plan",
+        "examples/tumbling.toml",
+        "--quiet",
+        "--set",
+        "friction.environment=0.2",
+        "--set",
+        "fingers.spacing=0.25",
+        "--out",
+        &none,
+    ]);
+    assert_eq!(code, 5);
+    let (code, _, err) = gm(&["export", &none, "--csv", &csv]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("export-none.json") && err.contains("`no_path`"),
+        "{err}"
+    );
+}

@@ -288,6 +288,82 @@ impl Plan {
         PyArray1::from_vec(py, d)
     }
 
+    /// The plan sampled in time for a robot, `samples` times per step (at
+    /// least 1): one row per sample, 1 + samples × (len(steps) - 1) in all.
+    /// Columns: `phase` (the step reached; 0 for the start sample), `kind`,
+    /// `s` (time within the phase, in (0, 1]), `t` (phase - 1 + s), the
+    /// object's `x`, `y`, `theta` (degrees), per finger i `cx_i`, `cy_i` (disk
+    /// centre), `turn_i` (turning angle, 0), `fx_i`, `fy_i` (force on the
+    /// object: during motion for displacements, NaN while lifted),
+    /// `contact_i` (1 touching, 0 lifted), and `path_found` (0 on a regrasp
+    /// whose finger has no collision-free path; its lifted centres are NaN).
+    /// A pandas DataFrame (notes in `df.attrs["notes"]`) when pandas is
+    /// importable and `frame` is not False, else a dict of numpy arrays with
+    /// the notes under `"notes"`. Raises `ArgumentError` for `samples` < 1 or a
+    /// plan that was not found.
+    #[pyo3(signature = (samples=10, frame=None))]
+    fn trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        samples: i64,
+        frame: Option<bool>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let t = guard(py, || {
+            let k = usize::try_from(samples)
+                .map_err(|_| Error::argument("samples", "must be at least 1 (samples per step)"))?;
+            gm_core::trajectory::trajectory(&self.inner, k)
+        })?;
+        let columns = pyo3::types::PyDict::new(py);
+        let col = |f: &dyn Fn(&gm_core::trajectory::Sample) -> Real| -> Vec<Real> {
+            t.samples.iter().map(f).collect()
+        };
+        let ints = |f: &dyn Fn(&gm_core::trajectory::Sample) -> i64| -> Vec<i64> {
+            t.samples.iter().map(f).collect()
+        };
+        columns.set_item("phase", PyArray1::from_vec(py, ints(&|s| s.phase as i64)))?;
+        let kinds: Vec<&str> = t.samples.iter().map(|s| s.kind.as_str()).collect();
+        columns.set_item("kind", kinds)?;
+        columns.set_item("s", PyArray1::from_vec(py, col(&|s| s.s)))?;
+        columns.set_item("t", PyArray1::from_vec(py, col(&|s| s.t)))?;
+        for (k, name) in ["x", "y", "theta"].iter().enumerate() {
+            columns.set_item(*name, PyArray1::from_vec(py, col(&|s| s.pose[k])))?;
+        }
+        for i in 0..self.fingers() {
+            let f = |s: &gm_core::trajectory::Sample| s.fingers[i];
+            columns.set_item(
+                format!("cx_{i}"),
+                PyArray1::from_vec(py, col(&|s| f(s).center[0])),
+            )?;
+            columns.set_item(
+                format!("cy_{i}"),
+                PyArray1::from_vec(py, col(&|s| f(s).center[1])),
+            )?;
+            columns.set_item(
+                format!("turn_{i}"),
+                PyArray1::from_vec(py, col(&|s| f(s).turn)),
+            )?;
+            columns.set_item(
+                format!("fx_{i}"),
+                PyArray1::from_vec(py, col(&|s| f(s).force[0])),
+            )?;
+            columns.set_item(
+                format!("fy_{i}"),
+                PyArray1::from_vec(py, col(&|s| f(s).force[1])),
+            )?;
+            columns.set_item(
+                format!("contact_{i}"),
+                PyArray1::from_vec(py, ints(&|s| i64::from(f(s).contact))),
+            )?;
+        }
+        columns.set_item(
+            "path_found",
+            PyArray1::from_vec(py, ints(&|s| i64::from(s.path_found))),
+        )?;
+        py.import("graspless.trajectory")?
+            .getattr("_finish")?
+            .call1((columns, t.notes.clone(), frame))
+    }
+
     /// The plan as JSON text, the format of `gm plan --out`.
     fn to_json(&self, py: Python<'_>) -> PyResult<String> {
         guard(py, || Ok(self.inner.to_json()))
