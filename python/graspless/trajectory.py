@@ -18,7 +18,7 @@ def _finish(columns: Dict[str, Any], notes: List[str], frame: Optional[bool]) ->
     columns["kind"] = np.array(columns["kind"], dtype=str)
     if frame is None or frame:
         try:
-            import pandas as pd
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
         except ImportError:
             if frame:
                 raise
