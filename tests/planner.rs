@@ -23,6 +23,29 @@ fn close(a: &[Real], b: &[Real]) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
 }
 
+/// The net force and moment about `centroid` of the reported contact forces.
+fn net_wrench(contacts: &[gm_core::assess::ContactReport], centroid: [Real; 2]) -> [Real; 3] {
+    contacts.iter().fold([0.0; 3], |[fx, fy, moment], c| {
+        let f = c.force.unwrap();
+        [
+            fx + f[0],
+            fy + f[1],
+            moment + (c.point[0] - centroid[0]) * f[1] - (c.point[1] - centroid[1]) * f[0],
+        ]
+    })
+}
+
+/// A contact's force along its inward normal and its tangent, and the force
+/// rule's slack at its limits.
+fn normal_tangential(c: &gm_core::assess::ContactReport) -> (Real, Real, Real) {
+    let (f, n) = (c.force.unwrap(), c.normal);
+    (
+        f[0] * n[0] + f[1] * n[1],
+        f[0] * n[1] - f[1] * n[0],
+        1e-6 * c.fmax + 1e-8,
+    )
+}
+
 /// A displacement's forces during motion: balance, limits, cones; a sliding
 /// contact on the cone edge with friction against the slip, a sticking one
 /// not slipping, and no environment contact moving along its normal. Other
@@ -44,16 +67,9 @@ fn check_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
     let (origin, omega) = ([s.pose[0], s.pose[1]], m.velocity[2].to_radians());
     let size = scene.world().object().size();
     let speed = m.velocity[0].hypot(m.velocity[1]) + omega.abs() * size;
-    let (mut fx, mut fy, mut moment) = (0.0, 0.0, 0.0);
     for c in &m.contacts {
-        let f = c.force.unwrap();
-        fx += f[0];
-        fy += f[1];
-        moment += (c.point[0] - s.centroid[0]) * f[1] - (c.point[1] - s.centroid[1]) * f[0];
+        let (normal, tangential, slack) = normal_tangential(c);
         let n = c.normal;
-        let normal = f[0] * n[0] + f[1] * n[1];
-        let tangential = f[0] * n[1] - f[1] * n[0];
-        let slack = 1e-6 * c.fmax + 1e-8;
         assert!(normal >= d - slack && normal <= c.fmax - d + slack);
         // The object point's velocity at the contact: v + ω × r.
         let r = [c.point[0] - origin[0], c.point[1] - origin[1]];
@@ -86,6 +102,7 @@ fn check_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
         }
     }
     let weight = scene.world().object().weight();
+    let [fx, fy, moment] = net_wrench(&m.contacts, s.centroid);
     assert!(
         fx.abs() < 1e-8 && (fy - weight).abs() < 1e-8 && moment.abs() < 1e-8,
         "step {k}: forces during motion do not balance gravity"
@@ -117,16 +134,8 @@ fn check_plan(scene: &Scene, plan: &Plan) {
         assert_eq!(s.status, StabilityStatus::Stable, "step {k}");
         let d = s.d.unwrap();
         assert!(d > d_min, "step {k}: d {d} ≤ d_min");
-        let (mut fx, mut fy, mut moment) = (0.0, 0.0, 0.0);
         for c in &s.contacts {
-            let f = c.force.unwrap();
-            fx += f[0];
-            fy += f[1];
-            moment += (c.point[0] - s.centroid[0]) * f[1] - (c.point[1] - s.centroid[1]) * f[0];
-            let n = c.normal;
-            let normal = f[0] * n[0] + f[1] * n[1];
-            let tangential = f[0] * n[1] - f[1] * n[0];
-            let slack = 1e-6 * c.fmax + 1e-8;
+            let (normal, tangential, slack) = normal_tangential(c);
             assert!(
                 normal >= d - slack && normal <= c.fmax - d + slack,
                 "step {k}: normal force {normal}"
@@ -137,6 +146,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 "step {k}: outside its cone"
             );
         }
+        let [fx, fy, moment] = net_wrench(&s.contacts, s.centroid);
         assert!(
             fx.abs() < 1e-8
                 && (fy - scene.world().object().weight()).abs() < 1e-8

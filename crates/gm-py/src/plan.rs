@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
-use gm_core::assess::ContactKind;
+use gm_core::assess::{ContactKind, ContactReport};
 use gm_core::math::Real;
 use gm_core::progress::Progress;
 use gm_core::{Error, PlanSettings};
@@ -123,6 +123,14 @@ pub fn plan(
 #[pyclass(frozen, module = "graspless")]
 pub struct Plan {
     inner: gm_core::Plan,
+}
+
+/// Finger `i`'s force among `contacts`, if it has one.
+fn finger_force(contacts: &[ContactReport], i: usize) -> Option<[Real; 2]> {
+    contacts
+        .iter()
+        .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
+        .and_then(|c| c.force)
 }
 
 impl Plan {
@@ -250,13 +258,7 @@ impl Plan {
     /// frame, (K, N, 2); NaN where none was solved.
     #[getter]
     fn finger_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<Real>>> {
-        self.per_finger(py, |step, i| {
-            step.stability
-                .contacts
-                .iter()
-                .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
-                .and_then(|c| c.force)
-        })
+        self.per_finger(py, |step, i| finger_force(&step.stability.contacts, i))
     }
 
     /// Each finger's force on the object while the object moves, per step,
@@ -266,12 +268,9 @@ impl Plan {
     #[getter]
     fn motion_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<Real>>> {
         self.per_finger(py, |step, i| {
-            step.motion.as_ref().and_then(|m| {
-                m.contacts
-                    .iter()
-                    .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
-                    .and_then(|c| c.force)
-            })
+            step.motion
+                .as_ref()
+                .and_then(|m| finger_force(&m.contacts, i))
         })
     }
 
@@ -330,26 +329,17 @@ impl Plan {
         }
         for i in 0..self.fingers() {
             let f = |s: &gm_core::trajectory::Sample| s.fingers[i];
-            columns.set_item(
-                format!("cx_{i}"),
-                PyArray1::from_vec(py, col(&|s| f(s).center[0])),
-            )?;
-            columns.set_item(
-                format!("cy_{i}"),
-                PyArray1::from_vec(py, col(&|s| f(s).center[1])),
-            )?;
-            columns.set_item(
-                format!("turn_{i}"),
-                PyArray1::from_vec(py, col(&|s| f(s).turn)),
-            )?;
-            columns.set_item(
-                format!("fx_{i}"),
-                PyArray1::from_vec(py, col(&|s| f(s).force[0])),
-            )?;
-            columns.set_item(
-                format!("fy_{i}"),
-                PyArray1::from_vec(py, col(&|s| f(s).force[1])),
-            )?;
+            type Column<'a> = (&'a str, &'a dyn Fn(&gm_core::trajectory::Sample) -> Real);
+            let reals: [Column; 5] = [
+                ("cx", &|s| f(s).center[0]),
+                ("cy", &|s| f(s).center[1]),
+                ("turn", &|s| f(s).turn),
+                ("fx", &|s| f(s).force[0]),
+                ("fy", &|s| f(s).force[1]),
+            ];
+            for (name, value) in reals {
+                columns.set_item(format!("{name}_{i}"), PyArray1::from_vec(py, col(value)))?;
+            }
             columns.set_item(
                 format!("contact_{i}"),
                 PyArray1::from_vec(py, ints(&|s| i64::from(f(s).contact))),
