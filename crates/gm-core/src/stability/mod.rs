@@ -243,13 +243,31 @@ impl Solver {
         let Some(units) = Units::of(contacts, centroid, weight) else {
             return self.solve(contacts, centroid, weight, with_forces);
         };
-        let scaled = units.contacts(contacts, centroid, Some(FMAX_CAP));
+        // The scaled copy lives in a buffer kept per thread: this runs for
+        // every node and arc sample, and the dense solver allocates nothing.
+        SCALED.with_borrow_mut(|scaled| {
+            units.fill(contacts, centroid, Some(FMAX_CAP), scaled);
+            self.margin_in(&units, contacts, centroid, weight, scaled, with_forces)
+        })
+    }
+
+    /// [`Solver::margin`] with `scaled`, the contacts in `units` with every
+    /// f_max capped at [`FMAX_CAP`] weights.
+    fn margin_in(
+        &self,
+        units: &Units,
+        contacts: &[Contact],
+        centroid: Vector,
+        weight: Real,
+        scaled: &[Contact],
+        with_forces: bool,
+    ) -> Margin {
         let (zero, w) = (Vector::default(), weight / units.force);
         let capped = scaled
             .iter()
             .zip(contacts)
             .any(|(s, c)| s.fmax < c.fmax / units.force);
-        let mut m = self.solve(&scaled, zero, w, with_forces);
+        let mut m = self.solve(scaled, zero, w, with_forces);
         if capped && m.d.is_some() {
             // v(c), the largest d with every f_max capped at c, is concave
             // and nondecreasing in c (the LP's value is concave and
@@ -267,7 +285,7 @@ impl Solver {
             let inactive = m
                 .forces
                 .iter()
-                .zip(&scaled)
+                .zip(scaled)
                 .zip(contacts)
                 .all(|((f, s), c)| {
                     s.fmax >= c.fmax / units.force
@@ -299,6 +317,11 @@ impl Solver {
             Solver::Clarabel => stability_margin(contacts, centroid, weight, with_forces),
         }
     }
+}
+
+thread_local! {
+    /// [`Solver::margin`]'s scaled contacts, kept per thread.
+    static SCALED: std::cell::RefCell<Vec<Contact>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// f_max above this many weights is capped while solving (module docs).
@@ -344,17 +367,28 @@ impl Units {
 
     /// `contacts` in these units about the centroid, f_max capped at `cap`.
     fn contacts(&self, contacts: &[Contact], centroid: Vector, cap: Option<Real>) -> Vec<Contact> {
-        contacts
-            .iter()
-            .map(|c| {
-                let fmax = c.fmax / self.force;
-                Contact {
-                    point: (c.point - centroid) / self.length,
-                    fmax: cap.map_or(fmax, |cap| fmax.min(cap)),
-                    ..*c
-                }
-            })
-            .collect()
+        let mut out = Vec::with_capacity(contacts.len());
+        self.fill(contacts, centroid, cap, &mut out);
+        out
+    }
+
+    /// [`Units::contacts`] into `out`, replacing what it held.
+    fn fill(
+        &self,
+        contacts: &[Contact],
+        centroid: Vector,
+        cap: Option<Real>,
+        out: &mut Vec<Contact>,
+    ) {
+        out.clear();
+        out.extend(contacts.iter().map(|c| {
+            let fmax = c.fmax / self.force;
+            Contact {
+                point: (c.point - centroid) / self.length,
+                fmax: cap.map_or(fmax, |cap| fmax.min(cap)),
+                ..*c
+            }
+        }));
     }
 
     /// A margin found in these units, in the caller's.
