@@ -184,17 +184,34 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                     prev.coords,
                     step.coords
                 );
-                let (axis, v) = moved[0];
-                let step_size = match st.coordinate(if axis == "theta" {
+                let (axis, _) = moved[0];
+                let axis = if axis == "theta" {
                     gm_core::contact::Axis::Theta
                 } else {
                     gm_core::contact::Axis::Slide
-                }) {
-                    gm_core::contact::Coordinate::Range(r) => r.step.abs(),
-                    other => panic!("{other:?} is not sampled"),
                 };
+                // The lattice point of each step, found by its coordinates.
+                let point = |s: &gm_core::plan::Step| {
+                    let q = gm_core::contact::Coords {
+                        theta: s.coords.get("theta").copied().unwrap_or_else(|| {
+                            st.coordinate(gm_core::contact::Axis::Theta)
+                                .span()
+                                .unwrap()
+                                .0
+                        }),
+                        slide: s.coords.get("slide").copied().or_else(|| {
+                            st.coordinate(gm_core::contact::Axis::Slide)
+                                .span()
+                                .map(|x| x.0)
+                        }),
+                    };
+                    st.lattice_point(&q)
+                        .expect("a step's coordinates are a lattice point")
+                };
+                let (a, b) = (point(prev), point(step));
                 assert!(
-                    ((v - prev.coords[axis]).abs() - step_size).abs() < 1e-9,
+                    st.neighbour(a, axis, true) == Some(b)
+                        || st.neighbour(a, axis, false) == Some(b),
                     "step {k}: not one lattice step"
                 );
                 assert!(
@@ -480,7 +497,7 @@ fn no_displacement_of_any_example_moves_a_contact_off_or_into_its_edge() {
     // state's own kinematics, so the check that refuses impossible velocity
     // queries must pass at every lattice point and every arc sample of every
     // example; a state whose twist broke a contact would lose its arcs.
-    use gm_core::contact::{Coordinate, GeometryFault};
+    use gm_core::contact::GeometryFault;
     for name in ["tumbling", "slide-tumble-slide", "tumbling-three-fingers"] {
         let scene = Scene::from_spec(example(name)).unwrap();
         let world = scene.world();
@@ -488,9 +505,6 @@ fn no_displacement_of_any_example_moves_a_contact_off_or_into_its_edge() {
         let mut checked = 0;
         for st in scene.states() {
             for axis in st.axes() {
-                let Coordinate::Range(r) = st.coordinate(axis) else {
-                    unreachable!()
-                };
                 for p in 0..st.lattice_size() {
                     let Some(q) = st.neighbour(p, axis, true) else {
                         continue;
@@ -499,7 +513,8 @@ fn no_displacement_of_any_example_moves_a_contact_off_or_into_its_edge() {
                     for k in 0..samples + 2 {
                         let c = a.lerp(&b, k as Real / (samples + 1) as Real);
                         let pose = st.pose(world.object(), &c).unwrap();
-                        let twist = st.twist(world.object(), &c, &pose, axis).scaled(r.step);
+                        let step = b.get(axis) - a.get(axis);
+                        let twist = st.twist(world.object(), &c, &pose, axis).scaled(step);
                         match st.environment_contacts(world, &pose, Some(&twist)) {
                             Err(f @ GeometryFault::ContactMoves { .. }) => {
                                 panic!("{name}, {}: {}", st.name(), f.describe(world))

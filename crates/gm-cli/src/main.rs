@@ -304,8 +304,13 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
                     r.from,
                     r.value(r.count - 1)
                 ),
+                Sampled { from, to, step } => format!(
+                    "{} {} values from {from} to {to} (grid step {step}, with the states' meeting points)",
+                    axis.name(),
+                    st.lattice_values(axis)
+                ),
                 Fixed(v) => format!("{} fixed at {v}", axis.name()),
-                Determined(v) => format!("{} = {v} (fixed by a face contact)", axis.name()),
+                Determined(v) => format!("{} = {v} (fixed by the contacts)", axis.name()),
                 Unused => format!("{} determined by the contacts", axis.name()),
             }
         };
@@ -376,9 +381,10 @@ fn range_ends(scene: &Scene) -> Vec<render::Extra> {
     let mut out = Vec::new();
     for st in scene.states() {
         let ends = |c: &Coordinate| -> Vec<Option<Real>> {
-            match c {
-                Coordinate::Range(r) => vec![Some(r.value(0)), Some(r.value(r.count - 1))],
-                other => vec![other.value(0)],
+            match c.span() {
+                Some((lo, hi)) if c.is_sampled() => vec![Some(lo), Some(hi)],
+                Some((v, _)) => vec![Some(v)],
+                None => vec![None],
             }
         };
         for theta in ends(st.coordinate(Axis::Theta)) {

@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::contact::{self, Axis, ContactState, Coordinate, FingerPoint, PlacedFinger};
+use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger};
 use crate::error::{Error, Result};
 use crate::lattice::{PoseSample, Sampling};
 use crate::math::{Pose, Real};
@@ -318,10 +318,6 @@ pub fn test_arc(
     let s = nodes.state[a] as usize;
     let object = &world.object;
     let d_min = settings.d_min;
-    let step = match state.coordinate(axis) {
-        Coordinate::Range(r) => r.step,
-        _ => unreachable!("arcs run along lattice axes"),
-    };
     let fail = |lp_solves| ArcTest {
         forward: None,
         backward: None,
@@ -330,6 +326,8 @@ pub fn test_arc(
     };
     let pa: &PoseSample = &sampling.poses[s][nodes.pose[a] as usize];
     let pb: &PoseSample = &sampling.poses[s][nodes.pose[b] as usize];
+    // The arc's length along its axis, signed (b lies one step forward).
+    let step = pb.coords.get(axis) - pa.coords.get(axis);
     let m = settings.arc_samples;
     let finger_cells = nodes.cells_of(a);
     // Fingers enter LPs and sums in increasing cell order, as in node

@@ -351,10 +351,8 @@ fn coords_map(scene: &Scene, s: usize, pose: usize) -> BTreeMap<String, Real> {
     let q = st.lattice_coords(pose);
     let mut m = BTreeMap::new();
     for axis in [Axis::Theta, Axis::Slide] {
-        if matches!(
-            st.coordinate(axis),
-            Coordinate::Range(_) | Coordinate::Fixed(_)
-        ) {
+        let c = st.coordinate(axis);
+        if c.is_sampled() || matches!(c, Coordinate::Fixed(_)) {
             m.insert(axis.name().to_string(), q.get(axis));
         }
     }
@@ -414,8 +412,11 @@ fn report(
             .collect();
         let stability = assess(scene, s, &coords, &us, None, solver);
         let motion = arc.and_then(|a| match a.kind {
-            ArcKind::Displace { axis, forward, .. } => {
-                Some(motion(scene, s, &coords, &us, axis, forward, solver))
+            ArcKind::Displace { axis, .. } => {
+                // The signed change of the coordinate along the arc.
+                let from = state.lattice_coords(nodes.pose[a.from as usize] as usize);
+                let delta = coords.get(axis) - from.get(axis);
+                Some(motion(scene, s, &coords, &us, axis, delta, solver))
             }
             _ => None,
         });
@@ -454,21 +455,15 @@ fn motion(
     coords: &Coords,
     us: &[Real],
     axis: Axis,
-    forward: bool,
+    delta: Real,
     solver: &Solver,
 ) -> Motion {
     let state = &scene.states()[s];
-    let step = match state.coordinate(axis) {
-        Coordinate::Range(r) => r.step,
-        _ => unreachable!("displacements run along lattice axes"),
-    };
     let object = scene.world().object();
     let pose = state
         .pose(object, coords)
         .expect("plan steps have valid poses");
-    let twist = state
-        .twist(object, coords, &pose, axis)
-        .scaled(if forward { step } else { -step });
+    let twist = state.twist(object, coords, &pose, axis).scaled(delta);
     let a = assess(scene, s, coords, us, Some(&twist), solver);
     Motion {
         velocity: [twist.linear.x, twist.linear.y, twist.angular.to_degrees()],

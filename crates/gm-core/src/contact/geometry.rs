@@ -96,6 +96,14 @@ pub enum GeometryFault {
         /// Index in the state's contacts.
         contact: usize,
     },
+    /// Contact `contact` does not touch: its object point is `distance` off
+    /// its environment line (a state whose position its other contacts fix).
+    Apart {
+        /// Index in the state's contacts.
+        contact: usize,
+        /// The signed distance (positive: a gap, negative: penetration).
+        distance: Real,
+    },
     /// Under the given motion, the object point of contact `contact` moves
     /// into its environment edge (negative normal velocity) or away from it
     /// (positive: the contact would break).
@@ -150,6 +158,11 @@ impl GeometryFault {
             }
             GeometryFault::OffEdge { contact } => {
                 format!("contact {contact} falls off the end of its environment edge")
+            }
+            GeometryFault::Apart { contact, distance } => {
+                format!(
+                    "contact {contact} does not touch: its point is {distance:.6e} off its environment line"
+                )
             }
             GeometryFault::ContactMoves {
                 contact,

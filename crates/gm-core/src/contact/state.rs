@@ -25,8 +25,12 @@ pub struct EnvEdge {
     pub origin: Vector,
     /// Unit outward normal of the environment (pointing into free space).
     pub normal: Vector,
-    /// Length of a polygon edge; `None` for a half-plane's infinite line.
-    pub length: Option<Real>,
+    /// The slides of the edge's points: `[-length, 0]` for a polygon edge,
+    /// unbounded for a half-plane's line, and the exposed part of either when
+    /// other elements cover the rest (generated states).
+    pub lo: Real,
+    /// See `lo`.
+    pub hi: Real,
 }
 
 impl EnvEdge {
@@ -39,7 +43,18 @@ impl EnvEdge {
 
     /// Whether a point at slide `s` lies on the edge, within `tol`.
     pub(crate) fn covers(&self, s: Real, tol: Real) -> bool {
-        self.length.is_none_or(|l| s <= tol && s >= -l - tol)
+        s >= self.lo - tol && s <= self.hi + tol
+    }
+
+    /// The slide of world point `p` along the edge's line.
+    pub fn slide_of(&self, p: Vector) -> Real {
+        self.tangent().dot(p - self.origin)
+    }
+
+    /// The signed distance of world point `p` from the edge's line (positive
+    /// on the free side).
+    pub fn height_of(&self, p: Vector) -> Real {
+        self.normal.dot(p - self.origin)
     }
 }
 
@@ -81,24 +96,35 @@ pub enum Coordinate {
     Fixed(Real),
     /// Fixed by the contacts (θ of a face contact); holds that value.
     Determined(Real),
+    /// Generated: sampled from `from` to `to` on the multiples of `step`,
+    /// with both ends and the values where the state meets others.
+    Sampled {
+        /// Least value.
+        from: Real,
+        /// Greatest value.
+        to: Real,
+        /// Grid spacing.
+        step: Real,
+    },
     /// Not given: the contacts determine it through the others (never θ).
     Unused,
 }
 
 impl Coordinate {
-    /// The number of lattice values (1 unless a range).
-    pub fn count(&self) -> usize {
-        match self {
-            Coordinate::Range(r) => r.count,
-            _ => 1,
-        }
+    /// Whether the coordinate is sampled on a lattice.
+    pub fn is_sampled(&self) -> bool {
+        matches!(self, Coordinate::Range(_) | Coordinate::Sampled { .. })
     }
 
-    /// The k-th lattice value, or the fixed value.
-    pub fn value(&self, k: usize) -> Option<Real> {
+    /// The least and greatest lattice values, or the fixed value twice.
+    pub fn span(&self) -> Option<(Real, Real)> {
         match self {
-            Coordinate::Range(r) => Some(r.value(k)),
-            Coordinate::Fixed(v) | Coordinate::Determined(v) => Some(*v),
+            Coordinate::Range(r) => {
+                let (a, b) = (r.value(0), r.value(r.count - 1));
+                Some((a.min(b), a.max(b)))
+            }
+            Coordinate::Sampled { from, to, .. } => Some((*from, *to)),
+            Coordinate::Fixed(v) | Coordinate::Determined(v) => Some((*v, *v)),
             Coordinate::Unused => None,
         }
     }
@@ -170,6 +196,86 @@ impl Coords {
     }
 }
 
+/// The object lattice of a state: its points in rows of equal θ.
+///
+/// A hand-written state's lattice is the product of its ranges. A generated
+/// state's rows share the grid values of its slide range, and each row may
+/// hold more values where other states' configurations or the start and goal
+/// meet it (see [`crate::states`]). Within a row the slides are monotone, and
+/// the rows are monotone in θ.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StateLattice {
+    points: Vec<Coords>,
+    /// Row r is `points[rows[r] .. rows[r + 1]]`.
+    rows: Vec<usize>,
+}
+
+impl StateLattice {
+    /// The product of `thetas` (outer) and `slides` (inner; `None`: no slide).
+    pub fn product(thetas: &[Real], slides: Option<&[Real]>) -> Self {
+        Self::from_rows(thetas.iter().map(|&t| (t, slides.map(|s| s.to_vec()))))
+    }
+
+    /// Rows of `(θ, slides)`; `None` slides for a state without a slide
+    /// coordinate (one point per row).
+    pub fn from_rows(rows: impl IntoIterator<Item = (Real, Option<Vec<Real>>)>) -> Self {
+        let mut out = StateLattice {
+            points: Vec::new(),
+            rows: vec![0],
+        };
+        for (theta, slides) in rows {
+            match slides {
+                Some(slides) => out.points.extend(slides.into_iter().map(|s| Coords {
+                    theta,
+                    slide: Some(s),
+                })),
+                None => out.points.push(Coords { theta, slide: None }),
+            }
+            out.rows.push(out.points.len());
+        }
+        out
+    }
+
+    /// The points, row by row.
+    pub fn points(&self) -> &[Coords] {
+        &self.points
+    }
+
+    /// Number of rows (θ values).
+    pub fn row_count(&self) -> usize {
+        self.rows.len() - 1
+    }
+
+    /// The points of row `r`.
+    pub fn row(&self, r: usize) -> &[Coords] {
+        &self.points[self.rows[r]..self.rows[r + 1]]
+    }
+
+    /// The row of point `index`.
+    fn row_of(&self, index: usize) -> usize {
+        self.rows.partition_point(|&start| start <= index) - 1
+    }
+
+    /// The point of row `r` whose slide is exactly `slide`.
+    fn find_in_row(&self, r: usize, slide: Option<Real>) -> Option<usize> {
+        let row = self.row(r);
+        let k = match slide {
+            None => (!row.is_empty()).then_some(0)?,
+            Some(s) => {
+                let first = row.first()?.slide?;
+                let last = row.last()?.slide?;
+                let k = if first <= last {
+                    row.partition_point(|c| c.slide.is_some_and(|x| x < s))
+                } else {
+                    row.partition_point(|c| c.slide.is_some_and(|x| x > s))
+                };
+                (row.get(k)?.slide == Some(s)).then_some(k)?
+            }
+        };
+        Some(self.rows[r] + k)
+    }
+}
+
 /// A contact state: its contacts and the lattice of its object coordinates.
 #[derive(Clone, Debug)]
 pub struct ContactState {
@@ -177,10 +283,48 @@ pub struct ContactState {
     pub(crate) contacts: Vec<StateContact>,
     pub(crate) theta: Coordinate,
     pub(crate) slide: Coordinate,
+    pub(crate) lattice: StateLattice,
 }
 
 impl ContactState {
-    /// Name in the scene file.
+    /// A state whose lattice is the product of its coordinates' values.
+    pub fn new(
+        name: String,
+        contacts: Vec<StateContact>,
+        theta: Coordinate,
+        slide: Coordinate,
+    ) -> Self {
+        let values = |c: &Coordinate| -> Option<Vec<Real>> {
+            match c {
+                Coordinate::Range(r) => Some((0..r.count).map(|k| r.value(k)).collect()),
+                Coordinate::Fixed(v) | Coordinate::Determined(v) => Some(vec![*v]),
+                Coordinate::Sampled { .. } | Coordinate::Unused => None,
+            }
+        };
+        let thetas = values(&theta).unwrap_or_default();
+        let slides = values(&slide);
+        let lattice = StateLattice::product(&thetas, slides.as_deref());
+        Self::with_lattice(name, contacts, theta, slide, lattice)
+    }
+
+    /// A state with a lattice of its own (generated states).
+    pub fn with_lattice(
+        name: String,
+        contacts: Vec<StateContact>,
+        theta: Coordinate,
+        slide: Coordinate,
+        lattice: StateLattice,
+    ) -> Self {
+        Self {
+            name,
+            contacts,
+            theta,
+            slide,
+            lattice,
+        }
+    }
+
+    /// Name in the scene file, or the generated name.
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -188,6 +332,11 @@ impl ContactState {
     /// The state's contacts, in file order.
     pub fn contacts(&self) -> &[StateContact] {
         &self.contacts
+    }
+
+    /// The object lattice.
+    pub fn lattice(&self) -> &StateLattice {
+        &self.lattice
     }
 
     /// Contact `c` in words, e.g. "object vertex 1 on `floor`".
@@ -223,10 +372,10 @@ impl ContactState {
     /// The coordinates sampled on a lattice, in lattice order (θ outer).
     pub fn axes(&self) -> Vec<Axis> {
         let mut axes = Vec::new();
-        if let Coordinate::Range(_) = self.theta {
+        if self.theta.is_sampled() {
             axes.push(Axis::Theta);
         }
-        if let Coordinate::Range(_) = self.slide {
+        if self.slide.is_sampled() {
             axes.push(Axis::Slide);
         }
         axes
@@ -245,50 +394,59 @@ impl ContactState {
     pub fn degrees_of_freedom(&self) -> usize {
         [self.theta, self.slide]
             .iter()
-            .filter(|c| matches!(c, Coordinate::Range(_) | Coordinate::Fixed(_)))
+            .filter(|c| c.is_sampled() || matches!(c, Coordinate::Fixed(_)))
             .count()
     }
 
     /// Number of object lattice points.
     pub fn lattice_size(&self) -> usize {
-        self.theta.count() * self.slide.count()
+        self.lattice.points.len()
     }
 
-    /// Lattice index of `(k_theta, k_slide)`.
-    pub fn lattice_index(&self, k_theta: usize, k_slide: usize) -> usize {
-        k_theta * self.slide.count() + k_slide
-    }
-
-    /// `(k_theta, k_slide)` of a lattice index.
-    pub fn lattice_position(&self, index: usize) -> (usize, usize) {
-        (index / self.slide.count(), index % self.slide.count())
-    }
-
-    /// The lattice neighbour of `index` one step along `axis`, forwards or backwards.
+    /// The lattice neighbour of `index` one step along `axis`, forwards or
+    /// backwards: the next point of its row along slide, or the point of the
+    /// next row with the same slide along θ.
     pub fn neighbour(&self, index: usize, axis: Axis, forward: bool) -> Option<usize> {
-        let (kt, ks) = self.lattice_position(index);
-        let (k, count) = match axis {
-            Axis::Theta => (kt, self.theta.count()),
-            Axis::Slide => (ks, self.slide.count()),
-        };
-        let k = if forward {
-            (k + 1 < count).then_some(k + 1)?
-        } else {
-            k.checked_sub(1)?
-        };
-        Some(match axis {
-            Axis::Theta => self.lattice_index(k, ks),
-            Axis::Slide => self.lattice_index(kt, k),
-        })
+        let l = &self.lattice;
+        let r = l.row_of(index);
+        match axis {
+            Axis::Slide => {
+                let k = if forward {
+                    index + 1
+                } else {
+                    index.checked_sub(1)?
+                };
+                (k >= l.rows[r] && k < l.rows[r + 1]).then_some(k)
+            }
+            Axis::Theta => {
+                let r2 = if forward { r + 1 } else { r.checked_sub(1)? };
+                if r2 >= l.row_count() {
+                    return None;
+                }
+                l.find_in_row(r2, l.points[index].slide)
+            }
+        }
+    }
+
+    /// The number of distinct lattice values along `axis`.
+    pub fn lattice_values(&self, axis: Axis) -> usize {
+        let mut v: Vec<Real> = self.lattice.points.iter().map(|c| c.get(axis)).collect();
+        v.sort_by(Real::total_cmp);
+        v.dedup();
+        v.len()
     }
 
     /// The coordinates of lattice point `index`.
     pub fn lattice_coords(&self, index: usize) -> Coords {
-        let (kt, ks) = self.lattice_position(index);
-        Coords {
-            theta: self.theta.value(kt).expect("θ always has a value"),
-            slide: self.slide.value(ks),
-        }
+        self.lattice.points[index]
+    }
+
+    /// The lattice point at `coords` exactly, if any.
+    pub fn lattice_point(&self, coords: &Coords) -> Option<usize> {
+        let l = &self.lattice;
+        (0..l.row_count())
+            .find(|&r| l.row(r).first().is_some_and(|c| c.theta == coords.theta))
+            .and_then(|r| l.find_in_row(r, coords.slide))
     }
 
     /// Coordinates from user-given values, checking that exactly the state's
@@ -298,8 +456,8 @@ impl ContactState {
     pub fn coords_from(&self, theta: Option<Real>, slide: Option<Real>) -> Result<Coords, String> {
         let pick = |name: &str, c: &Coordinate, v: Option<Real>| -> Result<Option<Real>, String> {
             match (c, v) {
-                (Coordinate::Range(_), Some(v)) => Ok(Some(v)),
-                (Coordinate::Range(_), None) => {
+                (Coordinate::Range(_) | Coordinate::Sampled { .. }, Some(v)) => Ok(Some(v)),
+                (Coordinate::Range(_) | Coordinate::Sampled { .. }, None) => {
                     Err(format!("state `{}` needs `{name}`", self.name))
                 }
                 (Coordinate::Fixed(f), None) => Ok(Some(*f)),
@@ -385,12 +543,24 @@ impl ContactState {
         rows
     }
 
+    /// The two rows that fix the position: the first contact's and the
+    /// slide's when a slide is given (the others then hold by θ: two contacts
+    /// on parallel lines), else the first two contacts'.
+    fn pose_rows<'r>(&self, rows: &'r [Row], q: &Coords) -> (&'r Row, &'r Row) {
+        if q.slide.is_some() {
+            (&rows[0], rows.last().expect("a slide row"))
+        } else {
+            (&rows[0], &rows[1])
+        }
+    }
+
     /// The object's pose at coordinates `q`, or `None` where the contacts do
     /// not determine it.
     pub fn pose(&self, object: &Object, q: &Coords) -> Option<Pose> {
         let r = Rotation::from_degrees(q.theta);
         let rows = self.rows(object, q, &r);
-        let x = solve2(rows[0].a, rows[1].a, rows[0].b, rows[1].b)?;
+        let (r0, r1) = self.pose_rows(&rows, q);
+        let x = solve2(r0.a, r1.a, r0.b, r1.b)?;
         Some(Pose {
             position: x,
             theta_deg: q.theta,
@@ -408,8 +578,8 @@ impl ContactState {
             Axis::Theta => row.db - row.da.dot(x),
             Axis::Slide => row.db_slide,
         };
-        let v =
-            solve2(rows[0].a, rows[1].a, rhs(&rows[0]), rhs(&rows[1])).unwrap_or(vector(0.0, 0.0));
+        let (r0, r1) = self.pose_rows(&rows, q);
+        let v = solve2(r0.a, r1.a, rhs(r0), rhs(r1)).unwrap_or(vector(0.0, 0.0));
         match axis {
             Axis::Theta => Twist {
                 linear: v,
@@ -443,6 +613,7 @@ impl ContactState {
             match contact {
                 StateContact::Vertex { vertex, on } => {
                     let p = pose.transform_point(object.vertex(*vertex));
+                    touching(c, on.height_of(p), tol)?;
                     if !on.covers(on.tangent().dot(p - on.origin), tol) {
                         return Err(GeometryFault::OffEdge { contact: c });
                     }
@@ -450,14 +621,14 @@ impl ContactState {
                     out.push(environment_contact(world, p, on.normal, pose, twist));
                 }
                 StateContact::Edge { edge, on } => {
+                    for v in [*edge, *edge + 1] {
+                        touching(c, on.height_of(pose.transform_point(object.vertex(v))), tol)?;
+                    }
                     let t = on.tangent();
                     let a = t.dot(pose.transform_point(object.vertex(*edge)) - on.origin);
                     let b = t.dot(pose.transform_point(object.vertex(*edge + 1)) - on.origin);
-                    let (mut lo, mut hi) = (a.min(b), a.max(b));
-                    if let Some(l) = on.length {
-                        lo = lo.max(-l);
-                        hi = hi.min(0.0);
-                    }
+                    let lo = a.min(b).max(on.lo);
+                    let hi = a.max(b).min(on.hi);
                     if hi - lo <= tol {
                         return Err(GeometryFault::OffEdge { contact: c });
                     }
@@ -469,6 +640,7 @@ impl ContactState {
                 }
                 StateContact::EnvVertex { corner, edge, .. } => {
                     let v = pose.transform_point(object.vertex(*edge));
+                    touching(c, r.apply(object.edge_normal(*edge)).dot(*corner - v), tol)?;
                     let s = r.apply(object.edge_direction(*edge)).dot(*corner - v);
                     if s < -tol || s > object.edge_length(*edge) + tol {
                         return Err(GeometryFault::OffEdge { contact: c });
@@ -481,6 +653,14 @@ impl ContactState {
         }
         Ok(out)
     }
+}
+
+/// Whether a contact point `distance` off its line touches, within `tol`.
+fn touching(contact: usize, distance: Real, tol: Real) -> Result<(), GeometryFault> {
+    if distance.abs() > tol {
+        return Err(GeometryFault::Apart { contact, distance });
+    }
+    Ok(())
 }
 
 /// One linear row of the position system (see [`ContactState::pose`]).

@@ -224,14 +224,7 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
     {
         let length = world.object.edge_length(*edge);
         let tol = 1e-9 * world.object.size;
-        let (lo, hi) = match slide {
-            Coordinate::Range(r) => {
-                let (a, b) = (r.value(0), r.value(r.count - 1));
-                (a.min(b), a.max(b))
-            }
-            Coordinate::Fixed(v) => (v, v),
-            _ => unreachable!("a given slide is a range or a value"),
-        };
+        let (lo, hi) = slide.span().expect("a given slide is a range or a value");
         if lo < -tol || hi > length + tol {
             return Err(SceneError::new(
                 format!("{field}.slide"),
@@ -241,12 +234,7 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             ));
         }
     }
-    let state = ContactState {
-        name: spec.name.clone(),
-        contacts,
-        theta,
-        slide,
-    };
+    let state = ContactState::new(spec.name.clone(), contacts, theta, slide);
     let q = state.lattice_coords(0);
     if state.pose(&world.object, &q).is_none() {
         return Err(SceneError::new(
@@ -328,7 +316,8 @@ fn env_edge(world: &World, field: &str, reference: &str) -> Result<EnvEdge, Scen
             element,
             origin: *point,
             normal: *normal,
-            length: None,
+            lo: Real::NEG_INFINITY,
+            hi: Real::INFINITY,
         }),
         (ElementShape::HalfPlane { .. }, Some(_)) => Err(SceneError::new(
             field,
@@ -347,7 +336,8 @@ fn env_edge(world: &World, field: &str, reference: &str) -> Result<EnvEdge, Scen
                 element,
                 origin: a,
                 normal,
-                length: Some((b - a).length()),
+                lo: -(b - a).length(),
+                hi: 0.0,
             })
         }
     }
