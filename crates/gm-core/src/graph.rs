@@ -141,15 +141,14 @@ pub fn bytes_per_node(fingers: usize, states: usize) -> u64 {
     usable + tests + arc_list + groups + holds + margins + hubs + keyed + search
 }
 
-/// A pose key that matches equal poses computed by different states.
-pub fn pose_key(pose: &Pose, scale: Real) -> (i64, i64, i64) {
-    let q = 1e-6 * scale;
-    let theta = (pose.theta_deg + 180.0).rem_euclid(360.0) - 180.0;
-    (
-        (pose.position.x / q).round() as i64,
-        (pose.position.y / q).round() as i64,
-        (theta * 1e6).round() as i64,
-    )
+/// Poses closer than this, relative to the scene's length scale (the object's
+/// size; angles weigh as size × radians), are the same configuration: for
+/// transitions between states and for the start and goal.
+pub const POSE_TOLERANCE: Real = 1e-6;
+
+/// Whether two poses are one configuration within [`POSE_TOLERANCE`] × `scale`.
+pub fn same_pose(a: &Pose, b: &Pose, scale: Real) -> bool {
+    crate::states::same_pose(a, b, scale, POSE_TOLERANCE * scale)
 }
 
 /// Builds every arc of the manipulation-feasibility graph.
@@ -521,13 +520,14 @@ fn regrasp_arcs(
 }
 
 /// Zero-cost arcs both ways between nodes of different states with the same
-/// pose and finger cells: an instant of contact-state transition.
+/// pose (within [`POSE_TOLERANCE`]) and finger cells: an instant of
+/// contact-state transition.
 fn transition_arcs(world: &World, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
     let nodes = &sampling.nodes;
     let scale = world.length_scale();
-    // (pose key, finger cells, state, node)
-    type Keyed<'a> = ((i64, i64, i64), &'a [u16], u16, u32);
-    let mut keyed: Vec<Keyed> = (0..nodes.len())
+    let tol = POSE_TOLERANCE * scale;
+    // Sorted by finger cells, then x: a pose's matches lie within `tol` in x.
+    let mut keyed: Vec<(&[u16], Real, &Pose, u16, u32)> = (0..nodes.len())
         .filter(|&i| usable[i])
         .map(|i| {
             let s = nodes.state[i];
@@ -535,19 +535,24 @@ fn transition_arcs(world: &World, sampling: &Sampling, usable: &[bool]) -> Vec<A
                 .pose
                 .as_ref()
                 .expect("nodes have valid poses");
-            (pose_key(pose, scale), nodes.cells_of(i), s, i as u32)
+            (nodes.cells_of(i), pose.position.x, pose, s, i as u32)
         })
         .collect();
-    keyed.sort_unstable();
+    keyed.sort_unstable_by(|a, b| a.0.cmp(b.0).then(a.1.total_cmp(&b.1)).then(a.4.cmp(&b.4)));
     let mut arcs = Vec::new();
-    for group in keyed.chunk_by(|a, b| a.0 == b.0 && a.1 == b.1) {
-        for x in group {
-            for y in group {
-                if x.2 != y.2 {
-                    arcs.push(Arc::new(x.3, y.3, 0.0, ArcKind::Transition));
+    for group in keyed.chunk_by(|a, b| a.0 == b.0) {
+        for (k, x) in group.iter().enumerate() {
+            for y in &group[k + 1..] {
+                if y.1 - x.1 > tol {
+                    break;
+                }
+                if x.3 != y.3 && same_pose(x.2, y.2, scale) {
+                    arcs.push(Arc::new(x.4, y.4, 0.0, ArcKind::Transition));
+                    arcs.push(Arc::new(y.4, x.4, 0.0, ArcKind::Transition));
                 }
             }
         }
     }
+    arcs.sort_unstable_by_key(|a| (a.from, a.to));
     arcs
 }

@@ -44,6 +44,7 @@ pub mod render;
 pub mod scene;
 pub mod search;
 pub mod stability;
+pub mod states;
 pub mod trajectory;
 pub mod world;
 

@@ -57,9 +57,84 @@ pub struct Plan {
     /// the failure; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reached: Option<Reached>,
+    /// The contact-state graph and what of it was elaborated, when the
+    /// scene's states were generated; absent for hand-written states.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_states: Option<ContactStates>,
     /// The scene planned, so that a plan file is self-contained (for rendering
     /// and replay).
     pub scene: SceneSpec,
+}
+
+/// The contact-state graph (the paper's step 1) as reported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactStates {
+    /// Every generated state.
+    pub states: Vec<ContactStateReport>,
+    /// Edges between states that share configurations, with rough costs.
+    pub edges: Vec<ContactEdgeReport>,
+    /// States holding the start pose.
+    pub start: Vec<String>,
+    /// States holding the goal pose.
+    pub goal: Vec<String>,
+    /// The k of the last elaboration.
+    pub k: usize,
+    /// The k shortest paths of the last elaboration, cheapest first.
+    pub paths: Vec<ContactPathReport>,
+    /// How many states were elaborated, per attempt (k doubling until a plan
+    /// is found or every state is elaborated).
+    pub attempts: Vec<ContactAttempt>,
+}
+
+/// One generated state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactStateReport {
+    /// Its name.
+    pub name: String,
+    /// Its contacts in words.
+    pub contacts: Vec<String>,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// `[least, greatest]` of each coordinate (`theta`, `slide`); a fixed
+    /// coordinate has both equal.
+    pub coordinates: BTreeMap<String, [Real; 2]>,
+    /// Object lattice points.
+    pub lattice_points: usize,
+    /// Whether the last attempt elaborated it.
+    pub elaborated: bool,
+}
+
+/// An edge of the contact-state graph.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactEdgeReport {
+    /// One state.
+    pub a: String,
+    /// The other.
+    pub b: String,
+    /// Rough cost.
+    pub cost: Real,
+    /// Lattice points shared.
+    pub shared: usize,
+}
+
+/// A path of the contact-state graph.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactPathReport {
+    /// States in order.
+    pub states: Vec<String>,
+    /// Rough cost.
+    pub cost: Real,
+}
+
+/// One elaboration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactAttempt {
+    /// k.
+    pub k: usize,
+    /// States elaborated.
+    pub states: usize,
+    /// The outcome.
+    pub status: PlanStatus,
 }
 
 /// Where the start got when no path joins it to the goal.

@@ -14,13 +14,15 @@ use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
 use crate::lattice::{self, LatticeSize, Sampling};
 use crate::math::{Pose, Real};
 use crate::plan::{
-    ArcStats, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES, Reached, ReachedPose,
+    ArcStats, ContactAttempt, ContactEdgeReport, ContactPathReport, ContactStateReport,
+    ContactStates, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES, Reached, ReachedPose,
     ReachedState, StateStats, Stats, Step, StepKind, Summary, TransitionStats,
 };
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
 use crate::stability::{CountingSolver, Solver};
+use crate::states::StatePath;
 
 /// How to run the planner.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -50,6 +52,126 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
 }
 
 fn plan_in_pool(
+    scene: &Scene,
+    settings: &PlanSettings,
+    progress: &dyn Progress,
+    threads: usize,
+) -> Result<Plan> {
+    let Some(graph) = scene.contact_graph() else {
+        return plan_states(scene, settings, progress, threads);
+    };
+    // Generated states: elaborate the states on the k shortest paths of the
+    // contact-state graph, doubling k (and at last taking every state) until
+    // a plan is found.
+    let total = Instant::now();
+    let all = scene.states().len();
+    let mut k = scene.planner().generation.contact_paths;
+    let mut attempts = Vec::new();
+    let mut last_count = None;
+    loop {
+        let (mut keep, mut paths, exhausted) = graph.elaborated(k);
+        if exhausted && last_count == Some(keep.len()) {
+            // No path of the state graph is left untried: take every state.
+            keep = (0..all).collect();
+            paths = graph.paths(k);
+        }
+        let sub = scene.with_states(&keep);
+        let mut plan = if keep.is_empty() {
+            no_plan(
+                scene,
+                PlanStatus::NoPath,
+                "no path of the contact-state graph joins a state of the start pose to one of the goal pose".into(),
+            )
+        } else {
+            plan_states(&sub, settings, progress, threads)?
+        };
+        attempts.push(ContactAttempt {
+            k,
+            states: keep.len(),
+            status: plan.status,
+        });
+        let done = plan.status != PlanStatus::NoPath || keep.len() == all;
+        if done {
+            if plan.status == PlanStatus::NoPath {
+                let tried: Vec<String> = attempts
+                    .iter()
+                    .map(|a| format!("k = {}: {} states", a.k, a.states))
+                    .collect();
+                plan.reason = Some(format!(
+                    "{} (contact-state graph: elaborated up to all {all} states; {})",
+                    plan.reason.unwrap_or_default(),
+                    tried.join(", ")
+                ));
+            }
+            plan.contact_states = Some(contact_states(scene, &keep, &paths, k, attempts));
+            plan.stats
+                .seconds
+                .insert("total".to_string(), total.elapsed().as_secs_f64());
+            return Ok(plan);
+        }
+        last_count = Some(keep.len());
+        k = k.saturating_mul(2);
+    }
+}
+
+/// The contact-state graph as reported.
+fn contact_states(
+    scene: &Scene,
+    keep: &[usize],
+    paths: &[StatePath],
+    k: usize,
+    attempts: Vec<ContactAttempt>,
+) -> ContactStates {
+    let graph = scene.contact_graph().expect("generated states");
+    let states = scene.states();
+    let name = |s: usize| states[s].name().to_string();
+    ContactStates {
+        states: states
+            .iter()
+            .enumerate()
+            .map(|(s, st)| ContactStateReport {
+                name: st.name().to_string(),
+                contacts: (0..st.contacts().len())
+                    .map(|c| st.contact_label(scene.world(), c))
+                    .collect(),
+                dof: graph.info[s].dof,
+                coordinates: [Axis::Theta, Axis::Slide]
+                    .into_iter()
+                    .filter_map(|a| {
+                        st.coordinate(a)
+                            .span()
+                            .map(|(lo, hi)| (a.name().to_string(), [lo, hi]))
+                    })
+                    .collect(),
+                lattice_points: st.lattice_size(),
+                elaborated: keep.binary_search(&s).is_ok(),
+            })
+            .collect(),
+        edges: graph
+            .edges
+            .iter()
+            .map(|e| ContactEdgeReport {
+                a: name(e.a),
+                b: name(e.b),
+                cost: e.cost,
+                shared: e.shared,
+            })
+            .collect(),
+        start: graph.start.iter().map(|&s| name(s)).collect(),
+        goal: graph.goal.iter().map(|&s| name(s)).collect(),
+        k,
+        paths: paths
+            .iter()
+            .map(|p| ContactPathReport {
+                states: p.states.iter().map(|&s| name(s)).collect(),
+                cost: p.cost,
+            })
+            .collect(),
+        attempts,
+    }
+}
+
+fn plan_states(
     scene: &Scene,
     settings: &PlanSettings,
     progress: &dyn Progress,
@@ -342,6 +464,7 @@ fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
         stats: empty_stats(),
         steps: Vec::new(),
         reached: None,
+        contact_states: None,
     }
 }
 
@@ -443,6 +566,7 @@ fn report(
         stats: empty_stats(),
         steps,
         reached: None,
+        contact_states: None,
     }
 }
 
@@ -484,7 +608,6 @@ fn endpoint_reason(
     which: &str,
 ) -> String {
     let scale = scene.length_scale();
-    let key = graph::pose_key(pose, scale);
     let nodes = &sampling.nodes;
     let mut on_lattice = Vec::new();
     let mut nearest: Option<(Real, [Real; 3], &str)> = None;
@@ -493,7 +616,7 @@ fn endpoint_reason(
             let Some(lp) = st.pose(scene.world().object(), &sample.coords) else {
                 continue;
             };
-            if graph::pose_key(&lp, scale) == key {
+            if graph::same_pose(&lp, pose, scale) {
                 let range = nodes.state_start[s]..nodes.state_start[s + 1];
                 let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
                 let usable = here

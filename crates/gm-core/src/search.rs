@@ -12,20 +12,19 @@
 use petgraph::csr::Csr;
 use petgraph::visit::{Bfs, EdgeRef};
 
-use crate::graph::{Arc, ArcKind, pose_key};
+use crate::graph::{Arc, ArcKind, same_pose};
 use crate::lattice::Sampling;
 use crate::math::{Pose, Real};
 
 /// The usable nodes (d > `d_min`) whose pose is `pose`, in any state, with
-/// any fingers; poses match within 1e-6 of `scale` (see [`pose_key`]).
+/// any fingers; poses match within 1e-6 of `scale` (see [`same_pose`]).
 pub fn endpoint_nodes(sampling: &Sampling, pose: &Pose, scale: Real, d_min: Real) -> Vec<u32> {
     let nodes = &sampling.nodes;
-    let key = pose_key(pose, scale);
     (0..nodes.len())
         .filter(|&i| nodes.d[i] > d_min)
         .filter(|&i| {
             let p = &sampling.poses[nodes.state[i] as usize][nodes.pose[i] as usize];
-            p.pose.as_ref().is_ok_and(|p| pose_key(p, scale) == key)
+            p.pose.as_ref().is_ok_and(|p| same_pose(p, pose, scale))
         })
         .map(|i| i as u32)
         .collect()

@@ -253,9 +253,54 @@ pub struct World {
     pub(crate) mu_environment: Real,
     pub(crate) fmax_environment: Real,
     pub(crate) fingers: Fingers,
+    pub(crate) workspace: Option<Workspace>,
+}
+
+/// The box the object stays inside (`[workspace]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Workspace {
+    /// Lower corner.
+    pub min: Vector,
+    /// Upper corner.
+    pub max: Vector,
+}
+
+impl Workspace {
+    /// Whether `p` lies inside, within `tol`.
+    pub fn contains(&self, p: Vector, tol: Real) -> bool {
+        p.x >= self.min.x - tol
+            && p.y >= self.min.y - tol
+            && p.x <= self.max.x + tol
+            && p.y <= self.max.y + tol
+    }
+
+    /// The parameters `s` at which `origin + s t` lies inside, if any.
+    pub fn clip_line(&self, origin: Vector, t: Vector) -> Option<(Real, Real)> {
+        let (mut lo, mut hi) = (Real::NEG_INFINITY, Real::INFINITY);
+        for (o, d, a, b) in [
+            (origin.x, t.x, self.min.x, self.max.x),
+            (origin.y, t.y, self.min.y, self.max.y),
+        ] {
+            if d.abs() < 1e-15 {
+                if o < a || o > b {
+                    return None;
+                }
+            } else {
+                let (s0, s1) = ((a - o) / d, (b - o) / d);
+                lo = lo.max(s0.min(s1));
+                hi = hi.min(s0.max(s1));
+            }
+        }
+        (lo <= hi).then_some((lo, hi))
+    }
 }
 
 impl World {
+    /// The workspace box, if the scene gives one.
+    pub fn workspace(&self) -> Option<&Workspace> {
+        self.workspace.as_ref()
+    }
+
     /// The object.
     pub fn object(&self) -> &Object {
         &self.object

@@ -120,6 +120,11 @@ pub enum GeometryFault {
         /// Depth.
         depth: Real,
     },
+    /// Object vertex `vertex` lies outside the workspace.
+    OutsideWorkspace {
+        /// Object vertex index.
+        vertex: usize,
+    },
     /// A finger sits on a vertex.
     FingerOnVertex {
         /// Finger index.
@@ -179,6 +184,9 @@ impl GeometryFault {
             GeometryFault::ObjectPenetrates { element, depth } => {
                 format!("the object penetrates `{}` by {depth:.3e}", name(element))
             }
+            GeometryFault::OutsideWorkspace { vertex } => {
+                format!("object vertex {vertex} lies outside the workspace")
+            }
             GeometryFault::FingerOnVertex { finger } => {
                 format!("finger {finger} sits on a vertex, where the normal is undefined")
             }
@@ -214,6 +222,13 @@ impl fmt::Display for GeometryFault {
 /// while `contact(half-space, shape)` is right; `tests::halfspace_order` pins it.
 pub fn check_object(world: &World, pose: &Pose) -> Result<(), GeometryFault> {
     let tol = GEOMETRY_TOLERANCE * world.object.size;
+    if let Some(w) = &world.workspace {
+        for (vertex, &v) in world.object.vertices.iter().enumerate() {
+            if !w.contains(pose.transform_point(v), tol) {
+                return Err(GeometryFault::OutsideWorkspace { vertex });
+            }
+        }
+    }
     let pos = pose.to_parry();
     for (element, e) in world.environment.iter().enumerate() {
         let (shape, epos) = e.collider();

@@ -479,6 +479,64 @@ impl ContactState {
         Ok(Coords { theta, slide })
     }
 
+    /// The coordinates of this state at which the object has `pose`, if the
+    /// pose is one of its configurations: every contact touches and stays on
+    /// its edges, the object penetrates nothing, and each coordinate lies in
+    /// its span. Poses compare within `tol` (length; an angle counts as
+    /// `size` × radians). Values the state holds fixed come back exactly.
+    pub fn coords_at(&self, world: &World, pose: &Pose, tol: Real) -> Option<Coords> {
+        let object = &world.object;
+        let size = object.size;
+        let angle_tol = (tol / size).to_degrees();
+        let theta = match self.theta {
+            Coordinate::Fixed(v) | Coordinate::Determined(v) => {
+                let d = (pose.theta_deg - v + 180.0).rem_euclid(360.0) - 180.0;
+                (d.abs() <= angle_tol).then_some(v)?
+            }
+            Coordinate::Range(_) | Coordinate::Sampled { .. } => {
+                let (lo, hi) = self.theta.span().expect("sampled");
+                let mid = 0.5 * (lo + hi);
+                let t = pose.theta_deg + 360.0 * ((mid - pose.theta_deg) / 360.0).round();
+                if t < lo - angle_tol || t > hi + angle_tol {
+                    return None;
+                }
+                t.clamp(lo, hi)
+            }
+            Coordinate::Unused => return None,
+        };
+        let r = Rotation::from_degrees(theta);
+        let slide = match self.slide {
+            Coordinate::Unused => None,
+            _ => {
+                let s = match &self.contacts[0] {
+                    StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
+                        on.slide_of(pose.position + r.apply(object.vertex(*i)))
+                    }
+                    StateContact::EnvVertex { corner, edge, .. } => {
+                        let v = pose.position + r.apply(object.vertex(*edge));
+                        r.apply(object.edge_direction(*edge)).dot(*corner - v)
+                    }
+                };
+                let (lo, hi) = self.slide.span().expect("a given slide");
+                if s < lo - tol || s > hi + tol {
+                    return None;
+                }
+                Some(match self.slide {
+                    Coordinate::Fixed(v) => v,
+                    _ => s.clamp(lo, hi),
+                })
+            }
+        };
+        let q = Coords { theta, slide };
+        let at = self.pose(object, &q)?;
+        if (at.position - pose.position).length() > tol {
+            return None;
+        }
+        self.environment_contacts(world, &at, None).ok()?;
+        super::geometry::check_object(world, &at).ok()?;
+        Some(q)
+    }
+
     /// The rows `a · x = b` that fix the object frame's origin x at orientation θ,
     /// with their derivatives: for each row `(a, b, a', b')` where ' is d/dθ
     /// (per radian) and `b_s` the derivative of b with respect to slide.

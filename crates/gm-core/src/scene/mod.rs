@@ -18,6 +18,7 @@ use crate::contact::ContactState;
 use crate::error::{Error, Result, SceneError};
 use crate::input::{self, MAX_INPUT_BYTES, ReadFailure};
 use crate::math::{Pose, Real};
+use crate::states::{ContactGraph, Generation};
 use crate::world::World;
 
 pub mod parse;
@@ -43,6 +44,8 @@ pub struct PlannerSettings {
     pub max_candidates: u64,
     /// Memory budget in bytes.
     pub max_memory: u64,
+    /// Lattice steps and k for generated states.
+    pub generation: Generation,
 }
 
 /// A validated scene.
@@ -53,6 +56,7 @@ pub struct Scene {
     world: World,
     planner: PlannerSettings,
     states: Vec<ContactState>,
+    contact_graph: Option<ContactGraph>,
     start: Pose,
     goal: Pose,
 }
@@ -152,6 +156,20 @@ impl Scene {
     /// Contact states, in file order.
     pub fn states(&self) -> &[ContactState] {
         &self.states
+    }
+
+    /// The contact-state graph, when the states were generated.
+    pub fn contact_graph(&self) -> Option<&ContactGraph> {
+        self.contact_graph.as_ref()
+    }
+
+    /// The same scene restricted to the states `keep` (ascending indices),
+    /// for elaborating part of a generated contact-state graph.
+    pub fn with_states(&self, keep: &[usize]) -> Scene {
+        Scene {
+            states: keep.iter().map(|&s| self.states[s].clone()).collect(),
+            ..self.clone()
+        }
     }
 
     /// Start pose of the object.

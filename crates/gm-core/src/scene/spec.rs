@@ -35,7 +35,13 @@ pub struct SceneSpec {
     pub fingers: FingersSpec,
     /// Planner settings.
     pub planner: PlannerSpec,
-    /// The contact states, each with its lattice.
+    /// The box the object stays inside; needed where a half-plane leaves a
+    /// generated state unbounded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceSpec>,
+    /// The contact states, each with its lattice. Omitted, the planner
+    /// generates them from the geometry (see [`crate::states`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub state: Vec<StateSpec>,
     /// The start configuration of the object.
     pub start: PoseSpec,
@@ -87,6 +93,18 @@ pub struct HalfPlaneSpec {
     /// Outward normal (pointing out of the solid, into free space); need not be unit.
     #[serde(deserialize_with = "strict::array")]
     pub normal: [Real; 2],
+}
+
+/// `[workspace]`: an axis-aligned box, world frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceSpec {
+    /// Lower corner `[x, y]`.
+    #[serde(deserialize_with = "strict::array")]
+    pub min: [Real; 2],
+    /// Upper corner `[x, y]`.
+    #[serde(deserialize_with = "strict::array")]
+    pub max: [Real; 2],
 }
 
 /// `[friction]`.
@@ -159,7 +177,25 @@ pub struct PlannerSpec {
     /// allocation.
     #[serde(default = "default_max_memory")]
     pub max_memory: u64,
+    /// Degrees between lattice values of θ in generated states
+    /// (default [`DEFAULT_THETA_STEP`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_step: Option<Real>,
+    /// Length between lattice values of a slide in generated states
+    /// (default: a quarter of the object's shortest edge).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slide_step: Option<Real>,
+    /// k: how many shortest paths of the contact-state graph are elaborated
+    /// first (default [`DEFAULT_CONTACT_PATHS`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_paths: Option<usize>,
 }
+
+/// Default of [`PlannerSpec::theta_step`], degrees.
+pub const DEFAULT_THETA_STEP: Real = 3.0;
+
+/// Default of [`PlannerSpec::contact_paths`].
+pub const DEFAULT_CONTACT_PATHS: usize = 4;
 
 fn default_max_memory() -> u64 {
     DEFAULT_MAX_MEMORY

@@ -4,15 +4,18 @@
 use std::collections::BTreeSet;
 
 use super::spec::{
-    CoordinateSpec, ElementSpec, FORMAT_VERSION, ObjectSpec, PoseSpec, SceneSpec, StateSpec,
+    CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_THETA_STEP, ElementSpec, FORMAT_VERSION,
+    ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene};
 use crate::contact::state::{angle_close, face_angle};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, cross, right_of, vector};
+use crate::states::Generation;
 use crate::world::{
-    DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object, World,
+    DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object,
+    Workspace, World,
 };
 
 /// Validates a scene specification.
@@ -51,24 +54,56 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             SceneError::new("planner.arc_samples", "at most 1000 sample points per arc").into(),
         );
     }
+    let generation = build_generation(p, &object)?;
     let planner = PlannerSettings {
         d_min: p.d_min,
         regrasp_cost: p.regrasp_cost,
         arc_samples: p.arc_samples,
         max_candidates: p.max_candidates,
         max_memory: p.max_memory,
+        generation,
     };
     let start = build_pose("start.pose", &spec.start)?;
     let goal = build_pose("goal.pose", &spec.goal)?;
+    let workspace = spec.workspace.as_ref().map(build_workspace).transpose()?;
     let world = World {
         object,
         environment,
         mu_environment: f.environment,
         fmax_environment: spec.limits.environment_normal_force,
         fingers,
+        workspace,
     };
+    if let Some(w) = &world.workspace {
+        for (which, pose) in [("start", &start), ("goal", &goal)] {
+            for (k, &v) in world.object.vertices.iter().enumerate() {
+                let p = pose.transform_point(v);
+                if !w.contains(p, 1e-6 * world.object.size) {
+                    return Err(SceneError::new(
+                        "workspace",
+                        format!(
+                            "the {which} pose puts object vertex {k} at [{}, {}], outside the workspace [{}, {}] to [{}, {}]",
+                            p.x, p.y, w.min.x, w.min.y, w.max.x, w.max.y
+                        ),
+                    )
+                    .into());
+                }
+            }
+        }
+    }
     if spec.state.is_empty() {
-        return Err(SceneError::new("state", "the scene needs at least one [[state]]").into());
+        let (states, graph) = crate::states::generate(&world, &generation, &start, &goal)
+            .map_err(|e| SceneError::new(e.field, e.reason))?;
+        return Ok(Scene {
+            file: None,
+            spec,
+            world,
+            planner,
+            states,
+            contact_graph: Some(graph),
+            start,
+            goal,
+        });
     }
     let mut names = BTreeSet::new();
     let mut states = Vec::new();
@@ -89,8 +124,78 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         world,
         planner,
         states,
+        contact_graph: None,
         start,
         goal,
+    })
+}
+
+/// `[workspace]`: finite, `min` below `max` on both axes.
+fn build_workspace(spec: &WorkspaceSpec) -> Result<Workspace, SceneError> {
+    for (name, v) in [("min", spec.min), ("max", spec.max)] {
+        for (axis, x) in ["x", "y"].iter().zip(v) {
+            if !x.is_finite() {
+                return Err(SceneError::new(
+                    format!("workspace.{name}"),
+                    format!("{axis} must be a finite number, not {x}"),
+                ));
+            }
+        }
+    }
+    if spec.min[0] >= spec.max[0] || spec.min[1] >= spec.max[1] {
+        return Err(SceneError::new(
+            "workspace.max",
+            format!(
+                "must exceed `min` on both axes: min = [{}, {}], max = [{}, {}]",
+                spec.min[0], spec.min[1], spec.max[0], spec.max[1]
+            ),
+        ));
+    }
+    Ok(Workspace {
+        min: vector(spec.min[0], spec.min[1]),
+        max: vector(spec.max[0], spec.max[1]),
+    })
+}
+
+/// `planner.theta_step`, `slide_step` and `contact_paths`, with defaults.
+fn build_generation(p: &PlannerSpec, object: &Object) -> Result<Generation, SceneError> {
+    let theta_step = p.theta_step.unwrap_or(DEFAULT_THETA_STEP);
+    if !(theta_step.is_finite() && theta_step > 0.0 && theta_step <= 90.0) {
+        return Err(SceneError::new(
+            "planner.theta_step",
+            format!("must lie in (0, 90] degrees, not {theta_step}"),
+        ));
+    }
+    let shortest = (0..object.edge_count())
+        .map(|j| object.edge_length(j))
+        .fold(Real::INFINITY, Real::min);
+    let slide_step = p.slide_step.unwrap_or(shortest / 4.0);
+    if !(slide_step.is_finite() && slide_step > 0.0) {
+        return Err(SceneError::new(
+            "planner.slide_step",
+            format!("must be a positive length, not {slide_step}"),
+        ));
+    }
+    if slide_step < 1e-6 * object.size {
+        return Err(SceneError::new(
+            "planner.slide_step",
+            format!(
+                "{slide_step} is below the geometric tolerance (1e-6 of the object's size {})",
+                object.size
+            ),
+        ));
+    }
+    let contact_paths = p.contact_paths.unwrap_or(DEFAULT_CONTACT_PATHS);
+    if contact_paths == 0 {
+        return Err(SceneError::new(
+            "planner.contact_paths",
+            "must be at least 1",
+        ));
+    }
+    Ok(Generation {
+        theta_step,
+        slide_step,
+        contact_paths,
     })
 }
 

@@ -1,0 +1,1167 @@
+//! The contact-state graph (the paper's step 1): contact states generated
+//! from the geometry, their lattices aligned by construction, and the k
+//! shortest paths from the start's states to the goal's.
+//!
+//! Entry point: [`generate`].
+//!
+//! **Primitives.** Against the boundary of the environment's union
+//! ([`boundary`]): an object vertex on an exposed edge piece (`v1@floor`), an
+//! object edge lying on a piece (a face, `e0@floor`), and a convex corner of
+//! the environment on an object edge (`e0@step.v1`: object edge 0 on vertex 1
+//! of polygon `step`). Pieces are named `floor` (a half-plane) or `step.e2`
+//! (edge 2 of polygon `step`), with `/1`, `/2` where other elements split them.
+//!
+//! **States.** One point primitive: θ and slide free (2 DOF). Two point
+//! primitives: θ free (1 DOF), or, when their lines are parallel, θ fixed and
+//! the position free along them. A face: the slide free (1 DOF). A face and a
+//! point, or two faces: fully constrained (0 DOF). Names join the primitives
+//! with `+`: `v1@floor+v2@wall`. States whose configurations coincide are
+//! kept once: a vertex pair on one piece is its face, and 0-DOF states at one
+//! pose become one state with every contact that touches there.
+//!
+//! **Coordinates.** θ (degrees) is the object's orientation. The slide is the
+//! first contact's place along its edge: an object vertex's (or a face's first
+//! vertex's) along the piece's line, measured from the element's point (a
+//! half-plane) or first vertex (a polygon edge); an environment corner's along
+//! the object edge, from the edge's first vertex. Ranges come from the
+//! geometry: every contact on its edges, no penetration, the object inside the
+//! workspace; their ends are found by bisection to 1e-12 of the range.
+//!
+//! **Lattices.** Values on the grid of `theta_step` and `slide_step`
+//! multiples, plus each range's ends, plus the configurations where a state
+//! meets another: every lattice point of one state that is a configuration of
+//! another is a lattice point of both (three rounds, so that chains of faces
+//! and pivots line up). Into a 2-DOF state such a point enters as a whole
+//! column (its slide at every θ), so the object can turn about it, except
+//! points from a two-contact state, which enter alone and are joined to their
+//! row's grid neighbours by short slide arcs. The start and goal poses are
+//! columns of every state that has them.
+//!
+//! **Rough costs.** Without the fingers, as in the paper, an edge between two
+//! states costs one object size (for the change of contact) plus the object's
+//! motion between the two states' mean configurations: the distance between
+//! their centroids plus size × the angle between them (radians). The start and
+//! goal join their states at the same rate. The k shortest loopless paths
+//! (Yen's algorithm, `pathfinding::directed::yen`) choose what is elaborated.
+
+pub mod boundary;
+
+use std::collections::BTreeMap;
+
+use crate::contact::state::{StateLattice, face_angle};
+use crate::contact::{ContactState, Coordinate, Coords, StateContact, check_object};
+use crate::math::{Pose, Real, Vector, cross};
+use crate::world::World;
+
+pub use boundary::{Boundary, Corner, Piece};
+
+/// The settings of generation (`planner.theta_step`, `slide_step`,
+/// `contact_paths`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Generation {
+    /// Degrees between θ grid values.
+    pub theta_step: Real,
+    /// Length between slide grid values.
+    pub slide_step: Real,
+    /// k of the k shortest paths.
+    pub contact_paths: usize,
+}
+
+/// A contact primitive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Primitive {
+    /// An object edge lying on a piece.
+    Face {
+        /// Object edge.
+        edge: usize,
+        /// Piece index in [`Boundary::pieces`].
+        piece: usize,
+    },
+    /// An object vertex on a piece.
+    Vertex {
+        /// Object vertex.
+        vertex: usize,
+        /// Piece index.
+        piece: usize,
+    },
+    /// An environment corner on an object edge.
+    Corner {
+        /// Corner index in [`Boundary::corners`].
+        corner: usize,
+        /// Object edge.
+        edge: usize,
+    },
+}
+
+/// A point incidence: object vertex on a piece's line, or corner on an
+/// object edge's line. A face stands for its two vertices.
+type Incidence = (u8, usize, usize);
+
+impl Primitive {
+    fn incidences(&self, n: usize) -> Vec<Incidence> {
+        match *self {
+            Primitive::Face { edge, piece } => vec![(0, edge, piece), (0, (edge + 1) % n, piece)],
+            Primitive::Vertex { vertex, piece } => vec![(0, vertex, piece)],
+            Primitive::Corner { corner, edge } => vec![(1, corner, edge)],
+        }
+    }
+
+    fn name(&self, b: &Boundary) -> String {
+        match *self {
+            Primitive::Face { edge, piece } => format!("e{edge}@{}", b.pieces[piece].name),
+            Primitive::Vertex { vertex, piece } => format!("v{vertex}@{}", b.pieces[piece].name),
+            Primitive::Corner { corner, edge } => format!("e{edge}@{}", b.corners[corner].name),
+        }
+    }
+
+    fn contact(&self, b: &Boundary) -> StateContact {
+        match *self {
+            Primitive::Face { edge, piece } => StateContact::Edge {
+                edge,
+                on: b.pieces[piece].edge,
+            },
+            Primitive::Vertex { vertex, piece } => StateContact::Vertex {
+                vertex,
+                on: b.pieces[piece].edge,
+            },
+            Primitive::Corner { corner, edge } => {
+                let c = &b.corners[corner];
+                StateContact::EnvVertex {
+                    element: c.element,
+                    corner: c.point,
+                    edge,
+                }
+            }
+        }
+    }
+
+    fn is_point(&self) -> bool {
+        !matches!(self, Primitive::Face { .. })
+    }
+}
+
+/// One generated state: its primitives and its place in the graph.
+#[derive(Clone, Debug)]
+pub struct StateInfo {
+    /// The primitives, in name order.
+    pub primitives: Vec<Primitive>,
+    /// Degrees of freedom: 0, 1 or 2.
+    pub dof: usize,
+    /// Mean centroid and θ (degrees) over its valid lattice points.
+    pub mean: [Real; 3],
+}
+
+/// An edge of the contact-state graph.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateEdge {
+    /// One state.
+    pub a: usize,
+    /// The other.
+    pub b: usize,
+    /// The rough cost (see the module documentation).
+    pub cost: Real,
+    /// Lattice points the two share.
+    pub shared: usize,
+}
+
+/// A path of the contact-state graph from a start state to a goal state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StatePath {
+    /// States in order.
+    pub states: Vec<usize>,
+    /// Its rough cost, the start and goal links included.
+    pub cost: Real,
+}
+
+/// The contact-state graph of a scene.
+#[derive(Clone, Debug)]
+pub struct ContactGraph {
+    /// The environment's boundary.
+    pub boundary: Boundary,
+    /// Per state (in the order of the states returned with it).
+    pub info: Vec<StateInfo>,
+    /// Edges, `a < b`, in order.
+    pub edges: Vec<StateEdge>,
+    /// States that hold the start pose.
+    pub start: Vec<usize>,
+    /// States that hold the goal pose.
+    pub goal: Vec<usize>,
+    /// Start/goal link cost per state (`None`: the state lacks that pose).
+    start_cost: Vec<Option<Real>>,
+    goal_cost: Vec<Option<Real>>,
+}
+
+/// Why generation failed: a message for a scene error and the key it names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenerationError {
+    /// The scene key.
+    pub field: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// The most generated states a scene may have.
+pub const MAX_STATES: usize = 4096;
+
+/// A state under construction: its contacts and coordinates, and its
+/// lattice as rows of values.
+struct Draft {
+    primitives: Vec<Primitive>,
+    state: ContactState,
+    /// `(θ, slides)` rows, θ ascending; slides ascending (empty: no slide).
+    rows: Vec<(Real, Vec<Real>)>,
+    /// Slide values entered as columns (2-DOF states).
+    columns: Vec<Real>,
+}
+
+impl Draft {
+    fn dof(&self) -> usize {
+        self.state.degrees_of_freedom()
+    }
+
+    fn has_slide(&self) -> bool {
+        self.state.slide != Coordinate::Unused
+    }
+
+    fn lattice(&self) -> StateLattice {
+        let slide = self.has_slide();
+        StateLattice::from_rows(
+            self.rows
+                .iter()
+                .map(|(t, s)| (*t, slide.then(|| s.clone()))),
+        )
+    }
+}
+
+/// Inserts `v` into the ascending `values` unless one lies within `eps`.
+fn insert_value(values: &mut Vec<Real>, v: Real, eps: Real) -> bool {
+    let k = values.partition_point(|&x| x < v);
+    let near = |i: usize| values.get(i).is_some_and(|&x| (x - v).abs() <= eps);
+    if near(k) || (k > 0 && near(k - 1)) {
+        return false;
+    }
+    values.insert(k, v);
+    true
+}
+
+/// Grid multiples of `step` in `[lo, hi]`, with both ends.
+fn grid(lo: Real, hi: Real, step: Real, eps: Real) -> Vec<Real> {
+    let mut v = vec![lo];
+    if hi > lo {
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        for k in first..=last {
+            insert_value(&mut v, k as Real * step, eps);
+        }
+        insert_value(&mut v, hi, eps);
+    }
+    v
+}
+
+/// Whether the object at coordinates `q` of `state` is a valid configuration
+/// of it: pose determined, contacts touching and on their edges, no
+/// penetration, inside the workspace.
+fn valid(world: &World, state: &ContactState, q: &Coords) -> bool {
+    let Some(pose) = state.pose(world.object(), q) else {
+        return false;
+    };
+    state.environment_contacts(world, &pose, None).is_ok() && check_object(world, &pose).is_ok()
+}
+
+/// The maximal intervals of `[lo, hi]` where `ok` holds, from samples at
+/// most `step` apart, their ends refined by bisection.
+fn domain(lo: Real, hi: Real, step: Real, ok: impl Fn(Real) -> bool) -> Vec<(Real, Real)> {
+    if hi < lo {
+        return Vec::new();
+    }
+    if hi == lo {
+        return if ok(lo) { vec![(lo, lo)] } else { Vec::new() };
+    }
+    let n = (((hi - lo) / step).ceil() as usize).clamp(16, 200_000);
+    let at = |k: usize| {
+        if k == n {
+            hi
+        } else {
+            lo + (hi - lo) * k as Real / n as Real
+        }
+    };
+    let refine = |mut good: Real, mut bad: Real| {
+        for _ in 0..200 {
+            let mid = 0.5 * (good + bad);
+            if mid == good || mid == bad || (good - bad).abs() <= 1e-12 * (hi - lo) {
+                break;
+            }
+            if ok(mid) {
+                good = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        good
+    };
+    let flags: Vec<bool> = (0..=n).map(|k| ok(at(k))).collect();
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k <= n {
+        if !flags[k] {
+            k += 1;
+            continue;
+        }
+        let start = if k == 0 { lo } else { refine(at(k), at(k - 1)) };
+        let mut e = k;
+        while e < n && flags[e + 1] {
+            e += 1;
+        }
+        let end = if e == n { hi } else { refine(at(e), at(e + 1)) };
+        out.push((start, end));
+        k = e + 1;
+    }
+    out
+}
+
+/// Normalises an angle interval so that its middle lies in (-180, 180].
+fn normalise(lo: Real, hi: Real) -> (Real, Real) {
+    let mid = 0.5 * (lo + hi);
+    let shift = 360.0 * ((mid + 180.0) / 360.0).floor();
+    let shift = if mid - shift <= -180.0 {
+        shift - 360.0
+    } else {
+        shift
+    };
+    (lo - shift, hi - shift)
+}
+
+/// Intersection of two angle intervals (each under 360° wide).
+fn intersect(a: (Real, Real), b: (Real, Real)) -> Option<(Real, Real)> {
+    [-360.0, 0.0, 360.0]
+        .iter()
+        .filter_map(|m| {
+            let (lo, hi) = (a.0.max(b.0 + m), a.1.min(b.1 + m));
+            (lo <= hi).then_some((lo, hi))
+        })
+        .max_by(|x, y| (x.1 - x.0).total_cmp(&(y.1 - y.0)))
+}
+
+/// Angle of a vector, degrees.
+fn angle(v: Vector) -> Real {
+    v.y.atan2(v.x).to_degrees()
+}
+
+/// The θ interval where a point primitive is locally possible: from the one
+/// flush position to the other.
+fn local_theta(world: &World, b: &Boundary, p: &Primitive) -> (Real, Real) {
+    let o = world.object();
+    let n = o.edge_count();
+    match *p {
+        Primitive::Vertex { vertex, piece } => {
+            let on = &b.pieces[piece].edge;
+            let start = face_angle(o, vertex, on);
+            let (din, dout) = (
+                o.edge_direction((vertex + n - 1) % n),
+                o.edge_direction(vertex),
+            );
+            let ext = cross(din, dout).atan2(din.dot(dout)).to_degrees();
+            normalise(start, start + ext)
+        }
+        Primitive::Corner { corner, edge } => {
+            let c = &b.corners[corner];
+            let start = angle(-c.normals[0]) - angle(o.edge_normal(edge));
+            let ext = cross(c.normals[0], c.normals[1])
+                .atan2(c.normals[0].dot(c.normals[1]))
+                .to_degrees();
+            normalise(start, start + ext)
+        }
+        Primitive::Face { edge, piece } => {
+            let t = face_angle(o, edge, &b.pieces[piece].edge);
+            (t, t)
+        }
+    }
+}
+
+/// The slide span of a primitive's own edge: a piece's exposed part (within
+/// the workspace) or the object edge's length.
+fn own_slide(
+    world: &World,
+    b: &Boundary,
+    p: &Primitive,
+    name: &str,
+) -> Result<(Real, Real), GenerationError> {
+    let o = world.object();
+    match *p {
+        Primitive::Corner { edge, .. } => Ok((0.0, o.edge_length(edge))),
+        Primitive::Vertex { piece, .. } | Primitive::Face { piece, .. } => {
+            let e = &b.pieces[piece].edge;
+            let (mut lo, mut hi) = (e.lo, e.hi);
+            if let Primitive::Face { edge, .. } = *p {
+                // The face's first vertex, with some overlap left.
+                let tol = 1e-6 * o.size();
+                lo = lo - o.edge_length(edge) + tol;
+                hi -= tol;
+            }
+            if let Some(w) = world.workspace() {
+                match w.clip_line(e.origin, e.tangent()) {
+                    Some((a, bb)) => {
+                        lo = lo.max(a);
+                        hi = hi.min(bb);
+                    }
+                    None => return Ok((1.0, 0.0)),
+                }
+            }
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(GenerationError {
+                    field: "workspace".into(),
+                    reason: format!(
+                        "state `{name}` slides along `{}` without end: give [workspace] with `min` and `max`",
+                        b.pieces[piece].name
+                    ),
+                });
+            }
+            Ok((lo, hi))
+        }
+    }
+}
+
+/// θ values at which two point primitives on parallel lines are both
+/// possible, or `None` when their lines are not parallel.
+fn parallel_thetas(world: &World, b: &Boundary, p: &Primitive, q: &Primitive) -> Option<Vec<Real>> {
+    let o = world.object();
+    // (R u) · w = c, solved for θ.
+    let (u, w, c) = match (*p, *q) {
+        (
+            Primitive::Vertex {
+                vertex: i1,
+                piece: e1,
+            },
+            Primitive::Vertex {
+                vertex: i2,
+                piece: e2,
+            },
+        ) => {
+            let (a, bb) = (&b.pieces[e1].edge, &b.pieces[e2].edge);
+            if cross(a.normal, bb.normal).abs() > 1e-9 {
+                return None;
+            }
+            (
+                o.vertex(i2) - o.vertex(i1),
+                bb.normal,
+                bb.normal.dot(bb.origin - a.origin),
+            )
+        }
+        (
+            Primitive::Corner {
+                corner: k1,
+                edge: j1,
+            },
+            Primitive::Corner {
+                corner: k2,
+                edge: j2,
+            },
+        ) => {
+            let (m1, m2) = (o.edge_normal(j1), o.edge_normal(j2));
+            if cross(m1, m2).abs() > 1e-9 {
+                return None;
+            }
+            (
+                m2,
+                b.corners[k1].point - b.corners[k2].point,
+                m2.dot(o.vertex(j1) - o.vertex(j2)),
+            )
+        }
+        _ => return None,
+    };
+    let r = u.length() * w.length();
+    if r <= 1e-12 * o.size() * o.size() {
+        return Some(Vec::new());
+    }
+    let x = c / r;
+    if x.abs() > 1.0 + 1e-12 {
+        return Some(Vec::new());
+    }
+    let a = x.clamp(-1.0, 1.0).acos().to_degrees();
+    let base = angle(w) - angle(u);
+    let mut out = vec![base + a];
+    if a > 1e-9 {
+        out.push(base - a);
+    }
+    Some(out)
+}
+
+/// Builds the drafts of every state the primitives allow.
+fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, GenerationError> {
+    let o = world.object();
+    let n = o.edge_count();
+    let size = o.size();
+    let eps_t = 1e-9;
+    let eps_s = 1e-9 * size;
+    let mut points = Vec::new();
+    let mut faces = Vec::new();
+    for piece in 0..b.pieces.len() {
+        for j in 0..n {
+            faces.push(Primitive::Face { edge: j, piece });
+            points.push(Primitive::Vertex { vertex: j, piece });
+        }
+    }
+    for corner in 0..b.corners.len() {
+        for edge in 0..n {
+            points.push(Primitive::Corner { corner, edge });
+        }
+    }
+    let name_of = |ps: &[Primitive]| ps.iter().map(|p| p.name(b)).collect::<Vec<_>>().join("+");
+    let mut out: Vec<Draft> = Vec::new();
+    let push = |out: &mut Vec<Draft>, d: Draft| -> Result<(), GenerationError> {
+        if out.len() >= MAX_STATES {
+            return Err(GenerationError {
+                field: "environment".into(),
+                reason: format!(
+                    "the geometry gives more than {MAX_STATES} contact states; write the states by hand"
+                ),
+            });
+        }
+        out.push(d);
+        Ok(())
+    };
+
+    // One point primitive: θ and slide.
+    for p in &points {
+        let name = name_of(&[*p]);
+        let (tlo, thi) = local_theta(world, b, p);
+        let (slo, shi) = own_slide(world, b, p, &name)?;
+        if shi < slo {
+            continue;
+        }
+        let state = ContactState::with_lattice(
+            name,
+            vec![p.contact(b)],
+            Coordinate::Sampled {
+                from: tlo,
+                to: thi,
+                step: g.theta_step,
+            },
+            Coordinate::Sampled {
+                from: slo,
+                to: shi,
+                step: g.slide_step,
+            },
+            StateLattice::default(),
+        );
+        let thetas = grid(tlo, thi, g.theta_step, eps_t);
+        let columns = grid(slo, shi, g.slide_step, eps_s);
+        let mut d = Draft {
+            primitives: vec![*p],
+            state,
+            rows: thetas.into_iter().map(|t| (t, Vec::new())).collect(),
+            columns,
+        };
+        fill_rows(world, &mut d);
+        if d.rows.iter().any(|(_, s)| !s.is_empty()) {
+            push(&mut out, d)?;
+        }
+    }
+
+    // A face: slide.
+    for p in &faces {
+        let name = name_of(&[*p]);
+        let Primitive::Face { edge, piece } = *p else {
+            unreachable!()
+        };
+        let t = face_angle(o, edge, &b.pieces[piece].edge);
+        let (slo, shi) = own_slide(world, b, p, &name)?;
+        let probe = ContactState::new(
+            name.clone(),
+            vec![p.contact(b)],
+            Coordinate::Determined(t),
+            Coordinate::Fixed(0.0),
+        );
+        let ok = |s: Real| {
+            valid(
+                world,
+                &probe,
+                &Coords {
+                    theta: t,
+                    slide: Some(s),
+                },
+            )
+        };
+        let dom = domain(slo, shi, g.slide_step / 8.0, ok);
+        let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+            continue;
+        };
+        let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
+        for (a, bb) in &dom {
+            insert_value(&mut slides, *a, eps_s);
+            insert_value(&mut slides, *bb, eps_s);
+        }
+        let state = ContactState::with_lattice(
+            name,
+            vec![p.contact(b)],
+            Coordinate::Determined(t),
+            Coordinate::Sampled {
+                from: first.0,
+                to: last.1,
+                step: g.slide_step,
+            },
+            StateLattice::default(),
+        );
+        push(
+            &mut out,
+            Draft {
+                primitives: vec![*p],
+                state,
+                rows: vec![(t, slides)],
+                columns: Vec::new(),
+            },
+        )?;
+    }
+
+    // Two point primitives.
+    for (x, p) in points.iter().enumerate() {
+        for q in &points[x + 1..] {
+            if same_face(p, q, n) || vertex_at_corner(b, p, q, n) {
+                continue;
+            }
+            let (lp, lq) = (local_theta(world, b, p), local_theta(world, b, q));
+            let Some((tlo, thi)) = intersect(lp, lq) else {
+                continue;
+            };
+            let name = name_of(&[*p, *q]);
+            let contacts = vec![p.contact(b), q.contact(b)];
+            if let Some(thetas) = parallel_thetas(world, b, p, q) {
+                // θ fixed by the two lines; the position free along them.
+                let (slo, shi) = own_slide(world, b, p, &name)?;
+                let mut k = 0;
+                for t0 in thetas {
+                    let t = t0 + 360.0 * ((0.5 * (tlo + thi) - t0) / 360.0).round();
+                    if t < tlo - eps_t || t > thi + eps_t {
+                        continue;
+                    }
+                    let probe = ContactState::new(
+                        name.clone(),
+                        contacts.clone(),
+                        Coordinate::Determined(t),
+                        Coordinate::Fixed(0.0),
+                    );
+                    let ok = |s: Real| {
+                        valid(
+                            world,
+                            &probe,
+                            &Coords {
+                                theta: t,
+                                slide: Some(s),
+                            },
+                        )
+                    };
+                    let dom = domain(slo, shi, g.slide_step / 8.0, ok);
+                    let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+                        continue;
+                    };
+                    k += 1;
+                    let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
+                    for (a, bb) in &dom {
+                        insert_value(&mut slides, *a, eps_s);
+                        insert_value(&mut slides, *bb, eps_s);
+                    }
+                    let label = if k > 1 {
+                        format!("{name}#{k}")
+                    } else {
+                        name.clone()
+                    };
+                    let state = ContactState::with_lattice(
+                        label,
+                        contacts.clone(),
+                        Coordinate::Determined(t),
+                        Coordinate::Sampled {
+                            from: first.0,
+                            to: last.1,
+                            step: g.slide_step,
+                        },
+                        StateLattice::default(),
+                    );
+                    push(
+                        &mut out,
+                        Draft {
+                            primitives: vec![*p, *q],
+                            state,
+                            rows: vec![(t, slides)],
+                            columns: Vec::new(),
+                        },
+                    )?;
+                }
+                continue;
+            }
+            let probe = ContactState::new(
+                name.clone(),
+                contacts.clone(),
+                Coordinate::Fixed(0.0),
+                Coordinate::Unused,
+            );
+            let ok = |t: Real| {
+                valid(
+                    world,
+                    &probe,
+                    &Coords {
+                        theta: t,
+                        slide: None,
+                    },
+                )
+            };
+            let dom = domain(tlo, thi, g.theta_step / 8.0, ok);
+            let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+                continue;
+            };
+            let mut thetas = grid(first.0, last.1, g.theta_step, eps_t);
+            for (a, bb) in &dom {
+                insert_value(&mut thetas, *a, eps_t);
+                insert_value(&mut thetas, *bb, eps_t);
+            }
+            let state = ContactState::with_lattice(
+                name,
+                contacts,
+                Coordinate::Sampled {
+                    from: first.0,
+                    to: last.1,
+                    step: g.theta_step,
+                },
+                Coordinate::Unused,
+                StateLattice::default(),
+            );
+            push(
+                &mut out,
+                Draft {
+                    primitives: vec![*p, *q],
+                    state,
+                    rows: thetas.into_iter().map(|t| (t, Vec::new())).collect(),
+                    columns: Vec::new(),
+                },
+            )?;
+        }
+    }
+
+    // A face and a point, or two faces: one configuration.
+    let mut fixed: Vec<(Pose, Draft)> = Vec::new();
+    for (x, f) in faces.iter().enumerate() {
+        let Primitive::Face { edge, piece } = *f else {
+            unreachable!()
+        };
+        let t = face_angle(o, edge, &b.pieces[piece].edge);
+        let others = faces[x + 1..].iter().chain(points.iter());
+        for q in others {
+            if face_covers(f, q, n) {
+                continue;
+            }
+            let mut prims = vec![*f, *q];
+            prims.sort();
+            let contacts: Vec<StateContact> = prims.iter().map(|p| p.contact(b)).collect();
+            let state = ContactState::new(
+                name_of(&prims),
+                contacts,
+                Coordinate::Determined(t),
+                Coordinate::Unused,
+            );
+            let q0 = Coords {
+                theta: t,
+                slide: None,
+            };
+            if let Primitive::Face {
+                edge: e2,
+                piece: p2,
+            } = *q
+            {
+                let t2 = face_angle(o, e2, &b.pieces[p2].edge);
+                let d = (t2 - t + 180.0).rem_euclid(360.0) - 180.0;
+                if d.abs() > 1e-7 {
+                    continue;
+                }
+            }
+            if !valid(world, &state, &q0) {
+                continue;
+            }
+            let pose = state.pose(o, &q0).expect("valid");
+            let d = Draft {
+                primitives: prims,
+                state,
+                rows: vec![(t, Vec::new())],
+                columns: Vec::new(),
+            };
+            fixed.push((pose, d));
+        }
+    }
+    // One state per pose: the one with the most contacts for the LP.
+    let tol = 1e-6 * size;
+    let mut kept: Vec<(Pose, Draft)> = Vec::new();
+    for (pose, d) in fixed {
+        let weight = lp_contacts(&d);
+        match kept
+            .iter_mut()
+            .find(|(p, _)| same_pose(p, &pose, size, tol))
+        {
+            Some((_, k)) if lp_contacts(k) >= weight => {}
+            Some(slot) => *slot = (pose, d),
+            None => kept.push((pose, d)),
+        }
+    }
+    for (_, d) in kept {
+        push(&mut out, d)?;
+    }
+    Ok(out)
+}
+
+fn lp_contacts(d: &Draft) -> usize {
+    d.state.contact_elements().len()
+}
+
+/// Whether two poses are one within `tol` (angles weighed by `size`).
+pub fn same_pose(a: &Pose, b: &Pose, size: Real, tol: Real) -> bool {
+    let dt = (a.theta_deg - b.theta_deg + 180.0).rem_euclid(360.0) - 180.0;
+    (a.position - b.position).length() <= tol && dt.to_radians().abs() * size <= tol
+}
+
+/// A vertex pair on one piece that is the face between them.
+fn same_face(p: &Primitive, q: &Primitive, n: usize) -> bool {
+    match (*p, *q) {
+        (
+            Primitive::Vertex {
+                vertex: a,
+                piece: e1,
+            },
+            Primitive::Vertex {
+                vertex: c,
+                piece: e2,
+            },
+        ) => e1 == e2 && ((a + 1) % n == c || (c + 1) % n == a),
+        _ => false,
+    }
+}
+
+/// An object vertex on a piece that ends at a corner, with that corner on an
+/// edge at the vertex: the vertex sits on the corner, a contact without a
+/// normal; the states on either side hold it.
+fn vertex_at_corner(b: &Boundary, p: &Primitive, q: &Primitive, n: usize) -> bool {
+    let (v, piece, corner, edge) = match (*p, *q) {
+        (Primitive::Vertex { vertex, piece }, Primitive::Corner { corner, edge })
+        | (Primitive::Corner { corner, edge }, Primitive::Vertex { vertex, piece }) => {
+            (vertex, piece, corner, edge)
+        }
+        _ => return false,
+    };
+    let at_vertex = v == edge || v == (edge + 1) % n;
+    let c = b.corners[corner].point;
+    let scale = 1e-9 * (1.0 + c.length());
+    let ends = b.pieces[piece].ends();
+    at_vertex && ends.iter().flatten().any(|e| (*e - c).length() <= scale)
+}
+
+/// Whether point or face `q` is part of face `f` (its own vertices on its
+/// piece, or the same piece).
+fn face_covers(f: &Primitive, q: &Primitive, n: usize) -> bool {
+    let Primitive::Face { edge, piece } = *f else {
+        return false;
+    };
+    match *q {
+        Primitive::Vertex { vertex, piece: p2 } => {
+            p2 == piece && (vertex == edge || vertex == (edge + 1) % n)
+        }
+        Primitive::Face { piece: p2, .. } => p2 == piece,
+        Primitive::Corner { .. } => false,
+    }
+}
+
+/// Fills a 2-DOF draft's rows: each row holds its columns from the first
+/// valid one to the last (invalid ones between them stay: they separate what
+/// is not connected), plus the points entered into it alone.
+fn fill_rows(world: &World, d: &mut Draft) {
+    for (t, slides) in &mut d.rows {
+        let mut extra: Vec<Real> = slides
+            .iter()
+            .copied()
+            .filter(|s| d.columns.binary_search_by(|c| c.total_cmp(s)).is_err())
+            .collect();
+        let ok: Vec<bool> = d
+            .columns
+            .iter()
+            .map(|&s| {
+                valid(
+                    world,
+                    &d.state,
+                    &Coords {
+                        theta: *t,
+                        slide: Some(s),
+                    },
+                )
+            })
+            .collect();
+        let first = ok.iter().position(|&x| x);
+        let last = ok.iter().rposition(|&x| x);
+        let mut row = match (first, last) {
+            (Some(a), Some(b)) => d.columns[a..=b].to_vec(),
+            _ => Vec::new(),
+        };
+        for s in extra.drain(..) {
+            let k = row.partition_point(|&x| x < s);
+            row.insert(k, s);
+        }
+        *slides = row;
+    }
+}
+
+/// Enters the configuration `q` (coordinates of `d`) into `d`'s lattice: as
+/// a column of a 2-DOF state when `column`, else as a point alone.
+fn enter(world: &World, d: &mut Draft, q: &Coords, column: bool) -> bool {
+    let size = world.object().size();
+    let (eps_t, eps_s) = (1e-9, 1e-9 * size);
+    let mut created = false;
+    let row = match d
+        .rows
+        .iter()
+        .position(|(t, _)| (t - q.theta).abs() <= eps_t)
+    {
+        Some(r) => r,
+        None if d.state.theta.is_sampled() => {
+            created = true;
+            let k = d.rows.partition_point(|(t, _)| *t < q.theta);
+            d.rows.insert(k, (q.theta, Vec::new()));
+            if d.dof() == 2 {
+                // A new row of a 2-DOF state takes every column.
+                let mut one = Draft {
+                    primitives: Vec::new(),
+                    state: d.state.clone(),
+                    rows: vec![(q.theta, Vec::new())],
+                    columns: d.columns.clone(),
+                };
+                fill_rows(world, &mut one);
+                d.rows[k].1 = one.rows.remove(0).1;
+            }
+            k
+        }
+        None => return false,
+    };
+    let Some(s) = q.slide else {
+        return created;
+    };
+    if !d.state.slide.is_sampled() {
+        return false;
+    }
+    if d.dof() == 2 && column {
+        if !insert_value(&mut d.columns, s, eps_s) {
+            return insert_value(&mut d.rows[row].1, s, eps_s);
+        }
+        for (t, slides) in &mut d.rows {
+            let here = Coords {
+                theta: *t,
+                slide: Some(s),
+            };
+            if (*t - q.theta).abs() <= eps_t || valid(world, &d.state, &here) {
+                insert_value(slides, s, eps_s);
+            }
+        }
+        true
+    } else {
+        insert_value(&mut d.rows[row].1, s, eps_s)
+    }
+}
+
+/// Generates the contact states of `world` and their graph, with `start` and
+/// `goal` entered into the states that hold them. The states come back in a
+/// deterministic order: 2-DOF, then faces, then pairs, then 0-DOF.
+pub fn generate(
+    world: &World,
+    g: &Generation,
+    start: &Pose,
+    goal: &Pose,
+) -> Result<(Vec<ContactState>, ContactGraph), GenerationError> {
+    let o = world.object();
+    let size = o.size();
+    let tol = 1e-6 * size;
+    let b = boundary::boundary(world, size);
+    let mut drafts = drafts(world, &b, g)?;
+    let n = o.edge_count();
+    let incid: Vec<Vec<Incidence>> = drafts
+        .iter()
+        .map(|d| d.primitives.iter().flat_map(|p| p.incidences(n)).collect())
+        .collect();
+    let related = |a: usize, c: usize| incid[a].iter().any(|x| incid[c].contains(x));
+    let mut shared: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    // Three rounds of meeting points: what one round enters may meet a third
+    // state in the next.
+    let mut fresh: Vec<Vec<Coords>> = drafts
+        .iter()
+        .map(|d| d.lattice().points().to_vec())
+        .collect();
+    for _round in 0..3 {
+        let mut next: Vec<Vec<Coords>> = vec![Vec::new(); drafts.len()];
+        for from in 0..drafts.len() {
+            let poses: Vec<Pose> = fresh[from]
+                .iter()
+                .filter_map(|q| drafts[from].state.pose(o, q))
+                .collect();
+            for to in 0..drafts.len() {
+                if to == from || !related(from, to) {
+                    continue;
+                }
+                // Points of a two-contact state enter a 2-DOF state alone.
+                let column = !(drafts[from].primitives.len() == 2
+                    && drafts[from].primitives.iter().all(Primitive::is_point)
+                    && drafts[from].dof() == 1
+                    && drafts[from].state.theta.is_sampled());
+                for pose in &poses {
+                    let Some(q) = drafts[to].state.coords_at(world, pose, tol) else {
+                        continue;
+                    };
+                    let key = (from.min(to), from.max(to));
+                    *shared.entry(key).or_insert(0) += 1;
+                    if enter(world, &mut drafts[to], &q, column) {
+                        next[to].push(q);
+                    }
+                }
+            }
+        }
+        if next.iter().all(Vec::is_empty) {
+            break;
+        }
+        fresh = next;
+    }
+    // The start and goal: columns of every state that holds them.
+    let mut start_states = Vec::new();
+    let mut goal_states = Vec::new();
+    for (s, d) in drafts.iter_mut().enumerate() {
+        for (pose, list) in [(start, &mut start_states), (goal, &mut goal_states)] {
+            if let Some(q) = d.state.coords_at(world, pose, tol) {
+                enter(world, d, &q, true);
+                list.push(s);
+            }
+        }
+    }
+    let states: Vec<ContactState> = drafts
+        .iter()
+        .map(|d| {
+            let mut st = d.state.clone();
+            st.lattice = d.lattice();
+            st
+        })
+        .collect();
+    let info: Vec<StateInfo> = drafts
+        .iter()
+        .zip(&states)
+        .map(|(d, st)| StateInfo {
+            primitives: d.primitives.clone(),
+            dof: d.dof(),
+            mean: mean_configuration(world, st),
+        })
+        .collect();
+    let metric = |a: [Real; 3], c: [Real; 3]| {
+        let dt = (a[2] - c[2] + 180.0).rem_euclid(360.0) - 180.0;
+        ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
+    };
+    let edges = shared
+        .iter()
+        .map(|(&(a, c), &count)| StateEdge {
+            a,
+            b: c,
+            cost: size + metric(info[a].mean, info[c].mean),
+            shared: count,
+        })
+        .collect();
+    let centroid_pose = |p: &Pose| {
+        let c = p.transform_point(o.centroid());
+        [c.x, c.y, p.theta_deg]
+    };
+    let link = |list: &[usize], pose: &Pose| -> Vec<Option<Real>> {
+        (0..states.len())
+            .map(|s| {
+                list.contains(&s)
+                    .then(|| metric(centroid_pose(pose), info[s].mean))
+            })
+            .collect()
+    };
+    let graph = ContactGraph {
+        start_cost: link(&start_states, start),
+        goal_cost: link(&goal_states, goal),
+        boundary: b,
+        info,
+        edges,
+        start: start_states,
+        goal: goal_states,
+    };
+    Ok((states, graph))
+}
+
+/// Mean centroid position and θ over a state's valid lattice points (all
+/// points when none is valid).
+fn mean_configuration(world: &World, st: &ContactState) -> [Real; 3] {
+    let o = world.object();
+    let mut sum = [0.0; 3];
+    let mut count = 0.0;
+    for q in st.lattice().points() {
+        if !valid(world, st, q) {
+            continue;
+        }
+        let p = st.pose(o, q).expect("valid");
+        let c = p.transform_point(o.centroid());
+        sum[0] += c.x;
+        sum[1] += c.y;
+        sum[2] += p.theta_deg;
+        count += 1.0;
+    }
+    if count == 0.0 {
+        return [0.0; 3];
+    }
+    sum.map(|x| x / count)
+}
+
+impl ContactGraph {
+    /// Neighbours of state `s` with edge costs.
+    fn neighbours(&self, s: usize) -> impl Iterator<Item = (usize, Real)> + '_ {
+        self.edges.iter().filter_map(move |e| {
+            if e.a == s {
+                Some((e.b, e.cost))
+            } else if e.b == s {
+                Some((e.a, e.cost))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The `k` shortest loopless paths from a start state to a goal state by
+    /// rough cost (Yen's algorithm), cheapest first; ties in the order
+    /// `pathfinding` gives, which is deterministic.
+    pub fn paths(&self, k: usize) -> Vec<StatePath> {
+        let n = self.info.len();
+        let (source, sink) = (n, n + 1);
+        let unit = 1e-9 * self.edges.iter().map(|e| e.cost).fold(1.0, Real::max);
+        let fixed = |c: Real| (c / unit).round() as u64;
+        let successors = |&s: &usize| -> Vec<(usize, u64)> {
+            if s == source {
+                return (0..n)
+                    .filter_map(|t| self.start_cost[t].map(|c| (t, fixed(c))))
+                    .collect();
+            }
+            if s == sink {
+                return Vec::new();
+            }
+            let mut out: Vec<(usize, u64)> =
+                self.neighbours(s).map(|(t, c)| (t, fixed(c))).collect();
+            if let Some(c) = self.goal_cost[s] {
+                out.push((sink, fixed(c)));
+            }
+            out
+        };
+        pathfinding::directed::yen::yen(&source, successors, |&s| s == sink, k)
+            .into_iter()
+            .map(|(path, cost)| StatePath {
+                states: path[1..path.len() - 1].to_vec(),
+                cost: cost as Real * unit,
+            })
+            .collect()
+    }
+
+    /// The states on the first `k` paths, ascending, and whether they are all
+    /// the paths there are.
+    pub fn elaborated(&self, k: usize) -> (Vec<usize>, Vec<StatePath>, bool) {
+        let paths = self.paths(k);
+        let exhausted = paths.len() < k;
+        let mut states: Vec<usize> = paths.iter().flat_map(|p| p.states.clone()).collect();
+        states.sort_unstable();
+        states.dedup();
+        (states, paths, exhausted)
+    }
+}
