@@ -105,7 +105,8 @@ pub struct Arcs {
 }
 
 /// An upper bound on the bytes that [`build_graph`] and the search add per
-/// valid node, for `fingers` fingers and `states` contact states. A node has
+/// valid node, for `fingers` fingers and `states` - 1 transition partners
+/// per lattice point (see [`transition_partners`]). A node has
 /// at most two displacement arcs per axis (one pair with each lattice
 /// neighbour it tests), two regrasp arcs per finger, one hub per finger, and
 /// transition arcs to each other state (taken twice, for poses repeated
@@ -149,6 +150,47 @@ pub const POSE_TOLERANCE: Real = 1e-6;
 /// Whether two poses are one configuration within [`POSE_TOLERANCE`] × `scale`.
 pub fn same_pose(a: &Pose, b: &Pose, scale: Real) -> bool {
     crate::states::same_pose(a, b, scale, POSE_TOLERANCE * scale)
+}
+
+/// The most lattice points of other states that share one lattice point's
+/// pose (within [`POSE_TOLERANCE`]): a node has at most this many transition
+/// partners with its finger cells. From the lattices' poses alone.
+pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
+    let scale = world.length_scale();
+    let tol = POSE_TOLERANCE * scale;
+    let mut poses: Vec<(Pose, usize)> = states
+        .iter()
+        .enumerate()
+        .flat_map(|(s, st)| {
+            st.lattice()
+                .points()
+                .iter()
+                .filter_map(move |q| st.pose(world.object(), q).map(|p| (p, s)))
+        })
+        .collect();
+    poses.sort_unstable_by(|a, b| a.0.position.x.total_cmp(&b.0.position.x));
+    let mut most = 0;
+    for (k, (p, s)) in poses.iter().enumerate() {
+        let mut others: Vec<usize> = Vec::new();
+        for (q, t) in poses[k + 1..].iter() {
+            if q.position.x - p.position.x > tol {
+                break;
+            }
+            if t != s && same_pose(p, q, scale) {
+                others.push(*t);
+            }
+        }
+        for (q, t) in poses[..k].iter().rev() {
+            if p.position.x - q.position.x > tol {
+                break;
+            }
+            if t != s && same_pose(p, q, scale) {
+                others.push(*t);
+            }
+        }
+        most = most.max(others.len());
+    }
+    most
 }
 
 /// Builds every arc of the manipulation-feasibility graph.

@@ -384,7 +384,10 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
     Ok(Budget {
         size,
         sampling_bytes,
-        graph_bytes_per_node: graph::bytes_per_node(world.fingers().count(), scene.states().len()),
+        graph_bytes_per_node: graph::bytes_per_node(
+            world.fingers().count(),
+            graph::transition_partners(world, scene.states()) + 1,
+        ),
     })
 }
 

@@ -221,7 +221,12 @@ impl fmt::Display for GeometryFault {
 /// for `contact(shape, half-space)` (it applies the pose the wrong way round),
 /// while `contact(half-space, shape)` is right; `tests::halfspace_order` pins it.
 pub fn check_object(world: &World, pose: &Pose) -> Result<(), GeometryFault> {
-    let tol = GEOMETRY_TOLERANCE * world.object.size;
+    check_object_within(world, pose, GEOMETRY_TOLERANCE * world.object.size)
+}
+
+/// [`check_object`] with penetration (and leaving the workspace) allowed up
+/// to `tol` (length).
+pub fn check_object_within(world: &World, pose: &Pose, tol: Real) -> Result<(), GeometryFault> {
     if let Some(w) = &world.workspace {
         for (vertex, &v) in world.object.vertices.iter().enumerate() {
             if !w.contains(pose.transform_point(v), tol) {

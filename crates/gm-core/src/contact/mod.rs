@@ -16,6 +16,6 @@ pub mod state;
 
 pub use geometry::{
     FingerPoint, GEOMETRY_TOLERANCE, GeometryFault, PlacedFinger, check_finger, check_finger_pair,
-    check_geometry, check_object,
+    check_geometry, check_object, check_object_within,
 };
 pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};

@@ -663,8 +663,20 @@ impl ContactState {
         pose: &Pose,
         twist: Option<&Twist>,
     ) -> Result<Vec<Contact>, GeometryFault> {
+        let tol = GEOMETRY_TOLERANCE * world.object.size;
+        self.environment_contacts_within(world, pose, twist, tol)
+    }
+
+    /// [`ContactState::environment_contacts`] with contacts touching and on
+    /// their edges within `tol` (length).
+    pub fn environment_contacts_within(
+        &self,
+        world: &World,
+        pose: &Pose,
+        twist: Option<&Twist>,
+        tol: Real,
+    ) -> Result<Vec<Contact>, GeometryFault> {
         let object = &world.object;
-        let tol = GEOMETRY_TOLERANCE * object.size;
         let r = pose.rotation();
         let mut out = Vec::with_capacity(self.contacts.len() + 1);
         for (c, contact) in self.contacts.iter().enumerate() {

@@ -19,7 +19,7 @@ use crate::world::{ElementShape, World};
 /// An exposed piece of an environment edge.
 #[derive(Clone, Debug)]
 pub struct Piece {
-    /// Its name in state names: the element's name for a half-plane, `name.k`
+    /// Its name in state names: the element's name for a half-plane, `name.ek`
     /// for polygon edge k; with `/1`, `/2`, ... (in increasing slide) when
     /// other elements split it.
     pub name: String,
@@ -41,7 +41,7 @@ impl Piece {
 /// A convex corner of the environment's union.
 #[derive(Clone, Debug)]
 pub struct Corner {
-    /// `name.k`: vertex k of polygon `name`.
+    /// `name.vk`: vertex k of polygon `name`.
     pub name: String,
     /// The element.
     pub element: usize,
@@ -126,7 +126,7 @@ fn element_edges(world: &World, e: usize) -> Vec<(String, EnvEdge)> {
             .map(|k| {
                 let (a, b) = (vertices[k], vertices[(k + 1) % vertices.len()]);
                 (
-                    format!("{}.{k}", el.name()),
+                    format!("{}.e{k}", el.name()),
                     EnvEdge {
                         element: e,
                         origin: a,
@@ -204,7 +204,7 @@ pub fn boundary(world: &World, scale: Real) -> Boundary {
                 let before = right_of((p - vertices[(k + m - 1) % m]).normalize());
                 let after = right_of((vertices[(k + 1) % m] - p).normalize());
                 out.corners.push(Corner {
-                    name: format!("{}.{k}", world.environment()[e].name()),
+                    name: format!("{}.v{k}", world.environment()[e].name()),
                     element: e,
                     vertex: k,
                     point: p,

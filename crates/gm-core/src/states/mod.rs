@@ -49,7 +49,9 @@ pub mod boundary;
 use std::collections::BTreeMap;
 
 use crate::contact::state::{StateLattice, face_angle};
-use crate::contact::{ContactState, Coordinate, Coords, StateContact, check_object};
+use crate::contact::{
+    ContactState, Coordinate, Coords, StateContact, check_object, check_object_within,
+};
 use crate::math::{Pose, Real, Vector, cross};
 use crate::world::World;
 
@@ -158,7 +160,13 @@ pub struct StateEdge {
     pub a: usize,
     /// The other.
     pub b: usize,
-    /// The rough cost (see the module documentation).
+    /// The mean centroid configuration `[x, y, θ]` of the lattice points the
+    /// two share: where the object passes from one to the other.
+    pub meeting: [Real; 3],
+    /// The edge's rough cost on its own: one object size for the change of
+    /// contact plus the rough distance from `a`'s mean configuration to the
+    /// meeting one and on to `b`'s. (Paths are costed through consecutive
+    /// meeting configurations instead: see [`ContactGraph::paths`].)
     pub cost: Real,
     /// Lattice points the two share.
     pub shared: usize,
@@ -186,9 +194,11 @@ pub struct ContactGraph {
     pub start: Vec<usize>,
     /// States that hold the goal pose.
     pub goal: Vec<usize>,
-    /// Start/goal link cost per state (`None`: the state lacks that pose).
-    start_cost: Vec<Option<Real>>,
-    goal_cost: Vec<Option<Real>>,
+    /// The start's and goal's centroid configurations `[x, y, θ]`.
+    start_pose: [Real; 3],
+    goal_pose: [Real; 3],
+    /// The object's size, the weight of an angle and of a change of contact.
+    size: Real,
 }
 
 /// Why generation failed: a message for a scene error and the key it names.
@@ -266,6 +276,20 @@ fn valid(world: &World, state: &ContactState, q: &Coords) -> bool {
         return false;
     };
     state.environment_contacts(world, &pose, None).is_ok() && check_object(world, &pose).is_ok()
+}
+
+/// [`valid`] within 1e-12 of the object's size instead of the geometric
+/// tolerance: range ends found with it lie on the exact boundary, so that
+/// they coincide with the configurations other states compute there.
+fn valid_strict(world: &World, state: &ContactState, q: &Coords) -> bool {
+    let Some(pose) = state.pose(world.object(), q) else {
+        return false;
+    };
+    let tol = 1e-12 * world.object().size();
+    state
+        .environment_contacts_within(world, &pose, None, tol)
+        .is_ok()
+        && check_object_within(world, &pose, tol).is_ok()
 }
 
 /// The maximal intervals of `[lo, hi]` where `ok` holds, from samples at
@@ -573,7 +597,7 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
             Coordinate::Fixed(0.0),
         );
         let ok = |s: Real| {
-            valid(
+            valid_strict(
                 world,
                 &probe,
                 &Coords {
@@ -616,7 +640,7 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
     // Two point primitives.
     for (x, p) in points.iter().enumerate() {
         for q in &points[x + 1..] {
-            if same_face(p, q, n) || vertex_at_corner(b, p, q, n) {
+            if same_face(p, q, n) || vertex_at_corner(b, p, q, n) || pinned_at_corner(b, p, q, n) {
                 continue;
             }
             let (lp, lq) = (local_theta(world, b, p), local_theta(world, b, q));
@@ -641,7 +665,7 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                         Coordinate::Fixed(0.0),
                     );
                     let ok = |s: Real| {
-                        valid(
+                        valid_strict(
                             world,
                             &probe,
                             &Coords {
@@ -745,7 +769,7 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
         let t = face_angle(o, edge, &b.pieces[piece].edge);
         let others = faces[x + 1..].iter().chain(points.iter());
         for q in others {
-            if face_covers(f, q, n) {
+            if face_covers(f, q, n) || pinned_at_corner(b, f, q, n) {
                 continue;
             }
             let mut prims = vec![*f, *q];
@@ -848,6 +872,37 @@ fn vertex_at_corner(b: &Boundary, p: &Primitive, q: &Primitive, n: usize) -> boo
     let scale = 1e-9 * (1.0 + c.length());
     let ends = b.pieces[piece].ends();
     at_vertex && ends.iter().flatten().any(|e| (*e - c).length() <= scale)
+}
+
+/// Whether two primitives put one object vertex on two lines that meet at a
+/// convex corner of the environment: the vertex then sits on the corner,
+/// where no contact normal is defined, in every configuration of the pair.
+/// (At a concave corner, as a floor meets a wall, both contacts are real.)
+fn pinned_at_corner(b: &Boundary, p: &Primitive, q: &Primitive, n: usize) -> bool {
+    let (ip, iq) = (p.incidences(n), q.incidences(n));
+    for &(kp, vp, ep) in &ip {
+        for &(kq, vq, eq) in &iq {
+            if kp != 0 || kq != 0 || vp != vq || ep == eq {
+                continue;
+            }
+            let (a, c) = (&b.pieces[ep].edge, &b.pieces[eq].edge);
+            let det = cross(a.normal, c.normal);
+            if det.abs() <= 1e-12 {
+                continue;
+            }
+            // n_a · x = n_a · o_a and n_c · x = n_c · o_c.
+            let (ba, bc) = (a.normal.dot(a.origin), c.normal.dot(c.origin));
+            let x = Vector::new(
+                (ba * c.normal.y - bc * a.normal.y) / det,
+                (a.normal.x * bc - c.normal.x * ba) / det,
+            );
+            let near = 1e-9 * (1.0 + x.length());
+            if b.corners.iter().any(|k| (k.point - x).length() <= near) {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// Whether point or face `q` is part of face `f` (its own vertices on its
@@ -973,13 +1028,24 @@ pub fn generate(
     let tol = 1e-6 * size;
     let b = boundary::boundary(world, size);
     let mut drafts = drafts(world, &b, g)?;
-    let n = o.edge_count();
-    let incid: Vec<Vec<Incidence>> = drafts
+    // θ spans, to skip pairs that cannot share a configuration.
+    let spans: Vec<(Real, Real)> = drafts
         .iter()
-        .map(|d| d.primitives.iter().flat_map(|p| p.incidences(n)).collect())
+        .map(|d| d.state.theta.span().expect("θ has a value"))
         .collect();
-    let related = |a: usize, c: usize| incid[a].iter().any(|x| incid[c].contains(x));
-    let mut shared: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let angle_tol = (tol / size).to_degrees();
+    let within = |t: Real, (lo, hi): (Real, Real)| {
+        let mid = 0.5 * (lo + hi);
+        let t = t + 360.0 * ((mid - t) / 360.0).round();
+        t >= lo - angle_tol && t <= hi + angle_tol
+    };
+    // Per pair of states: shared lattice points and the sum of their
+    // centroid configurations.
+    let mut shared: BTreeMap<(usize, usize), (usize, [Real; 3])> = BTreeMap::new();
+    let centroid_pose = |p: &Pose| {
+        let c = p.transform_point(o.centroid());
+        [c.x, c.y, p.theta_deg]
+    };
     // Three rounds of meeting points: what one round enters may meet a third
     // state in the next.
     let mut fresh: Vec<Vec<Coords>> = drafts
@@ -994,7 +1060,7 @@ pub fn generate(
                 .filter_map(|q| drafts[from].state.pose(o, q))
                 .collect();
             for to in 0..drafts.len() {
-                if to == from || !related(from, to) {
+                if to == from {
                     continue;
                 }
                 // Points of a two-contact state enter a 2-DOF state alone.
@@ -1003,11 +1069,26 @@ pub fn generate(
                     && drafts[from].dof() == 1
                     && drafts[from].state.theta.is_sampled());
                 for pose in &poses {
+                    if !within(pose.theta_deg, spans[to]) {
+                        continue;
+                    }
                     let Some(q) = drafts[to].state.coords_at(world, pose, tol) else {
                         continue;
                     };
                     let key = (from.min(to), from.max(to));
-                    *shared.entry(key).or_insert(0) += 1;
+                    let entry = shared.entry(key).or_insert((0, [0.0; 3]));
+                    let c = centroid_pose(pose);
+                    // θ summed near the first one, so that means do not wrap.
+                    let t = if entry.0 == 0 {
+                        c[2]
+                    } else {
+                        let first = entry.1[2] / entry.0 as Real;
+                        c[2] + 360.0 * ((first - c[2]) / 360.0).round()
+                    };
+                    entry.0 += 1;
+                    entry.1[0] += c[0];
+                    entry.1[1] += c[1];
+                    entry.1[2] += t;
                     if enter(world, &mut drafts[to], &q, column) {
                         next[to].push(q);
                     }
@@ -1047,34 +1128,25 @@ pub fn generate(
             mean: mean_configuration(world, st),
         })
         .collect();
-    let metric = |a: [Real; 3], c: [Real; 3]| {
-        let dt = (a[2] - c[2] + 180.0).rem_euclid(360.0) - 180.0;
-        ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
-    };
     let edges = shared
         .iter()
-        .map(|(&(a, c), &count)| StateEdge {
-            a,
-            b: c,
-            cost: size + metric(info[a].mean, info[c].mean),
-            shared: count,
+        .map(|(&(a, c), &(count, sum))| {
+            let meeting = sum.map(|x| x / count as Real);
+            StateEdge {
+                a,
+                b: c,
+                meeting,
+                cost: size
+                    + metric(info[a].mean, meeting, size)
+                    + metric(meeting, info[c].mean, size),
+                shared: count,
+            }
         })
         .collect();
-    let centroid_pose = |p: &Pose| {
-        let c = p.transform_point(o.centroid());
-        [c.x, c.y, p.theta_deg]
-    };
-    let link = |list: &[usize], pose: &Pose| -> Vec<Option<Real>> {
-        (0..states.len())
-            .map(|s| {
-                list.contains(&s)
-                    .then(|| metric(centroid_pose(pose), info[s].mean))
-            })
-            .collect()
-    };
     let graph = ContactGraph {
-        start_cost: link(&start_states, start),
-        goal_cost: link(&goal_states, goal),
+        start_pose: centroid_pose(start),
+        goal_pose: centroid_pose(goal),
+        size,
         boundary: b,
         info,
         edges,
@@ -1107,53 +1179,109 @@ fn mean_configuration(world: &World, st: &ContactState) -> [Real; 3] {
     sum.map(|x| x / count)
 }
 
-impl ContactGraph {
-    /// Neighbours of state `s` with edge costs.
-    fn neighbours(&self, s: usize) -> impl Iterator<Item = (usize, Real)> + '_ {
-        self.edges.iter().filter_map(move |e| {
-            if e.a == s {
-                Some((e.b, e.cost))
-            } else if e.b == s {
-                Some((e.a, e.cost))
-            } else {
-                None
-            }
-        })
-    }
+/// The rough distance between two centroid configurations: the centroid's
+/// displacement plus `size` × the turn (radians).
+fn metric(a: [Real; 3], c: [Real; 3], size: Real) -> Real {
+    let dt = (a[2] - c[2] + 180.0).rem_euclid(360.0) - 180.0;
+    ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
+}
 
-    /// The `k` shortest loopless paths from a start state to a goal state by
-    /// rough cost (Yen's algorithm), cheapest first; ties in the order
-    /// `pathfinding` gives, which is deterministic.
+impl ContactGraph {
+    /// The `k` shortest paths from a start state to a goal state by rough
+    /// cost, cheapest first (Yen's algorithm; ties in the deterministic order
+    /// `pathfinding` gives).
+    ///
+    /// A path runs from the start pose through the meeting configurations of
+    /// the edges it takes to the goal pose: its cost is the rough distance
+    /// (see [`metric`]) from each to the next, plus one object size per
+    /// change of state. The search therefore runs over directed edges: from
+    /// edge A→B to edge B→C. A state that holds both start and goal is a path
+    /// of its own, costing the distance between them.
     pub fn paths(&self, k: usize) -> Vec<StatePath> {
-        let n = self.info.len();
-        let (source, sink) = (n, n + 1);
-        let unit = 1e-9 * self.edges.iter().map(|e| e.cost).fold(1.0, Real::max);
-        let fixed = |c: Real| (c / unit).round() as u64;
-        let successors = |&s: &usize| -> Vec<(usize, u64)> {
-            if s == source {
-                return (0..n)
-                    .filter_map(|t| self.start_cost[t].map(|c| (t, fixed(c))))
-                    .collect();
-            }
-            if s == sink {
-                return Vec::new();
-            }
-            let mut out: Vec<(usize, u64)> =
-                self.neighbours(s).map(|(t, c)| (t, fixed(c))).collect();
-            if let Some(c) = self.goal_cost[s] {
-                out.push((sink, fixed(c)));
-            }
-            out
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+        enum Node {
+            Source,
+            /// Directed edge: (edge index, reversed).
+            Pass(usize, bool),
+            /// A state holding both start and goal, taken alone.
+            Alone(usize),
+            Sink,
+        }
+        let ends = |e: usize, rev: bool| {
+            let x = &self.edges[e];
+            if rev { (x.b, x.a) } else { (x.a, x.b) }
         };
-        pathfinding::directed::yen::yen(&source, successors, |&s| s == sink, k)
+        let unit = 1e-9 * self.size;
+        let fixed = |c: Real| (c / unit).round() as u64;
+        let size = self.size;
+        let holds = |list: &[usize], s: usize| list.binary_search(&s).is_ok();
+        let successors = |node: &Node| -> Vec<(Node, u64)> {
+            match *node {
+                Node::Source => {
+                    let mut out = Vec::new();
+                    for (e, x) in self.edges.iter().enumerate() {
+                        for rev in [false, true] {
+                            let (from, _) = ends(e, rev);
+                            if holds(&self.start, from) {
+                                let c = metric(self.start_pose, x.meeting, size) + size;
+                                out.push((Node::Pass(e, rev), fixed(c)));
+                            }
+                        }
+                    }
+                    for &s in &self.start {
+                        if holds(&self.goal, s) {
+                            let c = metric(self.start_pose, self.goal_pose, size);
+                            out.push((Node::Alone(s), fixed(c)));
+                        }
+                    }
+                    out
+                }
+                Node::Alone(_) => vec![(Node::Sink, 0)],
+                Node::Pass(e, rev) => {
+                    let (from, to) = ends(e, rev);
+                    let here = self.edges[e].meeting;
+                    let mut out = Vec::new();
+                    for (f, x) in self.edges.iter().enumerate() {
+                        for r2 in [false, true] {
+                            let (a, c) = ends(f, r2);
+                            if a == to && c != from {
+                                let cost = metric(here, x.meeting, size) + size;
+                                out.push((Node::Pass(f, r2), fixed(cost)));
+                            }
+                        }
+                    }
+                    if holds(&self.goal, to) {
+                        out.push((Node::Sink, fixed(metric(here, self.goal_pose, size))));
+                    }
+                    out
+                }
+                Node::Sink => Vec::new(),
+            }
+        };
+        pathfinding::directed::yen::yen(&Node::Source, successors, |n| *n == Node::Sink, k)
             .into_iter()
-            .map(|(path, cost)| StatePath {
-                states: path[1..path.len() - 1].to_vec(),
-                cost: cost as Real * unit,
+            .map(|(path, cost)| {
+                let mut states = Vec::new();
+                for node in &path {
+                    match *node {
+                        Node::Alone(s) => states.push(s),
+                        Node::Pass(e, rev) => {
+                            let (a, c) = ends(e, rev);
+                            if states.is_empty() {
+                                states.push(a);
+                            }
+                            states.push(c);
+                        }
+                        _ => {}
+                    }
+                }
+                StatePath {
+                    states,
+                    cost: cost as Real * unit,
+                }
             })
             .collect()
     }
-
     /// The states on the first `k` paths, ascending, and whether they are all
     /// the paths there are.
     pub fn elaborated(&self, k: usize) -> (Vec<usize>, Vec<StatePath>, bool) {
