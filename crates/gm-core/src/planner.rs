@@ -64,13 +64,37 @@ fn plan_in_pool(
     // contact-state graph, doubling k (and at last taking every state) until
     // a plan is found.
     let total = Instant::now();
+    for (list, pose, which, status) in [
+        (
+            &graph.start,
+            scene.start(),
+            "start",
+            PlanStatus::InvalidStart,
+        ),
+        (&graph.goal, scene.goal(), "goal", PlanStatus::InvalidGoal),
+    ] {
+        if list.is_empty() {
+            let mut plan = no_plan(scene, status, untouched_reason(scene, pose, which));
+            plan.contact_states = Some(contact_states(scene, &[], &[], 0, Vec::new()));
+            return Ok(plan);
+        }
+    }
     let all = scene.states().len();
     let mut k = scene.planner().generation.contact_paths;
     let mut attempts = Vec::new();
     let mut last_count = None;
+    // After a first attempt on the paths alone, every state that holds the
+    // start or the goal takes part: the paths may pass through only some of
+    // them, and the start may be stable only in another.
+    let mut ends = false;
     loop {
         let (mut keep, mut paths, exhausted) = graph.elaborated(k);
-        if exhausted && last_count == Some(keep.len()) {
+        if ends {
+            keep.extend(graph.start.iter().chain(&graph.goal));
+            keep.sort_unstable();
+            keep.dedup();
+        }
+        if exhausted && ends && last_count == Some(keep.len()) {
             // No path of the state graph is left untried: take every state.
             keep = (0..all).collect();
             paths = graph.paths(k);
@@ -90,9 +114,9 @@ fn plan_in_pool(
             states: keep.len(),
             status: plan.status,
         });
-        let done = plan.status != PlanStatus::NoPath || keep.len() == all;
+        let done = plan.status == PlanStatus::Found || keep.len() == all;
         if done {
-            if plan.status == PlanStatus::NoPath {
+            if plan.status != PlanStatus::Found {
                 let tried: Vec<String> = attempts
                     .iter()
                     .map(|a| format!("k = {}: {} states", a.k, a.states))
@@ -109,8 +133,73 @@ fn plan_in_pool(
                 .insert("total".to_string(), total.elapsed().as_secs_f64());
             return Ok(plan);
         }
+        if ends
+            || graph
+                .start
+                .iter()
+                .chain(&graph.goal)
+                .all(|s| keep.contains(s))
+        {
+            k = k.saturating_mul(2);
+        }
+        ends = true;
         last_count = Some(keep.len());
-        k = k.saturating_mul(2);
+    }
+}
+
+/// Why a pose belongs to no generated state: it penetrates an element, or
+/// it touches nothing, with the nearest object feature, element and distance.
+fn untouched_reason(scene: &Scene, pose: &Pose, which: &str) -> String {
+    use parry2d_f64::query;
+    let world = scene.world();
+    let object = world.object();
+    let pos = pose.to_parry();
+    let [x, y, t] = pose.to_array();
+    let mut nearest: Option<(Real, String)> = None;
+    for e in world.environment() {
+        let (shape, epos) = e.collider();
+        let Ok(Some(c)) = query::contact(&epos, shape, &pos, object.shape(), Real::MAX) else {
+            continue;
+        };
+        if c.dist < -1e-6 * object.size() {
+            return format!(
+                "the {which} pose [{x}, {y}, {t}] penetrates `{}` by {:.6}",
+                e.name(),
+                -c.dist
+            );
+        }
+        // The object feature nearest the closest point: a vertex, else an edge.
+        let p = c.point2;
+        let (v, dv) = (0..object.edge_count())
+            .map(|i| (i, (pose.transform_point(object.vertex(i)) - p).length()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("vertices");
+        let feature = if dv <= 1e-6 * object.size() {
+            format!("object vertex {v}")
+        } else {
+            let j = (0..object.edge_count())
+                .min_by(|&a, &b| {
+                    let d = |j: usize| {
+                        let a0 = pose.transform_point(object.vertex(j));
+                        let a1 = pose.transform_point(object.vertex(j + 1));
+                        crate::math::segment_distance(p, a0, a1)
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("edges");
+            format!("object edge {j}")
+        };
+        if nearest.as_ref().is_none_or(|(d, _)| c.dist < *d) {
+            nearest = Some((c.dist, format!("{feature} and `{}`", e.name())));
+        }
+    }
+    match nearest {
+        Some((d, what)) if d > 1e-6 * object.size() => format!(
+            "the {which} pose [{x}, {y}, {t}] touches nothing: the nearest contact is {what}, {d:.6} apart"
+        ),
+        _ => format!(
+            "the {which} pose [{x}, {y}, {t}] is no configuration of any generated contact state"
+        ),
     }
 }
 

@@ -208,6 +208,8 @@ pub struct StateLattice {
     points: Vec<Coords>,
     /// Row r is `points[rows[r] .. rows[r + 1]]`.
     rows: Vec<usize>,
+    /// Rows without slide arcs (see [`StateLattice::hold_slide`]).
+    held: Vec<usize>,
 }
 
 impl StateLattice {
@@ -222,6 +224,7 @@ impl StateLattice {
         let mut out = StateLattice {
             points: Vec::new(),
             rows: vec![0],
+            held: Vec::new(),
         };
         for (theta, slides) in rows {
             match slides {
@@ -234,6 +237,22 @@ impl StateLattice {
             out.rows.push(out.points.len());
         }
         out
+    }
+
+    /// Takes the slide arcs out of row `r`: its points join other rows and
+    /// states, but the object does not slide along it. A generated 2-DOF
+    /// state does so in its rows where an object edge lies flush, whose
+    /// configurations belong to that face's state, which slides with both of
+    /// the face's contacts.
+    pub fn hold_slide(&mut self, r: usize) {
+        if let Err(k) = self.held.binary_search(&r) {
+            self.held.insert(k, r);
+        }
+    }
+
+    /// Whether row `r` has no slide arcs.
+    pub fn is_held(&self, r: usize) -> bool {
+        self.held.binary_search(&r).is_ok()
     }
 
     /// The points, row by row.
@@ -411,6 +430,9 @@ impl ContactState {
         let r = l.row_of(index);
         match axis {
             Axis::Slide => {
+                if l.is_held(r) {
+                    return None;
+                }
                 let k = if forward {
                     index + 1
                 } else {

@@ -235,11 +235,21 @@ impl Draft {
 
     fn lattice(&self) -> StateLattice {
         let slide = self.has_slide();
-        StateLattice::from_rows(
+        let mut l = StateLattice::from_rows(
             self.rows
                 .iter()
                 .map(|(t, s)| (*t, slide.then(|| s.clone()))),
-        )
+        );
+        if self.dof() == 2 {
+            // The rows where an object edge lies flush belong to its face.
+            let (lo, hi) = self.state.theta.span().expect("θ has a value");
+            for (r, (t, _)) in self.rows.iter().enumerate() {
+                if *t == lo || *t == hi {
+                    l.hold_slide(r);
+                }
+            }
+        }
+        l
     }
 }
 
