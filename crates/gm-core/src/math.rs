@@ -140,6 +140,18 @@ impl Twist {
     }
 }
 
+/// The distance from `p` to the segment from `a` to `b`.
+pub fn segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
+    let d = b - a;
+    let l2 = d.dot(d);
+    let s = if l2 > 0.0 {
+        ((p - a).dot(d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + d * s - p).length()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,16 +174,4 @@ mod tests {
             / (2.0 * h);
         assert!((a.derivative(v) - fd).length() < 1e-8);
     }
-}
-
-/// The distance from `p` to the segment from `a` to `b`.
-pub fn segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
-    let d = b - a;
-    let l2 = d.dot(d);
-    let s = if l2 > 0.0 {
-        ((p - a).dot(d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s - p).length()
 }
