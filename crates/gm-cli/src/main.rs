@@ -337,6 +337,19 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
             "warning: the lattice has {total} candidates, more than planner.max_candidates = {max_candidates}: `gm plan` will refuse it"
         );
     }
+    let states = scene.states();
+    for m in gm_core::graph::near_misses(scene.world(), states) {
+        let [ax, ay, at] = m.pose_a.to_array();
+        let [bx, by, bt] = m.pose_b.to_array();
+        outln!(
+            out,
+            "warning: states `{}` and `{}` nearly meet but share no configuration: [{ax}, {ay}, {at}] and [{bx}, {by}, {bt}] are {:.3e} apart, over the matching tolerance {:.3e}; align their lattices (more decimals) for a transition there",
+            states[m.a].name(),
+            states[m.b].name(),
+            m.distance,
+            gm_core::graph::POSE_TOLERANCE * scene.length_scale()
+        );
+    }
     if let Some(path) = svg {
         let settings = RenderSettings {
             title: args.scene.file_name().map(|n| n.to_string_lossy().into()),

@@ -193,6 +193,82 @@ pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
     most
 }
 
+/// Two states whose lattices come close but do not meet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearMiss {
+    /// One state.
+    pub a: usize,
+    /// The other.
+    pub b: usize,
+    /// The closest pose of `a`'s lattice to one of `b`'s.
+    pub pose_a: Pose,
+    /// That pose of `b`'s lattice.
+    pub pose_b: Pose,
+    /// Their distance (position plus size × angle).
+    pub distance: Real,
+}
+
+/// Every pair of states that shares no lattice pose (within
+/// [`POSE_TOLERANCE`]) but has two within 100 × that tolerance: a
+/// transition that rounding has most likely killed. The closest such
+/// pair of poses per pair of states, in state order.
+pub fn near_misses(world: &World, states: &[ContactState]) -> Vec<NearMiss> {
+    let scale = world.length_scale();
+    let tol = POSE_TOLERANCE * scale;
+    let far = 100.0 * tol;
+    let mut poses: Vec<(Pose, usize)> = states
+        .iter()
+        .enumerate()
+        .flat_map(|(s, st)| {
+            st.lattice()
+                .points()
+                .iter()
+                .filter_map(move |q| st.pose(world.object(), q).map(|p| (p, s)))
+        })
+        .collect();
+    poses.sort_unstable_by(|a, b| a.0.position.x.total_cmp(&b.0.position.x));
+    let distance = |a: &Pose, b: &Pose| {
+        let dt = (a.theta_deg - b.theta_deg + 180.0).rem_euclid(360.0) - 180.0;
+        (a.position - b.position).length() + scale * dt.to_radians().abs()
+    };
+    let mut meets = BTreeMap::new();
+    let mut closest: BTreeMap<(usize, usize), NearMiss> = BTreeMap::new();
+    for (k, (p, s)) in poses.iter().enumerate() {
+        for (q, t) in &poses[k + 1..] {
+            if q.position.x - p.position.x > far {
+                break;
+            }
+            if s == t {
+                continue;
+            }
+            let key = ((*s).min(*t), (*s).max(*t));
+            if same_pose(p, q, scale) {
+                meets.insert(key, ());
+                continue;
+            }
+            let d = distance(p, q);
+            if d <= far && closest.get(&key).is_none_or(|m| d < m.distance) {
+                let (pa, pb) = if *s < *t { (*p, *q) } else { (*q, *p) };
+                closest.insert(
+                    key,
+                    NearMiss {
+                        a: key.0,
+                        b: key.1,
+                        pose_a: pa,
+                        pose_b: pb,
+                        distance: d,
+                    },
+                );
+            }
+        }
+    }
+    closest
+        .into_iter()
+        .filter(|(key, _)| !meets.contains_key(key))
+        .map(|(_, m)| m)
+        .collect()
+}
+
 /// Builds every arc of the manipulation-feasibility graph.
 pub fn build_graph(
     world: &World,

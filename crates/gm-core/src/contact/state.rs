@@ -747,6 +747,69 @@ impl ContactState {
     }
 }
 
+/// The orientations θ (degrees, in (-360, 360)) at which two point contacts
+/// on parallel lines can both hold, or `None` when their lines are not
+/// parallel: two object vertices on parallel environment edges, or two
+/// environment corners on parallel object edges. The position is then free
+/// along the lines.
+pub fn parallel_thetas(object: &Object, a: &StateContact, b: &StateContact) -> Option<Vec<Real>> {
+    use crate::math::cross;
+    // (R u) · w = c, solved for θ.
+    let (u, w, c) = match (a, b) {
+        (
+            StateContact::Vertex { vertex: i1, on: e1 },
+            StateContact::Vertex { vertex: i2, on: e2 },
+        ) => {
+            if cross(e1.normal, e2.normal).abs() > 1e-9 {
+                return None;
+            }
+            (
+                object.vertex(*i2) - object.vertex(*i1),
+                e2.normal,
+                e2.normal.dot(e2.origin - e1.origin),
+            )
+        }
+        (
+            StateContact::EnvVertex {
+                corner: c1,
+                edge: j1,
+                ..
+            },
+            StateContact::EnvVertex {
+                corner: c2,
+                edge: j2,
+                ..
+            },
+        ) => {
+            let (m1, m2) = (object.edge_normal(*j1), object.edge_normal(*j2));
+            if cross(m1, m2).abs() > 1e-9 {
+                return None;
+            }
+            (
+                m2,
+                *c1 - *c2,
+                m2.dot(object.vertex(*j1) - object.vertex(*j2)),
+            )
+        }
+        _ => return None,
+    };
+    let r = u.length() * w.length();
+    if r <= 1e-12 * object.size * object.size {
+        return Some(Vec::new());
+    }
+    let x = c / r;
+    if x.abs() > 1.0 + 1e-12 {
+        return Some(Vec::new());
+    }
+    let t = x.clamp(-1.0, 1.0).acos().to_degrees();
+    let base = w.y.atan2(w.x).to_degrees() - u.y.atan2(u.x).to_degrees();
+    let mut out = vec![base + t];
+    if t > 1e-9 {
+        out.push(base - t);
+    }
+    Some(out)
+}
+
 /// Whether a contact point `distance` off its line touches, within `tol`.
 fn touching(contact: usize, distance: Real, tol: Real) -> Result<(), GeometryFault> {
     if distance.abs() > tol {

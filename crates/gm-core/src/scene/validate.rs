@@ -8,7 +8,7 @@ use super::spec::{
     ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene};
-use crate::contact::state::{angle_close, face_angle};
+use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, cross, right_of, vector};
@@ -128,6 +128,11 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         start,
         goal,
     })
+}
+
+/// Whether two angles (degrees) agree within `tol` degrees, modulo 360.
+fn angle_close_within(a: Real, b: Real, tol: Real) -> bool {
+    ((a - b + 180.0).rem_euclid(360.0) - 180.0).abs() <= tol
 }
 
 /// `[workspace]`: finite, `min` below `max` on both axes.
@@ -277,6 +282,60 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
                 }
             }
         }
+    }
+    // Two point contacts on parallel lines fix θ and leave the position free
+    // along them: `slide` places the object there.
+    let parallel = match contacts.as_slice() {
+        [a, b] if face_theta.is_none() => parallel_thetas(&world.object, a, b),
+        _ => None,
+    };
+    if let Some(solutions) = &parallel {
+        let listed = solutions
+            .iter()
+            .map(|t| format!("{:.6}°", (t + 180.0).rem_euclid(360.0) - 180.0))
+            .collect::<Vec<_>>()
+            .join(" or ");
+        if solutions.is_empty() {
+            return Err(SceneError::new(
+                format!("{field}.contacts"),
+                "the two contacts' lines are parallel and too far apart for the object to touch both",
+            ));
+        }
+        let theta = match &spec.theta {
+            Some(CoordinateSpec::Fixed(v)) => solutions
+                .iter()
+                .find(|t| angle_close_within(**t, *v, 1e-6))
+                .map(|t| *v + ((t - v + 180.0).rem_euclid(360.0) - 180.0))
+                .ok_or_else(|| {
+                    SceneError::new(
+                        format!("{field}.theta"),
+                        format!(
+                            "the two contacts' lines are parallel, which fixes θ at {listed}; {v}° is neither"
+                        ),
+                    )
+                })?,
+            _ => {
+                return Err(SceneError::new(
+                    format!("{field}.theta"),
+                    format!(
+                        "the two contacts' lines are parallel, which fixes θ at {listed}: give `theta` as one of these values, and `slide` for the position along the lines"
+                    ),
+                ));
+            }
+        };
+        let Some(slide) = &spec.slide else {
+            return Err(SceneError::new(
+                format!("{field}.slide"),
+                "the two contacts' lines are parallel, so the position along them is free: give `slide` as a range or a value (the first contact's place along its edge)",
+            ));
+        };
+        let slide = coordinate(&format!("{field}.slide"), slide)?;
+        return Ok(ContactState::new(
+            spec.name.clone(),
+            contacts,
+            Coordinate::Determined(theta),
+            slide,
+        ));
     }
     let theta = match (face_theta, &spec.theta) {
         (Some(_), Some(_)) => {

@@ -458,66 +458,7 @@ fn own_slide(
 /// θ values at which two point primitives on parallel lines are both
 /// possible, or `None` when their lines are not parallel.
 fn parallel_thetas(world: &World, b: &Boundary, p: &Primitive, q: &Primitive) -> Option<Vec<Real>> {
-    let o = world.object();
-    // (R u) · w = c, solved for θ.
-    let (u, w, c) = match (*p, *q) {
-        (
-            Primitive::Vertex {
-                vertex: i1,
-                piece: e1,
-            },
-            Primitive::Vertex {
-                vertex: i2,
-                piece: e2,
-            },
-        ) => {
-            let (a, bb) = (&b.pieces[e1].edge, &b.pieces[e2].edge);
-            if cross(a.normal, bb.normal).abs() > 1e-9 {
-                return None;
-            }
-            (
-                o.vertex(i2) - o.vertex(i1),
-                bb.normal,
-                bb.normal.dot(bb.origin - a.origin),
-            )
-        }
-        (
-            Primitive::Corner {
-                corner: k1,
-                edge: j1,
-            },
-            Primitive::Corner {
-                corner: k2,
-                edge: j2,
-            },
-        ) => {
-            let (m1, m2) = (o.edge_normal(j1), o.edge_normal(j2));
-            if cross(m1, m2).abs() > 1e-9 {
-                return None;
-            }
-            (
-                m2,
-                b.corners[k1].point - b.corners[k2].point,
-                m2.dot(o.vertex(j1) - o.vertex(j2)),
-            )
-        }
-        _ => return None,
-    };
-    let r = u.length() * w.length();
-    if r <= 1e-12 * o.size() * o.size() {
-        return Some(Vec::new());
-    }
-    let x = c / r;
-    if x.abs() > 1.0 + 1e-12 {
-        return Some(Vec::new());
-    }
-    let a = x.clamp(-1.0, 1.0).acos().to_degrees();
-    let base = angle(w) - angle(u);
-    let mut out = vec![base + a];
-    if a > 1e-9 {
-        out.push(base - a);
-    }
-    Some(out)
+    crate::contact::state::parallel_thetas(world.object(), &p.contact(b), &q.contact(b))
 }
 
 /// Builds the drafts of every state the primitives allow.
