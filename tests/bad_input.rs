@@ -270,8 +270,8 @@ fn coordinates_must_match_the_degrees_of_freedom() {
             "contacts = [{ vertex = 1, on = \"floor\" }]",
             "contacts = [{ vertex = 1, on = \"floor\" }, { vertex = 0, on = \"floor\" }]",
         ),
-        "state[0].slide",
-        "omit `slide`",
+        "state[0].contacts",
+        "are the face of object edge 0",
     );
     expect(
         edit(

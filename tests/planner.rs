@@ -557,3 +557,144 @@ fn no_displacement_of_any_example_moves_a_contact_off_or_into_its_edge() {
         assert!(checked > 0, "{name}");
     }
 }
+
+// Generated contact states.
+
+fn generated(name: &str) -> Scene {
+    Scene::from_spec(example(name)).unwrap()
+}
+
+#[test]
+fn generated_tumbling_plans_and_is_sound_and_needs_regrasps_only_on_the_slippery_floor() {
+    let grippy = generated("generated-tumbling");
+    let plan_grippy = Planner::new(&grippy).plan().unwrap();
+    assert_eq!(
+        plan_grippy.status,
+        PlanStatus::Found,
+        "{:?}",
+        plan_grippy.reason
+    );
+    check_plan(&grippy, &plan_grippy);
+    let slippery = grippy
+        .with_overrides(&[("friction.environment".into(), "0.2".into())])
+        .unwrap();
+    let plan_slippery = Planner::new(&slippery).plan().unwrap();
+    assert_eq!(
+        plan_slippery.status,
+        PlanStatus::Found,
+        "{:?}",
+        plan_slippery.reason
+    );
+    check_plan(&slippery, &plan_slippery);
+    assert_eq!(plan_grippy.summary.regrasps, 0);
+    assert!(plan_slippery.summary.regrasps > plan_grippy.summary.regrasps);
+    // The plan reports the contact-state graph it elaborated.
+    let cs = plan_grippy.contact_states.as_ref().unwrap();
+    assert!(!cs.paths.is_empty());
+    assert!(
+        cs.states
+            .iter()
+            .any(|s| s.name == "v1@floor" && s.elaborated)
+    );
+    assert_eq!(cs.attempts.last().unwrap().status, PlanStatus::Found);
+}
+
+#[test]
+fn a_box_pushed_into_a_corner_is_tipped_against_the_wall_soundly() {
+    let scene = generated("corner");
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
+    check_plan(&scene, &plan);
+    // It starts lying and ends standing on its end in the corner.
+    let last = plan.steps.last().unwrap();
+    let [x, y, t] = last.stability.pose;
+    assert!((x - 4.0).abs() < 1e-9 && (y - 2.0).abs() < 1e-9 && (t + 90.0).abs() < 1e-9);
+}
+
+#[test]
+fn generated_states_hold_the_hand_written_pivot_configurations() {
+    // The paper's tumbling scene as written by hand, and the same geometry
+    // with its states generated: every lattice pose of the hand-written
+    // pivot is a configuration of the generated vertex state, and a lattice
+    // point of it.
+    let hand = Scene::from_spec(example("tumbling")).unwrap();
+    let mut spec = example("tumbling");
+    spec.state.clear();
+    spec.workspace = Some(gm_core::scene::WorkspaceSpec {
+        min: [-3.0, -0.5],
+        max: [5.0, 5.0],
+    });
+    spec.planner.slide_step = Some(0.5);
+    let gen_scene = Scene::from_spec(spec).unwrap();
+    let pivot = &hand.states()[hand.state_index("pivot").unwrap()];
+    let v1 = &gen_scene.states()[gen_scene.state_index("v1@floor").unwrap()];
+    let world = gen_scene.world();
+    let tol = 1e-6 * gen_scene.length_scale();
+    let object = world.object();
+    for q in pivot.lattice().points() {
+        let pose = pivot.pose(object, q).unwrap();
+        let c = v1
+            .coords_at(world, &pose, tol)
+            .unwrap_or_else(|| panic!("{pose:?} is no configuration of v1@floor"));
+        assert!(
+            v1.lattice().points().iter().any(|p| {
+                let at = v1.pose(object, p).unwrap();
+                (at.position - pose.position).length() < tol
+                    && (at.theta_deg - pose.theta_deg).abs() < 1e-9
+            }),
+            "{pose:?} (coordinates {c:?}) is not on v1@floor's lattice"
+        );
+    }
+    // And the faces are the lying and standing states.
+    for name in ["e0@floor", "e1@floor", "v1@floor"] {
+        assert!(gen_scene.state_index(name).is_ok(), "{name} missing");
+    }
+}
+
+#[test]
+fn a_start_touching_nothing_or_penetrating_is_an_invalid_start_naming_the_contact() {
+    let scene = generated("generated-tumbling");
+    let air = scene
+        .with_overrides(&[("start.pose".into(), "[0.0, 1.5, 0.0]".into())])
+        .unwrap();
+    let plan = Planner::new(&air).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::InvalidStart);
+    let reason = plan.reason.unwrap();
+    assert!(reason.contains("touches nothing"), "{reason}");
+    assert!(
+        reason.contains("`floor`") && reason.contains("0.500000"),
+        "{reason}"
+    );
+    let sunk = scene
+        .with_overrides(&[("goal.pose".into(), "[3.0, 1.75, -90.0]".into())])
+        .unwrap();
+    let plan = Planner::new(&sunk).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::InvalidGoal);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains("penetrates `floor` by 0.250000"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn a_goal_typed_with_six_decimals_matches_its_lattice_pose() {
+    // The pivot at -45°: its pose has irrational coordinates.
+    let scene = Scene::from_spec(example("tumbling")).unwrap();
+    let pivot = &scene.states()[scene.state_index("pivot").unwrap()];
+    let q = gm_core::contact::Coords {
+        theta: -45.0,
+        slide: Some(2.0),
+    };
+    let pose = pivot.pose(scene.world().object(), &q).unwrap();
+    let typed = format!("[{:.6}, {:.6}, -45.0]", pose.position.x, pose.position.y);
+    assert_ne!(
+        format!("{:.6}", pose.position.x).parse::<Real>().unwrap(),
+        pose.position.x
+    );
+    let moved = scene
+        .with_overrides(&[("goal.pose".into(), typed.clone())])
+        .unwrap();
+    let plan = Planner::new(&moved).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found, "{typed}: {:?}", plan.reason);
+}

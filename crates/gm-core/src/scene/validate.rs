@@ -285,6 +285,23 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
     }
     // Two point contacts on parallel lines fix θ and leave the position free
     // along them: `slide` places the object there.
+    if let [
+        StateContact::Vertex { vertex: a, on: ea },
+        StateContact::Vertex { vertex: b, on: eb },
+    ] = contacts.as_slice()
+        && ea.element == eb.element
+        && ea.origin == eb.origin
+        && ea.normal == eb.normal
+        && (((a + 1) % n == *b) || ((b + 1) % n == *a))
+    {
+        let edge = if (a + 1) % n == *b { *a } else { *b };
+        return Err(SceneError::new(
+            format!("{field}.contacts"),
+            format!(
+                "object vertices {a} and {b} on one environment edge are the face of object edge {edge}: write `{{ edge = {edge}, on = ... }}`"
+            ),
+        ));
+    }
     let parallel = match contacts.as_slice() {
         [a, b] if face_theta.is_none() => parallel_thetas(&world.object, a, b),
         _ => None,

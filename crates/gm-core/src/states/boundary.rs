@@ -153,7 +153,13 @@ pub fn boundary(world: &World, scale: Real) -> Boundary {
         for (name, edge) in element_edges(world, e) {
             let mut covered: Vec<(Real, Real)> = Vec::new();
             for other in (0..n).filter(|&o| o != e) {
-                let Some((a, b)) = clip(world, other, &edge, tol) else {
+                // Exactly where possible, so that pieces end where the other
+                // element begins; within the tolerance for edges that lie on
+                // another element's boundary up to rounding.
+                let Some((a, b)) = clip(world, other, &edge, 0.0)
+                    .filter(|(a, b)| b - a > tol)
+                    .or_else(|| clip(world, other, &edge, tol))
+                else {
                     continue;
                 };
                 // The other element covers the interval if it reaches into
