@@ -662,3 +662,49 @@ fn export_writes_the_trajectory_and_refuses_bad_requests() {
         "{err}"
     );
 }
+
+#[test]
+fn check_names_hand_written_states_whose_lattices_nearly_meet() {
+    // The pivot's slide mistyped as 2.00003: lying's end pose and the pivot's
+    // first pose miss each other by 3e-5, over the matching tolerance.
+    let (code, out, err) = gm(&[
+        "check",
+        "examples/slide-tumble-slide.toml",
+        "--set",
+        "state.pivot.slide=2.00003",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("warning: states `lying` and `pivot` nearly meet")
+            && out.contains("3.000e-5 apart"),
+        "{out}"
+    );
+    // Aligned, no warning; and 1e-7 off is within the tolerance, a match.
+    for ok in ["2.0", "2.0000001"] {
+        let (code, out, _) = gm(&[
+            "check",
+            "examples/slide-tumble-slide.toml",
+            "--set",
+            &format!("state.pivot.slide={ok}"),
+        ]);
+        assert_eq!(code, 0);
+        assert!(!out.contains("nearly meet"), "{ok}: {out}");
+    }
+}
+
+#[test]
+fn every_generated_example_checks_with_lattices_that_meet() {
+    for name in [
+        "generated-tumbling",
+        "corner",
+        "hexagon",
+        "book",
+        "step",
+        "generated-slide-tumble-slide",
+    ] {
+        let (code, out, err) = gm(&["check", &format!("examples/{name}.toml")]);
+        assert_eq!(code, 0, "{name}: {err}");
+        assert!(out.contains("@"), "{name}: generated state names: {out}");
+        assert!(!out.contains("nearly meet"), "{name}: {out}");
+    }
+}

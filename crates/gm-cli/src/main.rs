@@ -330,6 +330,29 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
         );
     }
     outln!(out, "total: {total} candidates");
+    // Generated states: planning elaborates the states on the k shortest
+    // paths of the contact-state graph first, so the budget applies to them.
+    let first = scene.contact_graph().map(|graph| {
+        let k = scene.planner().generation.contact_paths;
+        let (keep, _, _) = graph.elaborated(k);
+        let sub = scene.with_states(&keep);
+        let names: Vec<&str> = sub.states().iter().map(|s| s.name()).collect();
+        let candidates = gm_core::lattice::LatticeSize::of(sub.world(), sub.states())
+            .candidates
+            .unwrap_or(u64::MAX);
+        outln!(
+            out,
+            "contact states: {} generated from the geometry; planning elaborates first the {} on the {k} shortest paths of the contact-state graph ({candidates} candidates): {}",
+            scene.states().len(),
+            keep.len(),
+            names.join(", ")
+        );
+        (sub, candidates)
+    });
+    let (budget_scene, total) = match &first {
+        Some((sub, candidates)) => (sub, *candidates),
+        None => (&scene, total),
+    };
     let max_candidates = scene.planner().max_candidates;
     if total > max_candidates {
         outln!(
@@ -371,7 +394,7 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
     // A lattice over max_candidates was warned of above; over the memory
     // budget, what is above is printed and the error follows.
     if total <= max_candidates {
-        let budget = gm_core::planner::budget(&scene)?;
+        let budget = gm_core::planner::budget(budget_scene)?;
         let mib = gm_core::planner::bytes;
         outln!(
             out,

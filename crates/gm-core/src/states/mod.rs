@@ -427,10 +427,8 @@ fn own_slide(
             let e = &b.pieces[piece].edge;
             let (mut lo, mut hi) = (e.lo, e.hi);
             if let Primitive::Face { edge, .. } = *p {
-                // The face's first vertex, with some overlap left.
-                let tol = 1e-6 * o.size();
-                lo = lo - o.edge_length(edge) + tol;
-                hi -= tol;
+                // The face's first vertex, while the face overlaps the piece.
+                lo -= o.edge_length(edge);
             }
             if let Some(w) = world.workspace() {
                 match w.clip_line(e.origin, e.tangent()) {
