@@ -10,14 +10,17 @@
 //! 2. [`world`]: the object, the environment, friction, limits and fingers.
 //! 3. [`contact`]: contact states, the object's pose in each, and the
 //!    geometry of a configuration.
-//! 4. [`scene`]: the scene file, its parsing and its validation into a world,
+//! 4. [`states`]: the paper's step 1 for scenes without hand-written states:
+//!    contact states generated from the geometry with aligned lattices, the
+//!    contact-state graph and its k shortest paths.
+//! 5. [`scene`]: the scene file, its parsing and its validation into a world,
 //!    contact states, start, goal and planner settings.
-//! 5. [`assess`]: one configuration checked and reported in full.
-//! 6. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
-//! 7. [`graph`]: displacement and regrasp arcs, and transitions between states
+//! 6. [`assess`]: one configuration checked and reported in full.
+//! 7. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
+//! 8. [`graph`]: displacement and regrasp arcs, and transitions between states
 //!    (sections 5.3 and 6).
-//! 8. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
-//! 9. [`plan`]: the result, its steps and statistics.
+//! 9. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
+//! 10. [`plan`]: the result, its steps and statistics.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
 //! [`progress`] reports on it.
