@@ -152,4 +152,9 @@ def stability(
     velocity: Optional[Sequence[float]] = None,
     solver: Optional[str] = None,
 ) -> Stability: ...
-def plan(scene: Scene, threads: Optional[int] = None, solver: Optional[str] = None) -> Plan: ...
+def plan(
+    scene: Scene,
+    threads: Optional[int] = None,
+    solver: Optional[str] = None,
+    graph: Optional[str] = None,
+) -> Plan: ...

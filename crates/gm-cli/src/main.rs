@@ -12,7 +12,7 @@ use gm_core::math::Real;
 use gm_core::progress::Progress;
 use gm_core::render::{self, RenderSettings};
 use gm_core::stability::Solver;
-use gm_core::{Error, PlanSettings, PlanStatus, Scene};
+use gm_core::{Error, GraphMode, PlanSettings, PlanStatus, Scene};
 
 /// `writeln!` into a `String`, which cannot fail.
 macro_rules! outln {
@@ -114,6 +114,11 @@ struct PlanArgs {
     /// The LP solver.
     #[arg(long, value_enum, default_value_t = SolverArg::Dense)]
     solver: SolverArg,
+    /// How the graph is evaluated: every node and arc before the search
+    /// (eager), or as the search reaches them (lazy). The plan does not
+    /// depend on it.
+    #[arg(long, value_enum, default_value_t = GraphArg::Eager)]
+    graph: GraphArg,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -134,6 +139,24 @@ impl From<SolverArg> for Solver {
         match s {
             SolverArg::Dense => Solver::Dense,
             SolverArg::Clarabel => Solver::Clarabel,
+        }
+    }
+}
+
+/// `--graph`: when the graph's nodes and arcs are evaluated.
+#[derive(Clone, Copy, ValueEnum)]
+enum GraphArg {
+    /// Every node and arc of every state, before the search.
+    Eager,
+    /// Each node when the search first needs it, its arcs when it is expanded.
+    Lazy,
+}
+
+impl From<GraphArg> for GraphMode {
+    fn from(g: GraphArg) -> Self {
+        match g {
+            GraphArg::Eager => GraphMode::Eager,
+            GraphArg::Lazy => GraphMode::Lazy,
         }
     }
 }
@@ -517,6 +540,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
     let settings = PlanSettings {
         threads: args.threads,
         solver: args.solver.into(),
+        graph: args.graph.into(),
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {
@@ -592,13 +616,28 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         st.fallbacks,
         st.threads
     );
-    outln!(out, "seconds: {}", secs.join(", "));
     outln!(
         out,
-        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node; estimated at most {}){}",
+        "search: {} graph, {} nodes evaluated, {} expanded",
+        st.graph,
+        st.nodes_evaluated,
+        st.nodes_expanded
+    );
+    outln!(out, "seconds: {}", secs.join(", "));
+    let estimate = if st.memory.estimate > 0 {
+        format!(
+            "; estimated at most {}",
+            gm_core::planner::bytes(st.memory.estimate)
+        )
+    } else {
+        String::new()
+    };
+    outln!(
+        out,
+        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node, {:.0} per evaluated node{estimate}){}",
         (st.memory.nodes + st.memory.arcs + st.memory.graph) as f64 / (1 << 20) as f64,
         st.memory.bytes_per_valid_node,
-        gm_core::planner::bytes(st.memory.estimate),
+        st.memory.bytes_per_evaluated_node,
         peak_memory().map_or(String::new(), |kib| format!(
             "; process peak {:.1} MiB",
             kib as f64 / 1024.0

@@ -83,8 +83,15 @@ impl Arc {
 /// A regrasp hub: the group of nodes among which finger `finger` moves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hub {
+    /// The state of the group.
+    pub state: u16,
+    /// Its lattice point.
+    pub pose: u32,
     /// The finger that moves.
     pub finger: u8,
+    /// The other fingers' cells, in finger order, as base-C digits (see
+    /// [`cells_code`]).
+    pub others: u64,
     /// The margin d with that finger removed (> d_min).
     pub d_hold: Real,
 }
@@ -223,13 +230,22 @@ pub fn build_graph(
         ..Default::default()
     };
 
-    let (hubs, regrasp, lps) = regrasp_arcs(world, settings, sampling, &usable, solver, progress)?;
+    let (hubs, regrasp, lps) = regrasp_arcs(
+        world,
+        settings,
+        cells.len(),
+        sampling,
+        &usable,
+        solver,
+        progress,
+    )?;
     lp_solves += lps;
     counts.regrasp = regrasp.len() as u64;
     counts.regrasp_groups = hubs.len() as u64;
     arcs.extend(regrasp);
 
-    let transitions = transition_arcs(world, sampling, &usable);
+    let index = PoseIndex::new(&sampling.poses, world.length_scale());
+    let transitions = transition_arcs(sampling, &index, &usable, cells.len());
     counts.transition = transitions.len() as u64;
     let mut per_pair = BTreeMap::new();
     for a in &transitions {
@@ -316,6 +332,44 @@ pub fn test_arc(
 ) -> ArcTest {
     let nodes = &sampling.nodes;
     let s = nodes.state[a] as usize;
+    let ends = ArcEnds {
+        a: &sampling.poses[s][nodes.pose[a] as usize],
+        b: &sampling.poses[s][nodes.pose[b] as usize],
+        cells: nodes.cells_of(a),
+        forces_a: nodes.forces_of(a),
+        forces_b: nodes.forces_of(b),
+    };
+    test_arc_between(world, state, settings, cells, &ends, axis, solver)
+}
+
+/// The two ends of a displacement arc: their lattice points, the fingers'
+/// cells (one labelling, the same at both ends) and each end's static finger
+/// force magnitudes in that labelling.
+#[derive(Clone, Copy, Debug)]
+pub struct ArcEnds<'a> {
+    /// The first end's lattice point.
+    pub a: &'a PoseSample,
+    /// The second end's, one step forward along the arc's axis.
+    pub b: &'a PoseSample,
+    /// The finger cells.
+    pub cells: &'a [u16],
+    /// |f_j| at the first end.
+    pub forces_a: &'a [Real],
+    /// |f_j| at the second end.
+    pub forces_b: &'a [Real],
+}
+
+/// [`test_arc`] on the ends' data rather than node indices, for a graph that
+/// evaluates its nodes only when it needs them.
+pub fn test_arc_between(
+    world: &World,
+    state: &ContactState,
+    settings: &PlannerSettings,
+    cells: &[FingerPoint],
+    ends: &ArcEnds,
+    axis: Axis,
+    solver: &CountingSolver,
+) -> ArcTest {
     let object = &world.object;
     let d_min = settings.d_min;
     let step = match state.coordinate(axis) {
@@ -328,10 +382,10 @@ pub fn test_arc(
         sliding: false,
         lp_solves,
     };
-    let pa: &PoseSample = &sampling.poses[s][nodes.pose[a] as usize];
-    let pb: &PoseSample = &sampling.poses[s][nodes.pose[b] as usize];
+    let pa: &PoseSample = ends.a;
+    let pb: &PoseSample = ends.b;
     let m = settings.arc_samples;
-    let finger_cells = nodes.cells_of(a);
+    let finger_cells = ends.cells;
     // Fingers enter LPs and sums in increasing cell order, as in node
     // sampling, so that relabelled grasps get bit-identical results.
     let mut order: Vec<usize> = (0..finger_cells.len()).collect();
@@ -370,15 +424,15 @@ pub fn test_arc(
         for (k, p) in points.iter().enumerate() {
             let stick = p.contacts.iter().all(|c| c.mode == Mode::Stick);
             let end = if k == 0 {
-                Some(a)
+                Some(ends.forces_a)
             } else if k == m + 1 {
-                Some(b)
+                Some(ends.forces_b)
             } else {
                 None
             };
-            if let (Some(node), true) = (end, stick) {
+            if let (Some(forces), true) = (end, stick) {
                 // The same LP as the node's own: reuse it.
-                magnitudes.push(nodes.forces_of(node).to_vec());
+                magnitudes.push(forces.to_vec());
                 continue;
             }
             let mut contacts: Vec<Contact> = p
@@ -435,6 +489,7 @@ pub fn test_arc(
 fn regrasp_arcs(
     world: &World,
     settings: &PlannerSettings,
+    cell_count: usize,
     sampling: &Sampling,
     usable: &[bool],
     solver: &CountingSolver,
@@ -475,23 +530,14 @@ fn regrasp_arcs(
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
-            let sample = &sampling.poses[*s as usize][*p as usize];
-            let pose = sample.pose.as_ref().expect("nodes have valid poses");
-            let mut contacts = sample.contacts.clone();
-            for &c in others {
-                let f = sample.fingers[c as usize]
-                    .as_ref()
-                    .expect("nodes have valid fingers");
-                contacts.push(f.contact(&world.fingers));
-            }
-            let margin = solver.margin(
-                &contacts,
-                pose.transform_point(world.object.centroid),
-                world.object.weight,
-                false,
+            let margin = hold_margin(
+                world,
+                &sampling.poses[*s as usize][*p as usize],
+                others,
+                solver,
             );
             progress.advance(1);
-            Ok(margin.value())
+            Ok(margin)
         })
         .collect();
     progress.finish();
@@ -503,6 +549,7 @@ fn regrasp_arcs(
     let mut hubs = Vec::new();
     let mut arcs = Vec::new();
     for ((s, p, j, others), members) in groups {
+        let others_labelled = others.clone();
         let mut sorted = others;
         sorted.sort_unstable();
         let k = holds
@@ -513,7 +560,13 @@ fn regrasp_arcs(
             continue;
         }
         let hub = (v + hubs.len()) as u32;
-        hubs.push(Hub { finger: j, d_hold });
+        hubs.push(Hub {
+            state: s,
+            pose: p,
+            finger: j,
+            others: cells_code(&others_labelled, cell_count),
+            d_hold,
+        });
         for m in members {
             arcs.push(Arc::new(m, hub, half, ArcKind::Regrasp));
             arcs.push(Arc::new(hub, m, half, ArcKind::Regrasp));
@@ -524,32 +577,126 @@ fn regrasp_arcs(
 
 /// Zero-cost arcs both ways between nodes of different states with the same
 /// pose and finger cells: an instant of contact-state transition.
-fn transition_arcs(world: &World, sampling: &Sampling, usable: &[bool]) -> Vec<Arc> {
+fn transition_arcs(
+    sampling: &Sampling,
+    index: &PoseIndex,
+    usable: &[bool],
+    cell_count: usize,
+) -> Vec<Arc> {
     let nodes = &sampling.nodes;
-    let scale = world.length_scale();
-    // (pose key, finger cells, state, node)
-    type Keyed<'a> = ((i64, i64, i64), &'a [u16], u16, u32);
-    let mut keyed: Vec<Keyed> = (0..nodes.len())
-        .filter(|&i| usable[i])
-        .map(|i| {
-            let s = nodes.state[i];
-            let pose = sampling.poses[s as usize][nodes.pose[i] as usize]
-                .pose
-                .as_ref()
-                .expect("nodes have valid poses");
-            (pose_key(pose, scale), nodes.cells_of(i), s, i as u32)
-        })
-        .collect();
-    keyed.sort_unstable();
     let mut arcs = Vec::new();
-    for group in keyed.chunk_by(|a, b| a.0 == b.0 && a.1 == b.1) {
-        for x in group {
-            for y in group {
-                if x.2 != y.2 {
-                    arcs.push(Arc::new(x.3, y.3, 0.0, ArcKind::Transition));
-                }
+    for i in (0..nodes.len()).filter(|&i| usable[i]) {
+        let (s, p) = (nodes.state[i], nodes.pose[i]);
+        for (t, q) in index.partners(s, p) {
+            if let Some(j) = nodes.find(t as usize, q as usize, nodes.cells_of(i), cell_count)
+                && usable[j]
+            {
+                arcs.push(Arc::new(i as u32, j as u32, 0.0, ArcKind::Transition));
             }
         }
     }
     arcs
+}
+
+/// The margin d of the hold that remains at lattice point `sample` with the
+/// fingers at `others` (in increasing cell order) alone: a regrasp group's
+/// hold, solved once per group.
+pub fn hold_margin(
+    world: &World,
+    sample: &PoseSample,
+    others: &[u16],
+    solver: &CountingSolver,
+) -> Real {
+    let pose = sample.pose.as_ref().expect("nodes have valid poses");
+    let mut contacts = sample.contacts.clone();
+    for &c in others {
+        let f = sample.fingers[c as usize]
+            .as_ref()
+            .expect("nodes have valid fingers");
+        contacts.push(f.contact(&world.fingers));
+    }
+    solver
+        .margin(
+            &contacts,
+            pose.transform_point(world.object.centroid),
+            world.object.weight,
+            false,
+        )
+        .value()
+}
+
+/// Finger cells as the digits of a base-`cell_count` number, the first
+/// finger most significant: ordered as the cell lists are.
+pub fn cells_code(cells: &[u16], cell_count: usize) -> u64 {
+    cells
+        .iter()
+        .fold(0u64, |k, &c| k * cell_count as u64 + c as u64)
+}
+
+/// Which lattice points of all states share a pose: the one place where the
+/// poses of different states are matched, for transitions (section 6) and
+/// for the start and goal. Built once from the sampled lattice points.
+#[derive(Clone, Debug, Default)]
+pub struct PoseIndex {
+    /// (pose key, state, lattice point) of every lattice point with a valid
+    /// pose, sorted.
+    entries: Vec<((i64, i64, i64), u16, u32)>,
+    /// Per state and lattice point, its place in `entries` (`u32::MAX` where
+    /// the object cannot be).
+    slot: Vec<Vec<u32>>,
+    scale: Real,
+}
+
+impl PoseIndex {
+    /// Indexes every state's lattice points (`poses[s][p]`); poses match
+    /// within 1e-6 of `scale` (see [`pose_key`]).
+    pub fn new(poses: &[Vec<PoseSample>], scale: Real) -> Self {
+        let mut entries: Vec<((i64, i64, i64), u16, u32)> = poses
+            .iter()
+            .enumerate()
+            .flat_map(|(s, points)| {
+                points.iter().enumerate().filter_map(move |(p, sample)| {
+                    let pose = sample.pose.as_ref().ok()?;
+                    Some((pose_key(pose, scale), s as u16, p as u32))
+                })
+            })
+            .collect();
+        entries.sort_unstable();
+        let mut slot: Vec<Vec<u32>> = poses.iter().map(|p| vec![u32::MAX; p.len()]).collect();
+        for (k, &(_, s, p)) in entries.iter().enumerate() {
+            slot[s as usize][p as usize] = k as u32;
+        }
+        Self {
+            entries,
+            slot,
+            scale,
+        }
+    }
+
+    fn run(&self, key: (i64, i64, i64)) -> &[((i64, i64, i64), u16, u32)] {
+        let lo = self.entries.partition_point(|e| e.0 < key);
+        let hi = self.entries.partition_point(|e| e.0 <= key);
+        &self.entries[lo..hi]
+    }
+
+    /// The lattice points (state, point) of other states than `state` with
+    /// the pose of lattice point `point` of `state`, in (state, point) order.
+    pub fn partners(&self, state: u16, point: u32) -> impl Iterator<Item = (u16, u32)> + '_ {
+        let k = self.slot[state as usize][point as usize];
+        let run = if k == u32::MAX {
+            &[][..]
+        } else {
+            self.run(self.entries[k as usize].0)
+        };
+        run.iter().filter(move |e| e.1 != state).map(|e| (e.1, e.2))
+    }
+
+    /// The lattice points (state, point) of every state with pose `pose`, in
+    /// (state, point) order.
+    pub fn at(&self, pose: &Pose) -> Vec<(u16, u32)> {
+        self.run(pose_key(pose, self.scale))
+            .iter()
+            .map(|e| (e.1, e.2))
+            .collect()
+    }
 }

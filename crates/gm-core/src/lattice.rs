@@ -580,52 +580,14 @@ fn sample_task(
         return (found, out);
     }
     'set: loop {
-        let mut contacts = sample.contacts.clone();
-        let mut ok = true;
-        for (k, &cell) in chosen.iter().enumerate() {
-            let Some(f) = &sample.fingers[cell] else {
-                out.finger_penetrates += 1;
-                ok = false;
-                break;
-            };
-            for (l, &other) in chosen[..k].iter().enumerate() {
-                let g = sample.fingers[other].as_ref().expect("checked above");
-                match contact::check_finger_pair(world, (l, g), (k, f)) {
-                    Ok(()) => continue,
-                    Err(GeometryFault::FingersOverlap { .. }) => out.fingers_overlap += 1,
-                    Err(_) => out.fingers_too_far += 1,
-                }
-                ok = false;
-                break;
-            }
-            if !ok {
-                break;
-            }
-            contacts.push(f.contact(&world.fingers));
-        }
-        if ok {
-            let margin = solver.margin(&contacts, centroid, world.object.weight, true);
-            match margin.status {
-                StabilityStatus::Stable => out.stable += 1,
-                StabilityStatus::Unstable => out.unstable += 1,
-                StabilityStatus::NoEquilibrium => out.no_equilibrium += 1,
-                _ => out.solver_failed += 1,
-            }
-            if let Some(d) = margin.d {
-                out.best_d = Some(out.best_d.map_or(d, |b: Real| b.max(d)));
-            }
-            if let Some(d) = margin.d.filter(|&d| d > 0.0) {
-                let forces = margin.forces[sample.contacts.len()..]
-                    .iter()
-                    .map(|f| f.length())
-                    .collect();
-                found.push(Candidate {
-                    pose: p,
-                    cells: chosen.iter().map(|&k| k as u16).collect(),
-                    d,
-                    forces,
-                });
-            }
+        if let Some((d, forces)) = evaluate_set(world, sample, centroid, &chosen, solver, &mut out)
+        {
+            found.push(Candidate {
+                pose: p,
+                cells: chosen.iter().map(|&k| k as u16).collect(),
+                d,
+                forces,
+            });
         }
         // Next set: bump the last index that can still move, reset those after it.
         let mut k = n - 1;
@@ -644,4 +606,52 @@ fn sample_task(
         }
     }
     (found, out)
+}
+
+/// Evaluates one finger set at lattice point `sample` (whose pose is valid,
+/// its centroid in the world at `centroid`), the fingers at cells `chosen` in
+/// increasing order: the geometry, then the LP with the finger contacts in
+/// that order. Tallies what became of it in `out`; returns d and each
+/// finger's |f| by the force rule where d > 0.
+pub fn evaluate_set(
+    world: &World,
+    sample: &PoseSample,
+    centroid: crate::math::Vector,
+    chosen: &[usize],
+    solver: &CountingSolver,
+    out: &mut Outcomes,
+) -> Option<(Real, Vec<Real>)> {
+    let mut contacts = sample.contacts.clone();
+    for (k, &cell) in chosen.iter().enumerate() {
+        let Some(f) = &sample.fingers[cell] else {
+            out.finger_penetrates += 1;
+            return None;
+        };
+        for (l, &other) in chosen[..k].iter().enumerate() {
+            let g = sample.fingers[other].as_ref().expect("checked above");
+            match contact::check_finger_pair(world, (l, g), (k, f)) {
+                Ok(()) => continue,
+                Err(GeometryFault::FingersOverlap { .. }) => out.fingers_overlap += 1,
+                Err(_) => out.fingers_too_far += 1,
+            }
+            return None;
+        }
+        contacts.push(f.contact(&world.fingers));
+    }
+    let margin = solver.margin(&contacts, centroid, world.object.weight, true);
+    match margin.status {
+        StabilityStatus::Stable => out.stable += 1,
+        StabilityStatus::Unstable => out.unstable += 1,
+        StabilityStatus::NoEquilibrium => out.no_equilibrium += 1,
+        _ => out.solver_failed += 1,
+    }
+    if let Some(d) = margin.d {
+        out.best_d = Some(out.best_d.map_or(d, |b: Real| b.max(d)));
+    }
+    let d = margin.d.filter(|&d| d > 0.0)?;
+    let forces = margin.forces[sample.contacts.len()..]
+        .iter()
+        .map(|f| f.length())
+        .collect();
+    Some((d, forces))
 }

@@ -16,8 +16,11 @@
 //! 6. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
 //! 7. [`graph`]: displacement and regrasp arcs, and transitions between states
 //!    (sections 5.3 and 6).
-//! 8. [`search`]: virtual start and goal, and Dijkstra's method (section 7.1).
-//! 9. [`plan`]: the result, its steps and statistics.
+//! 8. [`lazy`]: the same graph evaluated on demand, node by node as the
+//!    search reaches it, and the node identities both modes order ties by.
+//! 9. [`search`]: start and goal nodes, and Dijkstra's method (section 7.1)
+//!    over either graph.
+//! 10. [`plan`]: the result, its steps and statistics.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
 //! [`progress`] reports on it.
@@ -36,6 +39,7 @@ pub mod error;
 pub mod graph;
 pub mod input;
 pub mod lattice;
+pub mod lazy;
 pub mod math;
 pub mod plan;
 pub mod planner;
@@ -49,6 +53,6 @@ pub mod world;
 
 pub use error::{Error, Result, SceneError};
 pub use plan::{Plan, PlanStatus};
-pub use planner::{PlanSettings, Planner};
+pub use planner::{GraphMode, PlanSettings, Planner};
 pub use scene::Scene;
 pub use world::World;

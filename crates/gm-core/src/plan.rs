@@ -128,6 +128,17 @@ pub struct Stats {
     pub transitions: Vec<TransitionStats>,
     /// Stability LPs solved.
     pub lp_solves: u64,
+    /// How the graph was evaluated: `eager` (every node and arc before the
+    /// search) or `lazy` (as the search reaches them).
+    #[serde(default)]
+    pub graph: String,
+    /// Candidates evaluated (geometry, then an LP where it holds), each
+    /// finger set once for all its labellings: every finger set when eager.
+    #[serde(default)]
+    pub nodes_evaluated: u64,
+    /// Nodes and regrasp hubs the search settled and expanded.
+    #[serde(default)]
+    pub nodes_expanded: u64,
     /// Memory held by the graph's data structures.
     pub memory: Memory,
     /// LPs where the dense solver reported trouble and clarabel answered.
@@ -137,7 +148,9 @@ pub struct Stats {
     pub threads: usize,
     /// The LP solver.
     pub solver: Solver,
-    /// Wall-clock seconds per phase (`nodes`, `arcs`, `search`, `report`, `total`).
+    /// Wall-clock seconds per phase: eager `nodes`, `arcs`, `search`,
+    /// `report`, `total`; lazy `poses`, `search` (the nodes and arcs it
+    /// evaluates included), `report`, `total`.
     pub seconds: BTreeMap<String, Real>,
 }
 
@@ -153,6 +166,9 @@ pub struct Memory {
     pub graph: u64,
     /// (nodes + arcs + graph) / valid nodes.
     pub bytes_per_valid_node: Real,
+    /// (nodes + arcs + graph) / evaluated finger sets (`nodes_evaluated`).
+    #[serde(default)]
+    pub bytes_per_evaluated_node: Real,
     /// The bound checked against `planner.max_memory` once the valid nodes
     /// were known: what sampling holds plus the most the graph and the search
     /// could add.

@@ -2,7 +2,9 @@
 //!
 //! [`plan`] runs, in order: [`lattice::sample_nodes`], [`graph::build_graph`],
 //! [`search::endpoint_nodes`] for start and goal, [`search::search`], and the
-//! report of each step.
+//! report of each step. With [`GraphMode::Lazy`] it samples only the lattice
+//! points' geometry up front and lets [`search::search`] evaluate the nodes
+//! and arcs of a [`LazyGraph`] as it reaches them.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -10,8 +12,9 @@ use std::time::Instant;
 use crate::assess::assess;
 use crate::contact::{Axis, Coordinate, Coords, FingerPoint};
 use crate::error::{Error, Result, SceneError};
-use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
+use crate::graph::{self, Arc, ArcKind};
 use crate::lattice::{self, LatticeSize, Sampling};
+use crate::lazy::{Id, LazyGraph};
 use crate::math::{Pose, Real};
 use crate::plan::{
     ArcStats, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES, Reached, ReachedPose,
@@ -19,7 +22,7 @@ use crate::plan::{
 };
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
-use crate::search::{self, SearchOutcome};
+use crate::search::{self, EagerGraph, SearchOutcome};
 use crate::stability::{CountingSolver, Solver};
 
 /// How to run the planner.
@@ -29,6 +32,8 @@ pub struct PlanSettings {
     pub threads: Option<usize>,
     /// The LP solver.
     pub solver: Solver,
+    /// How the graph is evaluated; the plan does not depend on it.
+    pub graph: GraphMode,
 }
 
 /// Plans the scene's manipulation from its start to its goal pose.
@@ -56,17 +61,104 @@ fn plan_in_pool(
     threads: usize,
 ) -> Result<Plan> {
     let total = Instant::now();
+    let budget = budget(scene)?;
+    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
+    let solver = &CountingSolver::new(settings.solver);
+    let mut plan = match settings.graph {
+        GraphMode::Eager => plan_eager(scene, &budget, &cells, solver, progress)?,
+        GraphMode::Lazy => plan_lazy(scene, &cells, solver, progress)?,
+    };
+    plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
+    plan.stats.fallbacks = solver.fallbacks();
+    plan.stats.threads = threads;
+    plan.stats.solver = *solver.solver();
+    plan.stats
+        .seconds
+        .insert("total".to_string(), total.elapsed().as_secs_f64());
+    Ok(plan)
+}
+
+/// How the manipulation-feasibility graph is evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GraphMode {
+    /// Every node and arc of every state before the search.
+    #[default]
+    Eager,
+    /// Each node when the search first needs it, its arcs when it is expanded.
+    Lazy,
+}
+
+impl GraphMode {
+    /// The mode's name, as `--graph` and `graph=` take it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            GraphMode::Eager => "eager",
+            GraphMode::Lazy => "lazy",
+        }
+    }
+
+    /// The mode named `name`, or an argument error naming `field`.
+    pub fn parse(name: &str, field: &str) -> Result<Self> {
+        match name {
+            "eager" => Ok(GraphMode::Eager),
+            "lazy" => Ok(GraphMode::Lazy),
+            other => Err(Error::argument(
+                field,
+                format!(
+                    "'{}' is not a graph mode: use \"lazy\" or \"eager\"",
+                    other.escape_debug()
+                ),
+            )),
+        }
+    }
+}
+
+/// The outcome of the search as a plan: the report of a found path, or why
+/// no path was found.
+#[allow(clippy::too_many_arguments)]
+fn outcome_plan(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    poses: &[Vec<lattice::PoseSample>],
+    outcome: SearchOutcome,
+    goals: usize,
+    empty_state: &dyn Fn(usize) -> Option<lattice::Outcomes>,
+    solver: &Solver,
+) -> Plan {
+    match outcome {
+        SearchOutcome::Found {
+            cost,
+            path,
+            arcs: path_arcs,
+        } => report(scene, cells, &path, &path_arcs, cost.sum, solver),
+        SearchOutcome::NoPath { reached } => {
+            let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
+            Plan {
+                reached: reached_poses(scene, poses, &reached),
+                ..no_plan(
+                    scene,
+                    PlanStatus::NoPath,
+                    no_path_reason(scene, &reached, goals, empty_state),
+                )
+            }
+        }
+    }
+}
+
+fn plan_eager(
+    scene: &Scene,
+    budget: &Budget,
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+    progress: &dyn Progress,
+) -> Result<Plan> {
     let mut seconds = BTreeMap::new();
     let world = scene.world();
     let states = scene.states();
     let planner = scene.planner();
-    let budget = budget(scene)?;
-    let candidates = budget.size.candidates.expect("checked by the budget");
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing())?;
-    let solver = &CountingSolver::new(settings.solver);
 
     let t = Instant::now();
-    let sampling = lattice::sample_nodes(world, states, &cells, solver, progress)?;
+    let sampling = lattice::sample_nodes(world, states, cells, solver, progress)?;
     seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
 
     // Now that the valid nodes are known, the graph's share of the budget.
@@ -88,13 +180,12 @@ fn plan_in_pool(
     }
 
     let t = Instant::now();
-    let arcs = graph::build_graph(world, states, planner, &cells, &sampling, solver, progress)?;
+    let arcs = graph::build_graph(world, states, planner, cells, &sampling, solver, progress)?;
     seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
 
     let nodes = &sampling.nodes;
     let d_min = planner.d_min;
     let mut stats = Stats {
-        candidates,
         valid_nodes: nodes.len() as u64,
         usable_nodes: nodes.d.iter().filter(|&&d| d > d_min).count() as u64,
         states: states
@@ -107,82 +198,258 @@ fn plan_in_pool(
             })
             .collect(),
         arcs: arcs.counts,
-        transitions: arcs
-            .transitions
-            .iter()
-            .map(|(&(from, to), &count)| TransitionStats {
-                from: states[from as usize].name().to_string(),
-                to: states[to as usize].name().to_string(),
-                count,
-            })
-            .collect(),
+        transitions: transition_stats(scene, &arcs.transitions),
         lp_solves: sampling.counts.iter().map(|c| c.geometry_ok).sum::<u64>() + arcs.lp_solves,
-        memory: Memory {
-            estimate,
-            ..memory(&sampling, &arcs)
-        },
-        fallbacks: solver.fallbacks(),
-        threads,
-        solver: *solver.solver(),
-        seconds: BTreeMap::new(),
+        graph: GraphMode::Eager.as_str().to_string(),
+        nodes_evaluated: sampling.counts.iter().map(|c| c.outcomes.sets).sum(),
+        ..empty_stats()
     };
 
     let t = Instant::now();
-    let scale = scene.length_scale();
-    let starts = search::endpoint_nodes(&sampling, scene.start(), scale, d_min);
-    let goals = search::endpoint_nodes(&sampling, scene.goal(), scale, d_min);
+    let index = graph::PoseIndex::new(&sampling.poses, scene.length_scale());
+    let starts = search::endpoint_nodes(&sampling, &index.at(scene.start()), d_min);
+    let goals = search::endpoint_nodes(&sampling, &index.at(scene.goal()), d_min);
+    let at = |s: usize, p: usize| {
+        let range = nodes.state_start[s]..nodes.state_start[s + 1];
+        let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
+        let usable = here.iter().filter(|&&i| nodes.d[i] > d_min).count();
+        (here.len(), usable)
+    };
+    let mut search_bytes = 0;
     let mut plan = if starts.is_empty() {
         no_plan(
             scene,
             PlanStatus::InvalidStart,
-            endpoint_reason(scene, &cells, &sampling, solver, scene.start(), "start"),
+            endpoint_reason(
+                scene,
+                cells,
+                &sampling.poses,
+                &at,
+                solver,
+                scene.start(),
+                "start",
+            ),
         )
     } else if goals.is_empty() {
         no_plan(
             scene,
             PlanStatus::InvalidGoal,
-            endpoint_reason(scene, &cells, &sampling, solver, scene.goal(), "goal"),
+            endpoint_reason(
+                scene,
+                cells,
+                &sampling.poses,
+                &at,
+                solver,
+                scene.goal(),
+                "goal",
+            ),
         )
     } else {
-        let graph_nodes = nodes.len() + arcs.hubs.len();
-        let lexicographic = scene.planner().regrasp_cost.is_none();
-        let outcome = search::search(graph_nodes, arcs.arcs, &starts, &goals, lexicographic);
+        let lexicographic = planner.regrasp_cost.is_none();
+        let mut eager = EagerGraph::new(&sampling, &arcs.hubs, cells.len(), arcs.arcs, &goals);
+        let (outcome, counts) = search::search(&mut eager, &starts, lexicographic)?;
+        stats.nodes_expanded = counts.expanded;
+        search_bytes = counts.bytes + eager.heap_bytes();
         seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
         let t = Instant::now();
-        let plan = match outcome {
-            SearchOutcome::Found {
-                cost,
-                path,
-                arcs: path_arcs,
-            } => report(
-                scene,
-                &cells,
-                &sampling,
-                &arcs.hubs,
-                &path,
-                &path_arcs,
-                cost.sum,
-                solver.solver(),
-            ),
-            SearchOutcome::NoPath { reached } => Plan {
-                reached: reached_poses(scene, &sampling, &reached),
-                ..no_plan(
-                    scene,
-                    PlanStatus::NoPath,
-                    no_path_reason(scene, &sampling, &reached, goals.len()),
-                )
-            },
+        let empty_state = |s: usize| {
+            let c = &sampling.counts[s];
+            (c.valid == 0).then(|| c.outcomes.clone())
         };
+        let plan = outcome_plan(
+            scene,
+            cells,
+            &sampling.poses,
+            outcome,
+            goals.len(),
+            &empty_state,
+            solver.solver(),
+        );
         seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
         plan
     };
     seconds
         .entry("search".to_string())
         .or_insert_with(|| t.elapsed().as_secs_f64());
-    seconds.insert("total".to_string(), total.elapsed().as_secs_f64());
+    let evaluated = stats.nodes_evaluated;
+    stats.memory = Memory {
+        estimate,
+        ..memory(&sampling, arcs.hubs.capacity(), search_bytes, evaluated)
+    };
     stats.seconds = seconds;
     plan.stats = stats;
     Ok(plan)
+}
+
+fn plan_lazy(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+    progress: &dyn Progress,
+) -> Result<Plan> {
+    use rayon::prelude::*;
+    let mut seconds = BTreeMap::new();
+    let world = scene.world();
+    let states = scene.states();
+    let planner = scene.planner();
+    let d_min = planner.d_min;
+
+    // The geometry of every lattice point is cheap: sampled up front.
+    let t = Instant::now();
+    let mut poses = Vec::with_capacity(states.len());
+    for state in states {
+        let mut points = Vec::new();
+        lattice::reserve(&mut points, state.lattice_size() as u64, "lattice points")?;
+        points.par_extend(
+            (0..state.lattice_size())
+                .into_par_iter()
+                .map(|i| lattice::sample_pose(world, state, i, cells)),
+        );
+        poses.push(points);
+    }
+    let index = graph::PoseIndex::new(&poses, scene.length_scale());
+    seconds.insert("poses".to_string(), t.elapsed().as_secs_f64());
+
+    let t = Instant::now();
+    let size = LatticeSize::of(world, states);
+    progress.start("search", size.max_sets.unwrap_or(u64::MAX));
+    let mut lazy = LazyGraph::new(
+        world, states, planner, cells, &poses, &index, solver, progress,
+    );
+    let start_points = index.at(scene.start());
+    let start_nodes = lazy.nodes_at(&start_points)?;
+    let starts: Vec<u32> = start_nodes
+        .iter()
+        .filter(|(_, d)| *d > d_min)
+        .map(|(id, _)| *id)
+        .collect::<Vec<Id>>()
+        .into_iter()
+        .map(|id| lazy.handle(id))
+        .collect();
+    let counts_of = |nodes: &[(Id, Real)]| {
+        let mut at: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
+        for (id, d) in nodes {
+            let e = at
+                .entry((id.state as usize, id.point as usize))
+                .or_default();
+            e.0 += 1;
+            e.1 += usize::from(*d > d_min);
+        }
+        at
+    };
+    let mut nodes_expanded = 0;
+    let mut search_bytes = 0;
+    let mut plan = if starts.is_empty() {
+        let at = counts_of(&start_nodes);
+        let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
+        no_plan(
+            scene,
+            PlanStatus::InvalidStart,
+            endpoint_reason(scene, cells, &poses, &at, solver, scene.start(), "start"),
+        )
+    } else {
+        let goal_points = index.at(scene.goal());
+        let goal_nodes = lazy.nodes_at(&goal_points)?;
+        let goals = goal_nodes.iter().filter(|(_, d)| *d > d_min).count();
+        if goals == 0 {
+            let at = counts_of(&goal_nodes);
+            let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
+            no_plan(
+                scene,
+                PlanStatus::InvalidGoal,
+                endpoint_reason(scene, cells, &poses, &at, solver, scene.goal(), "goal"),
+            )
+        } else {
+            lazy.set_goal(&goal_points);
+            let lexicographic = planner.regrasp_cost.is_none();
+            let result = search::search(&mut lazy, &starts, lexicographic);
+            progress.finish();
+            let (outcome, counts) = result?;
+            nodes_expanded = counts.expanded;
+            search_bytes = counts.bytes;
+            seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            // A state the search never entered may have no node at all: its
+            // lattice is evaluated in full, as eager does, for the reason.
+            let valid = lazy.counts.valid.clone();
+            let empty_state = |s: usize| -> Option<lattice::Outcomes> {
+                if valid[s] > 0 {
+                    return None;
+                }
+                let per_point: Vec<lattice::Outcomes> = poses[s]
+                    .par_iter()
+                    .map(|sample| lattice::pose_outcomes(world, sample, cells, solver))
+                    .collect();
+                let mut all = lattice::Outcomes::default();
+                for o in &per_point {
+                    all.add(o);
+                }
+                (all.stable == 0).then_some(all)
+            };
+            let plan = outcome_plan(
+                scene,
+                cells,
+                &poses,
+                outcome,
+                goals,
+                &empty_state,
+                solver.solver(),
+            );
+            seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
+            plan
+        }
+    };
+    progress.finish();
+    seconds
+        .entry("search".to_string())
+        .or_insert_with(|| t.elapsed().as_secs_f64());
+    let c = &lazy.counts;
+    let placements = (cells.len() as u64).saturating_pow(world.fingers().count() as u32);
+    let nodes = lazy.heap_bytes() + poses_bytes(&poses);
+    let evaluated = c.sets.max(1) as Real;
+    let valid_nodes: u64 = c.valid.iter().sum();
+    plan.stats = Stats {
+        valid_nodes,
+        usable_nodes: c.usable,
+        states: states
+            .iter()
+            .zip(&c.valid)
+            .map(|(s, &v)| StateStats {
+                name: s.name().to_string(),
+                candidates: (s.lattice_size() as u64).saturating_mul(placements),
+                valid_nodes: v,
+            })
+            .collect(),
+        arcs: c.arcs,
+        transitions: transition_stats(scene, &c.transitions),
+        lp_solves: c.node_lps + c.arc_lps + c.hold_lps,
+        graph: GraphMode::Lazy.as_str().to_string(),
+        nodes_evaluated: c.sets,
+        nodes_expanded,
+        memory: Memory {
+            nodes,
+            arcs: 0,
+            graph: search_bytes,
+            bytes_per_valid_node: (nodes + search_bytes) as Real / valid_nodes.max(1) as Real,
+            bytes_per_evaluated_node: (nodes + search_bytes) as Real / evaluated,
+            estimate: 0,
+        },
+        seconds,
+        ..empty_stats()
+    };
+    Ok(plan)
+}
+
+fn transition_stats(scene: &Scene, pairs: &BTreeMap<(u16, u16), u64>) -> Vec<TransitionStats> {
+    let states = scene.states();
+    pairs
+        .iter()
+        .map(|(&(from, to), &count)| TransitionStats {
+            from: states[from as usize].name().to_string(),
+            to: states[to as usize].name().to_string(),
+            count,
+        })
+        .collect()
 }
 
 /// What planning a scene may take, from its lattice alone.
@@ -278,9 +545,13 @@ pub fn bytes(n: u64) -> String {
 /// Bytes the sampling holds after it is done: the nodes and every lattice
 /// point's sample (from their capacities).
 fn sampled_bytes(sampling: &Sampling) -> u64 {
+    sampling.nodes.heap_bytes() + poses_bytes(&sampling.poses)
+}
+
+/// Bytes held by every lattice point's sample.
+fn poses_bytes(poses: &[Vec<lattice::PoseSample>]) -> u64 {
     use std::mem::size_of;
-    let poses: u64 = sampling
-        .poses
+    poses
         .iter()
         .flatten()
         .map(|p| {
@@ -288,26 +559,22 @@ fn sampled_bytes(sampling: &Sampling) -> u64 {
                 + p.fingers.capacity() * size_of::<Option<crate::contact::PlacedFinger>>()
                 + p.contacts.capacity() * size_of::<crate::stability::Contact>()) as u64
         })
-        .sum();
-    sampling.nodes.heap_bytes() + poses
+        .sum()
 }
 
-/// What the nodes, the arc list and the search's compressed graph hold: the
-/// graph has a row offset per node and a target and a cost per arc.
-fn memory(sampling: &Sampling, arcs: &Arcs) -> Memory {
+/// What the nodes, the regrasp hubs, and the search's adjacency list and
+/// state hold.
+fn memory(sampling: &Sampling, hubs: usize, graph: u64, evaluated: u64) -> Memory {
     let nodes = sampling.nodes.heap_bytes();
-    let arc_list = (arcs.arcs.capacity() * std::mem::size_of::<graph::Arc>()
-        + arcs.hubs.capacity() * std::mem::size_of::<graph::Hub>()) as u64;
-    let graph_nodes = (sampling.nodes.len() + arcs.hubs.len() + 2) as u64;
-    let graph = (graph_nodes + 1) * std::mem::size_of::<usize>() as u64
-        + arcs.arcs.len() as u64
-            * (std::mem::size_of::<u32>() + std::mem::size_of::<Real>()) as u64;
+    let arc_list = (hubs * std::mem::size_of::<graph::Hub>()) as u64;
     let valid = sampling.nodes.len().max(1) as Real;
+    let total = (nodes + arc_list + graph) as Real;
     Memory {
         nodes,
         arcs: arc_list,
         graph,
-        bytes_per_valid_node: (nodes + arc_list + graph) as Real / valid,
+        bytes_per_valid_node: total / valid,
+        bytes_per_evaluated_node: total / evaluated.max(1) as Real,
         estimate: 0,
     }
 }
@@ -321,6 +588,9 @@ fn empty_stats() -> Stats {
         arcs: ArcStats::default(),
         transitions: Vec::new(),
         lp_solves: 0,
+        graph: String::new(),
+        nodes_evaluated: 0,
+        nodes_expanded: 0,
         memory: Memory::default(),
         fallbacks: 0,
         threads: 0,
@@ -363,38 +633,30 @@ fn coords_map(scene: &Scene, s: usize, pose: usize) -> BTreeMap<String, Real> {
 
 /// Turns a path of graph nodes, with the arc into each, into steps. Costs
 /// come from the arcs: nothing is tested again.
-#[allow(clippy::too_many_arguments)]
 fn report(
     scene: &Scene,
     cells: &[FingerPoint],
-    sampling: &Sampling,
-    hubs: &[Hub],
-    path: &[u32],
+    path: &[Id],
     arcs: &[Arc],
     cost: Real,
     solver: &Solver,
 ) -> Plan {
-    let nodes = &sampling.nodes;
-    let v = nodes.len();
+    let n = scene.world().fingers().count();
     let mut steps: Vec<Step> = Vec::new();
     // A regrasp enters a hub and leaves it: its two halves make one step.
     let mut pending: Option<(usize, Real)> = None;
     let into = std::iter::once(None).chain(arcs.iter().map(Some));
-    for (&g, arc) in path.iter().zip(into) {
-        let g = g as usize;
-        if g >= v {
+    for (id, arc) in path.iter().zip(into) {
+        if let Some(finger) = id.hub_finger() {
             let arc = arc.expect("a path starts at a node, not a hub");
-            pending = Some((g - v, arc.cost));
+            pending = Some((finger, arc.cost));
             continue;
         }
-        let s = nodes.state[g] as usize;
+        let s = id.state as usize;
+        let point = id.point as usize;
         let (kind, finger_moved, step_cost) = match (arc, pending.take()) {
             (None, _) => (StepKind::Start, None, 0.0),
-            (Some(a), Some((h, half))) => (
-                StepKind::Regrasp,
-                Some(hubs[h].finger as usize),
-                half + a.cost,
-            ),
+            (Some(a), Some((finger, half))) => (StepKind::Regrasp, Some(finger), half + a.cost),
             (Some(a), None) => match a.kind {
                 ArcKind::Displace { .. } => (StepKind::Displace, None, a.cost),
                 ArcKind::Transition => (StepKind::Transition, None, 0.0),
@@ -406,9 +668,8 @@ fn report(
             },
         };
         let state = &scene.states()[s];
-        let coords = state.lattice_coords(nodes.pose[g] as usize);
-        let us: Vec<Real> = nodes
-            .cells_of(g)
+        let coords = state.lattice_coords(point);
+        let us: Vec<Real> = Id::decode(id.cells, n, cells.len())
             .iter()
             .map(|&c| cells[c as usize].u)
             .collect();
@@ -422,7 +683,7 @@ fn report(
         steps.push(Step {
             kind,
             state: state.name().to_string(),
-            coords: coords_map(scene, s, nodes.pose[g] as usize),
+            coords: coords_map(scene, s, point),
             finger_moved,
             cost: step_cost,
             stability,
@@ -480,37 +741,34 @@ fn motion(
 
 /// Why no node has `pose`: which states have it on their lattice and how many
 /// nodes there are, or the nearest lattice pose.
+/// `at(s, p)` gives the number of valid nodes at lattice point `p` of state
+/// `s`, and of those with d > d_min, wherever the lattice point has the pose.
 fn endpoint_reason(
     scene: &Scene,
     cells: &[FingerPoint],
-    sampling: &Sampling,
+    poses: &[Vec<lattice::PoseSample>],
+    at: &dyn Fn(usize, usize) -> (usize, usize),
     solver: &CountingSolver,
     pose: &Pose,
     which: &str,
 ) -> String {
     let scale = scene.length_scale();
     let key = graph::pose_key(pose, scale);
-    let nodes = &sampling.nodes;
     let mut on_lattice = Vec::new();
     let mut nearest: Option<(Real, [Real; 3], &str)> = None;
     for (s, st) in scene.states().iter().enumerate() {
-        for (p, sample) in sampling.poses[s].iter().enumerate() {
+        for (p, sample) in poses[s].iter().enumerate() {
             let Some(lp) = st.pose(scene.world().object(), &sample.coords) else {
                 continue;
             };
             if graph::pose_key(&lp, scale) == key {
-                let range = nodes.state_start[s]..nodes.state_start[s + 1];
-                let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
-                let usable = here
-                    .iter()
-                    .filter(|&&i| nodes.d[i] > scene.planner().d_min)
-                    .count();
+                let (here, usable) = at(s, p);
                 let why = match &sample.pose {
                     Err(fault) => format!(
                         "the object cannot be there: {}",
                         fault.describe(scene.world())
                     ),
-                    Ok(_) if here.is_empty() => {
+                    Ok(_) if here == 0 => {
                         let outcomes = lattice::pose_outcomes(scene.world(), sample, cells, solver);
                         format!(
                             "0 valid nodes (d > 0): {}",
@@ -518,8 +776,7 @@ fn endpoint_reason(
                         )
                     }
                     Ok(_) => format!(
-                        "{} valid nodes (d > 0), {usable} with d > d_min = {}",
-                        here.len(),
+                        "{here} valid nodes (d > 0), {usable} with d > d_min = {}",
                         scene.planner().d_min
                     ),
                 };
@@ -558,15 +815,21 @@ fn endpoint_reason(
 
 /// How far the start got: reached nodes per state, with the span of each
 /// sampled coordinate among them.
-fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: usize) -> String {
-    let nodes = &sampling.nodes;
+/// `empty_state(s)` gives what became of every finger set of state `s` when
+/// it has no valid node, else `None`.
+fn no_path_reason(
+    scene: &Scene,
+    reached: &[Id],
+    goals: usize,
+    empty_state: &dyn Fn(usize) -> Option<lattice::Outcomes>,
+) -> String {
     let mut parts = Vec::new();
     let mut total = 0;
     for (s, st) in scene.states().iter().enumerate() {
         let here: Vec<usize> = reached
             .iter()
-            .map(|&g| g as usize)
-            .filter(|&g| g < nodes.len() && nodes.state[g] as usize == s)
+            .filter(|id| id.state as usize == s)
+            .map(|id| id.point as usize)
             .collect();
         if here.is_empty() {
             continue;
@@ -576,9 +839,7 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
             .axes()
             .into_iter()
             .map(|axis| {
-                let values = here
-                    .iter()
-                    .map(|&g| st.lattice_coords(nodes.pose[g] as usize).get(axis));
+                let values = here.iter().map(|&p| st.lattice_coords(p).get(axis));
                 let (lo, hi) = values.fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), v| {
                     (a.min(v), b.max(v))
                 });
@@ -605,12 +866,11 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
         }
     );
     for (s, st) in scene.states().iter().enumerate() {
-        let counts = &sampling.counts[s];
-        if counts.valid == 0 {
+        if let Some(outcomes) = empty_state(s) {
             reason.push_str(&format!(
                 "; state `{}` has no node with d > 0: {}",
                 st.name(),
-                why_unstable(scene, s, &counts.outcomes)
+                why_unstable(scene, s, &outcomes)
             ));
         }
     }
@@ -618,8 +878,11 @@ fn no_path_reason(scene: &Scene, sampling: &Sampling, reached: &[u32], goals: us
 }
 
 /// The poses the start reached, per state, and the one nearest the goal.
-fn reached_poses(scene: &Scene, sampling: &Sampling, reached: &[u32]) -> Option<Reached> {
-    let nodes = &sampling.nodes;
+fn reached_poses(
+    scene: &Scene,
+    poses: &[Vec<lattice::PoseSample>],
+    reached: &[Id],
+) -> Option<Reached> {
     let scale = scene.length_scale();
     let goal = scene.goal();
     let mut states = Vec::new();
@@ -627,9 +890,8 @@ fn reached_poses(scene: &Scene, sampling: &Sampling, reached: &[u32]) -> Option<
     for (s, st) in scene.states().iter().enumerate() {
         let mut lattice: Vec<usize> = reached
             .iter()
-            .map(|&g| g as usize)
-            .filter(|&g| g < nodes.len() && nodes.state[g] as usize == s)
-            .map(|g| nodes.pose[g] as usize)
+            .filter(|id| id.state as usize == s)
+            .map(|id| id.point as usize)
             .collect();
         let count = lattice.len() as u64;
         if lattice.is_empty() {
@@ -639,7 +901,7 @@ fn reached_poses(scene: &Scene, sampling: &Sampling, reached: &[u32]) -> Option<
         lattice.dedup();
         let poses: Vec<[Real; 3]> = lattice
             .iter()
-            .filter_map(|&p| sampling.poses[s][p].pose.as_ref().ok())
+            .filter_map(|&p| poses[s][p].pose.as_ref().ok())
             .map(|p| p.to_array())
             .collect();
         for pose in &poses {
@@ -815,6 +1077,12 @@ impl<'a> Planner<'a> {
     /// Uses `solver` for the stability LPs.
     pub fn solver(mut self, solver: Solver) -> Self {
         self.settings.solver = solver;
+        self
+    }
+
+    /// Evaluates the graph in `mode`; the plan does not depend on it.
+    pub fn graph(mut self, mode: GraphMode) -> Self {
+        self.settings.graph = mode;
         self
     }
 

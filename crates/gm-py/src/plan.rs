@@ -9,7 +9,7 @@ use std::time::Duration;
 use gm_core::assess::{ContactKind, ContactReport};
 use gm_core::math::Real;
 use gm_core::progress::Progress;
-use gm_core::{Error, PlanSettings};
+use gm_core::{Error, GraphMode, PlanSettings};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -40,7 +40,10 @@ impl Progress for Cancel {
 /// Plans the scene's manipulation from its start pose to its goal pose.
 ///
 /// `threads` is the number of worker threads (default: one per core; the plan
-/// does not depend on it); `solver` the LP solver (`"dense"`, the default, or `"clarabel"`).
+/// does not depend on it); `solver` the LP solver (`"dense"`, the default, or `"clarabel"`);
+/// `graph` when the graph is evaluated (`"eager"`, the default: every node and
+/// arc before the search, or `"lazy"`: as the search reaches them; the plan
+/// does not depend on it).
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
 /// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
@@ -48,12 +51,13 @@ impl Progress for Cancel {
 /// milliseconds and raises `KeyboardInterrupt`, or whatever the Python signal
 /// handler raises.
 #[pyfunction]
-#[pyo3(signature = (scene, threads=None, solver=None))]
+#[pyo3(signature = (scene, threads=None, solver=None, graph=None))]
 pub fn plan(
     py: Python<'_>,
     scene: &Scene,
     threads: Option<i64>,
     solver: Option<&str>,
+    graph: Option<&str>,
 ) -> PyResult<Plan> {
     let settings = guard(py, || {
         let threads = threads
@@ -64,6 +68,7 @@ pub fn plan(
         Ok(PlanSettings {
             threads,
             solver: parse_solver(solver)?,
+            graph: graph.map_or(Ok(GraphMode::default()), |g| GraphMode::parse(g, "graph"))?,
         })
     })?;
     let scene = &scene.inner;
