@@ -339,7 +339,7 @@ pub fn test_arc(
         forces_a: nodes.forces_of(a),
         forces_b: nodes.forces_of(b),
     };
-    test_arc_between(world, state, settings, cells, &ends, axis, solver)
+    test_arc_between(world, state, settings, cells, &ends, axis, None, solver)
 }
 
 /// The two ends of a displacement arc: their lattice points, the fingers'
@@ -360,7 +360,10 @@ pub struct ArcEnds<'a> {
 }
 
 /// [`test_arc`] on the ends' data rather than node indices, for a graph that
-/// evaluates its nodes only when it needs them.
+/// evaluates its nodes only when it needs them. With `only = Some(forward)`
+/// just that direction is tested where a contact slides (the other is left
+/// `None`); where nothing slides, one test serves both.
+#[allow(clippy::too_many_arguments)]
 pub fn test_arc_between(
     world: &World,
     state: &ContactState,
@@ -368,6 +371,7 @@ pub fn test_arc_between(
     cells: &[FingerPoint],
     ends: &ArcEnds,
     axis: Axis,
+    only: Option<bool>,
     solver: &CountingSolver,
 ) -> ArcTest {
     let object = &world.object;
@@ -473,8 +477,15 @@ pub fn test_arc_between(
         }
         Some(cost)
     };
-    let forward = run(false);
-    let backward = if sliding { run(true) } else { forward };
+    let (forward, backward) = match (sliding, only) {
+        (false, _) => {
+            let both = run(false);
+            (both, both)
+        }
+        (true, None) => (run(false), run(true)),
+        (true, Some(true)) => (run(false), None),
+        (true, Some(false)) => (None, run(true)),
+    };
     ArcTest {
         forward,
         backward,

@@ -425,9 +425,9 @@ fn permutations(n: usize) -> Vec<Vec<usize>> {
     out
 }
 
-/// An arc to test: (state, lower lattice point, axis, sorted cells' code);
-/// the upper end is one step forward.
-type ArcKey = (u16, u32, Axis, u64);
+/// An arc to test: (state, lower lattice point, axis, sorted cells' code,
+/// direction); the upper end is one step forward.
+type ArcKey = (u16, u32, Axis, u64, bool);
 
 impl Expand for LazyGraph<'_> {
     fn len(&self) -> usize {
@@ -507,7 +507,7 @@ impl Expand for LazyGraph<'_> {
                         continue;
                     }
                     let lower = if forward { id.point } else { q as u32 };
-                    tests.push((id.state, lower, axis, code));
+                    tests.push((id.state, lower, axis, code, forward));
                 }
             }
             for j in 0..n {
@@ -546,7 +546,7 @@ impl Expand for LazyGraph<'_> {
         let (sets, values) = (&self.sets, &self.values);
         let tested: Vec<graph::ArcTest> = tests
             .par_iter()
-            .map(|&(s, lower, axis, code)| {
+            .map(|&(s, lower, axis, code, forward)| {
                 let state = &states[s as usize];
                 let upper = state
                     .neighbour(lower as usize, axis, true)
@@ -564,7 +564,16 @@ impl Expand for LazyGraph<'_> {
                     forces_a: fa,
                     forces_b: fb,
                 };
-                graph::test_arc_between(world, state, settings, cells, &ends, axis, solver)
+                graph::test_arc_between(
+                    world,
+                    state,
+                    settings,
+                    cells,
+                    &ends,
+                    axis,
+                    Some(forward),
+                    solver,
+                )
             })
             .collect();
         let margins: Vec<Real> = holds
@@ -598,7 +607,9 @@ impl Expand for LazyGraph<'_> {
                                 continue;
                             };
                             let lower = if forward { id.point } else { q as u32 };
-                            let Ok(k) = tests.binary_search(&(id.state, lower, axis, code)) else {
+                            let Ok(k) =
+                                tests.binary_search(&(id.state, lower, axis, code, forward))
+                            else {
                                 continue;
                             };
                             let test = &tested[k];
