@@ -159,6 +159,13 @@ def test_unknown_solver(tumbling):
     assert e.value.name == "solver"
 
 
+def test_unknown_graph_mode(tumbling):
+    with pytest.raises(graspless.ArgumentError) as e:
+        graspless.plan(tumbling, graph="greedy")
+    assert e.value.name == "graph"
+    assert "lazy" in str(e.value)
+
+
 def test_lattice_over_the_budget_is_refused_before_work(tumbling):
     d = tumbling.to_dict()
     d["planner"]["max_candidates"] = 1000

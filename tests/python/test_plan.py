@@ -243,3 +243,13 @@ def test_a_regrasp_cost_that_swamps_the_load_is_refused(tumbling):
     with pytest.raises(graspless.SceneError) as e:
         graspless.Scene.from_dict(d)
     assert "planner.regrasp_cost" in str(e.value)
+
+
+def test_lazy_and_eager_graphs_give_the_same_plan(tumbling):
+    scene = coarse(tumbling)
+    lazy, eager = graspless.plan(scene, graph="lazy"), graspless.plan(scene, graph="eager")
+    assert lazy.status == eager.status == "found"
+    assert lazy.steps == eager.steps and lazy.cost == eager.cost and lazy.reason == eager.reason
+    assert (lazy.stats["graph"], eager.stats["graph"]) == ("lazy", "eager")
+    assert lazy.stats["lp_solves"] < eager.stats["lp_solves"]
+    assert graspless.plan(scene).stats["graph"] == "lazy"

@@ -114,10 +114,10 @@ struct PlanArgs {
     /// The LP solver.
     #[arg(long, value_enum, default_value_t = SolverArg::Dense)]
     solver: SolverArg,
-    /// How the graph is evaluated: every node and arc before the search
-    /// (eager), or as the search reaches them (lazy). The plan does not
-    /// depend on it.
-    #[arg(long, value_enum, default_value_t = GraphArg::Eager)]
+    /// How the graph is evaluated: as the search reaches its nodes and arcs
+    /// (lazy, the default), or all of it before the search (eager). The plan
+    /// does not depend on it.
+    #[arg(long, value_enum, default_value_t = GraphArg::Lazy)]
     graph: GraphArg,
     /// No progress bar.
     #[arg(long, short)]

@@ -82,9 +82,10 @@ fn plan_in_pool(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum GraphMode {
     /// Every node and arc of every state before the search.
-    #[default]
     Eager,
-    /// Each node when the search first needs it, its arcs when it is expanded.
+    /// Each node when the search first needs it, its arcs when it is expanded
+    /// (the default: faster on every shipped example).
+    #[default]
     Lazy,
 }
 

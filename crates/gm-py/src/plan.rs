@@ -41,9 +41,9 @@ impl Progress for Cancel {
 ///
 /// `threads` is the number of worker threads (default: one per core; the plan
 /// does not depend on it); `solver` the LP solver (`"dense"`, the default, or `"clarabel"`);
-/// `graph` when the graph is evaluated (`"eager"`, the default: every node and
-/// arc before the search, or `"lazy"`: as the search reaches them; the plan
-/// does not depend on it).
+/// `graph` when the graph is evaluated (`"lazy"`, the default: as the search
+/// reaches its nodes and arcs, or `"eager"`: all of it before the search; the
+/// plan does not depend on it).
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
 /// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
