@@ -1,5 +1,6 @@
 //! Planner benchmarks: node sampling, arc building, end-to-end planning of the
-//! examples, and how time grows with the lattice.
+//! examples in both graph modes, the lazy graph's targets, and how time grows
+//! with the lattice.
 //!
 //! `cargo bench --bench plan`; the README lists the figures and the machine.
 
@@ -9,7 +10,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use gm_core::lattice;
 use gm_core::progress::Silent;
 use gm_core::stability::{CountingSolver, Solver};
-use gm_core::{Planner, Scene, graph};
+use gm_core::{GraphMode, Planner, Scene, graph};
 
 fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
     let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -62,9 +63,41 @@ fn plans(c: &mut Criterion) {
     group.sample_size(10);
     for name in ["tumbling", "slide-tumble-slide", "tumbling-three-fingers"] {
         let scene = example(name, &[]);
-        group.bench_function(name, |b| {
-            b.iter(|| Planner::new(black_box(&scene)).plan().unwrap())
-        });
+        for mode in [GraphMode::Eager, GraphMode::Lazy] {
+            group.bench_function(format!("{name}/{}", mode.as_str()), |b| {
+                b.iter(|| Planner::new(black_box(&scene)).graph(mode).plan().unwrap())
+            });
+        }
+    }
+    group.finish();
+}
+
+/// The targets, both graph modes: the composite scene at finger
+/// spacing 0.125 (488,448 candidates), and the slippery tumbling on the
+/// coarser lattice, where there is no path and the search exhausts what the
+/// start reaches.
+fn lazy_targets(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lazy");
+    group.sample_size(10);
+    let cases = [
+        (
+            "composite-0.125",
+            "slide-tumble-slide",
+            vec![("fingers.spacing", "0.125")],
+        ),
+        (
+            "no-path",
+            "tumbling",
+            vec![("friction.environment", "0.2"), ("fingers.spacing", "0.25")],
+        ),
+    ];
+    for (label, name, overrides) in cases {
+        let scene = example(name, &overrides);
+        for mode in [GraphMode::Eager, GraphMode::Lazy] {
+            group.bench_function(format!("{label}/{}", mode.as_str()), |b| {
+                b.iter(|| Planner::new(black_box(&scene)).graph(mode).plan().unwrap())
+            });
+        }
     }
     group.finish();
 }
@@ -86,11 +119,26 @@ fn growth(c: &mut Criterion) {
         group.bench_with_input(
             BenchmarkId::from_parameter(candidates),
             &scene,
-            |b, scene| b.iter(|| Planner::new(black_box(scene)).plan().unwrap()),
+            |b, scene| {
+                b.iter(|| {
+                    Planner::new(black_box(scene))
+                        .graph(GraphMode::Eager)
+                        .plan()
+                        .unwrap()
+                })
+            },
         );
+        group.bench_with_input(BenchmarkId::new("lazy", candidates), &scene, |b, scene| {
+            b.iter(|| {
+                Planner::new(black_box(scene))
+                    .graph(GraphMode::Lazy)
+                    .plan()
+                    .unwrap()
+            })
+        });
     }
     group.finish();
 }
 
-criterion_group!(benches, nodes_and_arcs, plans, growth);
+criterion_group!(benches, nodes_and_arcs, plans, lazy_targets, growth);
 criterion_main!(benches);
