@@ -112,9 +112,13 @@ fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
 #[test]
 fn the_summary_counts_transitions_per_pair_of_states() {
     let out_file = temp("transitions.json");
+    // The eager graph holds every transition arc; the lazy one counts those
+    // the search relaxed.
     let (code, out, err) = gm(&[
         "plan",
         "examples/slide-tumble-slide.toml",
+        "--graph",
+        "eager",
         "--out",
         &out_file,
         "-q",
