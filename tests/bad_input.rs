@@ -483,7 +483,12 @@ fn the_memory_estimate_bounds_what_the_planner_holds() {
     for text in [TUMBLING, THREE] {
         let scene = Scene::from_toml_str(text).unwrap();
         let budget = gm_core::planner::budget(&scene).unwrap();
-        let plan = Planner::new(&scene).threads(2).plan().unwrap();
+        // The estimate bounds the eager graph, which holds every node.
+        let plan = Planner::new(&scene)
+            .threads(2)
+            .graph(gm_core::GraphMode::Eager)
+            .plan()
+            .unwrap();
         let m = &plan.stats.memory;
         // The data structures, measured from their capacities, stay under
         // the bound checked before the graph was built ...
