@@ -80,7 +80,9 @@ def test_plan_summary_and_stats(tumbling_plan, tumbling):
     stats = p.stats
     assert stats["candidates"] >= stats["valid_nodes"] >= stats["usable_nodes"] > 0
     assert stats["solver"] == "dense"
-    assert set(stats["seconds"]) >= {"nodes", "arcs", "search", "total"}
+    phases = {"lazy": {"poses"}, "eager": {"nodes", "arcs"}}[stats["graph"]]
+    assert set(stats["seconds"]) >= phases | {"search", "total"}
+    assert stats["nodes_evaluated"] > 0 and stats["nodes_expanded"] > 0
     assert repr(p).startswith('Plan(status="found"')
 
 
@@ -196,8 +198,10 @@ def test_motion_forces_are_the_steps_motion(slide_tumble_slide_plan):
         assert not np.allclose(p.motion_forces[i], p.finger_forces[i], atol=1e-3)
 
 
-def test_stats_count_transitions_per_pair(slide_tumble_slide_plan):
-    stats = slide_tumble_slide_plan.stats
+def test_stats_count_transitions_per_pair(slide_tumble_slide):
+    # The eager graph holds every transition arc; the lazy one counts those
+    # the search relaxed.
+    stats = graspless.plan(slide_tumble_slide, graph="eager").stats
     pairs = {(t["from"], t["to"]): t["count"] for t in stats["transitions"]}
     assert sum(pairs.values()) == stats["arcs"]["transition"]
     assert set(pairs) == {
