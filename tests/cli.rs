@@ -662,3 +662,333 @@ fn export_writes_the_trajectory_and_refuses_bad_requests() {
         "{err}"
     );
 }
+
+/// A scene without `[[state]]` tables, whose states are generated: a box on a
+/// floor, in a corner with a wall at x = 5; it lies at the start and stands
+/// in the corner at the goal.
+const CORNER: &str = r#"
+[object]
+vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]
+weight = 1.0
+[[environment]]
+name = "floor"
+half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
+[[environment]]
+name = "wall"
+half_plane = { point = [5.0, 0.0], normal = [-1.0, 0.0] }
+[workspace]
+min = [-0.5, -1.0]
+max = [6.0, 6.0]
+[friction]
+environment = 0.5
+fingers = 0.5
+[limits]
+environment_normal_force = 10.0
+finger_normal_force = 10.0
+[fingers]
+count = 2
+radius = 1.0
+max_gap = 2.0
+spacing = 0.2
+[planner]
+d_min = 0.05
+regrasp_cost = 1e7
+arc_samples = 3
+slide_step = 0.5
+[start]
+pose = [2.0, 1.0, 0.0]
+[goal]
+pose = [4.0, 2.0, -90.0]
+"#;
+
+/// The corner scene in a file of its own for test `tag` (tests run at once).
+fn corner_scene(tag: &str) -> String {
+    let path = temp(&format!("corner-{tag}.toml"));
+    std::fs::write(&path, CORNER).unwrap();
+    path
+}
+
+fn states_json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = gm(&[&["states"], args, &["--json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+fn names(v: &serde_json::Value) -> Vec<String> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn states_json_is_the_graph_the_planner_elaborates() {
+    let scene = corner_scene("json");
+    let report = states_json(&[&scene]);
+    let states = report["states"].as_array().unwrap();
+    let state_names: Vec<&str> = states.iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert!(states.len() > 10, "{report}");
+    // The box lies on its edge 0 at the start, its vertices 0 and 1 on the
+    // floor; at the goal it stands in the corner on edge 1 against the wall.
+    let start = names(&report["start"]);
+    for s in ["v0@floor", "v1@floor", "e0@floor"] {
+        assert!(start.contains(&s.to_string()), "{start:?}");
+    }
+    assert!(names(&report["goal"]).contains(&"e1@floor+e2@wall".to_string()));
+    let lying = &states[state_names.iter().position(|&n| n == "e0@floor").unwrap()];
+    assert_eq!(lying["dof"], 1);
+    assert_eq!(lying["contacts"][0], "object edge 0 on `floor`");
+    assert_eq!(lying["coordinates"]["theta"], serde_json::json!([0.0, 0.0]));
+    // k shortest paths: from a start state to a goal state along edges,
+    // cheapest first; their states, and only those, are elaborated.
+    assert_eq!(report["k"], 4);
+    assert_eq!(report["attempts"], serde_json::json!([]));
+    let edges = report["edges"].as_array().unwrap();
+    let joined = |a: &str, b: &str| {
+        edges
+            .iter()
+            .any(|e| (e["a"] == a && e["b"] == b) || (e["a"] == b && e["b"] == a))
+    };
+    for e in edges {
+        assert!(state_names.contains(&e["a"].as_str().unwrap()), "{e}");
+        assert!(state_names.contains(&e["b"].as_str().unwrap()), "{e}");
+        assert!(e["cost"].as_f64().unwrap() > 0.0 && e["shared"].as_u64().unwrap() > 0);
+    }
+    let paths = report["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 4);
+    let mut on_paths = std::collections::BTreeSet::new();
+    let mut last_cost = 0.0;
+    for p in paths {
+        let ps = names(&p["states"]);
+        assert!(start.contains(&ps[0]), "{p}");
+        assert!(names(&report["goal"]).contains(ps.last().unwrap()), "{p}");
+        for w in ps.windows(2) {
+            assert!(joined(&w[0], &w[1]), "{p}");
+        }
+        let cost = p["cost"].as_f64().unwrap();
+        assert!(cost >= last_cost, "{paths:?}");
+        last_cost = cost;
+        on_paths.extend(ps);
+    }
+    for s in states {
+        let name = s["name"].as_str().unwrap();
+        assert_eq!(s["elaborated"], on_paths.contains(name), "{name}");
+    }
+    // --set reaches the generation settings.
+    let two = states_json(&[&scene, "--set", "planner.contact_paths=2"]);
+    assert_eq!(two["k"], 2);
+    assert_eq!(two["paths"], serde_json::json!(paths[..2]));
+
+    // `gm plan` reports the same graph, with its attempts.
+    let out_file = temp("corner-plan.json");
+    let (code, out, err) = gm(&["plan", &scene, "--out", &out_file, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
+    let planned = &plan["contact_states"];
+    for key in ["states", "edges", "start", "goal", "k", "paths"] {
+        assert_eq!(planned[key], report[key], "{key}");
+    }
+    let attempts = planned["attempts"].as_array().unwrap();
+    assert_eq!(attempts.last().unwrap()["status"], "found");
+    let elaborated = states.iter().filter(|s| s["elaborated"] == true).count();
+    // The summary names them.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("contact states: "))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.starts_with(&format!(
+            "contact states: {elaborated} of {} elaborated (k = 4; paths: {} | ",
+            states.len(),
+            names(&paths[0]["states"]).join(" > ")
+        )),
+        "{line}"
+    );
+    assert!(
+        line.ends_with(&format!("attempts: k = 4: {elaborated} states, found")),
+        "{line}"
+    );
+    // A scene with hand-written states has no such line.
+    let (_, out, _) = gm(&["plan", "examples/tumbling.toml", "-q"]);
+    assert!(!out.contains("contact states"), "{out}");
+}
+
+#[test]
+fn states_prints_each_state_edge_and_path() {
+    let scene = corner_scene("text");
+    let report = states_json(&[&scene]);
+    let (code, out, err) = gm(&["states", &scene]);
+    assert_eq!(code, 0, "{err}");
+    let n = report["states"].as_array().unwrap().len();
+    let e = report["edges"].as_array().unwrap().len();
+    assert!(
+        out.contains(&format!("{scene}: {n} contact states generated (")),
+        "{out}"
+    );
+    assert!(out.contains(&format!(", {e} edges\n")), "{out}");
+    assert!(
+        out.contains("start [2, 1, 0]: ") && out.contains("goal [4, 2, -90]: "),
+        "{out}"
+    );
+    assert!(out.contains("paths: the 4 shortest by rough cost"), "{out}");
+    for (i, p) in report["paths"].as_array().unwrap().iter().enumerate() {
+        let line = format!("  {}. {}  (cost ", i + 1, names(&p["states"]).join(" > "));
+        assert!(out.contains(&line), "{line}\n{out}");
+    }
+    for s in report["states"].as_array().unwrap() {
+        let mark = if s["elaborated"] == true { "*" } else { " " };
+        let line = format!(
+            "{mark} {}: {} DOF; {}; ",
+            s["name"].as_str().unwrap(),
+            s["dof"],
+            names(&s["contacts"]).join(", ")
+        );
+        assert!(out.contains(&line), "{line}\n{out}");
+    }
+    assert!(
+        out.contains(
+            "* v1@floor: 2 DOF; object vertex 1 on `floor`; theta -90 to 0, slide -0.5 to "
+        ),
+        "{out}"
+    );
+    assert!(out.contains("  e0@floor+e1@wall: 0 DOF; object edge 0 on `floor`, object edge 1 on `wall`; theta 0; 1 lattice point\n"), "{out}");
+    for edge in report["edges"].as_array().unwrap() {
+        let line = format!(
+            "  {} -- {}: cost ",
+            edge["a"].as_str().unwrap(),
+            edge["b"].as_str().unwrap()
+        );
+        assert!(out.contains(&line), "{line}");
+    }
+}
+
+#[test]
+fn states_svg_draws_every_state() {
+    let scene = corner_scene("svg");
+    let report = states_json(&[&scene]);
+    let svg = temp("corner-states.svg");
+    let (code, out, err) = gm(&["states", &scene, "--svg", &svg]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains(&format!("wrote {svg}")), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
+    let class_has = |n: &roxmltree::Node, c: &str| {
+        n.attribute("class")
+            .is_some_and(|v| v.split_whitespace().any(|x| x == c))
+    };
+    let nodes: Vec<roxmltree::Node> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("g") && class_has(n, "state"))
+        .collect();
+    let states = report["states"].as_array().unwrap();
+    assert_eq!(nodes.len(), states.len());
+    for s in states {
+        let name = s["name"].as_str().unwrap();
+        let node = nodes
+            .iter()
+            .find(|n| n.attribute("data-state") == Some(name))
+            .unwrap_or_else(|| panic!("no node for {name}"));
+        // Its name under its picture, the object drawn, and the environment.
+        let label = node
+            .descendants()
+            .find(|n| n.has_tag_name("text") && class_has(n, "state-name"))
+            .and_then(|n| n.text());
+        assert_eq!(label, Some(name));
+        assert!(
+            node.descendants().any(|n| class_has(&n, "object")),
+            "{name}"
+        );
+        assert!(
+            node.descendants().any(|n| class_has(&n, "environment")),
+            "{name}"
+        );
+        assert_eq!(
+            class_has(node, "elaborated"),
+            s["elaborated"] == true,
+            "{name}"
+        );
+        let badge = |b: &str| {
+            node.descendants()
+                .any(|n| n.has_tag_name("g") && class_has(&n, b))
+        };
+        assert_eq!(
+            badge("start"),
+            names(&report["start"]).contains(&name.to_string()),
+            "{name}"
+        );
+        assert_eq!(
+            badge("goal"),
+            names(&report["goal"]).contains(&name.to_string()),
+            "{name}"
+        );
+    }
+    let edges = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("path") && class_has(n, "edge"))
+        .count();
+    assert_eq!(edges, report["edges"].as_array().unwrap().len());
+    // The first path is the boldest: its one state's node, or its edges.
+    let first = names(&report["paths"][0]["states"]);
+    let first_nodes: Vec<&str> = nodes
+        .iter()
+        .filter(|n| class_has(n, "first-path"))
+        .filter_map(|n| n.attribute("data-state"))
+        .collect();
+    assert_eq!(first_nodes, &first[..1]);
+    let first_edges = doc.descendants().filter(|n| class_has(n, "first")).count();
+    assert_eq!(first_edges, first.len() - 1);
+}
+
+#[test]
+fn states_of_hand_written_states_says_so() {
+    let (code, out, err) = gm(&["states", "examples/slide-tumble-slide.toml"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.starts_with("examples/slide-tumble-slide.toml: the states are written by hand (3 [[state]] tables), so there is no contact-state graph"),
+        "{out}"
+    );
+    assert!(
+        out.contains("state pivot: 2 DOF; object vertex 1 on `floor`; theta -90 to 0, slide 2; 31 lattice points\n"),
+        "{out}"
+    );
+    assert!(out.contains("state lying: 1 DOF; "), "{out}");
+    let (code, out, _) = gm(&["states", "examples/tumbling.toml", "--json"]);
+    assert_eq!((code, out.trim()), (0, "null"));
+    let svg = temp("hand-written-states.svg");
+    let (code, _, err) = gm(&["states", "examples/tumbling.toml", "--svg", &svg]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--svg: the states of examples/tumbling.toml are written by hand"),
+        "{err}"
+    );
+    assert!(!std::path::Path::new(&svg).exists());
+}
+
+#[test]
+fn states_refuses_bad_files_and_overrides_naming_the_field() {
+    let (code, _, err) = gm(&["states", "examples/no-such-scene.toml"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("examples/no-such-scene.toml"), "{err}");
+    let scene = corner_scene("bad");
+    for (set, field) in [
+        ("planner.contact_paths=0", "planner.contact_paths"),
+        ("planner.theta_step=-3", "planner.theta_step"),
+        (
+            "planner.slide_stp=1",
+            "planner: unknown key `slide_stp` (did you mean `slide_step`?)",
+        ),
+    ] {
+        let (code, out, err) = gm(&["states", &scene, "--set", set]);
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(out.is_empty(), "{out}");
+        assert!(err.contains(field) && err.contains(&scene), "{set}: {err}");
+    }
+    let (code, _, err) = gm(&["states", &scene, "--set", "planner.contact_paths"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--set: `planner.contact_paths` is not KEY=VALUE"),
+        "{err}"
+    );
+}

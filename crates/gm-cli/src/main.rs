@@ -66,6 +66,10 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+    /// The contact-state graph of a scene whose states are generated: each
+    /// state, the edges with their rough costs, the start's and goal's states
+    /// and the k shortest paths the planner elaborates first.
+    States(StatesArgs),
     /// The stability margin d at one configuration, with every contact force.
     Stability(StabilityArgs),
     /// Plan a manipulation from the scene's start pose to its goal pose.
@@ -76,6 +80,22 @@ enum Command {
     /// Export a found plan's trajectory for a robot: the object's pose and each
     /// finger's disk centre, turning angle, force and contact, sampled in time.
     Export(ExportArgs),
+}
+
+#[derive(Args)]
+struct StatesArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Print one JSON object instead of text: the form of a plan's
+    /// `contact_states` (`states`, `edges`, `start`, `goal`, `k`, `paths`,
+    /// and `attempts`, empty before planning); `null` for hand-written states.
+    #[arg(long)]
+    json: bool,
+    /// Draw the graph as SVG into this file: one node per state (a picture of
+    /// the object in it), rows by degrees of freedom, edges labelled with
+    /// their rough costs, the k shortest paths highlighted.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -410,6 +430,192 @@ fn range_ends(scene: &Scene) -> Vec<render::Extra> {
     out
 }
 
+/// A coordinate's span in words: `theta -90 to 0` or `slide 2`.
+fn span_text(name: &str, [lo, hi]: [Real; 2]) -> String {
+    if lo == hi {
+        format!("{name} {}", number(lo))
+    } else {
+        format!("{name} {} to {}", number(lo), number(hi))
+    }
+}
+
+/// A number for text output: at most 6 decimals, no trailing zeros.
+fn number(v: Real) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
+    let scene = args.scene.load()?;
+    let file = args.scene.scene.display();
+    let Some(report) = gm_core::plan::ContactStates::of(&scene) else {
+        if args.svg.is_some() {
+            return Err(Error::argument(
+                "--svg",
+                format!(
+                    "the states of {file} are written by hand: there is no contact-state graph to draw (`gm check --svg` draws the scene)"
+                ),
+            )
+            .into());
+        }
+        if args.json {
+            outln!(out, "null");
+            return Ok(());
+        }
+        outln!(
+            out,
+            "{file}: the states are written by hand ({} [[state]] table{}), so there is no contact-state graph: `gm plan` elaborates every state",
+            scene.states().len(),
+            if scene.states().len() == 1 { "" } else { "s" }
+        );
+        for st in scene.states() {
+            let contacts: Vec<String> = (0..st.contacts().len())
+                .map(|c| st.contact_label(scene.world(), c))
+                .collect();
+            let coords: Vec<String> = [Axis::Theta, Axis::Slide]
+                .into_iter()
+                .filter_map(|a| {
+                    let (lo, hi) = st.coordinate(a).span()?;
+                    Some(span_text(a.name(), [lo, hi]))
+                })
+                .collect();
+            outln!(
+                out,
+                "state {}: {} DOF; {}; {}; {}",
+                st.name(),
+                st.degrees_of_freedom(),
+                contacts.join(", "),
+                coords.join(", "),
+                points_text(st.lattice_size())
+            );
+        }
+        return Ok(());
+    };
+    if let Some(path) = &args.svg {
+        let settings = RenderSettings {
+            title: args
+                .scene
+                .scene
+                .file_name()
+                .map(|n| n.to_string_lossy().into()),
+            ..Default::default()
+        };
+        write_file(path, &render::states_svg(&scene, &report, &settings))?;
+    }
+    if args.json {
+        outln!(
+            out,
+            "{}",
+            serde_json::to_string(&report).expect("reports serialise")
+        );
+        return Ok(());
+    }
+    let count = |d: usize| report.states.iter().filter(|s| s.dof == d).count();
+    let elaborated: Vec<&str> = report
+        .states
+        .iter()
+        .filter(|s| s.elaborated)
+        .map(|s| s.name.as_str())
+        .collect();
+    outln!(
+        out,
+        "{file}: {} contact states generated ({} with 2 DOF, {} with 1 DOF, {} with 0 DOF), {} edges",
+        report.states.len(),
+        count(2),
+        count(1),
+        count(0),
+        report.edges.len()
+    );
+    let pose = |p: &gm_core::math::Pose| {
+        let [x, y, t] = p.to_array();
+        format!("[{}, {}, {}]", number(x), number(y), number(t))
+    };
+    outln!(
+        out,
+        "start {}: {}",
+        pose(scene.start()),
+        list_or_none(&report.start)
+    );
+    outln!(
+        out,
+        "goal {}: {}",
+        pose(scene.goal()),
+        list_or_none(&report.goal)
+    );
+    outln!(
+        out,
+        "paths: the {} shortest by rough cost (planner.contact_paths = {}; {} found)",
+        report.k,
+        report.k,
+        report.paths.len()
+    );
+    for (i, p) in report.paths.iter().enumerate() {
+        outln!(
+            out,
+            "  {}. {}  (cost {})",
+            i + 1,
+            p.states.join(" > "),
+            number(p.cost)
+        );
+    }
+    outln!(
+        out,
+        "elaborated: {} of {} states: {}",
+        elaborated.len(),
+        report.states.len(),
+        if elaborated.is_empty() {
+            "none".to_string()
+        } else {
+            elaborated.join(", ")
+        }
+    );
+    outln!(out, "states (* elaborated):");
+    for st in &report.states {
+        let coords: Vec<String> = ["theta", "slide"]
+            .into_iter()
+            .filter_map(|k| Some(span_text(k, *st.coordinates.get(k)?)))
+            .collect();
+        outln!(
+            out,
+            "{} {}: {} DOF; {}; {}; {}",
+            if st.elaborated { "*" } else { " " },
+            st.name,
+            st.dof,
+            st.contacts.join(", "),
+            coords.join(", "),
+            points_text(st.lattice_points)
+        );
+    }
+    outln!(out, "edges (rough cost, shared lattice points):");
+    for e in &report.edges {
+        outln!(
+            out,
+            "  {} -- {}: cost {}, {} shared",
+            e.a,
+            e.b,
+            number(e.cost),
+            e.shared
+        );
+    }
+    if let Some(path) = &args.svg {
+        outln!(out, "wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn points_text(n: usize) -> String {
+    format!("{n} lattice point{}", if n == 1 { "" } else { "s" })
+}
+
+fn list_or_none(names: &[String]) -> String {
+    if names.is_empty() {
+        "no state holds it".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
 fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.scene.load()?;
     let mut coords = Vec::new();
@@ -610,6 +816,9 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
             kib as f64 / 1024.0
         ))
     );
+    if let Some(cs) = &plan.contact_states {
+        outln!(out, "{}", contact_states_summary(cs));
+    }
     for path in [&args.out, &args.svg].into_iter().flatten() {
         outln!(out, "wrote {}", path.display());
     }
@@ -619,6 +828,29 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         PlanStatus::InvalidGoal => exit::INVALID_GOAL,
         PlanStatus::NoPath => exit::NO_PATH,
     })
+}
+
+/// One line on a plan's contact-state graph: how many states were
+/// elaborated, the k and the paths of the last attempt, and every attempt.
+fn contact_states_summary(cs: &gm_core::plan::ContactStates) -> String {
+    let elaborated = cs.states.iter().filter(|s| s.elaborated).count();
+    let paths: Vec<String> = cs.paths.iter().map(|p| p.states.join(" > ")).collect();
+    let attempts: Vec<String> = cs
+        .attempts
+        .iter()
+        .map(|a| format!("k = {}: {} states, {}", a.k, a.states, a.status.as_str()))
+        .collect();
+    format!(
+        "contact states: {elaborated} of {} elaborated (k = {}; paths: {}); attempts: {}",
+        cs.states.len(),
+        cs.k,
+        if paths.is_empty() {
+            "none".to_string()
+        } else {
+            paths.join(" | ")
+        },
+        attempts.join(", ")
+    )
 }
 
 /// Writes an output file; failing is not the input's fault.
@@ -699,6 +931,7 @@ fn main() -> ExitCode {
     let mut out = String::new();
     let result = match &cli.command {
         Command::Check { scene, svg } => check(scene, svg.as_deref(), &mut out).map(|()| exit::OK),
+        Command::States(args) => states(args, &mut out).map(|()| exit::OK),
         Command::Stability(args) => stability(args, &mut out)
             .map(|()| exit::OK)
             .map_err(Failure::from),

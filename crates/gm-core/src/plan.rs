@@ -8,11 +8,13 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::assess::{Assessment, ContactReport};
+use crate::contact::Axis;
 use crate::error::{Error, Result};
 use crate::input::{self, MAX_INPUT_BYTES, ReadFailure};
 use crate::math::Real;
 use crate::scene::{Scene, SceneSpec};
 use crate::stability::{Solver, StabilityStatus};
+use crate::states::StatePath;
 
 /// The outcome of planning. Only [`PlanStatus::Found`] carries steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -84,6 +86,87 @@ pub struct ContactStates {
     /// How many states were elaborated, per attempt (k doubling until a plan
     /// is found or every state is elaborated).
     pub attempts: Vec<ContactAttempt>,
+}
+
+impl ContactStates {
+    /// The report of a scene's contact-state graph: every state, with those
+    /// in `elaborated` (ascending indices into [`Scene::states`]) marked, the
+    /// edges, the start's and goal's states, and the `k` shortest `paths`.
+    ///
+    /// # Panics
+    ///
+    /// When the scene's states were written by hand (it has no graph).
+    pub fn new(
+        scene: &Scene,
+        elaborated: &[usize],
+        paths: &[StatePath],
+        k: usize,
+        attempts: Vec<ContactAttempt>,
+    ) -> Self {
+        let graph = scene.contact_graph().expect("generated states");
+        let states = scene.states();
+        let name = |s: usize| states[s].name().to_string();
+        ContactStates {
+            states: states
+                .iter()
+                .enumerate()
+                .map(|(s, st)| ContactStateReport {
+                    name: st.name().to_string(),
+                    contacts: (0..st.contacts().len())
+                        .map(|c| st.contact_label(scene.world(), c))
+                        .collect(),
+                    dof: graph.info[s].dof,
+                    coordinates: [Axis::Theta, Axis::Slide]
+                        .into_iter()
+                        .filter_map(|a| {
+                            st.coordinate(a)
+                                .span()
+                                .map(|(lo, hi)| (a.name().to_string(), [lo, hi]))
+                        })
+                        .collect(),
+                    lattice_points: st.lattice_size(),
+                    elaborated: elaborated.binary_search(&s).is_ok(),
+                })
+                .collect(),
+            edges: graph
+                .edges
+                .iter()
+                .map(|e| ContactEdgeReport {
+                    a: name(e.a),
+                    b: name(e.b),
+                    cost: e.cost,
+                    shared: e.shared,
+                })
+                .collect(),
+            start: graph.start.iter().map(|&s| name(s)).collect(),
+            goal: graph.goal.iter().map(|&s| name(s)).collect(),
+            k,
+            paths: paths
+                .iter()
+                .map(|p| ContactPathReport {
+                    states: p.states.iter().map(|&s| name(s)).collect(),
+                    cost: p.cost,
+                })
+                .collect(),
+            attempts,
+        }
+    }
+
+    /// The contact-state graph of a scene before planning, as `gm states`
+    /// reports it: the states on the `planner.contact_paths` shortest paths
+    /// marked as the planner's first attempt elaborates them, and no
+    /// attempts. `None` when the states were written by hand.
+    pub fn of(scene: &Scene) -> Option<Self> {
+        let graph = scene.contact_graph()?;
+        let k = scene.planner().generation.contact_paths;
+        let (elaborated, paths, _) = graph.elaborated(k);
+        Some(Self::new(scene, &elaborated, &paths, k, Vec::new()))
+    }
+
+    /// The index of the state named `name` in [`ContactStates::states`].
+    pub fn state(&self, name: &str) -> Option<usize> {
+        self.states.iter().position(|s| s.name == name)
+    }
 }
 
 /// One generated state.

@@ -14,15 +14,14 @@ use crate::graph::{self, Arc, ArcKind, Arcs, Hub};
 use crate::lattice::{self, LatticeSize, Sampling};
 use crate::math::{Pose, Real};
 use crate::plan::{
-    ArcStats, ContactAttempt, ContactEdgeReport, ContactPathReport, ContactStateReport,
-    ContactStates, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES, Reached, ReachedPose,
-    ReachedState, StateStats, Stats, Step, StepKind, Summary, TransitionStats,
+    ArcStats, ContactAttempt, ContactStates, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES,
+    Reached, ReachedPose, ReachedState, StateStats, Stats, Step, StepKind, Summary,
+    TransitionStats,
 };
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, SearchOutcome};
 use crate::stability::{CountingSolver, Solver};
-use crate::states::StatePath;
 
 /// How to run the planner.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -103,7 +102,7 @@ fn plan_in_pool(
                     tried.join(", ")
                 ));
             }
-            plan.contact_states = Some(contact_states(scene, &keep, &paths, k, attempts));
+            plan.contact_states = Some(ContactStates::new(scene, &keep, &paths, k, attempts));
             plan.stats
                 .seconds
                 .insert("total".to_string(), total.elapsed().as_secs_f64());
@@ -111,63 +110,6 @@ fn plan_in_pool(
         }
         last_count = Some(keep.len());
         k = k.saturating_mul(2);
-    }
-}
-
-/// The contact-state graph as reported.
-fn contact_states(
-    scene: &Scene,
-    keep: &[usize],
-    paths: &[StatePath],
-    k: usize,
-    attempts: Vec<ContactAttempt>,
-) -> ContactStates {
-    let graph = scene.contact_graph().expect("generated states");
-    let states = scene.states();
-    let name = |s: usize| states[s].name().to_string();
-    ContactStates {
-        states: states
-            .iter()
-            .enumerate()
-            .map(|(s, st)| ContactStateReport {
-                name: st.name().to_string(),
-                contacts: (0..st.contacts().len())
-                    .map(|c| st.contact_label(scene.world(), c))
-                    .collect(),
-                dof: graph.info[s].dof,
-                coordinates: [Axis::Theta, Axis::Slide]
-                    .into_iter()
-                    .filter_map(|a| {
-                        st.coordinate(a)
-                            .span()
-                            .map(|(lo, hi)| (a.name().to_string(), [lo, hi]))
-                    })
-                    .collect(),
-                lattice_points: st.lattice_size(),
-                elaborated: keep.binary_search(&s).is_ok(),
-            })
-            .collect(),
-        edges: graph
-            .edges
-            .iter()
-            .map(|e| ContactEdgeReport {
-                a: name(e.a),
-                b: name(e.b),
-                cost: e.cost,
-                shared: e.shared,
-            })
-            .collect(),
-        start: graph.start.iter().map(|&s| name(s)).collect(),
-        goal: graph.goal.iter().map(|&s| name(s)).collect(),
-        k,
-        paths: paths
-            .iter()
-            .map(|p| ContactPathReport {
-                states: p.states.iter().map(|&s| name(s)).collect(),
-                cost: p.cost,
-            })
-            .collect(),
-        attempts,
     }
 }
 

@@ -166,6 +166,7 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
         stats,
         steps,
         reached,
+        contact_states,
         scene,
     } = a;
     let untimed = |s: &gm_core::plan::Stats| gm_core::plan::Stats {
@@ -177,6 +178,7 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
         && *summary == b.summary
         && *steps == b.steps
         && *reached == b.reached
+        && *contact_states == b.contact_states
         && *scene == b.scene
         && untimed(stats) == untimed(&b.stats)
 }
@@ -227,6 +229,23 @@ impl Plan {
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let value = guard(py, || to_json_value(&self.inner.stats))?;
         json_to_py(py, &value)
+    }
+
+    /// The contact-state graph of a scene whose states were generated, as a
+    /// dict (the form of `gm states --json`): `states` (each with `name`,
+    /// `contacts` in words, `dof`, `coordinates` as [least, greatest] per
+    /// coordinate, `lattice_points`, `elaborated`), `edges` (`a`, `b`, rough
+    /// `cost`, `shared` lattice points), `start` and `goal` (the states
+    /// holding those poses), `k` and the k shortest `paths` of the last
+    /// elaboration (`states`, `cost`), and `attempts` (`k`, `states`
+    /// elaborated, `status`), one per elaboration. None for hand-written states.
+    #[getter]
+    fn contact_states<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(cs) = &self.inner.contact_states else {
+            return Ok(None);
+        };
+        let value = guard(py, || to_json_value(cs))?;
+        json_to_py(py, &value).map(Some)
     }
 
     /// The scene that was planned (embedded in the plan).

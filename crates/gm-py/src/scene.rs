@@ -127,6 +127,19 @@ impl Scene {
             .collect()
     }
 
+    /// The contact-state graph before planning, as `gm states --json` prints
+    /// it: the form of `Plan.contact_states`, with the states on the
+    /// `planner.contact_paths` shortest paths marked `elaborated` (what the
+    /// planner elaborates first) and `attempts` empty. None when the states
+    /// are written by hand (`[[state]]` tables).
+    fn contact_states<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(report) = gm_core::plan::ContactStates::of(&self.inner) else {
+            return Ok(None);
+        };
+        let value = guard(py, || to_json_value(&report))?;
+        json_to_py(py, &value).map(Some)
+    }
+
     /// The number of fingers N.
     #[getter]
     fn finger_count(&self) -> usize {

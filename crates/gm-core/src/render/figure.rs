@@ -672,28 +672,7 @@ impl Figure {
             })
             .collect();
 
-        let environment = scene
-            .environment
-            .iter()
-            .flat_map(|e| {
-                let half_plane = e.half_plane.as_ref().map(|hp| {
-                    let n = vector(hp.normal[0], hp.normal[1]).normalize_or_zero();
-                    let p = vector(hp.point[0], hp.point[1]);
-                    Shape {
-                        kind: ShapeKind::HalfPlane,
-                        polygon: points(&clip_half_plane(p, n, lo, hi)),
-                        boundary: clip_line(p, vector(-n.y, n.x), lo, hi)
-                            .map(|(a, b)| [[a.x, a.y], [b.x, b.y]]),
-                    }
-                });
-                let polygon = e.polygon.as_ref().map(|poly| Shape {
-                    kind: ShapeKind::Polygon,
-                    polygon: poly.clone(),
-                    boundary: None,
-                });
-                half_plane.into_iter().chain(polygon)
-            })
-            .collect();
+        let environment = environment_shapes(scene, lo, hi);
 
         let description = drawn_description(&kinds, stride, drawn.len());
         let captions = Captions {
@@ -881,11 +860,11 @@ const KEY_PIXELS: Real = 20.0;
 
 /// An sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Rgb(u8, u8, u8);
+pub(super) struct Rgb(u8, u8, u8);
 
 impl Rgb {
     /// The colour mixed with white, `share` of it kept (0..=1).
-    fn tint(self, share: Real) -> Rgb {
+    pub(super) fn tint(self, share: Real) -> Rgb {
         let mix = |c: u8| (255.0 - (255.0 - c as Real) * share).round() as u8;
         Rgb(mix(self.0), mix(self.1), mix(self.2))
     }
@@ -905,7 +884,7 @@ fn paint(fill: Rgb, stroke: Rgb) -> Paint {
 }
 
 /// One colour per contact state, in scene order (then repeating).
-const STATE_COLOURS: [Rgb; 6] = [
+pub(super) const STATE_COLOURS: [Rgb; 6] = [
     Rgb(0x2a, 0x9d, 0x8f),
     Rgb(0x7b, 0x61, 0xc9),
     Rgb(0x6a, 0x99, 0x4e),
@@ -915,21 +894,21 @@ const STATE_COLOURS: [Rgb; 6] = [
 ];
 const FINGER_FILL: Rgb = Rgb(0xf3, 0xe3, 0xbd);
 const FINGER_STROKE: Rgb = Rgb(0x8d, 0x6a, 0x2f);
-const REGRASP: Rgb = Rgb(0xd6, 0x33, 0x6c);
-const FINGER_FORCE: Rgb = Rgb(0xe8, 0x59, 0x0c);
-const ENVIRONMENT_FORCE: Rgb = Rgb(0x18, 0x64, 0xab);
-const INK: Rgb = Rgb(0x21, 0x25, 0x29);
-const MUTED: Rgb = Rgb(0x6c, 0x75, 0x7d);
+pub(super) const REGRASP: Rgb = Rgb(0xd6, 0x33, 0x6c);
+pub(super) const FINGER_FORCE: Rgb = Rgb(0xe8, 0x59, 0x0c);
+pub(super) const ENVIRONMENT_FORCE: Rgb = Rgb(0x18, 0x64, 0xab);
+pub(super) const INK: Rgb = Rgb(0x21, 0x25, 0x29);
+pub(super) const MUTED: Rgb = Rgb(0x6c, 0x75, 0x7d);
 const GROUND: Rgb = Rgb(0x6f, 0x66, 0x5a);
 const SOLID: Rgb = Rgb(0xef, 0xeb, 0xe4);
 const HATCH: Rgb = Rgb(0xc4, 0xba, 0xab);
 const BACKGROUND: Rgb = Rgb(0xfc, 0xfc, 0xfb);
-const PANEL_BORDER: Rgb = Rgb(0xde, 0xe2, 0xe6);
-const FOUND: Rgb = Rgb(0x2b, 0x8a, 0x3e);
+pub(super) const PANEL_BORDER: Rgb = Rgb(0xde, 0xe2, 0xe6);
+pub(super) const FOUND: Rgb = Rgb(0x2b, 0x8a, 0x3e);
 const NOT_FOUND: Rgb = Rgb(0xc9, 0x2a, 0x2a);
 
 /// Share of the state colour in an object's fill.
-const FILL_SHARE: Real = 0.35;
+pub(super) const FILL_SHARE: Real = 0.35;
 
 /// The colour of `state` (the first state's for an unknown name).
 fn state_colour(states: &[StateColour], state: &str) -> Rgb {
@@ -993,13 +972,40 @@ fn drawn_description(kinds: &[StepKind], stride: usize, drawn: usize) -> String 
 
 /// The object's outline (`vertices`, object frame) at `pose`
 /// (`[x, y, theta_deg]`), world frame.
-fn outline(vertices: &[Vector], pose: [Real; 3]) -> Vec<Vector> {
+pub(super) fn outline(vertices: &[Vector], pose: [Real; 3]) -> Vec<Vector> {
     let pose = Pose::from_array(pose);
     vertices.iter().map(|&v| pose.transform_point(v)).collect()
 }
 
-fn points(ps: &[Vector]) -> Vec<Point> {
+pub(super) fn points(ps: &[Vector]) -> Vec<Point> {
     ps.iter().map(|p| [p.x, p.y]).collect()
+}
+
+/// The scene's environment elements within the world rectangle `lo`..`hi`:
+/// half-planes clipped to it with their boundary line, polygons as given.
+pub(super) fn environment_shapes(scene: &SceneSpec, lo: Vector, hi: Vector) -> Vec<Shape> {
+    scene
+        .environment
+        .iter()
+        .flat_map(|e| {
+            let half_plane = e.half_plane.as_ref().map(|hp| {
+                let n = vector(hp.normal[0], hp.normal[1]).normalize_or_zero();
+                let p = vector(hp.point[0], hp.point[1]);
+                Shape {
+                    kind: ShapeKind::HalfPlane,
+                    polygon: points(&clip_half_plane(p, n, lo, hi)),
+                    boundary: clip_line(p, vector(-n.y, n.x), lo, hi)
+                        .map(|(a, b)| [[a.x, a.y], [b.x, b.y]]),
+                }
+            });
+            let polygon = e.polygon.as_ref().map(|poly| Shape {
+                kind: ShapeKind::Polygon,
+                polygon: poly.clone(),
+                boundary: None,
+            });
+            half_plane.into_iter().chain(polygon)
+        })
+        .collect()
 }
 
 /// The world bounds around every outline, finger and arrow of `plan` and its

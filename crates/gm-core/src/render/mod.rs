@@ -3,7 +3,8 @@
 //! figure data behind both.
 //!
 //! Entry points: [`figure`], [`svg`] and [`html`], with [`RenderSettings`]
-//! choosing the steps drawn and the title. Everything is drawn from the
+//! choosing the steps drawn and the title; [`scene_svg`] draws a scene
+//! without a plan and [`states_svg`] its contact-state graph. Everything is drawn from the
 //! [`Plan`] alone (its steps and the scene it carries), so a plan file renders
 //! without its scene file.
 //!
@@ -16,6 +17,7 @@
 mod figure;
 mod html;
 mod layout;
+mod states;
 mod svg;
 
 pub use figure::{
@@ -23,8 +25,8 @@ pub use figure::{
     MarkedPose, Outline, Paint, Point, RegraspMove, Shape, ShapeKind, StateColour,
 };
 
-use crate::plan::Plan;
-use crate::scene::SceneSpec;
+use crate::plan::{ContactStates, Plan};
+use crate::scene::{Scene, SceneSpec};
 
 /// Which steps a picture draws, and its title.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -73,4 +75,16 @@ pub fn scene_svg(
     settings: &RenderSettings,
 ) -> String {
     svg::document(&Figure::scene(scene, extra, notes, settings))
+}
+
+/// The contact-state graph of `scene` (whose states were generated), as
+/// `report` gives it ([`ContactStates::of`], or a plan's `contact_states`),
+/// as a standalone SVG document: one node per state in bands by degrees of
+/// freedom, each a picture of the object at a typical configuration of the
+/// state with its name; edges labelled with their rough cost; the start's
+/// and goal's states marked, the elaborated states filled and the k
+/// shortest paths drawn heavier, the first boldest (what `gm states --svg`
+/// draws). `settings.title` names the scene.
+pub fn states_svg(scene: &Scene, report: &ContactStates, settings: &RenderSettings) -> String {
+    states::document(scene, report, settings)
 }

@@ -10,7 +10,7 @@
 
 use std::fmt::Write as _;
 
-use super::figure::{Bounds, Figure, FigureStep, LegendEntry, Point, ShapeKind};
+use super::figure::{Bounds, Colours, Figure, FigureStep, LegendEntry, Point, Shape, ShapeKind};
 use super::layout::{GAP, MARGIN, WIDTH, panel_width};
 use crate::math::Real;
 use crate::plan::StepKind;
@@ -25,7 +25,7 @@ macro_rules! put {
 /// Height of a panel's caption, pixels.
 const CAPTION: Real = 20.0;
 pub(super) const FONT: &str = "system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif";
-const WHITE: &str = "#ffffff";
+pub(super) const WHITE: &str = "#ffffff";
 
 /// The figure as a standalone SVG document.
 pub(super) fn document(fig: &Figure) -> String {
@@ -153,7 +153,7 @@ pub(super) struct View {
 
 impl View {
     /// The view of `bounds` `width` pixels wide.
-    fn of(bounds: &Bounds, width: Real) -> View {
+    pub(super) fn of(bounds: &Bounds, width: Real) -> View {
         let k = width / (bounds.hi[0] - bounds.lo[0]);
         View {
             left: bounds.lo[0],
@@ -174,7 +174,7 @@ impl View {
         }
     }
 
-    fn at(&self, p: Point) -> (Real, Real) {
+    pub(super) fn at(&self, p: Point) -> (Real, Real) {
         ((p[0] - self.left) * self.k, (self.top - p[1]) * self.k)
     }
 
@@ -228,9 +228,21 @@ fn arrow(
 /// The environment, clipped to the view by the clip path `clip`: solid
 /// sides hatched, boundaries drawn.
 pub(super) fn environment(out: &mut String, fig: &Figure, view: &View, clip: &str) {
-    let ground = &fig.colours.environment.stroke;
+    shapes(out, &fig.environment, &fig.colours, view, clip);
+}
+
+/// Environment `shapes` in `view`, clipped by the clip path `clip`, in the
+/// figure's `colours` (see [`environment`]).
+pub(super) fn shapes(
+    out: &mut String,
+    shapes: &[Shape],
+    colours: &Colours,
+    view: &View,
+    clip: &str,
+) {
+    let ground = &colours.environment.stroke;
     put!(out, r#"<g class="environment" clip-path="url(#{clip})">"#);
-    for shape in &fig.environment {
+    for shape in shapes {
         match shape.kind {
             ShapeKind::HalfPlane => {
                 if !shape.polygon.is_empty() {

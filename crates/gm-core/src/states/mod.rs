@@ -1107,6 +1107,27 @@ fn mean_configuration(world: &World, st: &ContactState) -> [Real; 3] {
     sum.map(|x| x / count)
 }
 
+/// A pose to picture a state by: its valid lattice point nearest its mean
+/// configuration `mean` ([`StateInfo::mean`]: the centroid's distance plus
+/// the object's size × the angle between them), the middle lattice point
+/// when none is valid; `None` for an empty lattice.
+pub fn typical_pose(world: &World, state: &ContactState, mean: [Real; 3]) -> Option<Pose> {
+    let o = world.object();
+    let size = o.size();
+    let distance = |p: &Pose| {
+        let c = p.transform_point(o.centroid());
+        let dt = (p.theta_deg - mean[2] + 180.0).rem_euclid(360.0) - 180.0;
+        ((c.x - mean[0]).powi(2) + (c.y - mean[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
+    };
+    let points = state.lattice().points();
+    let best = points
+        .iter()
+        .filter(|q| valid(world, state, q))
+        .filter_map(|q| state.pose(o, q))
+        .min_by(|a, b| distance(a).total_cmp(&distance(b)));
+    best.or_else(|| state.pose(o, points.get(points.len() / 2)?))
+}
+
 impl ContactGraph {
     /// Neighbours of state `s` with edge costs.
     fn neighbours(&self, s: usize) -> impl Iterator<Item = (usize, Real)> + '_ {
