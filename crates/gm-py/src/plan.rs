@@ -236,6 +236,23 @@ impl Plan {
         json_to_py(py, &value)
     }
 
+    /// The contact-state graph of a scene whose states were generated, as a
+    /// dict (the form of `gm states --json`): `states` (each with `name`,
+    /// `contacts` in words, `dof`, `coordinates` as [least, greatest] per
+    /// coordinate, `lattice_points`, `elaborated`), `edges` (`a`, `b`, rough
+    /// `cost`, `shared` lattice points), `start` and `goal` (the states
+    /// holding those poses), `k` and the k shortest `paths` of the last
+    /// elaboration (`states`, `cost`), and `attempts` (`k`, `states`
+    /// elaborated, `status`), one per elaboration. None for hand-written states.
+    #[getter]
+    fn contact_states<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(cs) = &self.inner.contact_states else {
+            return Ok(None);
+        };
+        let value = guard(py, || to_json_value(cs))?;
+        json_to_py(py, &value).map(Some)
+    }
+
     /// The scene that was planned (embedded in the plan).
     #[getter]
     fn scene(&self, py: Python<'_>) -> PyResult<Scene> {

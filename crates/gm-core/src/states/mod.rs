@@ -586,6 +586,25 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
         )?;
     }
 
+    // States of one configuration, merged by pose below.
+    let mut fixed: Vec<(Pose, Draft)> = Vec::new();
+    let single = |state: ContactState, prims: Vec<Primitive>, t: Real| -> Option<(Pose, Draft)> {
+        let q = Coords {
+            theta: t,
+            slide: None,
+        };
+        let pose = state.pose(o, &q)?;
+        Some((
+            pose,
+            Draft {
+                primitives: prims,
+                state,
+                rows: vec![(t, Vec::new())],
+                columns: Vec::new(),
+            },
+        ))
+    };
+
     // Two point primitives.
     for (x, p) in points.iter().enumerate() {
         for q in &points[x + 1..] {
@@ -668,7 +687,7 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                 Coordinate::Unused,
             );
             let ok = |t: Real| {
-                valid(
+                valid_strict(
                     world,
                     &probe,
                     &Coords {
@@ -681,6 +700,27 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
             let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
                 continue;
             };
+            if last.1 - first.0 <= eps_t {
+                // One configuration only: a 0-DOF state, merged by pose.
+                let t = first.0;
+                let state = ContactState::new(
+                    name.clone(),
+                    contacts.clone(),
+                    Coordinate::Determined(t),
+                    Coordinate::Unused,
+                );
+                if valid(
+                    world,
+                    &state,
+                    &Coords {
+                        theta: t,
+                        slide: None,
+                    },
+                ) {
+                    fixed.extend(single(state, vec![*p, *q], t));
+                }
+                continue;
+            }
             let mut thetas = grid(first.0, last.1, g.theta_step, eps_t);
             for (a, bb) in &dom {
                 insert_value(&mut thetas, *a, eps_t);
@@ -710,7 +750,6 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
     }
 
     // A face and a point, or two faces: one configuration.
-    let mut fixed: Vec<(Pose, Draft)> = Vec::new();
     for (x, f) in faces.iter().enumerate() {
         let Primitive::Face { edge, piece } = *f else {
             unreachable!()
@@ -1133,6 +1172,27 @@ fn mean_configuration(world: &World, st: &ContactState) -> [Real; 3] {
 fn metric(a: [Real; 3], c: [Real; 3], size: Real) -> Real {
     let dt = (a[2] - c[2] + 180.0).rem_euclid(360.0) - 180.0;
     ((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
+}
+
+/// A pose to picture a state by: its valid lattice point nearest its mean
+/// configuration `mean` ([`StateInfo::mean`]: the centroid's distance plus
+/// the object's size × the angle between them), the middle lattice point
+/// when none is valid; `None` for an empty lattice.
+pub fn typical_pose(world: &World, state: &ContactState, mean: [Real; 3]) -> Option<Pose> {
+    let o = world.object();
+    let size = o.size();
+    let distance = |p: &Pose| {
+        let c = p.transform_point(o.centroid());
+        let dt = (p.theta_deg - mean[2] + 180.0).rem_euclid(360.0) - 180.0;
+        ((c.x - mean[0]).powi(2) + (c.y - mean[1]).powi(2)).sqrt() + size * dt.to_radians().abs()
+    };
+    let points = state.lattice().points();
+    let best = points
+        .iter()
+        .filter(|q| valid(world, state, q))
+        .filter_map(|q| state.pose(o, q))
+        .min_by(|a, b| distance(a).total_cmp(&distance(b)));
+    best.or_else(|| state.pose(o, points.get(points.len() / 2)?))
 }
 
 impl ContactGraph {
