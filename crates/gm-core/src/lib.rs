@@ -22,7 +22,7 @@
 //! 9. [`lazy`]: the same graph evaluated on demand, node by node as the
 //!    search reaches it, and the node identities both modes order ties by.
 //! 10. [`search`]: start and goal nodes, and Dijkstra's method (section 7.1)
-//!    over either graph.
+//!     over either graph.
 //! 11. [`plan`]: the result, its steps and statistics.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
