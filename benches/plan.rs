@@ -72,6 +72,35 @@ fn plans(c: &mut Criterion) {
     group.finish();
 }
 
+/// The scenes whose contact states are generated from the geometry, both
+/// graph modes: generation and lattice alignment (scene loading) are left
+/// out, planning (elaboration of the k shortest paths included) is timed.
+fn generated(c: &mut Criterion) {
+    let mut group = c.benchmark_group("generated");
+    group.sample_size(10);
+    for name in [
+        "generated-tumbling",
+        "generated-slide-tumble-slide",
+        "corner",
+        "book",
+        "step",
+        "hexagon",
+    ] {
+        let scene = example(name, &[]);
+        for mode in [GraphMode::Eager, GraphMode::Lazy] {
+            group.bench_function(format!("{name}/{}", mode.as_str()), |b| {
+                b.iter(|| Planner::new(black_box(&scene)).graph(mode).plan().unwrap())
+            });
+        }
+        // Generation alone: enumeration, ranges, aligned lattices, the graph.
+        let spec = scene.spec().clone();
+        group.bench_function(format!("{name}/generate"), |b| {
+            b.iter(|| Scene::from_spec(black_box(spec.clone())).unwrap())
+        });
+    }
+    group.finish();
+}
+
 /// The targets, both graph modes: the composite scene at finger
 /// spacing 0.125 (488,448 candidates), and the slippery tumbling on the
 /// coarser lattice, where there is no path and the search exhausts what the
@@ -140,5 +169,12 @@ fn growth(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, nodes_and_arcs, plans, lazy_targets, growth);
+criterion_group!(
+    benches,
+    nodes_and_arcs,
+    plans,
+    generated,
+    lazy_targets,
+    growth
+);
 criterion_main!(benches);
