@@ -186,6 +186,16 @@ fn an_unbounded_state_needs_a_workspace_and_the_workspace_must_hold_start_and_go
     .unwrap_err()
     .to_string();
     assert!(e.contains("workspace.max"), "{e}");
+    // A lattice too fine is refused before it is built.
+    let text = format!(
+        "{}\nslide_step = 1e-5\n[workspace]\nmin = [-400.0, -1.0]\nmax = [400.0, 4.0]\n{poses}",
+        BOX.trim_end()
+    );
+    let e = scene(&text).unwrap_err().to_string();
+    assert!(
+        e.contains("planner.slide_step") && e.contains("lattice"),
+        "{e}"
+    );
     for (key, value) in [
         ("theta_step", "0.0"),
         ("theta_step", "120.0"),

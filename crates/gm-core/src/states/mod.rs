@@ -253,6 +253,27 @@ impl Draft {
     }
 }
 
+/// The most lattice points a generated state may have before any is
+/// placed: generation refuses finer steps with a scene error, as planning
+/// refuses lattices over `planner.max_candidates`.
+pub const MAX_STATE_POINTS: usize = 1 << 22;
+
+/// Roughly how many grid values `[lo, hi]` holds at `step`, counted without
+/// placing them.
+fn values_in(lo: Real, hi: Real, step: Real) -> usize {
+    let n = ((hi - lo) / step).abs() + 3.0;
+    if n.is_finite() && n < 1e15 {
+        n as usize
+    } else {
+        usize::MAX
+    }
+}
+
+/// A state's name from its primitives.
+fn state_name(ps: &[Primitive], b: &Boundary) -> String {
+    ps.iter().map(|p| p.name(b)).collect::<Vec<_>>().join("+")
+}
+
 /// Inserts `v` into the ascending `values` unless one lies within `eps`.
 fn insert_value(values: &mut Vec<Real>, v: Real, eps: Real) -> bool {
     let k = values.partition_point(|&x| x < v);
@@ -517,6 +538,22 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
             },
             StateLattice::default(),
         );
+        let rows = values_in(tlo, thi, g.theta_step);
+        let cols = values_in(slo, shi, g.slide_step);
+        if rows.saturating_mul(cols) > MAX_STATE_POINTS {
+            return Err(GenerationError {
+                field: if cols > rows {
+                    "planner.slide_step"
+                } else {
+                    "planner.theta_step"
+                }
+                .into(),
+                reason: format!(
+                    "state `{}` would have about {rows} x {cols} lattice points, more than {MAX_STATE_POINTS}; coarsen the steps or narrow the workspace",
+                    state_name(&[*p], b)
+                ),
+            });
+        }
         let thetas = grid(tlo, thi, g.theta_step, eps_t);
         let columns = grid(slo, shi, g.slide_step, eps_s);
         let mut d = Draft {
@@ -559,6 +596,14 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
         let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
             continue;
         };
+        if values_in(first.0, last.1, g.slide_step) > MAX_STATE_POINTS {
+            return Err(GenerationError {
+                field: "planner.slide_step".into(),
+                reason: format!(
+                    "a state would have more than {MAX_STATE_POINTS} lattice values along its slide; coarsen `slide_step`"
+                ),
+            });
+        }
         let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
         for (a, bb) in &dom {
             insert_value(&mut slides, *a, eps_s);
@@ -647,6 +692,14 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                         continue;
                     };
                     k += 1;
+                    if values_in(first.0, last.1, g.slide_step) > MAX_STATE_POINTS {
+                        return Err(GenerationError {
+                            field: "planner.slide_step".into(),
+                            reason: format!(
+                                "a state would have more than {MAX_STATE_POINTS} lattice values along its slide; coarsen `slide_step`"
+                            ),
+                        });
+                    }
                     let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
                     for (a, bb) in &dom {
                         insert_value(&mut slides, *a, eps_s);
@@ -720,6 +773,14 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                     fixed.extend(single(state, vec![*p, *q], t));
                 }
                 continue;
+            }
+            if values_in(first.0, last.1, g.theta_step) > MAX_STATE_POINTS {
+                return Err(GenerationError {
+                    field: "planner.theta_step".into(),
+                    reason: format!(
+                        "a state would have more than {MAX_STATE_POINTS} lattice values along its theta; coarsen `theta_step`"
+                    ),
+                });
             }
             let mut thetas = grid(first.0, last.1, g.theta_step, eps_t);
             for (a, bb) in &dom {
