@@ -51,6 +51,9 @@ fn normal_tangential(c: &gm_core::assess::ContactReport) -> (Real, Real, Real) {
 /// not slipping, and no environment contact moving along its normal. Other
 /// steps carry none.
 fn check_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
+    if matches!(step.kind, StepKind::FingerSlide | StepKind::FingerRoll) {
+        return check_finger_move_motion(scene, k, step);
+    }
     let Some(m) = &step.motion else {
         assert_ne!(step.kind, StepKind::Displace, "step {k}: no motion");
         return;
@@ -106,6 +109,135 @@ fn check_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
     assert!(
         fx.abs() < 1e-8 && (fy - weight).abs() < 1e-8 && moment.abs() < 1e-8,
         "step {k}: forces during motion do not balance gravity"
+    );
+}
+
+/// A finger motion's forces during the motion at its end: stable above
+/// d_min, balanced, every contact within its limits, the moving finger on
+/// its cone's edge when it slides and inside it when it rolls, every other
+/// contact sticking.
+fn check_finger_move_motion(scene: &Scene, k: usize, step: &gm_core::plan::Step) {
+    let m = step
+        .motion
+        .as_ref()
+        .expect("a finger motion has its forces");
+    assert_eq!(m.status, StabilityStatus::Stable, "step {k}");
+    assert_eq!(m.velocity, [0.0; 3], "step {k}: the object stays");
+    let d = m.d.unwrap();
+    assert!(d > scene.planner().d_min, "step {k}: d {d} during motion");
+    let j = step.finger_moved.unwrap();
+    for c in &m.contacts {
+        let (normal, tangential, slack) = normal_tangential(c);
+        assert!(
+            normal >= d - slack && normal <= c.fmax - d + slack,
+            "step {k}"
+        );
+        let moving = c.finger == Some(j);
+        if moving && step.kind == StepKind::FingerSlide {
+            assert_eq!(c.mode, ContactMode::Slide, "step {k}");
+            assert!(
+                (tangential.abs() - c.mu * normal).abs() <= slack,
+                "step {k}: a sliding finger off its cone edge"
+            );
+        } else {
+            assert_eq!(c.mode, ContactMode::Stick, "step {k}");
+            assert!(tangential.abs() <= c.mu * normal + slack, "step {k}");
+        }
+    }
+    let weight = scene.world().object().weight();
+    let [fx, fy, moment] = net_wrench(&m.contacts, step.stability.centroid);
+    assert!(
+        fx.abs() < 1e-8 && (fy - weight).abs() < 1e-8 && moment.abs() < 1e-8,
+        "step {k}: forces during the finger's motion do not balance gravity"
+    );
+}
+
+/// The invariants of a finger slide or roll from `prev` to `step`: the
+/// object and the other fingers still, one finger to an adjacent cell (along
+/// one edge for a slide, or over one vertex for a roll), friction dragging
+/// the object along the sliding finger's slip, and d > d_min at both ends
+/// under the step's modes.
+fn check_finger_move(
+    scene: &Scene,
+    k: usize,
+    prev: &gm_core::plan::Step,
+    step: &gm_core::plan::Step,
+) {
+    use gm_core::stability::Mode;
+    assert_eq!(step.state, prev.state, "step {k}");
+    assert!(
+        close(&step.stability.pose, &prev.stability.pose),
+        "step {k}: the object moved"
+    );
+    let j = step.finger_moved.unwrap();
+    let (a, b): (Vec<Real>, Vec<Real>) = (
+        prev.stability.fingers.iter().map(|f| f.u).collect(),
+        step.stability.fingers.iter().map(|f| f.u).collect(),
+    );
+    for f in 0..a.len() {
+        assert_eq!(a[f] == b[f], f != j, "step {k}: finger {f}");
+    }
+    let world = scene.world();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cell = |u: Real| cells.iter().position(|c| (c.u - u).abs() < 1e-9).unwrap();
+    let (from, to) = (cell(a[j]), cell(b[j]));
+    let c = cells.len();
+    assert!(
+        (from + 1) % c == to || (to + 1) % c == from,
+        "step {k}: finger {j} moves from cell {from} to {to}, not an adjacent one"
+    );
+    let over_vertex = cells[from].edge != cells[to].edge;
+    assert!(
+        !over_vertex || step.kind == StepKind::FingerRoll,
+        "step {k}: a finger slides over a vertex"
+    );
+    assert!(
+        step.cost > 0.0,
+        "step {k}: the finger's contact point moves"
+    );
+    // d > d_min at the tail under the step's modes (the head's is the
+    // step's motion, checked by check_finger_move_motion).
+    let si = scene.state_index(&step.state).unwrap();
+    let coords = scene.states()[si]
+        .coords_from(
+            step.coords.get("theta").copied(),
+            step.coords.get("slide").copied(),
+        )
+        .unwrap();
+    let mut modes = vec![Mode::Stick; a.len()];
+    if step.kind == StepKind::FingerSlide {
+        let (p, q) = (
+            prev.stability.fingers[j].point,
+            step.stability.fingers[j].point,
+        );
+        let contact = step
+            .stability
+            .contacts
+            .iter()
+            .find(|c| c.finger == Some(j))
+            .unwrap();
+        let sigma = gm_core::graph::slide_sigma(
+            vector(contact.normal[0], contact.normal[1]),
+            vector(p[0], p[1]),
+            vector(q[0], q[1]),
+        );
+        modes[j] = Mode::Slide { sigma };
+        // Friction drags the object along the finger's slip.
+        let m = step.motion.as_ref().unwrap();
+        let f = m.contacts.iter().find(|c| c.finger == Some(j)).unwrap();
+        let force = f.force.unwrap();
+        let slip = [q[0] - p[0], q[1] - p[1]];
+        assert!(
+            force[0] * slip[0] + force[1] * slip[1] > 0.0,
+            "step {k}: friction against the finger's slip"
+        );
+    }
+    let tail =
+        gm_core::assess::assess_modes(scene, si, &coords, &a, None, &modes, &Solver::default());
+    assert!(
+        tail.d.unwrap() > scene.planner().d_min,
+        "step {k}: d {:?} at the tail under the step's modes",
+        tail.d
     );
 }
 
@@ -247,6 +379,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 );
                 assert_eq!(step.cost, scene.planner().regrasp_cost.unwrap_or(0.0));
             }
+            StepKind::FingerSlide | StepKind::FingerRoll => check_finger_move(scene, k, prev, step),
             StepKind::Transition => {
                 assert_ne!(step.state, prev.state);
                 assert!(close(&step.stability.pose, &prev.stability.pose));
@@ -255,8 +388,10 @@ fn check_plan(scene: &Scene, plan: &Plan) {
             }
         }
     }
-    let regrasps = steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
-    assert_eq!(plan.summary.regrasps, regrasps);
+    let count = |kind| steps.iter().filter(|s| s.kind == kind).count();
+    assert_eq!(plan.summary.regrasps, count(StepKind::Regrasp));
+    assert_eq!(plan.summary.finger_slides, count(StepKind::FingerSlide));
+    assert_eq!(plan.summary.finger_rolls, count(StepKind::FingerRoll));
     assert_eq!(plan.summary.steps, steps.len() - 1);
     let total = plan.summary.cost.unwrap();
     assert!(
@@ -697,4 +832,137 @@ fn a_goal_typed_with_six_decimals_matches_its_lattice_pose() {
         .unwrap();
     let plan = Planner::new(&moved).plan().unwrap();
     assert_eq!(plan.status, PlanStatus::Found, "{typed}: {:?}", plan.reason);
+}
+
+fn with_motion(mut spec: SceneSpec, motion: &[&str]) -> SceneSpec {
+    spec.fingers.motion = motion.iter().map(|m| m.to_string()).collect();
+    spec
+}
+
+#[test]
+fn fingers_that_slide_and_roll_tumble_the_slippery_box_without_a_regrasp() {
+    let mut spec = example("tumbling");
+    spec.friction.environment = 0.2;
+    let (_, fixed) = plan(spec.clone(), 2);
+    assert_eq!(fixed.summary.regrasps, 2);
+    let (scene, moving) = plan(with_motion(spec, &["slide", "roll"]), 2);
+    check_plan(&scene, &moving);
+    assert_eq!(moving.summary.regrasps, 0);
+    assert!(moving.summary.finger_slides > 0 && moving.summary.finger_rolls > 0);
+    assert!(moving.summary.cost.unwrap() < fixed.summary.cost.unwrap());
+}
+
+#[test]
+fn every_finger_motion_of_the_examples_passes_the_invariants() {
+    for (name, mu, spacing, motion) in [
+        ("tumbling", 0.5, 0.2, &["slide", "roll"][..]),
+        ("tumbling", 0.2, 0.125, &["slide", "roll"][..]),
+        ("tumbling", 0.2, 0.2, &["roll"][..]),
+        ("tumbling", 0.2, 0.2, &["slide"][..]),
+        ("slide-tumble-slide", 0.2, 0.2, &["slide", "roll"][..]),
+        ("slide-tumble-slide", 0.2, 0.25, &["slide", "roll"][..]),
+    ] {
+        let mut spec = with_motion(example(name), motion);
+        spec.friction.environment = mu;
+        spec.fingers.spacing = spacing;
+        let (scene, p) = plan(spec, 2);
+        if p.status == PlanStatus::Found {
+            check_plan(&scene, &p);
+        }
+        if !motion.contains(&"slide") {
+            assert_eq!(p.summary.finger_slides, 0, "{name}");
+        }
+        if !motion.contains(&"roll") {
+            assert_eq!(p.summary.finger_rolls, 0, "{name}");
+        }
+    }
+}
+
+#[test]
+fn without_finger_motion_the_plans_are_unchanged() {
+    for name in ["tumbling", "slide-tumble-slide"] {
+        let (_, a) = plan(example(name), 2);
+        let (_, b) = plan(with_motion(example(name), &[]), 2);
+        assert_eq!(comparable(&a), comparable(&b));
+        assert!(
+            a.steps
+                .iter()
+                .all(|s| !matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll))
+        );
+        assert_eq!(a.stats.arcs.finger_slide + a.stats.arcs.finger_roll, 0);
+    }
+}
+
+/// A 4 x 2 box of weight 1 lying on the floor (μ_env = 1, f_max = 10), one
+/// finger (μ = 0.5, f_max = 10) at the middle of its top edge sliding to the
+/// right. By hand: the finger's force on the object is (N/2, -N), dragging
+/// it along the slip; balance gives the floor normals n1 = N/4 + 1/2 (left)
+/// and n2 = 3N/4 + 1/2 (right), friction best all on the right corner
+/// (|t2| = N/2), so both corners' cone margins are (N/4 + 1/2)/√2; that
+/// grows with N while the finger's limit margin 10 - N shrinks, and d is
+/// largest where they meet: N = (10√2 - 1/2)/(1/4 + √2), d = 10 - N.
+#[test]
+fn a_sliding_finger_lies_on_the_cone_edge_against_its_slip_with_the_margin_by_hand() {
+    use gm_core::stability::Mode;
+    let text = r#"
+[object]
+vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]
+weight = 1.0
+[[environment]]
+name = "floor"
+half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
+[friction]
+environment = 1.0
+fingers = 0.5
+[limits]
+environment_normal_force = 10.0
+finger_normal_force = 10.0
+[fingers]
+count = 1
+radius = 0.5
+max_gap = 2.0
+spacing = 0.5
+motion = ["slide"]
+[planner]
+d_min = 0.05
+arc_samples = 3
+[[state]]
+name = "lying"
+contacts = [{ edge = 0, on = "floor" }]
+slide = { from = -2.0, to = 2.0, step = 1.0 }
+[start]
+pose = [0.0, 1.0, 0.0]
+[goal]
+pose = [1.0, 1.0, 0.0]
+"#;
+    let scene = Scene::from_toml_str(text).unwrap();
+    let coords = scene.states()[0].coords_from(None, Some(-2.0)).unwrap();
+    // u = 8 is the top edge's middle, (0, 2) in the world; the finger moves
+    // towards +x, against the edge's direction, so σ = -1.
+    let sigma = gm_core::graph::slide_sigma(vector(0.0, -1.0), vector(-0.1, 2.0), vector(0.1, 2.0));
+    assert_eq!(sigma, -1.0);
+    let a = gm_core::assess::assess_modes(
+        &scene,
+        0,
+        &coords,
+        &[8.0],
+        None,
+        &[Mode::Slide { sigma }],
+        &Solver::default(),
+    );
+    let root2: Real = std::f64::consts::SQRT_2;
+    let n = (10.0 * root2 - 0.5) / (0.25 + root2);
+    let d = a.d.unwrap();
+    assert!(
+        (d - (10.0 - n)).abs() < 1e-6,
+        "d = {d}, by hand {}",
+        10.0 - n
+    );
+    let finger = a.contacts.iter().find(|c| c.finger == Some(0)).unwrap();
+    assert_eq!(finger.mode, ContactMode::Slide);
+    let f = finger.force.unwrap();
+    assert!(
+        (f[0] - n / 2.0).abs() < 1e-4 && (f[1] + n).abs() < 1e-4,
+        "{f:?}"
+    );
 }

@@ -154,6 +154,11 @@ fn every_sample_is_valid_and_steps_are_hit_exactly() {
             StepKind::Regrasp | StepKind::Transition => {
                 assert_eq!(s.pose, step.stability.pose);
             }
+            StepKind::FingerSlide | StepKind::FingerRoll => {
+                // The object stays; the moving finger keeps touching it.
+                assert_eq!(s.pose, step.stability.pose);
+                assert!(s.fingers.iter().all(|f| f.contact));
+            }
             StepKind::Start => {}
         }
     }

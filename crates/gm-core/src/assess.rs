@@ -137,6 +137,21 @@ pub fn assess(
     twist: Option<&Twist>,
     solver: &Solver,
 ) -> Assessment {
+    assess_modes(scene, state, coords, fingers, twist, &[], solver)
+}
+
+/// [`assess`] with the fingers' contact modes given: finger i slides or
+/// sticks as `finger_modes[i]` says (sticking where the list is short), as
+/// while a finger slides over the object.
+pub fn assess_modes(
+    scene: &Scene,
+    state: usize,
+    coords: &Coords,
+    fingers: &[Real],
+    twist: Option<&Twist>,
+    finger_modes: &[Mode],
+    solver: &Solver,
+) -> Assessment {
     let world = scene.world();
     let st = &scene.states()[state];
     let object = world.object();
@@ -199,7 +214,13 @@ pub fn assess(
         })
         .chain((0..placed.len()).map(|i| (ContactKind::Finger, None, Some(i))))
         .collect();
-    contacts.extend(placed.iter().map(|f| f.contact(world.fingers())));
+    contacts.extend(placed.iter().enumerate().map(|(i, f)| {
+        let mut c = f.contact(world.fingers());
+        if let Some(&mode) = finger_modes.get(i) {
+            c.mode = mode;
+        }
+        c
+    }));
     let centroid = pose.transform_point(object.centroid());
     let margin = solver.margin(&contacts, centroid, object.weight(), true);
     let reason = match margin.status {

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger};
 use crate::error::{Error, Result};
 use crate::lattice::{PoseSample, Sampling};
-use crate::math::{Pose, Real};
+use crate::math::{Pose, Real, Vector};
 use crate::plan::ArcStats;
 use crate::progress::Progress;
 use crate::scene::PlannerSettings;
@@ -52,6 +52,13 @@ pub enum ArcKind {
     Regrasp,
     /// A change of contact state at an unchanged configuration.
     Transition,
+    /// One finger slides over the object to an adjacent cell of its edge
+    /// while the object and the other fingers stay.
+    FingerSlide,
+    /// One finger rolls without slipping to an adjacent cell (over a vertex
+    /// where the cells lie on two edges) while the object and the other
+    /// fingers stay.
+    FingerRoll,
     /// From the search's virtual start, or into its virtual goal.
     Endpoint,
 }
@@ -347,6 +354,18 @@ pub fn build_graph(
         ..Default::default()
     };
 
+    if world.fingers.moves() {
+        let (moves, lps) =
+            finger_move_arcs(world, settings, cells, sampling, &usable, solver, progress)?;
+        lp_solves += lps;
+        counts.finger_slide = moves
+            .iter()
+            .filter(|a| a.kind == ArcKind::FingerSlide)
+            .count() as u64;
+        counts.finger_roll = moves.len() as u64 - counts.finger_slide;
+        arcs.extend(moves);
+    }
+
     let (hubs, regrasp, lps) = regrasp_arcs(
         world,
         settings,
@@ -609,6 +628,77 @@ pub fn test_arc_between(
     }
 }
 
+/// The finger motion arcs of every usable node: each finger set's moves are
+/// tested once, in its increasing-cell labelling, and every labelling takes
+/// them over with the moving finger's label.
+fn finger_move_arcs(
+    world: &World,
+    settings: &PlannerSettings,
+    cells: &[FingerPoint],
+    sampling: &Sampling,
+    usable: &[bool],
+    solver: &CountingSolver,
+    progress: &dyn Progress,
+) -> Result<(Vec<Arc>, u64)> {
+    let nodes = &sampling.nodes;
+    let c = cells.len();
+    progress.start("finger moves", nodes.len() as u64);
+    type Tested = Vec<(u16, u16, FingerMotion, Real)>;
+    let tests: Vec<Result<(Tested, u64)>> = (0..nodes.len())
+        .into_par_iter()
+        .map(|i| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let set = nodes.cells_of(i);
+            let mut out = Vec::new();
+            let mut lps = 0;
+            if usable[i] && set.is_sorted() {
+                let (s, p) = (nodes.state[i] as usize, nodes.pose[i] as usize);
+                let sample = &sampling.poses[s][p];
+                for (k, to, head) in finger_moves(set, c) {
+                    if !nodes.find(s, p, &head, c).is_some_and(|j| usable[j]) {
+                        continue;
+                    }
+                    let t = test_finger_move(world, settings, cells, sample, set, k, to, solver);
+                    lps += t.lp_solves;
+                    if let Some((motion, cost)) = t.motion {
+                        out.push((set[k], to, motion, cost));
+                    }
+                }
+            }
+            progress.advance(1);
+            Ok((out, lps))
+        })
+        .collect();
+    progress.finish();
+    let tests: Vec<(Tested, u64)> = tests.into_iter().collect::<Result<_>>()?;
+    let lp_solves = tests.iter().map(|t| t.1).sum();
+    let mut arcs = Vec::new();
+    for i in (0..nodes.len()).filter(|&i| usable[i]) {
+        let (s, p) = (nodes.state[i] as usize, nodes.pose[i] as usize);
+        let labelled = nodes.cells_of(i);
+        let mut sorted = labelled.to_vec();
+        sorted.sort_unstable();
+        let base = nodes
+            .find(s, p, &sorted, c)
+            .expect("every labelling is a node");
+        for &(from, to, motion, cost) in &tests[base].0 {
+            let mut head = labelled.to_vec();
+            let f = head
+                .iter()
+                .position(|&x| x == from)
+                .expect("the moving finger");
+            head[f] = to;
+            let j = nodes
+                .find(s, p, &head, c)
+                .expect("every labelling is a node");
+            arcs.push(Arc::new(i as u32, j as u32, cost, motion.arc_kind()));
+        }
+    }
+    Ok((arcs, lp_solves))
+}
+
 /// Regrasp groups, their hubs and arcs. The margin with finger j removed
 /// depends only on the pose and the other fingers' cells, so it is solved once
 /// per such configuration, whichever finger was removed.
@@ -852,4 +942,315 @@ impl PoseIndex {
         out.sort_unstable();
         out
     }
+}
+
+/// How a finger moves along the object without lifting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum FingerMotion {
+    /// The disk rolls without slipping: its contact sticks.
+    Roll,
+    /// The finger slips over the object: its force lies on the friction
+    /// cone's edge that opposes the slip.
+    Slide,
+}
+
+impl FingerMotion {
+    /// The arc kind of this motion.
+    pub fn arc_kind(self) -> ArcKind {
+        match self {
+            FingerMotion::Roll => ArcKind::FingerRoll,
+            FingerMotion::Slide => ArcKind::FingerSlide,
+        }
+    }
+}
+
+/// The finger cell next to `cell` along the boundary: the next one
+/// counter-clockwise when `forward`, else the previous, wrapping around the
+/// perimeter.
+pub fn adjacent_cell(cell: u16, forward: bool, count: usize) -> u16 {
+    let c = count as u32;
+    let k = u32::from(cell);
+    (if forward {
+        (k + 1) % c
+    } else {
+        (k + c - 1) % c
+    }) as u16
+}
+
+/// One point of a finger's path along the boundary, object frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerPathPoint {
+    /// The contact point on the object boundary.
+    pub point: Vector,
+    /// The outward unit normal of the contact: the edge's, or on a vertex
+    /// the direction from the vertex to the disk's centre.
+    pub outward: Vector,
+    /// How far the disk has turned since the path's start if it rolls, in
+    /// radians, counter-clockwise positive: Δu / radius along an edge and
+    /// the exterior angle over a vertex.
+    pub turn: Real,
+}
+
+/// The path of a finger from cell `from` to the adjacent cell `to` (see
+/// [`adjacent_cell`]), object frame: both ends and `samples` interior points
+/// evenly spaced along the disk centre's path, with the points where it
+/// reaches and leaves a vertex it rolls over. `None` unless the cells are
+/// adjacent.
+pub fn finger_path(
+    object: &crate::world::Object,
+    cells: &[FingerPoint],
+    from: u16,
+    to: u16,
+    radius: Real,
+    samples: usize,
+) -> Option<Vec<FingerPathPoint>> {
+    let c = cells.len();
+    let forward = adjacent_cell(from, true, c) == to;
+    if !forward && adjacent_cell(from, false, c) != to || from == to {
+        return None;
+    }
+    let (a, b) = (&cells[from as usize], &cells[to as usize]);
+    let sign = if forward { 1.0 } else { -1.0 };
+    let m = samples;
+    let mut out = Vec::with_capacity(m + 4);
+    if a.edge == b.edge {
+        let length = (b.point - a.point).length();
+        for k in 0..m + 2 {
+            let t = k as Real / (m + 1) as Real;
+            let point = if k == m + 1 {
+                b.point
+            } else {
+                a.point + (b.point - a.point) * t
+            };
+            out.push(FingerPathPoint {
+                point,
+                outward: a.normal,
+                turn: sign * length * t / radius,
+            });
+        }
+        return Some(out);
+    }
+    // Over the vertex between the two edges: along a's edge to the vertex,
+    // about the vertex through the exterior angle, along b's edge.
+    let vertex = object.vertex(if forward { a.edge + 1 } else { a.edge });
+    let la = (vertex - a.point).length();
+    let lb = (b.point - vertex).length();
+    let cross = a.normal.x * b.normal.y - a.normal.y * b.normal.x;
+    let phi = cross.atan2(a.normal.dot(b.normal));
+    let arc = radius * phi.abs();
+    let total = la + arc + lb;
+    let mut at: Vec<Real> = (0..m + 2)
+        .map(|k| total * k as Real / (m + 1) as Real)
+        .collect();
+    at.extend([la, la + arc]);
+    at.sort_by(Real::total_cmp);
+    at.dedup_by(|x, y| (*x - *y).abs() <= 1e-12 * total);
+    let last = at.len() - 1;
+    for (k, &s) in at.iter().enumerate() {
+        let p = if k == 0 {
+            FingerPathPoint {
+                point: a.point,
+                outward: a.normal,
+                turn: 0.0,
+            }
+        } else if k == last {
+            FingerPathPoint {
+                point: b.point,
+                outward: b.normal,
+                turn: sign * (la + lb) / radius + phi,
+            }
+        } else if s <= la {
+            FingerPathPoint {
+                point: a.point + (vertex - a.point) * (s / la),
+                outward: a.normal,
+                turn: sign * s / radius,
+            }
+        } else if s <= la + arc {
+            let psi = phi.signum() * (s - la) / radius;
+            let (sin, cos) = psi.sin_cos();
+            let n = a.normal;
+            FingerPathPoint {
+                point: vertex,
+                outward: crate::math::vector(cos * n.x - sin * n.y, sin * n.x + cos * n.y),
+                turn: sign * la / radius + psi,
+            }
+        } else {
+            let along = s - la - arc;
+            FingerPathPoint {
+                point: vertex + (b.point - vertex) * (along / lb),
+                outward: b.normal,
+                turn: sign * (la + along) / radius + phi,
+            }
+        };
+        out.push(p);
+    }
+    Some(out)
+}
+
+/// The outcome of testing one finger motion arc.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerMoveTest {
+    /// The cheaper feasible motion and its cost (eq. 11 on the moving
+    /// finger), if any is.
+    pub motion: Option<(FingerMotion, Real)>,
+    /// LPs solved.
+    pub lp_solves: u64,
+}
+
+/// σ of a finger sliding from `a` to `b` (world points) on a contact with
+/// inward normal `inward`: friction on the object drags it along the
+/// finger's slip, so σ is the sign of the slip along the local x axis.
+pub fn slide_sigma(inward: Vector, a: Vector, b: Vector) -> Real {
+    crate::math::right_of(inward).dot(b - a).signum()
+}
+
+/// Tests the arc on which the finger at cell `set[k]` of the finger set
+/// `set` (increasing cells) at lattice point `sample` moves to the adjacent
+/// cell `to`, the object and the other fingers still: shared by both graph
+/// modes. Each motion the scene allows is tried (a slide only along one
+/// edge, a roll over a vertex too): the geometry (the moving disk against
+/// the environment and the other disks, `max_gap`) and d > d_min must hold
+/// at both ends and at the path's interior points ([`finger_path`]), the
+/// moving finger sliding on its cone's edge against the slip or sticking as
+/// it rolls, every other contact sticking. The cost is ∫ |f| |dp| of the
+/// moving finger along its contact point's path (eq. 11), by the
+/// trapezoidal rule; the cheaper feasible motion is kept, a roll on a tie.
+/// The reverse arc is a test of its own.
+#[allow(clippy::too_many_arguments)]
+pub fn test_finger_move(
+    world: &World,
+    settings: &PlannerSettings,
+    cells: &[FingerPoint],
+    sample: &PoseSample,
+    set: &[u16],
+    k: usize,
+    to: u16,
+    solver: &CountingSolver,
+) -> FingerMoveTest {
+    let fingers = &world.fingers;
+    let none = FingerMoveTest {
+        motion: None,
+        lp_solves: 0,
+    };
+    let Ok(pose) = &sample.pose else {
+        return none;
+    };
+    let from = set[k];
+    let Some(path) = finger_path(
+        &world.object,
+        cells,
+        from,
+        to,
+        fingers.radius,
+        settings.arc_samples,
+    ) else {
+        return none;
+    };
+    let same_edge = cells[from as usize].edge == cells[to as usize].edge;
+    let mut motions = Vec::new();
+    if fingers.roll {
+        motions.push(FingerMotion::Roll);
+    }
+    if fingers.slide && same_edge {
+        motions.push(FingerMotion::Slide);
+    }
+    if motions.is_empty() {
+        return none;
+    }
+    let others: Vec<(usize, PlacedFinger)> = set
+        .iter()
+        .enumerate()
+        .filter(|&(l, _)| l != k)
+        .map(|(l, &c)| {
+            let placed = sample.fingers[c as usize].expect("node fingers are placed");
+            (l, placed)
+        })
+        .collect();
+    let rotation = pose.rotation();
+    let mut placed = Vec::with_capacity(path.len());
+    for p in &path {
+        let point = pose.transform_point(p.point);
+        let outward = rotation.apply(p.outward);
+        let f = PlacedFinger {
+            point,
+            center: point + outward * fingers.radius,
+            inward: -outward,
+        };
+        if contact::check_finger(world, k, &f).is_err()
+            || others
+                .iter()
+                .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())
+        {
+            return none;
+        }
+        placed.push(f);
+    }
+    let sigma = slide_sigma(
+        placed[0].inward,
+        placed[0].point,
+        placed[placed.len() - 1].point,
+    );
+    let centroid = pose.transform_point(world.object.centroid);
+    let env = sample.contacts.len();
+    let mut lp_solves = 0;
+    let mut best: Option<(FingerMotion, Real)> = None;
+    'motion: for motion in motions {
+        let mut magnitudes = Vec::with_capacity(placed.len());
+        for f in &placed {
+            let mut contacts = sample.contacts.clone();
+            for (l, &c) in set.iter().enumerate() {
+                if l == k {
+                    let mut contact = f.contact(fingers);
+                    if motion == FingerMotion::Slide {
+                        contact.mode = Mode::Slide { sigma };
+                    }
+                    contacts.push(contact);
+                } else {
+                    let g = sample.fingers[c as usize].expect("node fingers are placed");
+                    contacts.push(g.contact(fingers));
+                }
+            }
+            lp_solves += 1;
+            let margin = solver.margin(&contacts, centroid, world.object.weight, true);
+            if margin.value() <= settings.d_min {
+                continue 'motion;
+            }
+            magnitudes.push(margin.forces[env + k].length());
+        }
+        let mut cost = 0.0;
+        for w in 0..placed.len() - 1 {
+            let dp = (placed[w + 1].point - placed[w].point).length();
+            cost += 0.5 * (magnitudes[w] + magnitudes[w + 1]) * dp;
+        }
+        if best.is_none_or(|(_, c)| cost < c) {
+            best = Some((motion, cost));
+        }
+    }
+    FingerMoveTest {
+        motion: best,
+        lp_solves,
+    }
+}
+
+/// The finger motions out of finger set `set` (increasing cells), in order:
+/// (index in `set` of the moving finger, its new cell, the head's cells in
+/// increasing order), each to an adjacent cell that no other finger holds.
+pub fn finger_moves(set: &[u16], cell_count: usize) -> Vec<(usize, u16, Vec<u16>)> {
+    let mut out = Vec::new();
+    for (k, &from) in set.iter().enumerate() {
+        for forward in [true, false] {
+            let to = adjacent_cell(from, forward, cell_count);
+            if to == from
+                || set.contains(&to)
+                || (!forward && adjacent_cell(from, true, cell_count) == to)
+            {
+                continue;
+            }
+            let mut head = set.to_vec();
+            head[k] = to;
+            head.sort_unstable();
+            out.push((k, to, head));
+        }
+    }
+    out
 }

@@ -429,6 +429,10 @@ fn permutations(n: usize) -> Vec<Vec<usize>> {
 /// direction); the upper end is one step forward.
 type ArcKey = (u16, u32, Axis, u64, bool);
 
+/// A finger motion to test: (state, lattice point, the tail's sorted cells'
+/// code, the moving finger's cell, its new cell).
+type MoveKey = (u16, u32, u64, u16, u16);
+
 impl Expand for LazyGraph<'_> {
     fn len(&self) -> usize {
         self.ids.len()
@@ -473,6 +477,11 @@ impl Expand for LazyGraph<'_> {
                     for (t, q) in self.index.partners(id.state, id.point) {
                         wanted.push((t, q, code));
                     }
+                    if self.world.fingers().moves() {
+                        for (_, _, head) in graph::finger_moves(&sorted, c) {
+                            wanted.push((id.state, id.point, graph::cells_code(&head, c)));
+                        }
+                    }
                 }
                 Some(j) => {
                     for cell in 0..c as u16 {
@@ -487,8 +496,10 @@ impl Expand for LazyGraph<'_> {
         }
         self.evaluate(wanted)?;
 
-        // 2. The displacement arcs to test and the hold margins to solve.
+        // 2. The displacement and finger motion arcs to test and the hold
+        // margins to solve.
         let mut tests: Vec<ArcKey> = Vec::new();
+        let mut moves: Vec<MoveKey> = Vec::new();
         let mut holds: Vec<SetKey> = Vec::new();
         for id in batch_ids.iter().filter(|id| id.hub == 0) {
             let state = &states[id.state as usize];
@@ -508,6 +519,23 @@ impl Expand for LazyGraph<'_> {
                     }
                     let lower = if forward { id.point } else { q as u32 };
                     tests.push((id.state, lower, axis, code, forward));
+                }
+            }
+            if self.world.fingers().moves() {
+                for (k, to, head) in graph::finger_moves(&sorted, c) {
+                    let mut labelled_head = labelled.clone();
+                    let f = labelled
+                        .iter()
+                        .position(|&x| x == sorted[k])
+                        .expect("the moving finger");
+                    labelled_head[f] = to;
+                    let target = Id::node(id.state, id.point, &labelled_head, c);
+                    if self.usable(id.state, id.point, &head).is_none()
+                        || self.settled_id(&target, settled)
+                    {
+                        continue;
+                    }
+                    moves.push((id.state, id.point, code, sorted[k], to));
                 }
             }
             for j in 0..n {
@@ -531,6 +559,8 @@ impl Expand for LazyGraph<'_> {
         }
         tests.sort_unstable();
         tests.dedup();
+        moves.sort_unstable();
+        moves.dedup();
         holds.sort_unstable();
         holds.dedup();
         if self.progress.cancelled() {
@@ -576,6 +606,27 @@ impl Expand for LazyGraph<'_> {
                 )
             })
             .collect();
+        let moved: Vec<graph::FingerMoveTest> = moves
+            .par_iter()
+            .map(|&(s, p, code, from, to)| {
+                let set = Id::decode(code, n, c);
+                let k = set
+                    .iter()
+                    .position(|&x| x == from)
+                    .expect("the moving finger");
+                graph::test_finger_move(
+                    world,
+                    settings,
+                    cells,
+                    &poses[s as usize][p as usize],
+                    &set,
+                    k,
+                    to,
+                    solver,
+                )
+            })
+            .collect();
+        self.counts.arc_lps += moved.iter().map(|t| t.lp_solves).sum::<u64>();
         let margins: Vec<Real> = holds
             .par_iter()
             .map(|&(s, p, code)| {
@@ -628,6 +679,28 @@ impl Expand for LazyGraph<'_> {
                                 });
                             }
                         }
+                    }
+                    for (k, to, _) in graph::finger_moves(&sorted, c) {
+                        let key = (id.state, id.point, code, sorted[k], to);
+                        let Ok(m) = moves.binary_search(&key) else {
+                            continue;
+                        };
+                        let Some((motion, cost)) = moved[m].motion else {
+                            continue;
+                        };
+                        let mut head = labelled.clone();
+                        let f = head
+                            .iter()
+                            .position(|&x| x == sorted[k])
+                            .expect("the moving finger");
+                        head[f] = to;
+                        let to = self.handle(Id::node(id.state, id.point, &head, c));
+                        let kind = motion.arc_kind();
+                        match kind {
+                            ArcKind::FingerSlide => self.counts.arcs.finger_slide += 1,
+                            _ => self.counts.arcs.finger_roll += 1,
+                        }
+                        succ.push(Successor { to, cost, kind });
                     }
                     for j in 0..n {
                         let mut others = labelled.clone();

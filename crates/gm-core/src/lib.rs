@@ -17,12 +17,12 @@
 //!    contact states, start, goal and planner settings.
 //! 6. [`assess`]: one configuration checked and reported in full.
 //! 7. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
-//! 8. [`graph`]: displacement and regrasp arcs, and transitions between states
+//! 8. [`graph`]: displacement, regrasp and finger motion arcs, and transitions between states
 //!    (sections 5.3 and 6).
 //! 9. [`lazy`]: the same graph evaluated on demand, node by node as the
 //!    search reaches it, and the node identities both modes order ties by.
 //! 10. [`search`]: start and goal nodes, and Dijkstra's method (section 7.1)
-//!    over either graph.
+//!     over either graph.
 //! 11. [`plan`]: the result, its steps and statistics.
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and

@@ -260,6 +260,12 @@ pub struct ReachedPose {
 pub struct Summary {
     /// Number of regrasp steps.
     pub regrasps: usize,
+    /// Number of steps on which a finger slides over the object.
+    #[serde(default)]
+    pub finger_slides: usize,
+    /// Number of steps on which a finger rolls along the object.
+    #[serde(default)]
+    pub finger_rolls: usize,
     /// Number of moves after the start (displacements, regrasps, transitions).
     pub steps: usize,
     /// Total cost, always finite: X_regr per regrasp plus Σ c_disp (eq. 11-12)
@@ -367,6 +373,16 @@ pub struct ArcStats {
     pub transition: u64,
     /// Regrasp groups.
     pub regrasp_groups: u64,
+    /// Directed arcs on which a finger slides over the object.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub finger_slide: u64,
+    /// Directed arcs on which a finger rolls along the object.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub finger_roll: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// What a step does.
@@ -381,6 +397,12 @@ pub enum StepKind {
     Regrasp,
     /// The contact state changes at an unchanged configuration.
     Transition,
+    /// One finger slides over the object to an adjacent cell while the
+    /// object and the other fingers stay.
+    FingerSlide,
+    /// One finger rolls without slipping to an adjacent cell, or over a
+    /// vertex, while the object and the other fingers stay.
+    FingerRoll,
 }
 
 impl StepKind {
@@ -391,6 +413,8 @@ impl StepKind {
             StepKind::Displace => "displace",
             StepKind::Regrasp => "regrasp",
             StepKind::Transition => "transition",
+            StepKind::FingerSlide => "finger_slide",
+            StepKind::FingerRoll => "finger_roll",
         }
     }
 }
@@ -607,6 +631,8 @@ mod tests {
             StepKind::Displace,
             StepKind::Regrasp,
             StepKind::Transition,
+            StepKind::FingerSlide,
+            StepKind::FingerRoll,
         ] {
             assert_eq!(serde_json::to_value(k).unwrap(), k.as_str());
         }

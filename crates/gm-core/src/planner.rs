@@ -763,6 +763,8 @@ fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
         reason: Some(reason),
         summary: Summary {
             regrasps: 0,
+            finger_slides: 0,
+            finger_rolls: 0,
             steps: 0,
             cost: None,
         },
@@ -817,6 +819,21 @@ fn report(
             (Some(a), None) => match a.kind {
                 ArcKind::Displace { .. } => (StepKind::Displace, None, a.cost),
                 ArcKind::Transition => (StepKind::Transition, None, 0.0),
+                ArcKind::FingerSlide | ArcKind::FingerRoll => {
+                    let before = Id::decode(
+                        prev.expect("a finger move has a tail").cells,
+                        n,
+                        cells.len(),
+                    );
+                    let after = Id::decode(id.cells, n, cells.len());
+                    let f = (0..n).find(|&f| before[f] != after[f]);
+                    let kind = if a.kind == ArcKind::FingerSlide {
+                        StepKind::FingerSlide
+                    } else {
+                        StepKind::FingerRoll
+                    };
+                    (kind, f, a.cost)
+                }
                 ArcKind::Regrasp | ArcKind::Endpoint => {
                     unreachable!(
                         "regrasp arcs pass through hubs; endpoint arcs are not on the path"
@@ -839,6 +856,24 @@ fn report(
                 let delta = coords.get(axis) - from.get(axis);
                 Some(motion(scene, s, &coords, &us, axis, delta, solver))
             }
+            ArcKind::FingerSlide | ArcKind::FingerRoll => {
+                let f = finger_moved.expect("a finger move moves a finger");
+                let before = Id::decode(
+                    prev.expect("a finger move has a tail").cells,
+                    n,
+                    cells.len(),
+                );
+                Some(finger_motion(
+                    scene,
+                    s,
+                    &coords,
+                    &us,
+                    f,
+                    (a.kind == ArcKind::FingerSlide).then_some(before[f]),
+                    cells,
+                    solver,
+                ))
+            }
             _ => None,
         });
         steps.push(Step {
@@ -851,13 +886,18 @@ fn report(
             motion,
         });
     }
-    let regrasps = steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
+    let count = |kind| steps.iter().filter(|s| s.kind == kind).count();
+    let regrasps = count(StepKind::Regrasp);
+    let finger_slides = count(StepKind::FingerSlide);
+    let finger_rolls = count(StepKind::FingerRoll);
     Plan {
         scene: scene.spec().clone(),
         status: PlanStatus::Found,
         reason: None,
         summary: Summary {
             regrasps,
+            finger_slides,
+            finger_rolls,
             steps: steps.len().saturating_sub(1),
             cost: Some(cost),
         },
@@ -889,6 +929,47 @@ fn motion(
     let a = assess(scene, s, coords, us, Some(&twist), solver);
     Motion {
         velocity: [twist.linear.x, twist.linear.y, twist.angular.to_degrees()],
+        status: a.status,
+        d: a.d,
+        contacts: a.contacts,
+    }
+}
+
+/// The stability at the end of a finger motion step, as its arc's check
+/// solved it: the object still, finger `f` at its new place sliding on the
+/// cone's edge against its slip from cell `slid_from` when that is given
+/// (a slide), else sticking (a roll), every other contact sticking.
+#[allow(clippy::too_many_arguments)]
+fn finger_motion(
+    scene: &Scene,
+    s: usize,
+    coords: &Coords,
+    us: &[Real],
+    f: usize,
+    slid_from: Option<u16>,
+    cells: &[FingerPoint],
+    solver: &Solver,
+) -> Motion {
+    use crate::stability::Mode;
+    let mut modes = vec![Mode::Stick; us.len()];
+    if let Some(from) = slid_from {
+        let state = &scene.states()[s];
+        let world = scene.world();
+        let pose = state
+            .pose(world.object(), coords)
+            .expect("plan steps have valid poses");
+        let radius = world.fingers().radius();
+        let a = cells[from as usize].placed(&pose, radius);
+        let b = crate::contact::FingerPoint::at(world.object(), us[f])
+            .expect("plan fingers sit on cells")
+            .placed(&pose, radius);
+        modes[f] = Mode::Slide {
+            sigma: graph::slide_sigma(b.inward, a.point, b.point),
+        };
+    }
+    let a = crate::assess::assess_modes(scene, s, coords, us, None, &modes, solver);
+    Motion {
+        velocity: [0.0; 3],
         status: a.status,
         d: a.d,
         contacts: a.contacts,

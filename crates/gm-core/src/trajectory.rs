@@ -152,9 +152,12 @@ pub fn trajectory_within(
         });
     };
     out.push(still(first, 0, 0.0, 0.0, &static_forces(first)));
+    // Each disk's turning angle so far (degrees): rolls turn it.
+    let mut turns = vec![0.0; first.stability.fingers.len()];
     for (k, pair) in plan.steps.windows(2).enumerate() {
         let (prev, step) = (&pair[0], &pair[1]);
         let phase = k + 1;
+        let before = out.len();
         let times = (1..=samples).map(|i| i as Real / samples as Real);
         match step.kind {
             StepKind::Displace => {
@@ -196,10 +199,60 @@ pub fn trajectory_within(
                     out.push(sample);
                 }
             }
+            StepKind::FingerSlide | StepKind::FingerRoll => {
+                let j = step.finger_moved.ok_or_else(|| {
+                    Error::argument(
+                        "plan",
+                        format!("steps[{phase}]: a finger motion without finger_moved"),
+                    )
+                })?;
+                let path = finger_move_path(&scene, prev, step, j, 8 * samples)?;
+                let forces = step
+                    .motion
+                    .as_ref()
+                    .map(|m| finger_forces(&m.contacts, step.stability.fingers.len()))
+                    .unwrap_or_else(|| static_forces(step));
+                let start = out.len();
+                for s in times {
+                    let mut sample = still(step, phase, s, phase as Real - 1.0 + s, &forces);
+                    if s < 1.0 {
+                        let (center, turn) = along_finger_path(&scene, step, &path, s);
+                        sample.fingers[j].center = arr(center);
+                        sample.fingers[j].turn = turn;
+                    } else {
+                        sample.fingers[j].turn = path.last().map_or(0.0, |p| p.turn);
+                    }
+                    out.push(sample);
+                }
+                if step.kind == StepKind::FingerRoll {
+                    for sample in &mut out[start..] {
+                        sample.fingers[j].turn = turns[j] + sample.fingers[j].turn.to_degrees();
+                    }
+                    turns[j] += path.last().map_or(0.0, |p| p.turn).to_degrees();
+                } else {
+                    for sample in &mut out[start..] {
+                        sample.fingers[j].turn = turns[j];
+                    }
+                }
+                for sample in &mut out[start..] {
+                    for (i, f) in sample.fingers.iter_mut().enumerate() {
+                        if i != j {
+                            f.turn = turns[i];
+                        }
+                    }
+                }
+            }
             StepKind::Transition | StepKind::Start => {
                 let f = static_forces(step);
                 for s in times {
                     out.push(still(step, phase, s, phase as Real - 1.0 + s, &f));
+                }
+            }
+        }
+        if !matches!(step.kind, StepKind::FingerSlide | StepKind::FingerRoll) {
+            for sample in &mut out[before..] {
+                for (f, turn) in sample.fingers.iter_mut().zip(&turns) {
+                    f.turn = *turn;
                 }
             }
         }
@@ -209,6 +262,70 @@ pub fn trajectory_within(
         samples: out,
         notes,
     })
+}
+
+/// The path of finger `j` from its place at `prev` to its place at `step`,
+/// adjacent finger cells, with `interior` points inside.
+fn finger_move_path(
+    scene: &Scene,
+    prev: &Step,
+    step: &Step,
+    j: usize,
+    interior: usize,
+) -> Result<Vec<crate::graph::FingerPathPoint>> {
+    let world = scene.world();
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let cell = |u: Real| {
+        cells
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                let d = |c: &FingerPoint| {
+                    let x = (c.u - u).abs();
+                    x.min(world.object().perimeter() - x)
+                };
+                d(a.1).total_cmp(&d(b.1))
+            })
+            .map(|(k, _)| k as u16)
+            .expect("at least one cell")
+    };
+    let (a, b) = (
+        cell(prev.stability.fingers[j].u),
+        cell(step.stability.fingers[j].u),
+    );
+    crate::graph::finger_path(
+        world.object(),
+        &cells,
+        a,
+        b,
+        world.fingers().radius(),
+        interior,
+    )
+    .ok_or_else(|| {
+        Error::argument(
+            "plan",
+            format!("finger {j} moves between cells {a} and {b}, which are not adjacent"),
+        )
+    })
+}
+
+/// The disk centre (world) and turn (radians) of a finger at time `s` along
+/// `path`, the object at `step`'s pose; linear between the path's points.
+fn along_finger_path(
+    scene: &Scene,
+    step: &Step,
+    path: &[crate::graph::FingerPathPoint],
+    s: Real,
+) -> (Vector, Real) {
+    let pose = crate::math::Pose::from_array(step.stability.pose);
+    let r = scene.world().fingers().radius();
+    let x = s * (path.len() - 1) as Real;
+    let k = (x.floor() as usize).min(path.len() - 2);
+    let t = x - k as Real;
+    let (p, q) = (&path[k], &path[k + 1]);
+    let centre = |p: &crate::graph::FingerPathPoint| p.point + p.outward * r;
+    let local = centre(p) + (centre(q) - centre(p)) * t;
+    (pose.transform_point(local), p.turn + (q.turn - p.turn) * t)
 }
 
 fn arr(v: Vector) -> [Real; 2] {

@@ -188,9 +188,28 @@ pub struct Fingers {
     pub(crate) clearance: Real,
     pub(crate) mu: Real,
     pub(crate) fmax: Real,
+    pub(crate) slide: bool,
+    pub(crate) roll: bool,
 }
 
 impl Fingers {
+    /// Whether a finger may slide over the object to an adjacent cell of
+    /// the same edge (`fingers.motion` lists `"slide"`).
+    pub fn slides(&self) -> bool {
+        self.slide
+    }
+
+    /// Whether a finger may roll to an adjacent cell, over a vertex too
+    /// (`fingers.motion` lists `"roll"`).
+    pub fn rolls(&self) -> bool {
+        self.roll
+    }
+
+    /// Whether fingers move along the object at all.
+    pub fn moves(&self) -> bool {
+        self.slide || self.roll
+    }
+
     /// Number of fingers N.
     pub fn count(&self) -> usize {
         self.count

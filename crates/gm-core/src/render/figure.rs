@@ -401,6 +401,8 @@ impl Figure {
     ) -> Self {
         let no_summary = Summary {
             regrasps: 0,
+            finger_slides: 0,
+            finger_rolls: 0,
             steps: 0,
             cost: None,
         };
@@ -546,6 +548,18 @@ impl Figure {
                         "transition".to_string(),
                         "transition →".to_string(),
                     ),
+                    StepKind::FingerSlide | StepKind::FingerRoll => {
+                        let what = format!(
+                            "{} (finger {})",
+                            if s.kind == StepKind::FingerSlide {
+                                "finger slide"
+                            } else {
+                                "finger roll"
+                            },
+                            s.finger_moved.map_or("?".into(), |f| f.to_string())
+                        );
+                        (FINGER_MOVE, what.clone(), format!("{what} ·"))
+                    }
                 };
                 // The margin drawn is the one of the forces drawn.
                 let shown_d = match (&s.motion, moving) {
@@ -560,8 +574,12 @@ impl Figure {
                     .filter(|(_, f)| f.center.iter().all(|c| c.is_finite()))
                     .map(|(f, finger)| {
                         let moved = s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+                        let slid = matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll)
+                            && s.finger_moved == Some(f);
                         let (fill, stroke) = if moved {
                             (REGRASP.tint(0.3), REGRASP)
+                        } else if slid {
+                            (FINGER_MOVE.tint(0.3), FINGER_MOVE)
                         } else {
                             (FINGER_FILL, FINGER_STROKE)
                         };
@@ -895,6 +913,7 @@ pub(super) const STATE_COLOURS: [Rgb; 6] = [
 const FINGER_FILL: Rgb = Rgb(0xf3, 0xe3, 0xbd);
 const FINGER_STROKE: Rgb = Rgb(0x8d, 0x6a, 0x2f);
 pub(super) const REGRASP: Rgb = Rgb(0xd6, 0x33, 0x6c);
+pub(super) const FINGER_MOVE: Rgb = Rgb(0x0c, 0x85, 0x99);
 pub(super) const FINGER_FORCE: Rgb = Rgb(0xe8, 0x59, 0x0c);
 pub(super) const ENVIRONMENT_FORCE: Rgb = Rgb(0x18, 0x64, 0xab);
 pub(super) const INK: Rgb = Rgb(0x21, 0x25, 0x29);

@@ -149,6 +149,12 @@ pub struct FingersSpec {
     /// Omitted, half the radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance: Option<Real>,
+    /// How a finger may move along the object without lifting: any of
+    /// `"slide"` (it slips over the object) and `"roll"` (the disk rolls
+    /// without slipping, over vertices too). Empty, the default, keeps the
+    /// fingers fixed on the object: every change of place is a regrasp.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<String>,
 }
 
 fn default_gap() -> String {

@@ -931,7 +931,31 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
             ));
         }
     };
+    let (mut slide, mut roll) = (false, false);
+    for (k, m) in f.motion.iter().enumerate() {
+        let seen = match m.as_str() {
+            "slide" => std::mem::replace(&mut slide, true),
+            "roll" => std::mem::replace(&mut roll, true),
+            other => {
+                return Err(SceneError::new(
+                    format!("fingers.motion[{k}]"),
+                    format!(
+                        "`{}` is not a finger motion: use \"slide\" (the finger slips over the object) or \"roll\" (the disk rolls without slipping)",
+                        other.escape_debug()
+                    ),
+                ));
+            }
+        };
+        if seen {
+            return Err(SceneError::new(
+                format!("fingers.motion[{k}]"),
+                format!("`{m}` is listed twice; list each motion once"),
+            ));
+        }
+    }
     Ok(Fingers {
+        slide,
+        roll,
         count: f.count,
         radius: f.radius,
         max_gap: f.max_gap,
