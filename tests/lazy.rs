@@ -56,6 +56,26 @@ fn every_example_has_the_same_plan_in_both_modes() {
 }
 
 #[test]
+fn fingers_that_slide_and_roll_give_the_same_plan_in_both_modes() {
+    let motion = ("fingers.motion", "[\"slide\", \"roll\"]".to_string());
+    let mu = ("friction.environment", "0.2".to_string());
+    for (name, spacing) in [
+        ("tumbling", "0.2"),
+        ("tumbling", "0.25"),
+        ("slide-tumble-slide", "0.2"),
+        ("tumbling-three-fingers", "1.0"),
+    ] {
+        let at = ("fingers.spacing", spacing.to_string());
+        let scene = example(name, &[motion.clone(), mu.clone(), at]);
+        let (eager, _) = same_in_both_modes(&scene);
+        if name == "tumbling" && spacing == "0.2" {
+            assert_eq!(eager.status, gm_core::PlanStatus::Found);
+            assert!(eager.summary.finger_slides + eager.summary.finger_rolls > 0);
+        }
+    }
+}
+
+#[test]
 fn the_papers_slippery_cases_agree_found_or_not() {
     let mu = ("friction.environment", "0.2".to_string());
     let coarse = ("fingers.spacing", "0.25".to_string());
@@ -125,6 +145,7 @@ proptest! {
         max_gap in 1.0f64..4.0,
         composite in any::<bool>(),
         weighted in any::<bool>(),
+        motion in 0usize..4,
     ) {
         let spacing = if fingers == 3 { "1.0" } else { "0.5" };
         let mut overrides = vec![
@@ -137,6 +158,8 @@ proptest! {
         if weighted {
             overrides.push(("planner.regrasp_cost", "100".to_string()));
         }
+        let motions = ["[]", "[\"slide\"]", "[\"roll\"]", "[\"slide\", \"roll\"]"];
+        overrides.push(("fingers.motion", motions[motion].to_string()));
         let name = if composite { "slide-tumble-slide" } else { "tumbling" };
         overrides.push(("state.pivot.theta.step", "-10.0".to_string()));
         let scene = example(name, &overrides);

@@ -96,6 +96,22 @@ def _regrasp(ax: "Axes", patches: Any, move: Mapping[str, Any], r: float) -> Non
     )
 
 
+def _finger_move(ax: "Axes", patches: Any, move: Mapping[str, Any], r: float) -> None:
+    """A sliding or rolling finger: its old place dashed and its centre's path with an arrow."""
+    old, path, colour = move["old"], move["path"], move["colour"]
+    ax.add_patch(patches.Circle(old, r, fill=False, edgecolor=colour, ls=":", lw=1.1, zorder=4))
+    xs, ys = [p[0] for p in path], [p[1] for p in path]
+    ax.plot(xs, ys, color=colour, lw=1.4, zorder=5)
+    if len(path) >= 2:
+        ax.annotate(
+            "",
+            xy=tuple(path[-1]),
+            xytext=tuple(path[-2]),
+            arrowprops=dict(arrowstyle="-|>", color=colour, lw=1.4, shrinkA=0, shrinkB=0),
+            zorder=5,
+        )
+
+
 def _step(ax: "Axes", patches: Any, figure: Mapping[str, Any], s: Mapping[str, Any]) -> None:
     """One step: object, centroid, fingers, forces, and a regrasp's move."""
     ax.add_patch(
@@ -111,6 +127,8 @@ def _step(ax: "Axes", patches: Any, figure: Mapping[str, Any], s: Mapping[str, A
     ax.plot(*s["centroid"], marker="+", color=figure["colours"]["ink"], ms=7, zorder=4)
     if s["regrasp"] is not None:
         _regrasp(ax, patches, s["regrasp"], float(figure["finger_radius"]))
+    if s.get("finger_move") is not None:
+        _finger_move(ax, patches, s["finger_move"], float(figure["finger_radius"]))
     for disk in s["fingers"]:
         ax.add_patch(
             patches.Circle(
@@ -183,6 +201,8 @@ def _overview(ax: "Axes", patches: Any, figure: Mapping[str, Any]) -> None:
     for s in steps:
         if s["regrasp"] is not None:
             _regrasp(ax, patches, s["regrasp"], float(figure["finger_radius"]))
+        if s.get("finger_move") is not None:
+            _finger_move(ax, patches, s["finger_move"], float(figure["finger_radius"]))
 
 
 def plot_figure(

@@ -811,9 +811,17 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         outln!(out, "reason: {reason}");
     }
     if plan.status == PlanStatus::Found {
+        let moves = if plan.summary.finger_slides + plan.summary.finger_rolls > 0 {
+            format!(
+                ", {} finger slides, {} finger rolls",
+                plan.summary.finger_slides, plan.summary.finger_rolls
+            )
+        } else {
+            String::new()
+        };
         outln!(
             out,
-            "plan: {} regrasps, {} steps, cost {:.6}",
+            "plan: {} regrasps{moves}, {} steps, cost {:.6}",
             plan.summary.regrasps,
             plan.summary.steps,
             plan.summary.cost.unwrap_or(Real::NAN)
@@ -835,9 +843,17 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         st.candidates,
         st.usable_nodes
     );
+    let finger_arcs = if st.arcs.finger_slide + st.arcs.finger_roll > 0 {
+        format!(
+            ", {} finger slide, {} finger roll",
+            st.arcs.finger_slide, st.arcs.finger_roll
+        )
+    } else {
+        String::new()
+    };
     outln!(
         out,
-        "arcs: {} displace, {} regrasp ({} groups), {} transition",
+        "arcs: {} displace, {} regrasp ({} groups), {} transition{finger_arcs}",
         st.arcs.displace,
         st.arcs.regrasp,
         st.arcs.regrasp_groups,

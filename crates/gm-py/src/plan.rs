@@ -209,6 +209,20 @@ impl Plan {
         self.inner.summary.regrasps
     }
 
+    /// The number of steps on which a finger slides over the object
+    /// (`fingers.motion` with `"slide"`).
+    #[getter]
+    fn finger_slides(&self) -> usize {
+        self.inner.summary.finger_slides
+    }
+
+    /// The number of steps on which a finger rolls along the object
+    /// (`fingers.motion` with `"roll"`).
+    #[getter]
+    fn finger_rolls(&self) -> usize {
+        self.inner.summary.finger_rolls
+    }
+
     /// Total cost, always finite: X_regr per regrasp plus the displacement
     /// costs (eq. 11-12), or the displacement costs alone when the scene gives
     /// no `planner.regrasp_cost` (paths then compare as (regrasps, cost));
@@ -219,9 +233,11 @@ impl Plan {
     }
 
     /// The steps as dicts, as in the JSON file: `kind` (`start`, `displace`,
-    /// `regrasp`, `transition`), `state`, `coords` (theta in degrees),
-    /// `finger_moved`, `cost`, and the configuration's stability report
-    /// (`status`, `d`, `pose`, `centroid`, `contacts`, `fingers`).
+    /// `regrasp`, `transition`, `finger_slide`, `finger_roll`), `state`,
+    /// `coords` (theta in degrees), `finger_moved`, `cost`, the
+    /// configuration's stability report (`status`, `d`, `pose`, `centroid`,
+    /// `contacts`, `fingers`) and `motion`, the forces during the step's
+    /// motion (None for the start, regrasps and transitions).
     #[getter]
     fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let value = guard(py, || to_json_value(&self.inner.steps))?;

@@ -229,6 +229,33 @@ pub struct FigureStep {
     pub forces_shown: ForcesShown,
     /// The move of a regrasp step.
     pub regrasp: Option<RegraspMove>,
+    /// The move of a finger slide or roll step.
+    #[serde(default)]
+    pub finger_move: Option<FingerMoveFigure>,
+}
+
+/// A finger sliding or rolling along the object, drawn as its old place
+/// dashed and its disk centre's path with an arrow; a roll also turns the
+/// disk (the HTML page animates a radius line on it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FingerMoveFigure {
+    /// The finger moved.
+    pub finger: usize,
+    /// `slide` or `roll`.
+    pub motion: String,
+    /// Its disk centre before the step.
+    pub old: Point,
+    /// Its disk centre after.
+    pub new: Point,
+    /// The disk centre's path, from `old` to `new` (around the vertex for
+    /// a roll over one).
+    pub path: Vec<Point>,
+    /// The disk's turn during the step in radians, counter-clockwise
+    /// positive: Δu / radius plus the exterior angle of a vertex rolled
+    /// over; 0 for a slide.
+    pub turn: Real,
+    /// The mark's colour.
+    pub colour: String,
 }
 
 /// Which of a step's forces a figure draws.
@@ -501,6 +528,12 @@ impl Figure {
 
         let r = scene.fingers.radius;
         let mut regrasps = 0;
+        // The scene, for the paths of fingers moving along the object.
+        let built = steps
+            .iter()
+            .any(|s| matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll))
+            .then(|| crate::Scene::from_spec(scene.clone()).ok())
+            .flatten();
         let figure_steps: Vec<FigureStep> = steps
             .iter()
             .enumerate()
@@ -521,6 +554,11 @@ impl Figure {
                         new: new.center,
                         colour: REGRASP.to_string(),
                     })
+                });
+                let finger_move = built.as_ref().and_then(|built| {
+                    let f = s.finger_moved?;
+                    let prev = steps.get(i.checked_sub(1)?)?;
+                    finger_move_figure(built, prev, s, f)
                 });
                 let moving = motion_differs(s, largest_force);
                 let (border, label, caption) = match s.kind {
@@ -631,6 +669,7 @@ impl Figure {
                     forces,
                     forces_shown,
                     regrasp,
+                    finger_move,
                 }
             })
             .collect();
@@ -899,6 +938,53 @@ fn paint(fill: Rgb, stroke: Rgb) -> Paint {
         fill: fill.to_string(),
         stroke: stroke.to_string(),
     }
+}
+
+/// The figure of finger `f`'s slide or roll from `prev` to `step`, or
+/// `None` where its places are not adjacent finger cells of `scene`.
+fn finger_move_figure(
+    scene: &crate::Scene,
+    prev: &Step,
+    step: &Step,
+    f: usize,
+) -> Option<FingerMoveFigure> {
+    let world = scene.world();
+    let object = world.object();
+    let cells = crate::lattice::finger_cells(object, world.fingers().spacing()).ok()?;
+    let cell = |u: Real| {
+        cells
+            .iter()
+            .position(|c| (c.u - u).abs() <= 1e-9 * object.perimeter())
+            .map(|k| k as u16)
+    };
+    let (a, b) = (
+        cell(prev.stability.fingers.get(f)?.u)?,
+        cell(step.stability.fingers.get(f)?.u)?,
+    );
+    let r = world.fingers().radius();
+    let path = crate::graph::finger_path(object, &cells, a, b, r, 8)?;
+    let pose = crate::math::Pose::from_array(step.stability.pose);
+    let centres = path
+        .iter()
+        .map(|p| {
+            let c = pose.transform_point(p.point + p.outward * r);
+            [c.x, c.y]
+        })
+        .collect();
+    let roll = step.kind == StepKind::FingerRoll;
+    Some(FingerMoveFigure {
+        finger: f,
+        motion: if roll { "roll" } else { "slide" }.to_string(),
+        old: prev.stability.fingers[f].center,
+        new: step.stability.fingers[f].center,
+        path: centres,
+        turn: if roll {
+            path.last().map_or(0.0, |p| p.turn)
+        } else {
+            0.0
+        },
+        colour: FINGER_MOVE.to_string(),
+    })
 }
 
 /// One colour per contact state, in scene order (then repeating).

@@ -31,7 +31,20 @@
     const step = plan.steps[current];
     $("step-index").textContent = current + " / " + last;
     const kind = $("step-kind");
-    kind.textContent = step.kind + (step.kind === "regrasp" ? " (finger " + step.finger_moved + ")" : "");
+    const moves = step.kind === "regrasp" || step.kind === "finger_slide" || step.kind === "finger_roll";
+    kind.textContent = step.kind + (moves ? " (finger " + step.finger_moved + ")" : "");
+    // A rolling disk turns: its radius line turns from the old orientation to the new.
+    for (const spoke of layer.querySelectorAll(".roll-spoke")) {
+      const turn = Number(spoke.dataset.turn);
+      spoke.style.transformBox = "view-box";
+      spoke.style.transformOrigin = spoke.dataset.cx + "px " + spoke.dataset.cy + "px";
+      if (typeof spoke.animate === "function") {
+        spoke.animate(
+          [{ transform: "rotate(" + -turn + "deg)" }, { transform: "rotate(0deg)" }],
+          { duration: 800, easing: "ease-in-out" }
+        );
+      }
+    }
     kind.className = "kind-" + step.kind;
     $("step-state").textContent = step.state;
     // A displacement shows its forces while the object moves; other steps

@@ -361,7 +361,55 @@ fn overview_layer(out: &mut String, fig: &Figure, view: &View) {
     }
     for step in &fig.steps {
         regrasp_mark(out, view, step, r);
+        finger_move_mark(out, view, step, r, false);
     }
+}
+
+/// A finger slide or roll: the finger's old place dashed and its disk
+/// centre's path with an arrow at the end; nothing for other steps. With
+/// `spoke`, a rolling disk also gets a radius line (class `roll-spoke`)
+/// whose `data-turn` is the turn in SVG degrees, which the HTML page
+/// animates.
+fn finger_move_mark(out: &mut String, view: &View, step: &FigureStep, r: Real, spoke: bool) {
+    let Some(m) = &step.finger_move else { return };
+    let a = view.at(m.old);
+    let colour = &m.colour;
+    put!(
+        out,
+        r#"<g class="finger-{}"><circle cx="{:.1}" cy="{:.1}" r="{r:.1}" fill="none" stroke="{colour}" stroke-width="1.1" stroke-dasharray="3 3"/>"#,
+        m.motion,
+        a.0,
+        a.1
+    );
+    let pts: Vec<(Real, Real)> = m.path.iter().map(|p| view.at(*p)).collect();
+    let line: Vec<String> = pts
+        .iter()
+        .map(|p| format!("{:.1},{:.1}", p.0, p.1))
+        .collect();
+    put!(
+        out,
+        r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="1.5"/>"#,
+        line.join(" ")
+    );
+    if let [.., p, q] = pts[..] {
+        arrow(out, p, q, colour, 1.5, "finger-move");
+    }
+    if spoke && m.motion == "roll" {
+        let c = view.at(m.new);
+        // Screen y points down: a counter-clockwise turn is a negative SVG rotation.
+        put!(
+            out,
+            r#"<line class="roll-spoke" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="2" data-turn="{:.2}" data-cx="{:.1}" data-cy="{:.1}"/>"#,
+            c.0,
+            c.1,
+            c.0,
+            c.1 - r,
+            -m.turn.to_degrees(),
+            c.0,
+            c.1
+        );
+    }
+    put!(out, "</g>");
 }
 
 /// A regrasp step's mark: the finger's old place dashed, an arrow to the new,
@@ -405,6 +453,7 @@ pub(super) fn step_layer(out: &mut String, fig: &Figure, view: &View, step: &Fig
     let ink = &fig.colours.ink;
     let r = fig.finger_radius * view.k;
     regrasp_mark(out, view, step, r);
+    finger_move_mark(out, view, step, r, true);
     put!(
         out,
         r#"<polygon class="object" fill="{}" points="{}" stroke="{}" stroke-width="2" stroke-linejoin="round"/>"#,
