@@ -229,6 +229,33 @@ pub struct FigureStep {
     pub forces_shown: ForcesShown,
     /// The move of a regrasp step.
     pub regrasp: Option<RegraspMove>,
+    /// The move of a finger slide or roll step.
+    #[serde(default)]
+    pub finger_move: Option<FingerMoveFigure>,
+}
+
+/// A finger sliding or rolling along the object, drawn as its old place
+/// dashed and its disk centre's path with an arrow; a roll also turns the
+/// disk (the HTML page animates a radius line on it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FingerMoveFigure {
+    /// The finger moved.
+    pub finger: usize,
+    /// `slide` or `roll`.
+    pub motion: String,
+    /// Its disk centre before the step.
+    pub old: Point,
+    /// Its disk centre after.
+    pub new: Point,
+    /// The disk centre's path, from `old` to `new` (around the vertex for
+    /// a roll over one).
+    pub path: Vec<Point>,
+    /// The disk's turn during the step in radians, counter-clockwise
+    /// positive: Δu / radius plus the exterior angle of a vertex rolled
+    /// over; 0 for a slide.
+    pub turn: Real,
+    /// The mark's colour.
+    pub colour: String,
 }
 
 /// Which of a step's forces a figure draws.
@@ -401,6 +428,8 @@ impl Figure {
     ) -> Self {
         let no_summary = Summary {
             regrasps: 0,
+            finger_slides: 0,
+            finger_rolls: 0,
             steps: 0,
             cost: None,
         };
@@ -499,6 +528,12 @@ impl Figure {
 
         let r = scene.fingers.radius;
         let mut regrasps = 0;
+        // The scene, for the paths of fingers moving along the object.
+        let built = steps
+            .iter()
+            .any(|s| matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll))
+            .then(|| crate::Scene::from_spec(scene.clone()).ok())
+            .flatten();
         let figure_steps: Vec<FigureStep> = steps
             .iter()
             .enumerate()
@@ -519,6 +554,11 @@ impl Figure {
                         new: new.center,
                         colour: REGRASP.to_string(),
                     })
+                });
+                let finger_move = built.as_ref().and_then(|built| {
+                    let f = s.finger_moved?;
+                    let prev = steps.get(i.checked_sub(1)?)?;
+                    finger_move_figure(built, prev, s, f)
                 });
                 let moving = motion_differs(s, largest_force);
                 let (border, label, caption) = match s.kind {
@@ -546,6 +586,18 @@ impl Figure {
                         "transition".to_string(),
                         "transition →".to_string(),
                     ),
+                    StepKind::FingerSlide | StepKind::FingerRoll => {
+                        let what = format!(
+                            "{} (finger {})",
+                            if s.kind == StepKind::FingerSlide {
+                                "finger slide"
+                            } else {
+                                "finger roll"
+                            },
+                            s.finger_moved.map_or("?".into(), |f| f.to_string())
+                        );
+                        (FINGER_MOVE, what.clone(), format!("{what} ·"))
+                    }
                 };
                 // The margin drawn is the one of the forces drawn.
                 let shown_d = match (&s.motion, moving) {
@@ -560,8 +612,12 @@ impl Figure {
                     .filter(|(_, f)| f.center.iter().all(|c| c.is_finite()))
                     .map(|(f, finger)| {
                         let moved = s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+                        let slid = matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll)
+                            && s.finger_moved == Some(f);
                         let (fill, stroke) = if moved {
                             (REGRASP.tint(0.3), REGRASP)
+                        } else if slid {
+                            (FINGER_MOVE.tint(0.3), FINGER_MOVE)
                         } else {
                             (FINGER_FILL, FINGER_STROKE)
                         };
@@ -613,6 +669,7 @@ impl Figure {
                     forces,
                     forces_shown,
                     regrasp,
+                    finger_move,
                 }
             })
             .collect();
@@ -883,6 +940,53 @@ fn paint(fill: Rgb, stroke: Rgb) -> Paint {
     }
 }
 
+/// The figure of finger `f`'s slide or roll from `prev` to `step`, or
+/// `None` where its places are not adjacent finger cells of `scene`.
+fn finger_move_figure(
+    scene: &crate::Scene,
+    prev: &Step,
+    step: &Step,
+    f: usize,
+) -> Option<FingerMoveFigure> {
+    let world = scene.world();
+    let object = world.object();
+    let cells = crate::lattice::finger_cells(object, world.fingers().spacing()).ok()?;
+    let cell = |u: Real| {
+        cells
+            .iter()
+            .position(|c| (c.u - u).abs() <= 1e-9 * object.perimeter())
+            .map(|k| k as u16)
+    };
+    let (a, b) = (
+        cell(prev.stability.fingers.get(f)?.u)?,
+        cell(step.stability.fingers.get(f)?.u)?,
+    );
+    let r = world.fingers().radius();
+    let path = crate::graph::finger_path(object, &cells, a, b, r, 8)?;
+    let pose = crate::math::Pose::from_array(step.stability.pose);
+    let centres = path
+        .iter()
+        .map(|p| {
+            let c = pose.transform_point(p.point + p.outward * r);
+            [c.x, c.y]
+        })
+        .collect();
+    let roll = step.kind == StepKind::FingerRoll;
+    Some(FingerMoveFigure {
+        finger: f,
+        motion: if roll { "roll" } else { "slide" }.to_string(),
+        old: prev.stability.fingers[f].center,
+        new: step.stability.fingers[f].center,
+        path: centres,
+        turn: if roll {
+            path.last().map_or(0.0, |p| p.turn)
+        } else {
+            0.0
+        },
+        colour: FINGER_MOVE.to_string(),
+    })
+}
+
 /// One colour per contact state, in scene order (then repeating).
 pub(super) const STATE_COLOURS: [Rgb; 6] = [
     Rgb(0x2a, 0x9d, 0x8f),
@@ -895,6 +999,7 @@ pub(super) const STATE_COLOURS: [Rgb; 6] = [
 const FINGER_FILL: Rgb = Rgb(0xf3, 0xe3, 0xbd);
 const FINGER_STROKE: Rgb = Rgb(0x8d, 0x6a, 0x2f);
 pub(super) const REGRASP: Rgb = Rgb(0xd6, 0x33, 0x6c);
+pub(super) const FINGER_MOVE: Rgb = Rgb(0x0c, 0x85, 0x99);
 pub(super) const FINGER_FORCE: Rgb = Rgb(0xe8, 0x59, 0x0c);
 pub(super) const ENVIRONMENT_FORCE: Rgb = Rgb(0x18, 0x64, 0xab);
 pub(super) const INK: Rgb = Rgb(0x21, 0x25, 0x29);
