@@ -851,3 +851,26 @@ fn trajectory_requests_are_checked() {
         "the plan's status is `no_path`: only a found plan has a trajectory"
     );
 }
+
+#[test]
+fn finger_motions_must_be_slide_or_roll_each_once() {
+    expect(
+        edit(
+            TUMBLING,
+            "spacing = 0.2",
+            "spacing = 0.2\nmotion = [\"slide\", \"spin\"]",
+        ),
+        "fingers.motion[1]",
+        "`spin` is not a finger motion",
+    );
+    expect(
+        edit(
+            TUMBLING,
+            "spacing = 0.2",
+            "spacing = 0.2\nmotion = [\"roll\", \"roll\"]",
+        ),
+        "fingers.motion[1]",
+        "listed twice",
+    );
+    assert!(edit(TUMBLING, "spacing = 0.2", "spacing = 0.2\nmotion = []").is_ok());
+}

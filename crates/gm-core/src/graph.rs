@@ -120,13 +120,14 @@ pub struct Arcs {
 
 /// An upper bound on the bytes that [`build_graph`] and the search add per
 /// valid node, for `fingers` fingers and `states` - 1 transition partners
-/// per lattice point (see [`transition_partners`]). A node has
+/// per lattice point (see [`transition_partners`]), and with
+/// `finger_moves` when fingers slide or roll. A node has
 /// at most two displacement arcs per axis (one pair with each lattice
 /// neighbour it tests), two regrasp arcs per finger, one hub per finger, and
 /// transition arcs to each other state (taken twice, for poses repeated
 /// within a state). Vectors that grow by doubling count twice, and once
 /// more for the copy while they move; maps count twice their entries.
-pub fn bytes_per_node(fingers: usize, states: usize) -> u64 {
+pub fn bytes_per_node(fingers: usize, states: usize, finger_moves: bool) -> u64 {
     use std::mem::size_of;
     let n = fingers as u64;
     let other_states = states.saturating_sub(1) as u64;
@@ -135,7 +136,9 @@ pub fn bytes_per_node(fingers: usize, states: usize) -> u64 {
     let displace = 4;
     let regrasp = 2 * n;
     let transition = 2 * other_states;
-    let arcs = displace + regrasp + transition;
+    // A finger that slides or rolls moves to either neighbouring cell.
+    let moves = if finger_moves { 2 * n } else { 0 };
+    let arcs = displace + regrasp + transition + moves;
     let usable = 1;
     let tests = 2 * size_of::<Result<Vec<(Axis, ArcTest)>>>() as u64
         + heap(2 * size_of::<(Axis, ArcTest)>() as u64);

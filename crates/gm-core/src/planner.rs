@@ -686,6 +686,7 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
         graph_bytes_per_node: graph::bytes_per_node(
             world.fingers().count(),
             graph::transition_partners(world, scene.states()) + 1,
+            world.fingers().slides() || world.fingers().rolls(),
         ),
     })
 }
