@@ -56,6 +56,16 @@ fn every_example_has_the_same_plan_in_both_modes() {
 }
 
 #[test]
+fn generated_state_examples_have_the_same_plan_in_both_modes() {
+    for name in ["generated-tumbling", "corner", "book", "hexagon"] {
+        let (eager, lazy) = same_in_both_modes(&example(name, &[]));
+        assert_eq!(eager.status, gm_core::PlanStatus::Found, "{name}");
+        assert!(lazy.stats.lp_solves < eager.stats.lp_solves, "{name}");
+        assert_eq!(eager.contact_states, lazy.contact_states, "{name}");
+    }
+}
+
+#[test]
 fn fingers_that_slide_and_roll_give_the_same_plan_in_both_modes() {
     let motion = ("fingers.motion", "[\"slide\", \"roll\"]".to_string());
     let mu = ("friction.environment", "0.2".to_string());
