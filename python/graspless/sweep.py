@@ -24,8 +24,10 @@ from typing import Any, List, Mapping, Optional, Sequence
 from ._graspless import Plan, Scene, plan
 
 
-def _plan_one(scene: Scene, threads: Optional[int], solver: Optional[str]) -> Plan:
-    return plan(scene, threads=threads, solver=solver)
+def _plan_one(
+    scene: Scene, threads: Optional[int], solver: Optional[str], graph: Optional[str]
+) -> Plan:
+    return plan(scene, threads=threads, solver=solver, graph=graph)
 
 
 def sweep(
@@ -35,6 +37,7 @@ def sweep(
     *,
     threads: Optional[int] = 1,
     solver: Optional[str] = None,
+    graph: Optional[str] = None,
 ) -> List[Plan]:
     """Plans ``scene`` under each override set of ``overrides`` and returns the
     plans in order.
@@ -42,7 +45,7 @@ def sweep(
     ``overrides`` holds dicts in the ``gm --set`` syntax, for example
     ``{"friction.environment": 0.3, "fingers.spacing": 0.2}``. ``threads`` is
     each plan's worker threads (1 by default: the executor supplies the
-    parallelism); ``solver`` as in :func:`plan`. Raises ``SceneError`` naming
+    parallelism); ``solver`` and ``graph`` as in :func:`plan`. Raises ``SceneError`` naming
     the key before any planning when an override set is invalid.
     """
     if isinstance(overrides, Mapping):
@@ -54,8 +57,8 @@ def sweep(
         context = multiprocessing.get_context("spawn")
         workers = min(len(scenes), multiprocessing.cpu_count() or 1)
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            return _run(pool, scenes, threads, solver)
-    return _run(executor, scenes, threads, solver)
+            return _run(pool, scenes, threads, solver, graph)
+    return _run(executor, scenes, threads, solver, graph)
 
 
 def _run(
@@ -63,6 +66,7 @@ def _run(
     scenes: List[Scene],
     threads: Optional[int],
     solver: Optional[str],
+    graph: Optional[str],
 ) -> List[Plan]:
-    futures = [executor.submit(_plan_one, s, threads, solver) for s in scenes]
+    futures = [executor.submit(_plan_one, s, threads, solver, graph) for s in scenes]
     return [f.result() for f in futures]

@@ -93,6 +93,17 @@ def test_sweep_on_any_executor(tumbling):
         same(p, graspless.plan(tumbling.with_overrides(o), threads=1))
 
 
+def test_sweep_passes_the_graph_mode(tumbling):
+    overrides = [{"friction.environment": 0.5}]
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        (eager,) = graspless.sweep(tumbling, overrides, executor=pool, graph="eager")
+        (lazy,) = graspless.sweep(tumbling, overrides, executor=pool, graph="lazy")
+        with pytest.raises(graspless.ArgumentError):
+            graspless.sweep(tumbling, overrides, executor=pool, graph="sideways")
+    assert eager.stats["graph"] == "eager" and lazy.stats["graph"] == "lazy"
+    same(eager, lazy)
+
+
 def test_sweep_on_a_dask_cluster(tumbling):
     # dask is the package's `dask` extra, which the test command installs.
     from dask import distributed
