@@ -169,12 +169,9 @@ pub fn same_pose(a: &Pose, b: &Pose, scale: Real) -> bool {
     crate::states::same_pose(a, b, scale, POSE_TOLERANCE * scale)
 }
 
-/// The most lattice points of other states that share one lattice point's
-/// pose (within [`POSE_TOLERANCE`]): a node has at most this many transition
-/// partners with its finger cells. From the lattices' poses alone.
-pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
-    let scale = world.length_scale();
-    let tol = POSE_TOLERANCE * scale;
+/// Every lattice point's pose with its state, sorted by x: a pose's matches
+/// within a tolerance then lie in a window of the list.
+fn lattice_poses(world: &World, states: &[ContactState]) -> Vec<(Pose, usize)> {
     let mut poses: Vec<(Pose, usize)> = states
         .iter()
         .enumerate()
@@ -186,6 +183,16 @@ pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
         })
         .collect();
     poses.sort_unstable_by(|a, b| a.0.position.x.total_cmp(&b.0.position.x));
+    poses
+}
+
+/// The most lattice points of other states that share one lattice point's
+/// pose (within [`POSE_TOLERANCE`]): a node has at most this many transition
+/// partners with its finger cells. From the lattices' poses alone.
+pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
+    let scale = world.length_scale();
+    let tol = POSE_TOLERANCE * scale;
+    let poses = lattice_poses(world, states);
     let mut most = 0;
     for (k, (p, s)) in poses.iter().enumerate() {
         let mut others: Vec<usize> = Vec::new();
@@ -233,17 +240,7 @@ pub fn near_misses(world: &World, states: &[ContactState]) -> Vec<NearMiss> {
     let scale = world.length_scale();
     let tol = POSE_TOLERANCE * scale;
     let far = 100.0 * tol;
-    let mut poses: Vec<(Pose, usize)> = states
-        .iter()
-        .enumerate()
-        .flat_map(|(s, st)| {
-            st.lattice()
-                .points()
-                .iter()
-                .filter_map(move |q| st.pose(world.object(), q).map(|p| (p, s)))
-        })
-        .collect();
-    poses.sort_unstable_by(|a, b| a.0.position.x.total_cmp(&b.0.position.x));
+    let poses = lattice_poses(world, states);
     let distance = |a: &Pose, b: &Pose| {
         let dt = (a.theta_deg - b.theta_deg + 180.0).rem_euclid(360.0) - 180.0;
         (a.position - b.position).length() + scale * dt.to_radians().abs()

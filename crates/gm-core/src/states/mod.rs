@@ -274,6 +274,35 @@ fn state_name(ps: &[Primitive], b: &Boundary) -> String {
     ps.iter().map(|p| p.name(b)).collect::<Vec<_>>().join("+")
 }
 
+/// The lattice values of a one-coordinate domain: the grid multiples of
+/// `step` from its first interval's start to its last's end, with every
+/// interval's ends; `None` for an empty domain. `axis` names the step a
+/// refusal points to.
+fn line_values(
+    dom: &[(Real, Real)],
+    step: Real,
+    eps: Real,
+    axis: &str,
+) -> Result<Option<(Real, Real, Vec<Real>)>, GenerationError> {
+    let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+        return Ok(None);
+    };
+    if values_in(first.0, last.1, step) > MAX_STATE_POINTS {
+        return Err(GenerationError {
+            field: format!("planner.{axis}_step"),
+            reason: format!(
+                "a state would have more than {MAX_STATE_POINTS} lattice values along its {axis}; coarsen `{axis}_step`"
+            ),
+        });
+    }
+    let mut values = grid(first.0, last.1, step, eps);
+    for (a, b) in dom {
+        insert_value(&mut values, *a, eps);
+        insert_value(&mut values, *b, eps);
+    }
+    Ok(Some((first.0, last.1, values)))
+}
+
 /// Inserts `v` into the ascending `values` unless one lies within `eps`.
 fn insert_value(values: &mut Vec<Real>, v: Real, eps: Real) -> bool {
     let k = values.partition_point(|&x| x < v);
@@ -593,29 +622,16 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
             )
         };
         let dom = domain(slo, shi, g.slide_step / 8.0, ok);
-        let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+        let Some((lo, hi, slides)) = line_values(&dom, g.slide_step, eps_s, "slide")? else {
             continue;
         };
-        if values_in(first.0, last.1, g.slide_step) > MAX_STATE_POINTS {
-            return Err(GenerationError {
-                field: "planner.slide_step".into(),
-                reason: format!(
-                    "a state would have more than {MAX_STATE_POINTS} lattice values along its slide; coarsen `slide_step`"
-                ),
-            });
-        }
-        let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
-        for (a, bb) in &dom {
-            insert_value(&mut slides, *a, eps_s);
-            insert_value(&mut slides, *bb, eps_s);
-        }
         let state = ContactState::with_lattice(
             name,
             vec![p.contact(b)],
             Coordinate::Determined(t),
             Coordinate::Sampled {
-                from: first.0,
-                to: last.1,
+                from: lo,
+                to: hi,
                 step: g.slide_step,
             },
             StateLattice::default(),
@@ -688,23 +704,11 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                         )
                     };
                     let dom = domain(slo, shi, g.slide_step / 8.0, ok);
-                    let (Some(first), Some(last)) = (dom.first(), dom.last()) else {
+                    let Some((lo, hi, slides)) = line_values(&dom, g.slide_step, eps_s, "slide")?
+                    else {
                         continue;
                     };
                     k += 1;
-                    if values_in(first.0, last.1, g.slide_step) > MAX_STATE_POINTS {
-                        return Err(GenerationError {
-                            field: "planner.slide_step".into(),
-                            reason: format!(
-                                "a state would have more than {MAX_STATE_POINTS} lattice values along its slide; coarsen `slide_step`"
-                            ),
-                        });
-                    }
-                    let mut slides = grid(first.0, last.1, g.slide_step, eps_s);
-                    for (a, bb) in &dom {
-                        insert_value(&mut slides, *a, eps_s);
-                        insert_value(&mut slides, *bb, eps_s);
-                    }
                     let label = if k > 1 {
                         format!("{name}#{k}")
                     } else {
@@ -715,8 +719,8 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                         contacts.clone(),
                         Coordinate::Determined(t),
                         Coordinate::Sampled {
-                            from: first.0,
-                            to: last.1,
+                            from: lo,
+                            to: hi,
                             step: g.slide_step,
                         },
                         StateLattice::default(),
@@ -774,25 +778,15 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                 }
                 continue;
             }
-            if values_in(first.0, last.1, g.theta_step) > MAX_STATE_POINTS {
-                return Err(GenerationError {
-                    field: "planner.theta_step".into(),
-                    reason: format!(
-                        "a state would have more than {MAX_STATE_POINTS} lattice values along its theta; coarsen `theta_step`"
-                    ),
-                });
-            }
-            let mut thetas = grid(first.0, last.1, g.theta_step, eps_t);
-            for (a, bb) in &dom {
-                insert_value(&mut thetas, *a, eps_t);
-                insert_value(&mut thetas, *bb, eps_t);
-            }
+            let Some((lo, hi, thetas)) = line_values(&dom, g.theta_step, eps_t, "theta")? else {
+                continue;
+            };
             let state = ContactState::with_lattice(
                 name,
                 contacts,
                 Coordinate::Sampled {
-                    from: first.0,
-                    to: last.1,
+                    from: lo,
+                    to: hi,
                     step: g.theta_step,
                 },
                 Coordinate::Unused,
