@@ -382,6 +382,21 @@ impl<'a> LazyGraph<'a> {
     }
 }
 
+/// The hub of node `id` with finger `j` (of its cells `labelled`) lifted,
+/// and the key of the hold the other fingers make.
+fn hub_and_hold(id: &Id, labelled: &[u16], j: usize, c: usize) -> (Id, SetKey) {
+    let mut others = labelled.to_vec();
+    others.remove(j);
+    let hub = Id {
+        state: id.state,
+        point: id.point,
+        hub: j as u8 + 1,
+        cells: graph::cells_code(&others, c),
+    };
+    others.sort_unstable();
+    (hub, (id.state, id.point, graph::cells_code(&others, c)))
+}
+
 /// Sorted copy of `cells`, or `None` where two fingers share a cell (never a
 /// node: geometry rejects it).
 fn sorted_distinct(cells: &[u16]) -> Option<Vec<u16>> {
@@ -539,19 +554,10 @@ impl Expand for LazyGraph<'_> {
                 }
             }
             for j in 0..n {
-                let mut others = labelled.clone();
-                others.remove(j);
-                let hub = Id {
-                    state: id.state,
-                    point: id.point,
-                    hub: j as u8 + 1,
-                    cells: graph::cells_code(&others, c),
-                };
+                let (hub, key) = hub_and_hold(id, &labelled, j, c);
                 if self.settled_id(&hub, settled) {
                     continue;
                 }
-                others.sort_unstable();
-                let key = (id.state, id.point, graph::cells_code(&others, c));
                 if !self.holds.contains_key(&key) {
                     holds.push(key);
                 }
@@ -703,19 +709,10 @@ impl Expand for LazyGraph<'_> {
                         succ.push(Successor { to, cost, kind });
                     }
                     for j in 0..n {
-                        let mut others = labelled.clone();
-                        others.remove(j);
-                        let hub = Id {
-                            state: id.state,
-                            point: id.point,
-                            hub: j as u8 + 1,
-                            cells: graph::cells_code(&others, c),
-                        };
+                        let (hub, key) = hub_and_hold(id, &labelled, j, c);
                         if self.settled_id(&hub, settled) {
                             continue;
                         }
-                        others.sort_unstable();
-                        let key = (id.state, id.point, graph::cells_code(&others, c));
                         if self.holds[&key] > d_min {
                             let fresh = !self.handles.contains_key(&hub);
                             let to = self.handle(hub);
