@@ -3,7 +3,6 @@
 //! generation; and hand-written states on parallel lines.
 
 use gm_core::Scene;
-use gm_core::contact::Coords;
 use gm_core::math::Real;
 use gm_core::scene::SceneSpec;
 use gm_core::states::boundary::boundary;
@@ -266,5 +265,4 @@ pose = [-0.6339745962155614, 1.3660254037844386, 30.0]
         assert!((p0.x - q.slide.unwrap()).abs() < 1e-12);
         st.environment_contacts(world, &pose, None).unwrap();
     }
-    let _: Coords = st.lattice_coords(0);
 }

@@ -417,10 +417,7 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
         );
     }
     if let Some(path) = svg {
-        let settings = RenderSettings {
-            title: args.scene.file_name().map(|n| n.to_string_lossy().into()),
-            ..Default::default()
-        };
+        let settings = titled(&args.scene);
         let mut notes = vec![format!(
             "{} states · {total} candidates · start and goal dashed, each state's outline at the ends of its coordinate ranges",
             scene.states().len()
@@ -451,6 +448,14 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
         );
     }
     Ok(())
+}
+
+/// Render settings titled by the name of the file drawn from.
+fn titled(file: &Path) -> RenderSettings {
+    RenderSettings {
+        title: file.file_name().map(|n| n.to_string_lossy().into()),
+        ..Default::default()
+    }
 }
 
 /// Each state's object pose at the ends of its coordinate ranges (every
@@ -552,14 +557,7 @@ fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
         return Ok(());
     };
     if let Some(path) = &args.svg {
-        let settings = RenderSettings {
-            title: args
-                .scene
-                .scene
-                .file_name()
-                .map(|n| n.to_string_lossy().into()),
-            ..Default::default()
-        };
+        let settings = titled(&args.scene.scene);
         write_file(path, &render::states_svg(&scene, &report, &settings))?;
     }
     if args.json {
@@ -795,14 +793,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         write_file(path, &plan.to_json())?;
     }
     if let Some(path) = &args.svg {
-        let settings = RenderSettings {
-            title: args
-                .scene
-                .scene
-                .file_name()
-                .map(|n| n.to_string_lossy().into()),
-            ..Default::default()
-        };
+        let settings = titled(&args.scene.scene);
         write_file(path, &render::svg(&plan, &settings))?;
     }
     let st = &plan.stats;
@@ -965,7 +956,7 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Failure> {
     let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
     let settings = RenderSettings {
         stride: args.stride.map(|n| n as usize),
-        title: args.plan.file_name().map(|n| n.to_string_lossy().into()),
+        ..titled(&args.plan)
     };
     if let Some(path) = &args.svg {
         write_file(path, &render::svg(&plan, &settings))?;

@@ -509,6 +509,59 @@ fn parallel_thetas(world: &World, b: &Boundary, p: &Primitive, q: &Primitive) ->
     crate::contact::state::parallel_thetas(world.object(), &p.contact(b), &q.contact(b))
 }
 
+/// A state whose contacts fix θ at `t` and leave its slide free within
+/// `span`: a face, or two points on parallel lines. Its lattice is the
+/// slides where the configuration is valid (see [`line_values`]); `None`
+/// when there are none.
+fn slide_line(
+    world: &World,
+    g: &Generation,
+    name: String,
+    primitives: Vec<Primitive>,
+    contacts: Vec<StateContact>,
+    t: Real,
+    (slo, shi): (Real, Real),
+) -> Result<Option<Draft>, GenerationError> {
+    let eps_s = 1e-9 * world.object().size();
+    let probe = ContactState::new(
+        name.clone(),
+        contacts.clone(),
+        Coordinate::Determined(t),
+        Coordinate::Fixed(0.0),
+    );
+    let ok = |s: Real| {
+        valid_strict(
+            world,
+            &probe,
+            &Coords {
+                theta: t,
+                slide: Some(s),
+            },
+        )
+    };
+    let dom = domain(slo, shi, g.slide_step / 8.0, ok);
+    let Some((lo, hi, slides)) = line_values(&dom, g.slide_step, eps_s, "slide")? else {
+        return Ok(None);
+    };
+    let state = ContactState::with_lattice(
+        name,
+        contacts,
+        Coordinate::Determined(t),
+        Coordinate::Sampled {
+            from: lo,
+            to: hi,
+            step: g.slide_step,
+        },
+        StateLattice::default(),
+    );
+    Ok(Some(Draft {
+        primitives,
+        state,
+        rows: vec![(t, slides)],
+        columns: Vec::new(),
+    }))
+}
+
 /// Builds the drafts of every state the primitives allow.
 fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, GenerationError> {
     let o = world.object();
@@ -605,46 +658,11 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
         };
         let t = face_angle(o, edge, &b.pieces[piece].edge);
         let (slo, shi) = own_slide(world, b, p, &name)?;
-        let probe = ContactState::new(
-            name.clone(),
-            vec![p.contact(b)],
-            Coordinate::Determined(t),
-            Coordinate::Fixed(0.0),
-        );
-        let ok = |s: Real| {
-            valid_strict(
-                world,
-                &probe,
-                &Coords {
-                    theta: t,
-                    slide: Some(s),
-                },
-            )
-        };
-        let dom = domain(slo, shi, g.slide_step / 8.0, ok);
-        let Some((lo, hi, slides)) = line_values(&dom, g.slide_step, eps_s, "slide")? else {
+        let Some(d) = slide_line(world, g, name, vec![*p], vec![p.contact(b)], t, (slo, shi))?
+        else {
             continue;
         };
-        let state = ContactState::with_lattice(
-            name,
-            vec![p.contact(b)],
-            Coordinate::Determined(t),
-            Coordinate::Sampled {
-                from: lo,
-                to: hi,
-                step: g.slide_step,
-            },
-            StateLattice::default(),
-        );
-        push(
-            &mut out,
-            Draft {
-                primitives: vec![*p],
-                state,
-                rows: vec![(t, slides)],
-                columns: Vec::new(),
-            },
-        )?;
+        push(&mut out, d)?;
     }
 
     // States of one configuration, merged by pose below.
@@ -687,53 +705,23 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                     if t < tlo - eps_t || t > thi + eps_t {
                         continue;
                     }
-                    let probe = ContactState::new(
+                    let Some(mut d) = slide_line(
+                        world,
+                        g,
                         name.clone(),
+                        vec![*p, *q],
                         contacts.clone(),
-                        Coordinate::Determined(t),
-                        Coordinate::Fixed(0.0),
-                    );
-                    let ok = |s: Real| {
-                        valid_strict(
-                            world,
-                            &probe,
-                            &Coords {
-                                theta: t,
-                                slide: Some(s),
-                            },
-                        )
-                    };
-                    let dom = domain(slo, shi, g.slide_step / 8.0, ok);
-                    let Some((lo, hi, slides)) = line_values(&dom, g.slide_step, eps_s, "slide")?
+                        t,
+                        (slo, shi),
+                    )?
                     else {
                         continue;
                     };
                     k += 1;
-                    let label = if k > 1 {
-                        format!("{name}#{k}")
-                    } else {
-                        name.clone()
-                    };
-                    let state = ContactState::with_lattice(
-                        label,
-                        contacts.clone(),
-                        Coordinate::Determined(t),
-                        Coordinate::Sampled {
-                            from: lo,
-                            to: hi,
-                            step: g.slide_step,
-                        },
-                        StateLattice::default(),
-                    );
-                    push(
-                        &mut out,
-                        Draft {
-                            primitives: vec![*p, *q],
-                            state,
-                            rows: vec![(t, slides)],
-                            columns: Vec::new(),
-                        },
-                    )?;
+                    if k > 1 {
+                        d.state.name = format!("{name}#{k}");
+                    }
+                    push(&mut out, d)?;
                 }
                 continue;
             }
