@@ -132,10 +132,26 @@ fn bad_polygons_are_rejected() {
         "object.vertices",
         "coincide",
     );
+    // A non-convex object is a scene (its reflex vertex 3 is no support).
+    let notched = "vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.0, 0.0], [-2.0, 1.0]]";
+    case(notched).unwrap();
+    // A bow tie: edges 0 and 2 cross.
     expect(
-        case("vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.0, 0.0], [-2.0, 1.0]]"),
+        case("vertices = [[-2.0, -1.0], [2.0, 1.0], [2.0, -1.0], [-2.0, 1.0]]"),
         "object.vertices",
-        "not convex at vertex 3",
+        "self-intersecting: edges 0 and 2 meet",
+    );
+    // A vertex on a non-adjacent edge: the outline touches itself.
+    expect(
+        case("vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.0, -1.0], [-2.0, 1.0]]"),
+        "object.vertices",
+        "self-intersecting",
+    );
+    // A spike that doubles back on itself.
+    expect(
+        case("vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [2.0, 0.0], [-2.0, 1.0]]"),
+        "object.vertices",
+        "self-intersecting",
     );
     expect(
         case("vertices = [[-2.0, -1.0], [0.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]"),
@@ -147,6 +163,19 @@ fn bad_polygons_are_rejected() {
         edit(TUMBLING, "[friction]", step),
         "environment[1].polygon",
         "clockwise",
+    );
+    // Environment polygons get the same checks: a self-intersecting one.
+    let bow = "[[environment]]\nname = \"step\"\npolygon = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]\n\n[friction]";
+    expect(
+        edit(TUMBLING, "[friction]", bow),
+        "environment[1].polygon",
+        "self-intersecting",
+    );
+    let flat = "[[environment]]\nname = \"step\"\npolygon = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]\n\n[friction]";
+    expect(
+        edit(TUMBLING, "[friction]", flat),
+        "environment[1].polygon",
+        "degenerate",
     );
 }
 

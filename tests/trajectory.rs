@@ -91,7 +91,7 @@ fn check_samples(scene: &Scene, plan: &Plan, t: &Trajectory) -> usize {
                     }
                     ElementShape::Polygon { shape, .. } => {
                         let id = parry2d_f64::math::Pose::identity();
-                        let d = depth(&id, shape);
+                        let d = depth(&id, shape.as_ref());
                         assert!(d <= tol, "sample {k}: finger {i} in `{}`", e.name());
                     }
                 }

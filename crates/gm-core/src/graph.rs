@@ -995,7 +995,7 @@ pub struct FingerPathPoint {
 /// [`adjacent_cell`]), object frame: both ends and `samples` interior points
 /// evenly spaced along the disk centre's path, with the points where it
 /// reaches and leaves a vertex it rolls over. `None` unless the cells are
-/// adjacent.
+/// adjacent, or when the vertex between them is reflex.
 pub fn finger_path(
     object: &crate::world::Object,
     cells: &[FingerPoint],
@@ -1031,8 +1031,13 @@ pub fn finger_path(
         return Some(out);
     }
     // Over the vertex between the two edges: along a's edge to the vertex,
-    // about the vertex through the exterior angle, along b's edge.
-    let vertex = object.vertex(if forward { a.edge + 1 } else { a.edge });
+    // about the vertex through the exterior angle, along b's edge. A disk
+    // cannot roll over a reflex vertex: it would turn into the object.
+    let corner = if forward { a.edge + 1 } else { a.edge };
+    if object.is_reflex(corner) {
+        return None;
+    }
+    let vertex = object.vertex(corner);
     let la = (vertex - a.point).length();
     let lb = (b.point - vertex).length();
     let cross = a.normal.x * b.normal.y - a.normal.y * b.normal.x;
@@ -1176,7 +1181,7 @@ pub fn test_finger_move(
             center: point + outward * fingers.radius,
             inward: -outward,
         };
-        if contact::check_finger(world, k, &f).is_err()
+        if contact::check_finger(world, pose, k, &f).is_err()
             || others
                 .iter()
                 .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())

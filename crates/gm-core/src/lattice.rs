@@ -188,7 +188,7 @@ pub fn sample_pose(
                 .iter()
                 .map(|c| {
                     let placed = c.placed(&pose, world.fingers.radius);
-                    contact::check_finger(world, 0, &placed)
+                    contact::check_finger(world, &pose, 0, &placed)
                         .ok()
                         .map(|_| placed)
                 })

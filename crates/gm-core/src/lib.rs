@@ -1,7 +1,7 @@
 //! Planning of graspless manipulation by multiple robot fingers, after Maeda,
 //! Kijimoto, Aiyama and Arai (ICRA 2001).
 //!
-//! A planar convex object rests on a polygonal environment under gravity with
+//! A planar polygonal object rests on a polygonal environment under gravity with
 //! Coulomb friction, and N disk fingers push it. The pipeline, each module
 //! depending only on those above it:
 //!
@@ -34,7 +34,8 @@
 //! [`trajectory`] samples a plan in time for a robot: the object's pose,
 //! each finger's disk centre and force, and collision-free regrasp paths.
 //!
-//! [`math`] fixes the scalar, vector and pose types; [`error`] the errors.
+//! [`math`] fixes the scalar, vector and pose types; [`polygon`] checks
+//! simple polygons and splits them into convex pieces; [`error`] the errors.
 
 pub mod assess;
 pub mod contact;
@@ -46,6 +47,7 @@ pub mod lazy;
 pub mod math;
 pub mod plan;
 pub mod planner;
+pub mod polygon;
 pub mod progress;
 pub mod render;
 pub mod scene;

@@ -61,6 +61,14 @@ impl Rotation {
         )
     }
 
+    /// `Rᵀ v`, the inverse rotation.
+    pub fn apply_inverse(&self, v: Vector) -> Vector {
+        vector(
+            self.cos * v.x + self.sin * v.y,
+            -self.sin * v.x + self.cos * v.y,
+        )
+    }
+
     /// `R' v`, the derivative of `R(θ) v` with respect to θ (per radian).
     pub fn derivative(&self, v: Vector) -> Vector {
         vector(
@@ -102,6 +110,11 @@ impl Pose {
     /// Maps a point from the object frame to the world frame.
     pub fn transform_point(&self, p: Vector) -> Vector {
         self.rotation().apply(p) + self.position
+    }
+
+    /// Maps a point from the world frame to the object frame.
+    pub fn inverse_transform_point(&self, p: Vector) -> Vector {
+        self.rotation().apply_inverse(p - self.position)
     }
 
     /// The same pose as a parry isometry, for geometric queries.

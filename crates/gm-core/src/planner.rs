@@ -162,7 +162,13 @@ fn untouched_reason(scene: &Scene, pose: &Pose, which: &str) -> String {
     let mut nearest: Option<(Real, String)> = None;
     for e in world.environment() {
         let (shape, epos) = e.collider();
-        let Ok(Some(c)) = query::contact(&epos, shape, &pos, object.shape(), Real::MAX) else {
+        // Piece by piece, the element first (see `contact::check_object`).
+        let Some(c) = object
+            .pieces()
+            .iter()
+            .filter_map(|piece| query::contact(&epos, shape, &pos, piece, Real::MAX).ok()?)
+            .min_by(|a, b| a.dist.total_cmp(&b.dist))
+        else {
             continue;
         };
         if c.dist < -1e-6 * object.size() {

@@ -604,7 +604,8 @@ fn regrasp_path(
     // The object's corners, rounded by r + clearance: tangent points every ≤ 30°.
     let grow = r + clearance;
     let n = object.edge_count();
-    for i in 0..n {
+    // Shortest paths bend only about convex corners: reflex ones are skipped.
+    for i in (0..n).filter(|&i| !object.is_reflex(i)) {
         let v = pose.transform_point(object.vertex(i));
         let rot = pose.rotation();
         let na = rot.apply(object.edge_normal((i + n - 1) % n));
@@ -614,7 +615,7 @@ fn regrasp_path(
     for e in world.environment() {
         if let crate::world::ElementShape::Polygon { vertices, .. } = e.shape() {
             let m = vertices.len();
-            for i in 0..m {
+            for i in (0..m).filter(|&i| !crate::polygon::is_reflex(vertices, i)) {
                 let v = vertices[i];
                 let edge_normal = |k: usize| {
                     let d = (vertices[(k + 1) % m] - vertices[k]).normalize();

@@ -4,21 +4,25 @@
 //! from or the contact states chosen in it.
 //!
 //! A [`World`] is built only by validation ([`crate::scene`]), so its
-//! invariants hold: a strictly convex counter-clockwise object with positive
+//! invariants hold: a simple counter-clockwise object with positive
 //! weight, at least one environment element with unique names, finite
 //! non-negative friction and positive force limits.
 
 use crate::math::{Real, Vector, right_of};
 use crate::stability::{Contact, Mode};
 
-/// A convex polygonal object.
+/// A polygonal object: any simple polygon, convex or not.
 #[derive(Clone, Debug)]
 pub struct Object {
     pub(crate) vertices: Vec<Vector>,
     pub(crate) centroid: Vector,
     pub(crate) weight: Real,
     pub(crate) arc_lengths: Vec<Real>,
-    pub(crate) shape: parry2d_f64::shape::ConvexPolygon,
+    /// Convex pieces whose union is the polygon ([`crate::polygon::convex_pieces`]).
+    pub(crate) pieces: Vec<parry2d_f64::shape::ConvexPolygon>,
+    /// The whole polygon for parry: its one piece, or a `Compound` of them.
+    pub(crate) shape: parry2d_f64::shape::SharedShape,
+    pub(crate) reflex: Vec<bool>,
     pub(crate) size: Real,
 }
 
@@ -44,9 +48,26 @@ impl Object {
         &self.arc_lengths
     }
 
-    /// parry shape of the polygon, object frame.
-    pub fn shape(&self) -> &parry2d_f64::shape::ConvexPolygon {
-        &self.shape
+    /// parry shape of the polygon, object frame: a convex polygon, or a
+    /// `Compound` of the convex pieces.
+    pub fn shape(&self) -> &dyn parry2d_f64::shape::Shape {
+        self.shape.as_ref()
+    }
+
+    /// The convex pieces whose union is the polygon, object frame.
+    pub fn pieces(&self) -> &[parry2d_f64::shape::ConvexPolygon] {
+        &self.pieces
+    }
+
+    /// Whether the polygon is convex (no reflex vertex).
+    pub fn is_convex(&self) -> bool {
+        !self.reflex.iter().any(|&r| r)
+    }
+
+    /// Whether vertex `i` (modulo the vertex count) is reflex: its interior
+    /// angle exceeds 180°, so it can rest on no environment edge.
+    pub fn is_reflex(&self, i: usize) -> bool {
+        self.reflex[i % self.reflex.len()]
     }
 
     /// A length scale (the largest vertex distance from the centroid) for tolerances.
@@ -122,12 +143,15 @@ pub enum ElementShape {
         /// parry shape (its boundary passes through the origin; posed at `point`).
         shape: parry2d_f64::shape::HalfSpace,
     },
-    /// A solid convex polygon.
+    /// A solid simple polygon, convex or not.
     Polygon {
         /// Vertices, counter-clockwise.
         vertices: Vec<Vector>,
-        /// parry shape.
-        shape: parry2d_f64::shape::ConvexPolygon,
+        /// Convex counter-clockwise pieces whose union is the polygon
+        /// ([`crate::polygon::convex_pieces`]); the polygon itself when convex.
+        pieces: Vec<Vec<Vector>>,
+        /// parry shape: a convex polygon, or a `Compound` of the pieces.
+        shape: parry2d_f64::shape::SharedShape,
     },
 }
 
@@ -148,7 +172,9 @@ impl Element {
             ElementShape::HalfPlane { point, shape, .. } => {
                 (shape, parry2d_f64::math::Pose::from_translation(*point))
             }
-            ElementShape::Polygon { shape, .. } => (shape, parry2d_f64::math::Pose::identity()),
+            ElementShape::Polygon { shape, .. } => {
+                (shape.as_ref(), parry2d_f64::math::Pose::identity())
+            }
         }
     }
 }

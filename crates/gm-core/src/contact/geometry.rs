@@ -137,6 +137,13 @@ pub enum GeometryFault {
         /// Element index.
         element: usize,
     },
+    /// A finger disk cuts into the object itself, near a reflex corner.
+    FingerInObject {
+        /// Finger index.
+        finger: usize,
+        /// Depth.
+        depth: Real,
+    },
     /// Two finger disks overlap.
     FingersOverlap {
         /// First finger.
@@ -193,6 +200,9 @@ impl GeometryFault {
             GeometryFault::FingerPenetrates { finger, element } => {
                 format!("finger {finger} penetrates `{}`", name(element))
             }
+            GeometryFault::FingerInObject { finger, depth } => format!(
+                "finger {finger}'s disk cuts into the object by {depth:.3e}, near a reflex corner"
+            ),
             GeometryFault::FingersOverlap { a, b } => format!("fingers {a} and {b} overlap"),
             GeometryFault::FingersTooFar { a, b } => {
                 format!(
@@ -217,9 +227,14 @@ impl fmt::Display for GeometryFault {
 /// Whether the object at `pose` penetrates the environment (parry
 /// `query::contact`, whose negative distance is the penetration depth).
 ///
+/// The object is queried piece by piece ([`Object::pieces`]), each convex
+/// piece against each element (a half-plane, a convex polygon, or a
+/// `Compound` of a polygon's convex pieces): the deepest pair decides.
 /// The environment shape always comes first: parry 0.31 returns a wrong depth
 /// for `contact(shape, half-space)` (it applies the pose the wrong way round),
-/// while `contact(half-space, shape)` is right; `tests::halfspace_order` pins it.
+/// while `contact(half-space, shape)` is right; `tests::halfspace_order` pins
+/// it. A `Compound` object against a half-plane would reach that wrong order
+/// inside parry, hence the loop over the object's pieces here.
 pub fn check_object(world: &World, pose: &Pose) -> Result<(), GeometryFault> {
     check_object_within(world, pose, GEOMETRY_TOLERANCE * world.object.size)
 }
@@ -236,23 +251,44 @@ pub fn check_object_within(world: &World, pose: &Pose, tol: Real) -> Result<(), 
     }
     let pos = pose.to_parry();
     for (element, e) in world.environment.iter().enumerate() {
-        let (shape, epos) = e.collider();
-        if let Ok(Some(c)) = query::contact(&epos, shape, &pos, &world.object.shape, 0.0)
-            && c.dist < -tol
+        if let Some(depth) = object_depth(world, e, &pos)
+            && depth > tol
         {
-            return Err(GeometryFault::ObjectPenetrates {
-                element,
-                depth: -c.dist,
-            });
+            return Err(GeometryFault::ObjectPenetrates { element, depth });
         }
     }
     Ok(())
 }
 
-/// Whether finger `index`'s disk penetrates the environment. The disk cannot
-/// penetrate the object: it touches a convex polygon from outside its edge.
+/// How deep the object at parry pose `pos` reaches into element `e` (the
+/// deepest of its pieces; negative: the least distance apart, when within
+/// `Real::MAX`), or `None` if parry cannot tell.
+pub(crate) fn object_depth(
+    world: &World,
+    e: &crate::world::Element,
+    pos: &parry2d_f64::math::Pose,
+) -> Option<Real> {
+    let (shape, epos) = e.collider();
+    world
+        .object
+        .pieces
+        .iter()
+        .filter_map(|piece| {
+            query::contact(&epos, shape, pos, piece, 0.0)
+                .ok()
+                .flatten()
+                .map(|c| -c.dist)
+        })
+        .reduce(Real::max)
+}
+
+/// Whether finger `index`'s disk, placed on the object at `pose`, penetrates
+/// the environment or the object itself. A disk touching a convex object
+/// from outside one of its edges cannot enter it; near a reflex corner of a
+/// non-convex object it can cut into the neighbouring edge.
 pub fn check_finger(
     world: &World,
+    pose: &Pose,
     index: usize,
     finger: &PlacedFinger,
 ) -> Result<(), GeometryFault> {
@@ -270,7 +306,24 @@ pub fn check_finger(
             });
         }
     }
+    if !world.object.is_convex() {
+        let local = pose.inverse_transform_point(finger.center);
+        let depth = disk_in_object(&world.object, local, world.fingers.radius);
+        if depth > tol {
+            return Err(GeometryFault::FingerInObject {
+                finger: index,
+                depth,
+            });
+        }
+    }
     Ok(())
+}
+
+/// How deep a disk of `radius` centred at `center` (object frame) reaches
+/// into the object: `radius` less the centre's distance from the solid
+/// polygon (parry's point query on its pieces), so positive when it cuts in.
+pub fn disk_in_object(object: &Object, center: Vector, radius: Real) -> Real {
+    radius - object.shape().distance_to_local_point(center, true)
 }
 
 /// Whether two finger disks neither overlap nor stand more than `max_gap`
@@ -320,7 +373,7 @@ pub fn check_geometry(
 ) -> Result<(), GeometryFault> {
     check_object(world, pose)?;
     for (i, f) in fingers.iter().enumerate() {
-        check_finger(world, i, f)?;
+        check_finger(world, pose, i, f)?;
     }
     for i in 0..fingers.len() {
         for j in i + 1..fingers.len() {

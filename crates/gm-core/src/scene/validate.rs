@@ -11,7 +11,7 @@ use super::{PlannerSettings, Scene};
 use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
-use crate::math::{Pose, Real, Vector, cross, right_of, vector};
+use crate::math::{Pose, Real, Vector, right_of, vector};
 use crate::states::Generation;
 use crate::world::{
     DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object,
@@ -238,10 +238,23 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             }
         };
         let contact = match (cs.vertex, cs.edge, &cs.on, &cs.env_vertex, cs.on_edge) {
-            (Some(v), None, Some(on), None, None) => StateContact::Vertex {
-                vertex: index_in("vertex", v)?,
-                on: env_edge(world, &format!("{f}.on"), on)?,
-            },
+            (Some(v), None, Some(on), None, None) => {
+                let vertex = index_in("vertex", v)?;
+                if world.object.is_reflex(vertex) {
+                    return Err(SceneError::new(
+                        format!("{f}.vertex"),
+                        format!(
+                            "object vertex {vertex} is reflex (its interior angle exceeds 180°): it cannot rest on an environment edge, since the object on either side of it would be inside the environment; it touches the environment only at the end of edge {} or {}, which a contact on that edge or a convex environment corner (`env_vertex`, `on_edge`) describes",
+                            (vertex + n - 1) % n,
+                            vertex
+                        ),
+                    ));
+                }
+                StateContact::Vertex {
+                    vertex,
+                    on: env_edge(world, &format!("{f}.on"), on)?,
+                }
+            }
             (None, Some(e), Some(on), None, None) => StateContact::Edge {
                 edge: index_in("edge", e)?,
                 on: env_edge(world, &format!("{f}.on"), on)?,
@@ -549,6 +562,16 @@ fn env_vertex(world: &World, field: &str, reference: &str) -> Result<(usize, Vec
     match (&world.environment[element].shape, index) {
         (ElementShape::Polygon { vertices, .. }, Some(k)) => {
             let k = parse_index(field, name, k, vertices.len(), "vertex")?;
+            if crate::polygon::is_reflex(vertices, k) {
+                let m = vertices.len();
+                return Err(SceneError::new(
+                    field,
+                    format!(
+                        "`{name}.{k}` is a reflex corner (its interior angle exceeds 180°): no object edge can rest on it, since the environment on either side of it would be inside the object; an object vertex meets it only at the end of `{name}.{}` or `{name}.{k}`, as a contact `{{ vertex = i, on = ... }}` on that edge",
+                        (k + m - 1) % m
+                    ),
+                ));
+            }
             Ok((element, vertices[k]))
         }
         (ElementShape::Polygon { .. }, None) => Err(SceneError::new(
@@ -686,104 +709,67 @@ fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
         .collect()
 }
 
-/// Checks that `v` is a simple, strictly convex, counter-clockwise polygon.
-fn check_convex_polygon(field: &str, v: &[Vector]) -> Result<(), SceneError> {
-    let n = v.len();
-    if n < 3 {
-        return Err(SceneError::new(
-            field,
-            format!("a polygon needs at least 3 vertices, got {n}"),
-        ));
-    }
-    let scale = v
+/// Checks that `v` is a simple counter-clockwise polygon and splits it into
+/// convex pieces, or names what is wrong with it.
+fn simple_polygon(field: &str, v: &[Vector]) -> Result<Vec<Vec<Vector>>, SceneError> {
+    let fail = |f: crate::polygon::PolygonFault| SceneError::new(field, f.describe());
+    crate::polygon::check_simple(v).map_err(fail)?;
+    crate::polygon::convex_pieces(v).map_err(fail)
+}
+
+/// parry's shape for convex `pieces`: the one polygon, or a `Compound`.
+fn pieces_shape(
+    field: &str,
+    pieces: &[Vec<Vector>],
+) -> Result<
+    (
+        Vec<parry2d_f64::shape::ConvexPolygon>,
+        parry2d_f64::shape::SharedShape,
+    ),
+    SceneError,
+> {
+    use parry2d_f64::shape::{ConvexPolygon, SharedShape};
+    let convex: Vec<ConvexPolygon> = pieces
         .iter()
-        .map(|p| p.length())
-        .fold(0.0, Real::max)
-        .max(1e-300);
-    for i in 0..n {
-        if (v[(i + 1) % n] - v[i]).length() <= 1e-12 * scale {
-            return Err(SceneError::new(
-                field,
-                format!(
-                    "vertices {i} and {} coincide (zero-length edge)",
-                    (i + 1) % n
-                ),
-            ));
-        }
-    }
-    let area: Real = (0..n).map(|i| cross(v[i], v[(i + 1) % n])).sum::<Real>() / 2.0;
-    if area.abs() <= 1e-12 * scale * scale {
-        return Err(SceneError::new(
-            field,
-            "the polygon is degenerate (zero area)",
-        ));
-    }
-    // Signed turning at each vertex and the total winding tell clockwise,
-    // non-convex and self-intersecting polygons apart.
-    let mut turning = 0.0;
-    let mut reflex = None;
-    let mut collinear = None;
-    for i in 0..n {
-        let a = v[(i + 1) % n] - v[i];
-        let b = v[(i + 2) % n] - v[(i + 1) % n];
-        let c = cross(a.normalize(), b.normalize());
-        if c.abs() <= 1e-12 {
-            collinear.get_or_insert((i + 1) % n);
-        } else if (c < 0.0) == (area > 0.0) {
-            reflex.get_or_insert((i + 1) % n);
-        }
-        turning += c.atan2(a.normalize().dot(b.normalize()));
-    }
-    let winding = (turning / std::f64::consts::TAU).round();
-    if winding.abs() != 1.0
-        || reflex.is_some() && (turning.abs() - std::f64::consts::TAU).abs() > 1e-6
-    {
-        return Err(SceneError::new(field, "the polygon is self-intersecting"));
-    }
-    if area < 0.0 {
-        return Err(SceneError::new(
-            field,
-            "vertices are clockwise; list them counter-clockwise",
-        ));
-    }
-    if let Some(i) = reflex {
-        return Err(SceneError::new(
-            field,
-            format!(
-                "the polygon is not convex at vertex {i}; only convex polygons are supported (split an environment polygon into convex elements)"
-            ),
-        ));
-    }
-    if let Some(i) = collinear {
-        return Err(SceneError::new(
-            field,
-            format!("vertex {i} lies on the line of its neighbours; remove it"),
-        ));
-    }
-    Ok(())
+        .map(|p| {
+            ConvexPolygon::from_convex_polyline(p.clone()).ok_or_else(|| {
+                SceneError::new(field, "parry rejected a convex piece of the polygon")
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let shape = if convex.len() == 1 {
+        SharedShape::new(convex[0].clone())
+    } else {
+        SharedShape::compound(
+            convex
+                .iter()
+                .map(|c| {
+                    (
+                        parry2d_f64::math::Pose::identity(),
+                        SharedShape::new(c.clone()),
+                    )
+                })
+                .collect(),
+        )
+    };
+    Ok((convex, shape))
 }
 
 fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
     let vertices = points("object.vertices", &spec.vertices)?;
-    check_convex_polygon("object.vertices", &vertices)?;
+    let pieces = simple_polygon("object.vertices", &vertices)?;
     positive("object.weight", spec.weight)?;
     let n = vertices.len();
-    let (mut area, mut c) = (0.0, vector(0.0, 0.0));
-    for i in 0..n {
-        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-        let w = cross(a, b);
-        area += w / 2.0;
-        c += (a + b) * (w / 6.0);
-    }
-    let centroid = c / area;
+    let centroid = crate::polygon::centroid(&vertices);
     let mut arc_lengths = vec![0.0];
     for i in 0..n {
         let l = (vertices[(i + 1) % n] - vertices[i]).length();
         arc_lengths.push(arc_lengths[i] + l);
     }
-    let shape =
-        parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(vertices.clone())
-            .ok_or_else(|| SceneError::new("object.vertices", "parry rejected the polygon"))?;
+    let (pieces, shape) = pieces_shape("object.vertices", &pieces)?;
+    let reflex = (0..n)
+        .map(|i| crate::polygon::is_reflex(&vertices, i))
+        .collect();
     let size = vertices
         .iter()
         .map(|v| (*v - centroid).length())
@@ -793,7 +779,9 @@ fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
         centroid,
         weight: spec.weight,
         arc_lengths,
+        pieces,
         shape,
+        reflex,
         size,
     })
 }
@@ -843,12 +831,13 @@ fn build_environment(spec: &[ElementSpec]) -> Result<Vec<Element>, SceneError> {
                 (None, Some(p)) => {
                     let f = format!("{field}.polygon");
                     let vertices = points(&f, p)?;
-                    check_convex_polygon(&f, &vertices)?;
-                    let shape = parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(
-                        vertices.clone(),
-                    )
-                    .ok_or_else(|| SceneError::new(&f, "parry rejected the polygon"))?;
-                    ElementShape::Polygon { vertices, shape }
+                    let pieces = simple_polygon(&f, &vertices)?;
+                    let (_, shape) = pieces_shape(&f, &pieces)?;
+                    ElementShape::Polygon {
+                        vertices,
+                        pieces,
+                        shape,
+                    }
                 }
                 _ => {
                     return Err(SceneError::new(

@@ -6,11 +6,17 @@
 //! on, and a corner inside or on another element is no corner to pivot on:
 //! contacts are enumerated against what is left.
 //!
-//! Each element is convex (a half-plane or a convex polygon), so the part of a
-//! line that lies in an element is one interval, found by clipping the line
-//! against the element's half-planes (Cyrus-Beck). parry answers distance and
-//! contact queries between shapes but clips segments only against boxes, so
-//! the clipping is written here.
+//! An element is a half-plane or a simple polygon, convex or not; a polygon
+//! is the union of its convex pieces ([`crate::polygon::convex_pieces`]). The
+//! part of a line that lies in a convex piece is one interval, found by
+//! clipping the line against the piece's half-planes (Cyrus-Beck); the part
+//! in an element is the union of its pieces' intervals. parry answers
+//! distance and contact queries between shapes but clips segments only
+//! against boxes, so the clipping is written here. An element's own edges are
+//! never clipped against its own pieces: the seams between pieces are no
+//! surface. A reflex vertex of a polygon is no corner to pivot on: an object
+//! edge cannot rest on it, and an object vertex meets it only as a vertex
+//! on one of the two edges at their ends.
 
 use crate::contact::EnvEdge;
 use crate::math::{Real, Vector, right_of};
@@ -64,33 +70,41 @@ pub struct Boundary {
     pub corners: Vec<Corner>,
 }
 
-/// The half-planes `m · p ≤ c` (m unit) whose intersection is element `e`.
-fn half_planes(world: &World, e: usize) -> Vec<(Vector, Real)> {
+/// The half-planes `m · p ≤ c` (m unit) of a convex counter-clockwise polygon.
+fn polygon_half_planes(vertices: &[Vector]) -> Vec<(Vector, Real)> {
+    (0..vertices.len())
+        .map(|k| {
+            let (a, b) = (vertices[k], vertices[(k + 1) % vertices.len()]);
+            let m = right_of((b - a).normalize());
+            (m, m.dot(a))
+        })
+        .collect()
+}
+
+/// Element `e` as convex regions, each the intersection of half-planes
+/// `m · p ≤ c` (m unit): a half-plane, or a polygon's convex pieces.
+fn regions(world: &World, e: usize) -> Vec<Vec<(Vector, Real)>> {
     match world.environment()[e].shape() {
-        ElementShape::HalfPlane { point, normal, .. } => vec![(*normal, normal.dot(*point))],
-        ElementShape::Polygon { vertices, .. } => (0..vertices.len())
-            .map(|k| {
-                let (a, b) = (vertices[k], vertices[(k + 1) % vertices.len()]);
-                let m = right_of((b - a).normalize());
-                (m, m.dot(a))
-            })
-            .collect(),
+        ElementShape::HalfPlane { point, normal, .. } => vec![vec![(*normal, normal.dot(*point))]],
+        ElementShape::Polygon { pieces, .. } => {
+            pieces.iter().map(|p| polygon_half_planes(p)).collect()
+        }
     }
 }
 
 /// Whether `p` lies in element `e`, its boundary within `tol` included.
 pub fn inside(world: &World, e: usize, p: Vector, tol: Real) -> bool {
-    half_planes(world, e)
+    regions(world, e)
         .iter()
-        .all(|&(m, c)| m.dot(p) - c <= tol)
+        .any(|r| r.iter().all(|&(m, c)| m.dot(p) - c <= tol))
 }
 
-/// The slides `s` in `lo..hi` at which `edge`'s point lies in element `e`
-/// (within `tol`), as one interval or none.
-fn clip(world: &World, e: usize, edge: &EnvEdge, tol: Real) -> Option<(Real, Real)> {
+/// The slides `s` in `lo..hi` at which `edge`'s point lies in the convex
+/// region `region` (within `tol`), as one interval or none.
+fn clip_region(region: &[(Vector, Real)], edge: &EnvEdge, tol: Real) -> Option<(Real, Real)> {
     let t = edge.tangent();
     let (mut lo, mut hi) = (edge.lo, edge.hi);
-    for (m, c) in half_planes(world, e) {
+    for &(m, c) in region {
         // m · (o + s t) ≤ c + tol  ⇔  a s ≤ b.
         let a = m.dot(t);
         let b = c + tol - m.dot(edge.origin);
@@ -153,27 +167,29 @@ pub fn boundary(world: &World, scale: Real) -> Boundary {
         for (name, edge) in element_edges(world, e) {
             let mut covered: Vec<(Real, Real)> = Vec::new();
             for other in (0..n).filter(|&o| o != e) {
-                // Exactly where possible, so that pieces end where the other
-                // element begins; within the tolerance for edges that lie on
-                // another element's boundary up to rounding.
-                let Some((a, b)) = clip(world, other, &edge, 0.0)
-                    .filter(|(a, b)| b - a > tol)
-                    .or_else(|| clip(world, other, &edge, tol))
-                else {
-                    continue;
-                };
-                // The other element covers the interval if it reaches into
-                // free space there (it lies on the edge's outer side). An
-                // unbounded interval is probed at a finite point of it.
-                let mid = match (a.is_finite(), b.is_finite()) {
-                    (true, true) => 0.5 * (a + b),
-                    (true, false) => a + 1.0 * scale,
-                    (false, true) => b - 1.0 * scale,
-                    (false, false) => 0.0,
-                };
-                let p = edge.origin + edge.tangent() * mid + edge.normal * probe;
-                if b - a > tol && inside(world, other, p, 0.0) {
-                    covered.push((a, b));
+                for region in regions(world, other) {
+                    // Exactly where possible, so that pieces end where the other
+                    // element begins; within the tolerance for edges that lie on
+                    // another element's boundary up to rounding.
+                    let Some((a, b)) = clip_region(&region, &edge, 0.0)
+                        .filter(|(a, b)| b - a > tol)
+                        .or_else(|| clip_region(&region, &edge, tol))
+                    else {
+                        continue;
+                    };
+                    // The other element covers the interval if it reaches into
+                    // free space there (it lies on the edge's outer side). An
+                    // unbounded interval is probed at a finite point of it.
+                    let mid = match (a.is_finite(), b.is_finite()) {
+                        (true, true) => 0.5 * (a + b),
+                        (true, false) => a + 1.0 * scale,
+                        (false, true) => b - 1.0 * scale,
+                        (false, false) => 0.0,
+                    };
+                    let p = edge.origin + edge.tangent() * mid + edge.normal * probe;
+                    if b - a > tol && inside(world, other, p, 0.0) {
+                        covered.push((a, b));
+                    }
                 }
             }
             covered.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -204,7 +220,9 @@ pub fn boundary(world: &World, scale: Real) -> Boundary {
             let m = vertices.len();
             for k in 0..m {
                 let p = vertices[k];
-                if (0..n).any(|o| o != e && inside(world, o, p, tol)) {
+                if crate::polygon::is_reflex(vertices, k)
+                    || (0..n).any(|o| o != e && inside(world, o, p, tol))
+                {
                     continue;
                 }
                 let before = right_of((p - vertices[(k + m - 1) % m]).normalize());

@@ -5,10 +5,12 @@
 //! Entry point: [`generate`].
 //!
 //! **Primitives.** Against the boundary of the environment's union
-//! ([`boundary`]): an object vertex on an exposed edge piece (`v1@floor`), an
-//! object edge lying on a piece (a face, `e0@floor`), and a convex corner of
-//! the environment on an object edge (`e0@step.v1`: object edge 0 on vertex 1
-//! of polygon `step`). Pieces are named `floor` (a half-plane) or `step.e2`
+//! ([`boundary`]): a convex object vertex on an exposed edge piece
+//! (`v1@floor`), an object edge lying on a piece (a face, `e0@floor`), and a
+//! convex corner of the environment on an object edge (`e0@step.v1`: object
+//! edge 0 on vertex 1 of polygon `step`). Reflex vertices, of the object or of
+//! the environment, are no supports: they meet the other body only at the end
+//! of one of its edges, which the faces and the convex primitives cover. Pieces are named `floor` (a half-plane) or `step.e2`
 //! (edge 2 of polygon `step`), with `/1`, `/2` where other elements split them.
 //!
 //! **States.** One point primitive: θ and slide free (2 DOF). Two point
@@ -574,7 +576,11 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
     for piece in 0..b.pieces.len() {
         for j in 0..n {
             faces.push(Primitive::Face { edge: j, piece });
-            points.push(Primitive::Vertex { vertex: j, piece });
+            // A reflex vertex is no support: on an edge, the object beside
+            // it would be inside the environment.
+            if !o.is_reflex(j) {
+                points.push(Primitive::Vertex { vertex: j, piece });
+            }
         }
     }
     for corner in 0..b.corners.len() {
