@@ -1035,10 +1035,38 @@ fn every_generated_example_checks_with_lattices_that_meet() {
         "book",
         "step",
         "generated-slide-tumble-slide",
+        "l-bracket",
+        "t-shape",
+        "u-channel",
     ] {
         let (code, out, err) = gm(&["check", &format!("examples/{name}.toml")]);
         assert_eq!(code, 0, "{name}: {err}");
         assert!(out.contains("@"), "{name}: generated state names: {out}");
         assert!(!out.contains("nearly meet"), "{name}: {out}");
     }
+}
+
+#[test]
+fn check_explains_a_hand_written_state_on_a_reflex_vertex() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/l-bracket.toml"
+    ))
+    .unwrap();
+    let path = temp("reflex.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{text}\n[[state]]\nname = \"inner\"\ncontacts = [{{ vertex = 3, on = \"floor\" }}]\ntheta = 0.0\nslide = 0.0\n"
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = gm(&["check", &path]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("state[0].contacts[0].vertex")
+            && err.contains("object vertex 3 is reflex")
+            && err.contains("edge 2 or 3"),
+        "{err}"
+    );
 }

@@ -57,7 +57,15 @@ fn every_example_has_the_same_plan_in_both_modes() {
 
 #[test]
 fn generated_state_examples_have_the_same_plan_in_both_modes() {
-    for name in ["generated-tumbling", "corner", "book", "hexagon"] {
+    for name in [
+        "generated-tumbling",
+        "corner",
+        "book",
+        "hexagon",
+        "l-bracket",
+        "t-shape",
+        "u-channel",
+    ] {
         let (eager, lazy) = same_in_both_modes(&example(name, &[]));
         assert_eq!(eager.status, gm_core::PlanStatus::Found, "{name}");
         assert!(lazy.stats.lp_solves < eager.stats.lp_solves, "{name}");

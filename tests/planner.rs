@@ -241,9 +241,125 @@ fn check_finger_move(
     );
 }
 
+/// Whether `p` lies inside the closed polygon `poly` (even-odd crossings).
+fn inside_polygon(p: [Real; 2], poly: &[[Real; 2]]) -> bool {
+    let mut inside = false;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if (a[1] <= p[1]) != (b[1] <= p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if x > p[0] {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// Distance from `p` to the segment `a b`.
+fn to_segment(p: [Real; 2], a: [Real; 2], b: [Real; 2]) -> Real {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+}
+
+/// Signed depth of `p` in `poly`: its distance to the outline, positive inside.
+fn depth_in(p: [Real; 2], poly: &[[Real; 2]]) -> Real {
+    let d = (0..poly.len())
+        .map(|i| to_segment(p, poly[i], poly[(i + 1) % poly.len()]))
+        .fold(Real::INFINITY, Real::min);
+    if inside_polygon(p, poly) { d } else { -d }
+}
+
+/// The geometry of every step, checked without parry: the object's outline
+/// at its pose against each environment element (no vertex of either inside
+/// the other, no two edges crossing), and each finger disk clear of the
+/// environment and of the object itself (a non-convex object's reflex
+/// corners included).
+fn check_clear(scene: &Scene, plan: &Plan) {
+    use gm_core::world::ElementShape;
+    let world = scene.world();
+    let object = world.object();
+    let tol = 1e-6 * object.size();
+    let r = world.fingers().radius();
+    for (k, step) in plan.steps.iter().enumerate() {
+        let [x, y, t] = step.stability.pose;
+        let (sin, cos) = t.to_radians().sin_cos();
+        let outline: Vec<[Real; 2]> = object
+            .vertices()
+            .iter()
+            .map(|v| [x + cos * v.x - sin * v.y, y + sin * v.x + cos * v.y])
+            .collect();
+        let centres: Vec<[Real; 2]> = step.stability.fingers.iter().map(|f| f.center).collect();
+        for (i, c) in centres.iter().enumerate() {
+            let d = depth_in(*c, &outline);
+            assert!(
+                d <= -(r - tol),
+                "step {k}: finger {i}'s disk in the object by {}",
+                d + r
+            );
+        }
+        for e in world.environment() {
+            match e.shape() {
+                ElementShape::HalfPlane { point, normal, .. } => {
+                    let h =
+                        |p: [Real; 2]| (p[0] - point.x) * normal.x + (p[1] - point.y) * normal.y;
+                    for p in &outline {
+                        assert!(h(*p) >= -tol, "step {k}: the object in `{}`", e.name());
+                    }
+                    for (i, c) in centres.iter().enumerate() {
+                        assert!(h(*c) >= r - tol, "step {k}: finger {i} in `{}`", e.name());
+                    }
+                }
+                ElementShape::Polygon { vertices, .. } => {
+                    let env: Vec<[Real; 2]> = vertices.iter().map(|v| [v.x, v.y]).collect();
+                    for p in &outline {
+                        assert!(
+                            depth_in(*p, &env) <= tol,
+                            "step {k}: object vertex in `{}`",
+                            e.name()
+                        );
+                    }
+                    for p in &env {
+                        assert!(
+                            depth_in(*p, &outline) <= tol,
+                            "step {k}: `{}` in the object",
+                            e.name()
+                        );
+                    }
+                    let side = |a: [Real; 2], b: [Real; 2], p: [Real; 2]| {
+                        ((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]))
+                            / (b[0] - a[0]).hypot(b[1] - a[1])
+                    };
+                    for i in 0..outline.len() {
+                        let (a, b) = (outline[i], outline[(i + 1) % outline.len()]);
+                        for j in 0..env.len() {
+                            let (c, d) = (env[j], env[(j + 1) % env.len()]);
+                            let crossing = side(a, b, c) * side(a, b, d) < 0.0
+                                && side(a, b, c).abs().min(side(a, b, d).abs()) > tol
+                                && side(c, d, a) * side(c, d, b) < 0.0
+                                && side(c, d, a).abs().min(side(c, d, b).abs()) > tol;
+                            assert!(
+                                !crossing,
+                                "step {k}: object edge {i} crosses `{}` edge {j}",
+                                e.name()
+                            );
+                        }
+                    }
+                    for (i, c) in centres.iter().enumerate() {
+                        let d = depth_in(*c, &env);
+                        assert!(d <= -(r - tol), "step {k}: finger {i} in `{}`", e.name());
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Every invariant a found plan must satisfy.
 fn check_plan(scene: &Scene, plan: &Plan) {
     assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
+    check_clear(scene, plan);
     let steps = &plan.steps;
     assert_eq!(steps[0].kind, StepKind::Start);
     assert!(
@@ -965,4 +1081,50 @@ pose = [1.0, 1.0, 0.0]
         (f[0] - n / 2.0).abs() < 1e-4 && (f[1] + n).abs() < 1e-4,
         "{f:?}"
     );
+}
+
+#[test]
+fn non_convex_examples_plan_soundly() {
+    // An L-bracket tipped onto its other leg, a T-shape pushed and turned,
+    // a U-channel slid off a step that is one non-convex polygon.
+    for (name, regrasps) in [("l-bracket", 1), ("t-shape", 0), ("u-channel", 0)] {
+        let scene = generated(name);
+        let plan = Planner::new(&scene).plan().unwrap();
+        assert_eq!(plan.status, PlanStatus::Found, "{name}: {:?}", plan.reason);
+        check_plan(&scene, &plan);
+        assert_eq!(plan.summary.regrasps, regrasps, "{name}");
+        let states: Vec<&str> = plan.steps.iter().map(|s| s.state.as_str()).collect();
+        assert!(
+            !states.iter().any(|s| s.contains("ground.v3")),
+            "{name}: a state on the reflex foot of the riser: {states:?}"
+        );
+    }
+}
+
+#[test]
+fn the_l_bracket_with_sliding_and_rolling_fingers_keeps_every_disk_out_of_it() {
+    let scene = Scene::from_spec(with_motion(example("l-bracket"), &["slide", "roll"])).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
+    check_plan(&scene, &plan);
+}
+
+#[test]
+fn the_geometry_check_catches_a_disk_in_the_object_and_an_object_in_the_ground() {
+    let scene = generated("u-channel");
+    let plan = Planner::new(&scene).plan().unwrap();
+    check_clear(&scene, &plan);
+    // A disk moved into the channel's wall, just below its top.
+    let mut bad = plan.clone();
+    let [x, y, _] = bad.steps[0].stability.pose;
+    bad.steps[0].stability.fingers[0].center = [x + 0.8, y + 1.0];
+    let caught =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_clear(&scene, &bad)));
+    assert!(caught.is_err());
+    // The object sunk 0.1 into the upper floor.
+    let mut bad = plan.clone();
+    bad.steps[0].stability.pose[1] -= 0.1;
+    let caught =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_clear(&scene, &bad)));
+    assert!(caught.is_err());
 }

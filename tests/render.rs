@@ -534,3 +534,64 @@ fn a_sliding_step_draws_its_forces_during_motion_and_says_so() {
     let html = render::html(plan, &RenderSettings::default());
     assert!(html.contains(r#"id="forces-title""#));
 }
+
+#[test]
+fn non_convex_outlines_are_drawn_as_they_are_not_as_their_hulls() {
+    let scene = Scene::from_toml_file_with(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/u-channel.toml"),
+        &[],
+    )
+    .unwrap();
+    let plan = gm_core::planner::plan(&scene, &PlanSettings::default(), &Silent).unwrap();
+    assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
+    let svg = render::svg(&plan, &RenderSettings::default());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let area = |p: &[(f64, f64)]| {
+        (0..p.len())
+            .map(|i| {
+                let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                a.0 * b.1 - a.1 * b.0
+            })
+            .sum::<f64>()
+            / 2.0
+    };
+    let mut upright = 0;
+    for node in doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("object"))
+    {
+        let p = pairs(node.attribute("points").unwrap());
+        // All eight vertices, the reflex ones too; y points down on screen,
+        // so the counter-clockwise outline turns clockwise there.
+        assert_eq!(p.len(), 8);
+        assert!(area(&p) < 0.0);
+        let (xs, ys): (Vec<f64>, Vec<f64>) = p.iter().copied().unzip();
+        let span = |v: &[f64]| {
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        // Standing upright, the channel fills 1.44 of its 2 x 1.2 box: its
+        // hull would fill all of it.
+        if (p[0].1 - p[1].1).abs() < 0.05 && (p[1].0 - p[2].0).abs() < 0.05 {
+            upright += 1;
+            let ratio = -area(&p) / (span(&xs) * span(&ys));
+            assert!((ratio - 0.6).abs() < 0.02, "{ratio}");
+        }
+    }
+    assert!(upright > 0);
+    // The ground polygon, with its reflex vertex, as given.
+    let ground = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polygon" && n.attribute("fill") == Some("url(#hatch)"))
+        .map(|n| pairs(n.attribute("points").unwrap()))
+        .next()
+        .unwrap();
+    assert_eq!(ground.len(), 6);
+    // The HTML page draws from the same figure data: the object's eight
+    // vertices, and the ground's six.
+    let html = render::html(&plan, &RenderSettings::default());
+    let data = page_data(&html);
+    let vertices = data["plan"]["scene"]["object"]["vertices"]
+        .as_array()
+        .unwrap();
+    assert_eq!(vertices.len(), 8);
+}

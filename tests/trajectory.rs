@@ -299,3 +299,43 @@ fn csv_has_a_header_and_one_row_per_sample() {
     let x: Real = rows[3][4].parse().unwrap();
     assert_eq!(x, plan.steps[1].stability.pose[0]);
 }
+
+#[test]
+fn a_regrasp_around_a_non_convex_object_keeps_out_of_its_inner_corner() {
+    let scene = Scene::from_toml_file_with("../../examples/l-bracket.toml", &[]).unwrap();
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, PlanStatus::Found);
+    assert_eq!(plan.summary.regrasps, 1);
+    let k = 40;
+    let t = trajectory(&plan, k).unwrap();
+    assert!(t.notes.is_empty(), "{:?}", t.notes);
+    assert_eq!(check_samples(&scene, &plan, &t), k - 1);
+    // Independently of parry: every lifted disk centre lies outside the
+    // L's outline and at least a radius from each of its edges.
+    let object = scene.world().object();
+    let r = scene.world().fingers().radius();
+    for s in &t.samples {
+        let pose = Pose::from_array(s.pose);
+        let outline: Vec<_> = object
+            .vertices()
+            .iter()
+            .map(|&v| pose.transform_point(v))
+            .collect();
+        for f in s.fingers.iter().filter(|f| !f.contact) {
+            let c = vector(f.center[0], f.center[1]);
+            let n = outline.len();
+            let near = (0..n)
+                .map(|i| gm_core::math::segment_distance(c, outline[i], outline[(i + 1) % n]))
+                .fold(Real::INFINITY, Real::min);
+            let crossings = (0..n)
+                .filter(|&i| {
+                    let (a, b) = (outline[i], outline[(i + 1) % n]);
+                    (a.y <= c.y) != (b.y <= c.y)
+                        && a.x + (c.y - a.y) * (b.x - a.x) / (b.y - a.y) > c.x
+                })
+                .count();
+            assert!(crossings % 2 == 0, "a lifted disk centre inside the L");
+            assert!(near >= r - 1e-6, "a lifted disk {near} from the L");
+        }
+    }
+}

@@ -82,6 +82,10 @@ def set_path(d, path, value):
         (("state", 0, "theta"), {"from": 0.0}, "state[0].theta", ""),
         (("fingers", "count"), -1, "fingers.count", ""),
         (("start", "pose"), [0.0, 1.0], "start.pose", ""),
+        # A bow tie: its edges 0 and 2 cross.
+        (("object", "vertices"), [[-2.0, -1.0], [2.0, 1.0], [2.0, -1.0], [-2.0, 1.0]], "object.vertices", "edges 0 and 2 meet"),
+        (("object", "vertices"), [[-2.0, 1.0], [2.0, 1.0], [2.0, -1.0], [-2.0, -1.0]], "object.vertices", "clockwise"),
+        (("object", "vertices"), [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], "object.vertices", "degenerate"),
     ],
 )
 def test_bad_scene_dict_names_the_field(tumbling, path, value, field, words):
@@ -193,3 +197,12 @@ def test_no_constructors():
     for cls in (graspless.Scene, graspless.Plan, graspless.Stability, graspless.Contacts):
         with pytest.raises(TypeError):
             cls()
+
+
+def test_a_state_on_a_reflex_vertex_is_refused_with_the_reason():
+    d = graspless.Scene.from_toml(str(example("l-bracket"))).to_dict()
+    d["state"] = [{"name": "inner", "contacts": [{"vertex": 3, "on": "floor"}], "theta": 0.0, "slide": 0.0}]
+    with pytest.raises(graspless.SceneError) as e:
+        graspless.Scene.from_dict(d)
+    assert e.value.field == "state[0].contacts[0].vertex"
+    assert "reflex" in e.value.reason and "cannot rest on an environment edge" in e.value.reason

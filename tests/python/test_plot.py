@@ -220,3 +220,35 @@ def test_plan_plot_draws_the_figure(plan_json: str) -> None:
     svg = plan.to_svg(stride=5)
     assert svg.lstrip().startswith("<svg") and svg.rstrip().endswith("</svg>")
     assert svg.count('class="outline"') == len(plan.figure(stride=5)["drawn"])
+
+
+def test_a_non_convex_object_and_ground_are_drawn_as_they_are(tmp_path: Path) -> None:
+    """The U-channel and its stepped ground: every vertex, no convex hull."""
+    exe = gm()
+    if exe is None:
+        pytest.skip("no gm binary: build it with `cargo build -p gm-cli` or set GM")
+    out = tmp_path / "plan.json"
+    scene = REPO / "examples" / "u-channel.toml"
+    subprocess.run([exe, "plan", str(scene), "--quiet", "--out", str(out)], check=True, capture_output=True)
+    plan_json = out.read_text()
+    plot = load_plot()
+    ax = plot.plot_figure(figure_of(plan_json, tmp_path))
+
+    def area(xy: Any) -> float:
+        pts = [tuple(p) for p in xy]
+        if pts[0] == pts[-1]:
+            pts = pts[:-1]
+        return 0.5 * sum(a[0] * b[1] - a[1] * b[0] for a, b in zip(pts, pts[1:] + pts[:1]))
+
+    # The overview's outlines: 2 x 1.2 less its 1.2 x 0.8 inside is 1.44 (its
+    # hull would be 2.4), with all eight vertices.
+    outlines = outlines_of(ax)
+    assert outlines
+    for p in outlines:
+        assert abs(abs(area(p.get_xy())) - 1.44) < 1e-9
+        assert len({tuple(v) for v in p.get_xy()}) == 8
+    # The ground as given, its reflex corner at the riser's foot kept: 16 x 1
+    # and 8 x 0.6 is 20.8 (its hull: 23.2).
+    filled = [p for p in ax.patches if type(p).__name__ == "Polygon" and p.get_fill()]
+    assert [round(abs(area(p.get_xy())), 9) for p in filled] == [20.8]
+    plt.close(ax.figure)

@@ -124,8 +124,7 @@ pub fn check_simple(v: &[Vector]) -> Result<(), PolygonFault> {
         .max_by(|a, b| (**a - v[0]).length().total_cmp(&(**b - v[0]).length()))
         .copied()
         .unwrap_or(v[0]);
-    if v
-        .iter()
+    if v.iter()
         .all(|p| cross(far - v[0], *p - v[0]).abs() <= 1e-12 * scale * scale)
     {
         return Err(PolygonFault::Degenerate);

@@ -1,0 +1,391 @@
+//! Non-convex objects and environment polygons: the convex pieces' union is
+//! the polygon, the boundary is the polygon's own edges with its convex
+//! corners, reflex vertices are no supports in generated or hand-written
+//! states, and finger disks keep out of the object near reflex corners.
+
+use gm_core::Scene;
+use gm_core::contact::{FingerPoint, GeometryFault, check_geometry};
+use gm_core::math::{Pose, Real, Vector, cross, vector};
+use gm_core::polygon::{check_simple, convex_pieces, is_reflex, signed_area};
+use gm_core::scene::SceneSpec;
+use gm_core::states::boundary::boundary;
+use gm_core::world::ElementShape;
+
+fn example(name: &str) -> SceneSpec {
+    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn pts(p: &[(Real, Real)]) -> Vec<Vector> {
+    p.iter().map(|&(x, y)| vector(x, y)).collect()
+}
+
+/// Star-shaped polygons with pseudo-random radii (a fixed linear
+/// congruential sequence): simple, counter-clockwise, mostly non-convex.
+fn stars() -> Vec<Vec<Vector>> {
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as Real / (1u64 << 53) as Real
+    };
+    (0..40)
+        .map(|k| {
+            let n = 5 + k % 12;
+            (0..n)
+                .map(|i| {
+                    let phi = std::f64::consts::TAU * (i as Real + 0.4 * next()) / n as Real;
+                    let r = 0.3 + 2.0 * next();
+                    vector(r * phi.cos(), r * phi.sin())
+                })
+                .collect()
+        })
+        .filter(|v: &Vec<Vector>| check_simple(v).is_ok())
+        .collect()
+}
+
+/// The union of `pieces` is `polygon`: the areas add up, every piece is
+/// convex and counter-clockwise, each polygon edge is an edge of exactly one
+/// piece, and every other piece edge is a seam that exactly one other piece
+/// has the other way round (so no piece edge lies on the outside).
+fn assert_union(polygon: &[Vector], pieces: &[Vec<Vector>]) {
+    let area = signed_area(polygon);
+    let total: Real = pieces.iter().map(|p| signed_area(p)).sum();
+    assert!(
+        (total - area).abs() <= 1e-9 * area,
+        "areas {total} vs {area}"
+    );
+    let mut edges: Vec<(Vector, Vector)> = Vec::new();
+    for p in pieces {
+        assert!(signed_area(p) > 0.0, "a piece is clockwise: {p:?}");
+        for i in 0..p.len() {
+            assert!(
+                cross(
+                    p[(i + 1) % p.len()] - p[i],
+                    p[(i + 2) % p.len()] - p[(i + 1) % p.len()]
+                ) >= -1e-12,
+                "a piece is not convex: {p:?}"
+            );
+            edges.push((p[i], p[(i + 1) % p.len()]));
+        }
+    }
+    let n = polygon.len();
+    let outline: Vec<(Vector, Vector)> =
+        (0..n).map(|i| (polygon[i], polygon[(i + 1) % n])).collect();
+    for e in &outline {
+        assert_eq!(
+            edges.iter().filter(|x| *x == e).count(),
+            1,
+            "polygon edge {e:?} is not on exactly one piece"
+        );
+    }
+    for e in edges.iter().filter(|e| !outline.contains(e)) {
+        let back = (e.1, e.0);
+        assert_eq!(
+            edges.iter().filter(|x| **x == back).count(),
+            1,
+            "piece edge {e:?} is neither a polygon edge nor a seam"
+        );
+    }
+}
+
+#[test]
+fn the_convex_pieces_union_is_the_polygon() {
+    let mut polygons = vec![
+        // The L-bracket, the T-shape, the U-channel and the stepped ground.
+        pts(&[
+            (-1.1, -1.1),
+            (1.9, -1.1),
+            (1.9, -0.1),
+            (-0.1, -0.1),
+            (-0.1, 1.9),
+            (-1.1, 1.9),
+        ]),
+        pts(&[
+            (-1.5, 0.0),
+            (1.5, 0.0),
+            (1.5, 0.8),
+            (0.4, 0.8),
+            (0.4, 2.0),
+            (-0.4, 2.0),
+            (-0.4, 0.8),
+            (-1.5, 0.8),
+        ]),
+        pts(&[
+            (-1.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.2),
+            (0.6, 1.2),
+            (0.6, 0.4),
+            (-0.6, 0.4),
+            (-0.6, 1.2),
+            (-1.0, 1.2),
+        ]),
+        pts(&[
+            (-4.0, -1.0),
+            (12.0, -1.0),
+            (12.0, 0.0),
+            (4.0, 0.0),
+            (4.0, 0.6),
+            (-4.0, 0.6),
+        ]),
+        // A comb with four teeth.
+        pts(&[
+            (0., 0.),
+            (7., 0.),
+            (7., 3.),
+            (6., 3.),
+            (6., 1.),
+            (5., 1.),
+            (5., 3.),
+            (4., 3.),
+            (4., 1.),
+            (3., 1.),
+            (3., 3.),
+            (2., 3.),
+            (2., 1.),
+            (1., 1.),
+            (1., 3.),
+            (0., 3.),
+        ]),
+        // A convex hexagon: one piece, itself.
+        pts(&[
+            (1., 0.),
+            (0.5, 0.8),
+            (-0.5, 0.8),
+            (-1., 0.),
+            (-0.5, -0.8),
+            (0.5, -0.8),
+        ]),
+    ];
+    polygons.extend(stars());
+    assert!(polygons.len() > 30, "the random stars are mostly simple");
+    let mut non_convex = 0;
+    for v in &polygons {
+        check_simple(v).unwrap();
+        let pieces = convex_pieces(v).unwrap();
+        if (0..v.len()).any(|i| is_reflex(v, i)) {
+            non_convex += 1;
+            assert!(pieces.len() > 1);
+        } else {
+            assert_eq!(pieces, vec![v.clone()]);
+        }
+        assert_union(v, &pieces);
+    }
+    assert!(non_convex > 25, "{non_convex}");
+}
+
+#[test]
+fn scenes_keep_the_pieces_of_their_polygons() {
+    let scene = Scene::from_spec(example("u-channel")).unwrap();
+    let ElementShape::Polygon {
+        vertices, pieces, ..
+    } = scene.world().environment()[0].shape()
+    else {
+        panic!("the ground is a polygon")
+    };
+    assert_union(vertices, pieces);
+    assert_eq!(pieces.len(), 2, "{pieces:?}");
+    // The object's parry pieces cover its area.
+    let object = scene.world().object();
+    assert!(!object.is_convex());
+    let reflex: Vec<usize> = (0..object.edge_count())
+        .filter(|&i| object.is_reflex(i))
+        .collect();
+    assert_eq!(reflex, [4, 5]);
+    let area: Real = object
+        .pieces()
+        .iter()
+        .map(|p| signed_area(p.points()))
+        .sum();
+    // 2 x 1.2 less the 1.2 x 0.8 channel.
+    assert!((area - (2.4 - 0.96)).abs() < 1e-12, "{area}");
+    // The weight acts at the area centroid: by hand, the base (2 x 0.4 at
+    // y = 0.2) and two walls (0.4 x 0.8 at y = 0.8): (0.16 + 0.512) / 1.44.
+    let c = object.centroid();
+    assert!(
+        c.x.abs() < 1e-12 && (c.y - 0.672 / 1.44).abs() < 1e-12,
+        "{c:?}"
+    );
+}
+
+#[test]
+fn a_non_convex_ground_has_its_own_edges_and_only_its_convex_corners() {
+    let scene = Scene::from_spec(example("u-channel")).unwrap();
+    let b = boundary(scene.world(), scene.length_scale());
+    let names: Vec<&str> = b.pieces.iter().map(|p| p.name.as_str()).collect();
+    // Every edge of the polygon whole: no seam between its pieces, and none
+    // of its edges split by them.
+    assert_eq!(
+        names,
+        [
+            "ground.e0",
+            "ground.e1",
+            "ground.e2",
+            "ground.e3",
+            "ground.e4",
+            "ground.e5"
+        ]
+    );
+    for p in &b.pieces {
+        let e = &p.edge;
+        assert!(
+            e.hi == 0.0 && e.lo < 0.0,
+            "{}: {} .. {}",
+            p.name,
+            e.lo,
+            e.hi
+        );
+    }
+    // The riser's foot (vertex 3) is reflex: no corner to pivot on.
+    let corners: Vec<&str> = b.corners.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        corners,
+        [
+            "ground.v0",
+            "ground.v1",
+            "ground.v2",
+            "ground.v4",
+            "ground.v5"
+        ]
+    );
+}
+
+#[test]
+fn generated_states_of_an_l_bracket_stand_on_no_reflex_vertex() {
+    let scene = Scene::from_spec(example("l-bracket")).unwrap();
+    let names: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
+    // Vertex 3 is the inner corner: no state rests on it, and the two inner
+    // edges cannot lie on the floor (the other leg would be in it).
+    assert!(!names.iter().any(|n| n.contains("v3@")), "{names:?}");
+    for face in ["e2@floor", "e3@floor"] {
+        assert!(!names.contains(&face), "{names:?}");
+    }
+    for state in ["e0@floor", "e1@floor", "e4@floor", "e5@floor", "v0@floor"] {
+        assert!(names.contains(&state), "{state} missing from {names:?}");
+    }
+    // Upside down on the tips of both legs: two vertices, θ fixed, sliding.
+    assert!(names.contains(&"v2@floor+v4@floor"), "{names:?}");
+}
+
+/// The L-bracket standing on its foot, and its finger at arc length `u`.
+fn l_finger(u: Real) -> (Scene, Pose, gm_core::contact::PlacedFinger) {
+    let scene = Scene::from_spec(example("l-bracket")).unwrap();
+    let pose = Pose::from_array([0.0, 1.1, 0.0]);
+    let r = scene.world().fingers().radius();
+    let f = FingerPoint::at(scene.world().object(), u)
+        .unwrap()
+        .placed(&pose, r);
+    (scene, pose, f)
+}
+
+#[test]
+fn a_finger_disk_that_cuts_into_the_object_near_a_reflex_corner_is_refused() {
+    // Edge 2 is the top of the foot, running from (1.9, -0.1) left to the
+    // inner corner (-0.1, -0.1) at arc length 6; edge 3 rises from there. A
+    // disk of radius 0.4 touching edge 2 at distance a from the corner has its
+    // centre a from edge 3's line: it cuts into the upright by 0.4 - a.
+    for (a, depth) in [(0.1, 0.3), (0.3, 0.1), (0.39, 0.01)] {
+        let (scene, pose, f) = l_finger(6.0 - a);
+        match check_geometry(scene.world(), &pose, &[f]) {
+            Err(GeometryFault::FingerInObject {
+                finger: 0,
+                depth: d,
+            }) => {
+                assert!((d - depth).abs() < 1e-9, "a = {a}: depth {d}")
+            }
+            other => panic!("a = {a}: {other:?}"),
+        }
+    }
+    for a in [0.41, 0.5, 1.0] {
+        let (scene, pose, f) = l_finger(6.0 - a);
+        check_geometry(scene.world(), &pose, &[f]).unwrap();
+        // On edge 3 too, above the corner.
+        let (scene, pose, f) = l_finger(6.0 + a);
+        check_geometry(scene.world(), &pose, &[f]).unwrap();
+    }
+    let (scene, pose, f) = l_finger(6.2);
+    assert!(matches!(
+        check_geometry(scene.world(), &pose, &[f]),
+        Err(GeometryFault::FingerInObject { .. })
+    ));
+    // The lattice leaves these cells out: at the first state's first valid
+    // pose (the bracket standing), of the cells on the two inner edges just
+    // the four nearest the corner have no finger.
+    let world = scene.world();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let state = &scene.states()[0];
+    let sample = (0..state.lattice_size())
+        .map(|i| gm_core::lattice::sample_pose(world, state, i, &cells))
+        .find(|s| s.pose.is_ok())
+        .unwrap();
+    for (k, c) in cells
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.edge == 2 || c.edge == 3)
+    {
+        let near = (c.u - 6.0).abs() < 0.4;
+        assert_eq!(sample.fingers[k].is_none(), near, "cell {k} at u = {}", c.u);
+    }
+}
+
+#[test]
+fn no_finger_rolls_over_a_reflex_vertex() {
+    let scene = Scene::from_spec(example("l-bracket")).unwrap();
+    let world = scene.world();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let last_on = |edge: usize| cells.iter().rposition(|c| c.edge == edge).unwrap() as u16;
+    let r = world.fingers().radius();
+    // Over vertex 1 (convex, from edge 0 to edge 1) a disk rolls; over
+    // vertex 3 (reflex, from edge 2 to edge 3) it cannot.
+    let path =
+        gm_core::graph::finger_path(world.object(), &cells, last_on(0), last_on(0) + 1, r, 3);
+    assert!(path.is_some());
+    let path =
+        gm_core::graph::finger_path(world.object(), &cells, last_on(2), last_on(2) + 1, r, 3);
+    assert!(path.is_none());
+}
+
+fn with_state(example_name: &str, state: &str) -> gm_core::error::Result<Scene> {
+    let path = format!(
+        "{}/../../examples/{example_name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    Scene::from_toml_str(&format!("{text}\n{state}"))
+}
+
+#[test]
+fn hand_written_states_on_reflex_vertices_are_refused_with_the_reason() {
+    let err = with_state(
+        "l-bracket",
+        "[[state]]\nname = \"inner\"\ncontacts = [{ vertex = 3, on = \"floor\" }]\ntheta = { from = 0.0, to = 10.0, step = 5.0 }\nslide = 0.0\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].contacts[0].vertex")
+            && err.contains("object vertex 3 is reflex")
+            && err.contains("cannot rest on an environment edge"),
+        "{err}"
+    );
+    let err = with_state(
+        "u-channel",
+        "[[state]]\nname = \"foot\"\ncontacts = [{ env_vertex = \"ground.3\", on_edge = 0 }]\ntheta = 0.0\nslide = 0.5\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].contacts[0].env_vertex")
+            && err.contains("`ground.3` is a reflex corner")
+            && err.contains("no object edge can rest on it"),
+        "{err}"
+    );
+    // The convex corner next to it is a corner to rest on.
+    with_state(
+        "u-channel",
+        "[[state]]\nname = \"edge\"\ncontacts = [{ env_vertex = \"ground.4\", on_edge = 0 }]\ntheta = { from = -10.0, to = 0.0, step = 5.0 }\nslide = 0.5\n",
+    )
+    .unwrap();
+}
