@@ -389,3 +389,165 @@ fn hand_written_states_on_reflex_vertices_are_refused_with_the_reason() {
     )
     .unwrap();
 }
+
+/// The U-channel upside down on a floor, both feet down.
+const CAP: &str = r#"
+version = 1
+[object]
+vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]
+weight = 1.0
+[[environment]]
+name = "floor"
+half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
+[workspace]
+min = [0.0, -0.5]
+max = [9.0, 4.0]
+[friction]
+environment = 0.5
+fingers = 0.5
+[limits]
+environment_normal_force = 10.0
+finger_normal_force = 10.0
+[fingers]
+count = 2
+radius = 0.3
+max_gap = 1.0
+spacing = 0.2
+[planner]
+d_min = 0.05
+arc_samples = 3
+slide_step = 0.5
+[start]
+pose = [2.0, 1.2, 180.0]
+[goal]
+pose = [5.0, 1.2, 180.0]
+"#;
+
+#[test]
+fn an_upside_down_u_slides_on_both_feet_in_one_state() {
+    let scene = Scene::from_toml_str(CAP).unwrap();
+    let names: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
+    // Both feet flush: one state with both faces; the vertex pairs it
+    // covers (v2+v6, v2+v7, v3+v6, v3+v7 on the floor) are not kept.
+    assert!(names.contains(&"e2@floor+e6@floor"), "{names:?}");
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.matches("@floor").count() == 2 && n.starts_with('v')),
+        "{names:?}"
+    );
+    let plan = gm_core::Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, gm_core::PlanStatus::Found, "{:?}", plan.reason);
+    // The cheapest plan slides it on its feet: every step in that state,
+    // with four floor contacts (each foot's two ends).
+    for step in &plan.steps {
+        assert_eq!(step.state, "e2@floor+e6@floor");
+        let floor = step
+            .stability
+            .contacts
+            .iter()
+            .filter(|c| c.kind == gm_core::assess::ContactKind::Environment)
+            .count();
+        assert_eq!(floor, 4);
+    }
+    // On both feet it stands on its own: by symmetry each foot's two ends
+    // carry a quarter of the weight each.
+    let state = scene.state_index("e2@floor+e6@floor").unwrap();
+    let coords = scene.states()[state].coords_from(None, Some(2.0)).unwrap();
+    let report = gm_core::assess::assess(
+        &scene,
+        state,
+        &coords,
+        &[],
+        None,
+        &gm_core::stability::Solver::default(),
+    );
+    assert!(report.d.unwrap() > 0.0, "{report:?}");
+    for c in &report.contacts {
+        let f = c.force.unwrap();
+        assert!(f[0].abs() < 1e-9 && (f[1] - 0.25).abs() < 1e-9, "{f:?}");
+    }
+}
+
+#[test]
+fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
+    let feet = "[[state]]\nname = \"feet\"\ncontacts = [{ edge = 2, on = \"floor\" }, { edge = 6, on = \"floor\" }]\nslide = { from = 1.0, to = 3.0, step = 0.5 }\n";
+    let scene = Scene::from_toml_str(&format!("{CAP}\n{feet}")).unwrap();
+    let st = &scene.states()[0];
+    assert_eq!(st.degrees_of_freedom(), 1);
+    // Without `slide` the position along the floor is not given.
+    let err = Scene::from_toml_str(&format!(
+        "{CAP}\n{}",
+        feet.replace("slide = { from = 1.0, to = 3.0, step = 0.5 }\n", "")
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].slide") && err.contains("parallel lines"),
+        "{err}"
+    );
+    // A face and a vertex on a line parallel to it but not on it: edge 2
+    // (a foot) and vertex 4 (inside the channel, 0.8 above the feet).
+    let err = Scene::from_toml_str(&format!(
+        "{CAP}\n{}",
+        feet.replace(
+            "{ edge = 6, on = \"floor\" }",
+            "{ vertex = 0, on = \"floor\" }"
+        )
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].contacts[1]")
+            && err.contains("1.200000 away")
+            && err.contains("cannot touch both"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_corner_on_a_convex_vertex_is_no_pair_of_contacts_but_one_in_a_notch_is() {
+    // Generated: the step's edge (`ground.v4`) on object edges 0 and 1 puts it
+    // on vertex 1, convex: no such state.
+    let scene = Scene::from_spec(example("u-channel")).unwrap();
+    let names: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
+    assert!(!names.contains(&"e0@ground.v4+e1@ground.v4"), "{names:?}");
+    assert!(names.contains(&"e0@ground.v4"), "{names:?}");
+    // Hand-written, it is refused with the reason.
+    let err = with_state(
+        "u-channel",
+        "[[state]]\nname = \"tip\"\ncontacts = [{ env_vertex = \"ground.4\", on_edge = 0 }, { env_vertex = \"ground.4\", on_edge = 1 }]\ntheta = { from = -10.0, to = 0.0, step = 5.0 }\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].contacts[1]") && err.contains("vertex 1, which is convex"),
+        "{err}"
+    );
+    // On edges 3 and 4 it would sit on vertex 4, reflex, the inside corner
+    // of the channel: two real contacts, so that pair is accepted.
+    with_state(
+        "u-channel",
+        "[[state]]\nname = \"notch\"\ncontacts = [{ env_vertex = \"ground.4\", on_edge = 3 }, { env_vertex = \"ground.4\", on_edge = 4 }]\ntheta = { from = 170.0, to = 180.0, step = 5.0 }\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn fingers_that_cannot_fit_around_a_notched_object_are_refused() {
+    // Around the U the disk centres' curve is at most P + r(2π + Σβ) - Σ 2r
+    // tan(β/2) long: two right-angle notches give 8 + r(2π + π - 4) = 8 +
+    // 5.4248 r, where the convex bound says 8 + 2πr. Eight fingers need 16r:
+    // at r = 0.78 that is 12.48, under the convex bound 12.90 but over this
+    // one, 12.23; at r = 0.74, 11.84 of 12.01 fit.
+    let text = |r: &str| {
+        CAP.replace("radius = 0.3", &format!("radius = {r}"))
+            .replace("count = 2", "count = 8")
+    };
+    let err = Scene::from_toml_str(&text("0.78")).unwrap_err().to_string();
+    assert!(
+        err.contains("fingers.radius") && err.contains("cannot fit"),
+        "{err}"
+    );
+    Scene::from_toml_str(&text("0.74")).unwrap();
+}

@@ -339,3 +339,36 @@ fn a_regrasp_around_a_non_convex_object_keeps_out_of_its_inner_corner() {
         }
     }
 }
+
+#[test]
+fn a_finger_regrasps_from_beside_a_reflex_corner() {
+    // The L-bracket's plan with its regrasp edited: finger 1, 0.5 above the
+    // inner corner on the upright's inner edge (radius 0.4, clearance 0.2),
+    // moves to the top of the upright. Lifted by the clearance it is still
+    // only 0.5 from the foot's top edge: it leaves touching-clear of the
+    // object, then keeps the clearance.
+    let scene = Scene::from_toml_file_with("../../examples/l-bracket.toml", &[]).unwrap();
+    let mut plan = Planner::new(&scene).plan().unwrap();
+    let k = plan
+        .steps
+        .iter()
+        .position(|s| s.kind == StepKind::Regrasp)
+        .unwrap();
+    assert_eq!(plan.steps[k - 1].stability.fingers[1].u, 6.5);
+    plan.steps[k].finger_moved = Some(1);
+    let object = scene.world().object();
+    let r = scene.world().fingers().radius();
+    for step in &mut plan.steps[k..] {
+        let pose = Pose::from_array(step.stability.pose);
+        for (f, u) in step.stability.fingers.iter_mut().zip([7.7, 8.5]) {
+            let placed = FingerPoint::at(object, u).unwrap().placed(&pose, r);
+            f.u = u;
+            f.point = [placed.point.x, placed.point.y];
+            f.center = [placed.center.x, placed.center.y];
+        }
+    }
+    let t = trajectory(&plan, 20).unwrap();
+    assert!(t.notes.is_empty(), "{:?}", t.notes);
+    assert!(t.samples.iter().all(|s| s.path_found));
+    assert_eq!(check_samples(&scene, &plan, &t), 19);
+}

@@ -1,6 +1,6 @@
 """Planning of graspless manipulation by multiple robot fingers.
 
-A planar convex object rests on a polygonal environment under gravity with
+A planar polygonal object rests on a polygonal environment under gravity with
 Coulomb friction, and N disk fingers push, tumble and slide it (Maeda,
 Kijimoto, Aiyama and Arai, ICRA 2001). The API mirrors the ``gm`` command:
 

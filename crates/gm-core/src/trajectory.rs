@@ -640,7 +640,7 @@ fn regrasp_path(
             nodes.push(c + vector(phi.cos(), phi.sin()) * big);
         }
     }
-    let fits = |p: Vector| {
+    let fits = |p: Vector, obstacles: &[Obstacle]| {
         obstacles.iter().all(|o| {
             let ball = Ball::new(r + o.keep - tol);
             query::intersection_test(&o.pose, o.shape, &ParryPose::from_translation(p), &ball)
@@ -650,9 +650,13 @@ fn regrasp_path(
     let keep: Vec<bool> = nodes
         .iter()
         .enumerate()
-        .map(|(i, &p)| inside(p) && (i < 2 || fits(p)))
+        .map(|(i, &p)| inside(p) && (i < 2 || fits(p, &obstacles)))
         .collect();
-    if !keep[0] || !keep[1] || !fits(lift_a) || !fits(lift_b) {
+    // Near a reflex corner the neighbouring edge stays within the clearance
+    // of a lifted disk: there the disk leaves (and reaches) its lift point
+    // touching-clear of the object, not by the clearance.
+    let relaxed = [!fits(lift_a, &obstacles), !fits(lift_b, &obstacles)];
+    if !keep[0] || !keep[1] || !fits(lift_a, &touching) || !fits(lift_b, &touching) {
         return None;
     }
     let mut graph = petgraph::graph::UnGraph::<Vector, Real>::new_undirected();
@@ -662,7 +666,9 @@ fn regrasp_path(
             continue;
         }
         for k in i + 1..nodes.len() {
-            if keep[k] && clear(nodes[i], nodes[k], &obstacles) {
+            let near = (i < 2 && relaxed[i]) || (k < 2 && relaxed[k]);
+            let by = if near { &touching } else { &obstacles };
+            if keep[k] && clear(nodes[i], nodes[k], by) {
                 graph.add_edge(ids[i], ids[k], (nodes[k] - nodes[i]).length());
             }
         }

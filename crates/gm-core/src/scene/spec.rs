@@ -57,7 +57,8 @@ fn default_version() -> u32 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
-    /// Vertices of a convex polygon, counter-clockwise, in the object's frame.
+    /// Vertices of a simple polygon (convex or not), counter-clockwise, in the
+    /// object's frame.
     #[serde(deserialize_with = "strict::points")]
     pub vertices: Vec<[Real; 2]>,
     /// Weight M·g (force units); gravity acts along -y of the world at the
@@ -74,7 +75,8 @@ pub struct ElementSpec {
     /// A solid half-plane (floor, wall).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub half_plane: Option<HalfPlaneSpec>,
-    /// A solid convex polygon, counter-clockwise vertices in the world frame.
+    /// A solid simple polygon (convex or not), counter-clockwise vertices in
+    /// the world frame.
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",

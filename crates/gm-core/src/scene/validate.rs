@@ -1,5 +1,6 @@
 //! Validation: a [`SceneSpec`] into a [`Scene`]. Every check names the field
-//! it rejects; polygons must be simple, strictly convex and counter-clockwise.
+//! it rejects; polygons must be simple and counter-clockwise, without
+//! repeated or collinear vertices ([`crate::polygon::check_simple`]).
 
 use std::collections::BTreeSet;
 
@@ -277,6 +278,39 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
         contacts.push(contact);
     }
 
+    // One environment corner on two object edges that meet at a convex
+    // vertex sits on that vertex, where the contact has no normal.
+    for (c, contact) in contacts.iter().enumerate() {
+        for (k, other) in contacts[..c].iter().enumerate() {
+            if let (
+                StateContact::EnvVertex {
+                    corner: p, edge: a, ..
+                },
+                StateContact::EnvVertex {
+                    corner: q, edge: b, ..
+                },
+            ) = (contact, other)
+                && p == q
+            {
+                let shared = if (a + 1) % n == *b {
+                    Some(*b)
+                } else if (b + 1) % n == *a {
+                    Some(*a)
+                } else {
+                    None
+                };
+                if let Some(v) = shared.filter(|&v| !world.object.is_reflex(v)) {
+                    return Err(SceneError::new(
+                        format!("{field}.contacts[{c}]"),
+                        format!(
+                            "with contacts[{k}] this puts one corner on object edges {b} and {a}, so on their shared vertex {v}, which is convex: there the contact has no normal; write a state on either edge, or a vertex contact"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+
     // θ: fixed by the first face contact, or given.
     let mut face_theta = None;
     for (c, contact) in contacts.iter().enumerate() {
@@ -314,6 +348,59 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
                 "object vertices {a} and {b} on one environment edge are the face of object edge {edge}: write `{{ edge = {edge}, on = ... }}`"
             ),
         ));
+    }
+    // A face with other contacts on lines parallel to it (two feet of an
+    // upside-down U, a face and a collinear vertex): θ is the face's and the
+    // position is free along the lines, so `slide` places the object.
+    if let Some(t) = face_theta
+        && contacts.len() >= 2
+        && {
+            let r = crate::math::Rotation::from_degrees(t);
+            let normal = |c: &StateContact| match c {
+                StateContact::Vertex { on, .. } | StateContact::Edge { on, .. } => on.normal,
+                StateContact::EnvVertex { edge, .. } => -r.apply(world.object.edge_normal(*edge)),
+            };
+            let n0 = normal(&contacts[0]);
+            contacts
+                .iter()
+                .all(|c| crate::math::cross(n0, normal(c)).abs() <= 1e-9)
+        }
+    {
+        if spec.theta.is_some() {
+            return Err(SceneError::new(
+                format!("{field}.theta"),
+                "a face contact (`edge = ...`) already fixes θ: omit `theta`",
+            ));
+        }
+        let Some(slide) = &spec.slide else {
+            return Err(SceneError::new(
+                format!("{field}.slide"),
+                format!(
+                    "the contacts lie on parallel lines at the face's θ = {t:.6}°, so the position along them is free: give `slide` as a range or a value (the first contact's place along its edge)"
+                ),
+            ));
+        };
+        let slide = coordinate(&format!("{field}.slide"), slide)?;
+        let state = ContactState::new(
+            spec.name.clone(),
+            contacts,
+            Coordinate::Determined(t),
+            slide,
+        );
+        let q = state.lattice_coords(0);
+        if let Some(pose) = state.pose(&world.object, &q)
+            && let Err(crate::contact::GeometryFault::Apart { contact, distance }) =
+                state.environment_contacts(world, &pose, None)
+        {
+            return Err(SceneError::new(
+                format!("{field}.contacts[{contact}]"),
+                format!(
+                    "its line is parallel to the first contact's but {:.6} away from where the object touches it: the object cannot touch both",
+                    distance.abs()
+                ),
+            ));
+        }
+        return Ok(state);
     }
     let parallel = match contacts.as_slice() {
         [a, b] if face_theta.is_none() => parallel_thetas(&world.object, a, b),
@@ -868,9 +955,23 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
     if let Some(c) = f.clearance {
         non_negative("fingers.clearance", c)?;
     }
-    // Disk centres lie on the boundary offset by one radius, a curve of length
-    // P + 2πr; N disks that may not overlap need N·2r of it.
-    let room = object.perimeter() + std::f64::consts::TAU * f.radius;
+    // Disk centres lie on the boundary offset by one radius. Around a convex
+    // polygon that curve is P + 2πr long; a reflex vertex turning by β
+    // (clockwise) adds rβ to the convex turns but cuts 2r·tan(β/2) off its
+    // two edges, so P + r(2π + Σβ) - Σ 2r·tan(β/2) bounds it from above
+    // (narrow notches lose more). N disks that may not overlap need N·2r of it.
+    let reflex: Real = (0..object.edge_count())
+        .filter(|&i| object.is_reflex(i))
+        .map(|i| {
+            let (din, dout) = (
+                object.edge_direction(i + object.edge_count() - 1),
+                object.edge_direction(i),
+            );
+            let beta = crate::math::cross(din, dout).atan2(din.dot(dout)).abs();
+            f.radius * (beta - 2.0 * (beta / 2.0).tan())
+        })
+        .sum();
+    let room = object.perimeter() + std::f64::consts::TAU * f.radius + reflex;
     if f.count as Real * 2.0 * f.radius > room {
         return Err(SceneError::new(
             "fingers.radius",

@@ -10,8 +10,9 @@
 //! convex corner of the environment on an object edge (`e0@step.v1`: object
 //! edge 0 on vertex 1 of polygon `step`). Reflex vertices, of the object or of
 //! the environment, are no supports: they meet the other body only at the end
-//! of one of its edges, which the faces and the convex primitives cover. Pieces are named `floor` (a half-plane) or `step.e2`
-//! (edge 2 of polygon `step`), with `/1`, `/2` where other elements split them.
+//! of one of its edges, which the faces and the convex primitives cover.
+//! Pieces are named `floor` (a half-plane) or `step.e2` (edge 2 of polygon
+//! `step`), with `/1`, `/2` where other elements split them.
 //!
 //! **States.** One point primitive: θ and slide free (2 DOF). Two point
 //! primitives: θ free (1 DOF), or, when their lines are parallel, θ fixed and
@@ -564,6 +565,146 @@ fn slide_line(
     }))
 }
 
+/// Three or more object vertices flush on one piece's line at one θ: the
+/// two feet of an upside-down U, the teeth of a comb. One state holds them
+/// all (θ fixed, sliding along the line): its faces (two neighbouring
+/// vertices) and its lone vertices.
+struct Support {
+    piece: usize,
+    theta: Real,
+    /// The piece's tangent.
+    tangent: Vector,
+    /// The flush vertices, ascending.
+    flush: Vec<usize>,
+    /// Its faces and lone vertices.
+    primitives: Vec<Primitive>,
+}
+
+impl Support {
+    /// Whether the parallel vertex pair `p`, `q` at `t` is redundant: both
+    /// flush here, and wherever both rest on the piece every primitive of
+    /// this state does too (its lone vertices lie between them along the
+    /// line, and each of its faces has a vertex between them), so its
+    /// configurations are this state's, with fewer contacts.
+    fn covers(&self, world: &World, p: &Primitive, q: &Primitive, t: Real) -> bool {
+        let (
+            Primitive::Vertex {
+                vertex: a,
+                piece: pa,
+            },
+            Primitive::Vertex {
+                vertex: c,
+                piece: pc,
+            },
+        ) = (*p, *q)
+        else {
+            return false;
+        };
+        if pa != self.piece
+            || pc != self.piece
+            || !crate::contact::state::angle_close(self.theta, t)
+            || !self.flush.contains(&a)
+            || !self.flush.contains(&c)
+        {
+            return false;
+        }
+        let o = world.object();
+        let r = crate::math::Rotation::from_degrees(t);
+        let x = |i: usize| self.tangent.dot(r.apply(o.vertex(i)));
+        let (lo, hi) = (x(a).min(x(c)), x(a).max(x(c)));
+        let tol = 1e-9 * o.size();
+        let within = |i: usize| x(i) >= lo - tol && x(i) <= hi + tol;
+        self.primitives.iter().all(|prim| match *prim {
+            Primitive::Vertex { vertex, .. } => within(vertex),
+            Primitive::Face { edge, .. } => within(edge) || within(edge + 1),
+            Primitive::Corner { .. } => false,
+        })
+    }
+}
+
+/// The [`Support`] states of every piece, with their drafts: at each θ where
+/// an object edge lies flush on the piece's line, or two vertices touch it
+/// together, the vertices that touch it, when there are three or more and
+/// some slide is valid.
+fn supports(
+    world: &World,
+    b: &Boundary,
+    g: &Generation,
+) -> Result<(Vec<Support>, Vec<Draft>), GenerationError> {
+    let o = world.object();
+    let n = o.edge_count();
+    let tol = 1e-9 * o.size();
+    let (mut out, mut drafts) = (Vec::new(), Vec::new());
+    for piece in 0..b.pieces.len() {
+        let line = &b.pieces[piece].edge;
+        let mut thetas: Vec<Real> = (0..n).map(|j| face_angle(o, j, line)).collect();
+        for a in (0..n).filter(|&a| !o.is_reflex(a)) {
+            for c in (a + 1..n).filter(|&c| !o.is_reflex(c)) {
+                let (p, q) = (
+                    Primitive::Vertex { vertex: a, piece },
+                    Primitive::Vertex { vertex: c, piece },
+                );
+                let Some((tlo, thi)) =
+                    intersect(local_theta(world, b, &p), local_theta(world, b, &q))
+                else {
+                    continue;
+                };
+                for t0 in parallel_thetas(world, b, &p, &q).unwrap_or_default() {
+                    thetas.push(t0 + 360.0 * ((0.5 * (tlo + thi) - t0) / 360.0).round());
+                }
+            }
+        }
+        let mut seen: Vec<Real> = Vec::new();
+        for t in thetas {
+            if seen
+                .iter()
+                .any(|s| crate::contact::state::angle_close(*s, t))
+            {
+                continue;
+            }
+            seen.push(t);
+            let r = crate::math::Rotation::from_degrees(t);
+            let h: Vec<Real> = (0..n)
+                .map(|i| line.normal.dot(r.apply(o.vertex(i))))
+                .collect();
+            let low = h.iter().copied().fold(Real::INFINITY, Real::min);
+            let flush: Vec<usize> = (0..n).filter(|&i| h[i] - low <= tol).collect();
+            if flush.len() < 3 || flush.iter().any(|&i| o.is_reflex(i)) {
+                continue;
+            }
+            let on = |i: usize| flush.contains(&(i % n));
+            let mut prims: Vec<Primitive> = Vec::new();
+            for &i in &flush {
+                if on(i + 1) {
+                    prims.push(Primitive::Face { edge: i, piece });
+                } else if !on(i + n - 1) {
+                    prims.push(Primitive::Vertex { vertex: i, piece });
+                }
+            }
+            prims.sort();
+            let name = prims
+                .iter()
+                .map(|p| p.name(b))
+                .collect::<Vec<_>>()
+                .join("+");
+            let contacts: Vec<StateContact> = prims.iter().map(|p| p.contact(b)).collect();
+            let span = own_slide(world, b, &prims[0], &name)?;
+            let Some(draft) = slide_line(world, g, name, prims.clone(), contacts, t, span)? else {
+                continue;
+            };
+            drafts.push(draft);
+            out.push(Support {
+                piece,
+                theta: t,
+                tangent: line.tangent(),
+                flush,
+                primitives: prims,
+            });
+        }
+    }
+    Ok((out, drafts))
+}
+
 /// Builds the drafts of every state the primitives allow.
 fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, GenerationError> {
     let o = world.object();
@@ -690,10 +831,20 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
         ))
     };
 
+    // Three or more object points flush on one piece's line.
+    let (supports, support_drafts) = supports(world, b, g)?;
+    for d in support_drafts {
+        push(&mut out, d)?;
+    }
+
     // Two point primitives.
     for (x, p) in points.iter().enumerate() {
         for q in &points[x + 1..] {
-            if same_face(p, q, n) || vertex_at_corner(b, p, q, n) || pinned_at_corner(b, p, q, n) {
+            if same_face(p, q, n)
+                || vertex_at_corner(b, p, q, n)
+                || pinned_at_corner(b, p, q, n)
+                || corner_on_vertex(world, p, q)
+            {
                 continue;
             }
             let (lp, lq) = (local_theta(world, b, p), local_theta(world, b, q));
@@ -708,7 +859,10 @@ fn drafts(world: &World, b: &Boundary, g: &Generation) -> Result<Vec<Draft>, Gen
                 let mut k = 0;
                 for t0 in thetas {
                     let t = t0 + 360.0 * ((0.5 * (tlo + thi) - t0) / 360.0).round();
-                    if t < tlo - eps_t || t > thi + eps_t {
+                    if t < tlo - eps_t
+                        || t > thi + eps_t
+                        || supports.iter().any(|s| s.covers(world, p, q, t))
+                    {
                         continue;
                     }
                     let Some(mut d) = slide_line(
@@ -909,6 +1063,37 @@ fn vertex_at_corner(b: &Boundary, p: &Primitive, q: &Primitive, n: usize) -> boo
     let scale = 1e-9 * (1.0 + c.length());
     let ends = b.pieces[piece].ends();
     at_vertex && ends.iter().flatten().any(|e| (*e - c).length() <= scale)
+}
+
+/// Whether two primitives put one environment corner on two object edges
+/// that meet at a convex object vertex: the corner then sits on the vertex,
+/// a contact without a normal. (Where the edges meet at a reflex vertex, the
+/// corner sits in a notch and touches both: two real contacts.)
+fn corner_on_vertex(world: &World, p: &Primitive, q: &Primitive) -> bool {
+    let o = world.object();
+    let n = o.edge_count();
+    match (*p, *q) {
+        (
+            Primitive::Corner {
+                corner: c1,
+                edge: e1,
+            },
+            Primitive::Corner {
+                corner: c2,
+                edge: e2,
+            },
+        ) if c1 == c2 => {
+            let shared = if (e1 + 1) % n == e2 {
+                Some(e2)
+            } else if (e2 + 1) % n == e1 {
+                Some(e1)
+            } else {
+                None
+            };
+            shared.is_some_and(|v| !o.is_reflex(v))
+        }
+        _ => false,
+    }
 }
 
 /// Whether two primitives put one object vertex on two lines that meet at a
@@ -1273,23 +1458,40 @@ impl ContactGraph {
         let fixed = |c: Real| (c / unit).round() as u64;
         let size = self.size;
         let holds = |list: &[usize], s: usize| list.binary_search(&s).is_ok();
+        // Ties go to the states with more contacts for the LP (a U on both
+        // feet before a U on one vertex of them): a few units of 1e-9 × size
+        // per state entered, too little to reorder paths of different cost.
+        let tie = |s: usize| {
+            let contacts: usize = self.info[s]
+                .primitives
+                .iter()
+                .map(|p| {
+                    if matches!(p, Primitive::Face { .. }) {
+                        2
+                    } else {
+                        1
+                    }
+                })
+                .sum();
+            16u64.saturating_sub(contacts as u64)
+        };
         let successors = |node: &Node| -> Vec<(Node, u64)> {
             match *node {
                 Node::Source => {
                     let mut out = Vec::new();
                     for (e, x) in self.edges.iter().enumerate() {
                         for rev in [false, true] {
-                            let (from, _) = ends(e, rev);
+                            let (from, to) = ends(e, rev);
                             if holds(&self.start, from) {
                                 let c = metric(self.start_pose, x.meeting, size) + size;
-                                out.push((Node::Pass(e, rev), fixed(c)));
+                                out.push((Node::Pass(e, rev), fixed(c) + tie(from) + tie(to)));
                             }
                         }
                     }
                     for &s in &self.start {
                         if holds(&self.goal, s) {
                             let c = metric(self.start_pose, self.goal_pose, size);
-                            out.push((Node::Alone(s), fixed(c)));
+                            out.push((Node::Alone(s), fixed(c) + tie(s)));
                         }
                     }
                     out
@@ -1304,7 +1506,7 @@ impl ContactGraph {
                             let (a, c) = ends(f, r2);
                             if a == to && c != from {
                                 let cost = metric(here, x.meeting, size) + size;
-                                out.push((Node::Pass(f, r2), fixed(cost)));
+                                out.push((Node::Pass(f, r2), fixed(cost) + tie(c)));
                             }
                         }
                     }
