@@ -80,6 +80,18 @@ impl Object {
         self.vertices[i % self.vertices.len()]
     }
 
+    /// The vertex that edges `a` and `b` share, if they are neighbours.
+    pub fn shared_vertex(&self, a: usize, b: usize) -> Option<usize> {
+        let n = self.edge_count();
+        if (a + 1) % n == b {
+            Some(b)
+        } else if (b + 1) % n == a {
+            Some(a)
+        } else {
+            None
+        }
+    }
+
     /// Number of edges (= vertices).
     pub fn edge_count(&self) -> usize {
         self.vertices.len()

@@ -292,14 +292,11 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             ) = (contact, other)
                 && p == q
             {
-                let shared = if (a + 1) % n == *b {
-                    Some(*b)
-                } else if (b + 1) % n == *a {
-                    Some(*a)
-                } else {
-                    None
-                };
-                if let Some(v) = shared.filter(|&v| !world.object.is_reflex(v)) {
+                if let Some(v) = world
+                    .object
+                    .shared_vertex(*a, *b)
+                    .filter(|&v| !world.object.is_reflex(v))
+                {
                     return Err(SceneError::new(
                         format!("{field}.contacts[{c}]"),
                         format!(

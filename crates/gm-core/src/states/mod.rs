@@ -1071,7 +1071,6 @@ fn vertex_at_corner(b: &Boundary, p: &Primitive, q: &Primitive, n: usize) -> boo
 /// corner sits in a notch and touches both: two real contacts.)
 fn corner_on_vertex(world: &World, p: &Primitive, q: &Primitive) -> bool {
     let o = world.object();
-    let n = o.edge_count();
     match (*p, *q) {
         (
             Primitive::Corner {
@@ -1082,16 +1081,7 @@ fn corner_on_vertex(world: &World, p: &Primitive, q: &Primitive) -> bool {
                 corner: c2,
                 edge: e2,
             },
-        ) if c1 == c2 => {
-            let shared = if (e1 + 1) % n == e2 {
-                Some(e2)
-            } else if (e2 + 1) % n == e1 {
-                Some(e1)
-            } else {
-                None
-            };
-            shared.is_some_and(|v| !o.is_reflex(v))
-        }
+        ) if c1 == c2 => o.shared_vertex(e1, e2).is_some_and(|v| !o.is_reflex(v)),
         _ => false,
     }
 }
