@@ -291,19 +291,17 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
                 },
             ) = (contact, other)
                 && p == q
-            {
-                if let Some(v) = world
+                && let Some(v) = world
                     .object
                     .shared_vertex(*a, *b)
                     .filter(|&v| !world.object.is_reflex(v))
-                {
-                    return Err(SceneError::new(
-                        format!("{field}.contacts[{c}]"),
-                        format!(
-                            "with contacts[{k}] this puts one corner on object edges {b} and {a}, so on their shared vertex {v}, which is convex: there the contact has no normal; write a state on either edge, or a vertex contact"
-                        ),
-                    ));
-                }
+            {
+                return Err(SceneError::new(
+                    format!("{field}.contacts[{c}]"),
+                    format!(
+                        "with contacts[{k}] this puts one corner on object edges {b} and {a}, so on their shared vertex {v}, which is convex: there the contact has no normal; write a state on either edge, or a vertex contact"
+                    ),
+                ));
             }
         }
     }
