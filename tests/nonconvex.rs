@@ -503,6 +503,42 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
             && err.contains("cannot touch both"),
         "{err}"
     );
+    // A face's own end listed again would count twice.
+    let err = Scene::from_toml_str(&format!(
+        "{CAP}\n{}",
+        feet.replace(
+            "{ edge = 6, on = \"floor\" }",
+            "{ vertex = 3, on = \"floor\" }"
+        )
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state[0].contacts[1]") && err.contains("an end of the face"),
+        "{err}"
+    );
+    // A corner first: its slide must stay on its object edge. A channel
+    // upright under a ledge that touches its top edge 6 (2 long), on the floor.
+    let hook = CAP
+        .replace("vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
+            "vertices = [[-1.0, 0.0], [-0.6, 0.0], [-0.6, 0.8], [0.6, 0.8], [0.6, 0.0], [1.0, 0.0], [1.0, 1.2], [-1.0, 1.2]]")
+        .replace("[workspace]", "[[environment]]\nname = \"hook\"\npolygon = [[-5.0, 1.2], [3.0, 1.2], [3.0, 3.0], [-5.0, 3.0]]\n[workspace]")
+        .replace("pose = [2.0, 1.2, 180.0]", "pose = [2.0, 0.0, 0.0]")
+        .replace("pose = [5.0, 1.2, 180.0]", "pose = [2.5, 0.0, 0.0]");
+    let under = |slide: &str| {
+        format!(
+            "{hook}\n[[state]]\nname = \"under\"\ncontacts = [{{ env_vertex = \"hook.1\", on_edge = 6 }}, {{ edge = 0, on = \"floor\" }}]\nslide = {slide}\n"
+        )
+    };
+    let err = Scene::from_toml_str(&under("{ from = 0.0, to = 9.0, step = 0.5 }"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("state[0].slide") && err.contains("must lie in [0, 2]"),
+        "{err}"
+    );
+    let scene = Scene::from_toml_str(&under("{ from = 0.0, to = 2.0, step = 0.5 }")).unwrap();
+    assert_eq!(scene.states()[0].degrees_of_freedom(), 1);
 }
 
 #[test]
@@ -534,20 +570,36 @@ fn a_corner_on_a_convex_vertex_is_no_pair_of_contacts_but_one_in_a_notch_is() {
 }
 
 #[test]
-fn fingers_that_cannot_fit_around_a_notched_object_are_refused() {
-    // Around the U the disk centres' curve is at most P + r(2π + Σβ) - Σ 2r
-    // tan(β/2) long: two right-angle notches give 8 + r(2π + π - 4) = 8 +
-    // 5.4248 r, where the convex bound says 8 + 2πr. Eight fingers need 16r:
-    // at r = 0.78 that is 12.48, under the convex bound 12.90 but over this
-    // one, 12.23; at r = 0.74, 11.84 of 12.01 fit.
+fn the_finger_fit_bound_counts_notches_whose_trim_fits_and_not_slits() {
+    // An L, 2.5 on its outer sides and 0.4 thick: P = 10, one reflex right
+    // angle whose edges (2.1 long) take the trim r·tan(45°) = r for r ≤ 1.05.
+    // The disk centres' curve is then at most 10 + r(2π + π/2) - 2r = 10 +
+    // 5.854r. Eight fingers need 16r: at r = 1 that is 16, over 15.854 (but
+    // under the convex bound 10 + 2πr = 16.28); at r = 0.98, 15.68 of 15.74
+    // fit.
+    let l = "vertices = [[0.0, 0.0], [2.5, 0.0], [2.5, 0.4], [0.4, 0.4], [0.4, 2.5], [0.0, 2.5]]";
     let text = |r: &str| {
         CAP.replace("radius = 0.3", &format!("radius = {r}"))
             .replace("count = 2", "count = 8")
+            .replace(
+                "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
+                l,
+            )
+            .replace("pose = [2.0, 1.2, 180.0]", "pose = [3.0, 0.0, 0.0]")
+            .replace("pose = [5.0, 1.2, 180.0]", "pose = [5.0, 0.0, 0.0]")
     };
-    let err = Scene::from_toml_str(&text("0.78")).unwrap_err().to_string();
+    let err = Scene::from_toml_str(&text("1.0")).unwrap_err().to_string();
     assert!(
         err.contains("fingers.radius") && err.contains("cannot fit"),
         "{err}"
     );
-    Scene::from_toml_str(&text("0.74")).unwrap();
+    assert!(err.contains("15.85"), "{err}");
+    Scene::from_toml_str(&text("0.98")).unwrap();
+    // A slit 0.02 wide and 0.3 deep in a 2 x 1 box: its reflex turns are
+    // nearly half-turns whose trim cannot fit, so they shorten nothing.
+    let slit = CAP.replace(
+        "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
+        "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.01, 1.0], [0.01, 0.7], [-0.01, 0.7], [-0.01, 1.0], [-1.0, 1.0]]",
+    );
+    Scene::from_toml_str(&slit).unwrap();
 }

@@ -371,4 +371,53 @@ fn a_finger_regrasps_from_beside_a_reflex_corner() {
     assert!(t.notes.is_empty(), "{:?}", t.notes);
     assert!(t.samples.iter().all(|s| s.path_found));
     assert_eq!(check_samples(&scene, &plan, &t), 19);
+    // To the foot's top (u = 5) instead: beyond the short way out of the
+    // corner the disk keeps the clearance from the object, so at most a few
+    // of the lifted samples come nearer.
+    for step in &mut plan.steps[k..] {
+        let pose = Pose::from_array(step.stability.pose);
+        let f = &mut step.stability.fingers[1];
+        let placed = FingerPoint::at(object, 5.0).unwrap().placed(&pose, r);
+        f.u = 5.0;
+        f.point = [placed.point.x, placed.point.y];
+        f.center = [placed.center.x, placed.center.y];
+    }
+    let n = 40;
+    let t = trajectory(&plan, n).unwrap();
+    assert!(t.notes.is_empty(), "{:?}", t.notes);
+    assert_eq!(check_samples(&scene, &plan, &t), n - 1);
+    let clearance = scene.world().fingers().clearance() * (1.0 - 1e-6);
+    let gaps: Vec<Real> = t
+        .samples
+        .iter()
+        .filter(|s| s.phase == k)
+        .flat_map(|s| {
+            let pose = Pose::from_array(s.pose).to_parry();
+            s.fingers.iter().filter(|f| !f.contact).map(move |f| {
+                let at =
+                    parry2d_f64::math::Pose::from_translation(vector(f.center[0], f.center[1]));
+                query::distance(&pose, object.shape(), &at, &Ball::new(r))
+                    .unwrap()
+                    .distance
+            })
+        })
+        .collect();
+    // The gap to the object grows until it reaches the clearance (the lift,
+    // then the way out of the corner), stays at or above it, and shrinks
+    // only on the way down.
+    let first = gaps.iter().position(|&g| g >= clearance).unwrap();
+    let last = gaps.iter().rposition(|&g| g >= clearance).unwrap();
+    assert!(
+        gaps[..=first].windows(2).all(|w| w[1] >= w[0] - 1e-12),
+        "{gaps:?}"
+    );
+    assert!(
+        gaps[first..=last].iter().all(|&g| g >= clearance),
+        "{gaps:?}"
+    );
+    assert!(
+        gaps[last..].windows(2).all(|w| w[1] <= w[0] + 1e-12),
+        "{gaps:?}"
+    );
+    assert!(last - first > gaps.len() / 3, "{gaps:?}");
 }

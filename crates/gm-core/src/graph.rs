@@ -172,18 +172,57 @@ pub fn same_pose(a: &Pose, b: &Pose, scale: Real) -> bool {
 /// Every lattice point's pose with its state, sorted by x: a pose's matches
 /// within a tolerance then lie in a window of the list.
 fn lattice_poses(world: &World, states: &[ContactState]) -> Vec<(Pose, usize)> {
-    let mut poses: Vec<(Pose, usize)> = states
+    lattice_points_by_x(world, states)
+        .into_iter()
+        .map(|(p, s, _)| (p, s))
+        .collect()
+}
+
+/// [`lattice_poses`] with each point's index in its state's lattice.
+fn lattice_points_by_x(world: &World, states: &[ContactState]) -> Vec<(Pose, usize, usize)> {
+    let mut poses: Vec<(Pose, usize, usize)> = states
         .iter()
         .enumerate()
         .flat_map(|(s, st)| {
             st.lattice()
                 .points()
                 .iter()
-                .filter_map(move |q| st.pose(world.object(), q).map(|p| (p, s)))
+                .enumerate()
+                .filter_map(move |(i, q)| st.pose(world.object(), q).map(|p| (p, s, i)))
         })
         .collect();
     poses.sort_unstable_by(|a, b| a.0.position.x.total_cmp(&b.0.position.x));
     poses
+}
+
+/// For each state and each of its lattice points, how many lattice points of
+/// other states share its pose (within [`POSE_TOLERANCE`]): a node there has
+/// at most that many transition partners with its finger cells.
+pub fn transition_partner_counts(world: &World, states: &[ContactState]) -> Vec<Vec<u32>> {
+    let scale = world.length_scale();
+    let tol = POSE_TOLERANCE * scale;
+    let poses = lattice_points_by_x(world, states);
+    let mut out: Vec<Vec<u32>> = states
+        .iter()
+        .map(|st| vec![0; st.lattice().points().len()])
+        .collect();
+    for (k, (p, s, i)) in poses.iter().enumerate() {
+        let mut count = 0;
+        for (q, t, _) in poses[k + 1..].iter() {
+            if q.position.x - p.position.x > tol {
+                break;
+            }
+            count += u32::from(t != s && same_pose(p, q, scale));
+        }
+        for (q, t, _) in poses[..k].iter().rev() {
+            if p.position.x - q.position.x > tol {
+                break;
+            }
+            count += u32::from(t != s && same_pose(p, q, scale));
+        }
+        out[*s][*i] = count;
+    }
+    out
 }
 
 /// The most lattice points of other states that share one lattice point's

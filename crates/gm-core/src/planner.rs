@@ -321,9 +321,25 @@ fn plan_eager(
     let sampling = lattice::sample_nodes(world, states, cells, solver, progress)?;
     seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
 
-    // Now that the valid nodes are known, the graph's share of the budget.
+    // Now that the valid nodes are known, the graph's share of the budget:
+    // the per-node bound, with each node's own transition partners (those
+    // at its lattice point) in place of the most any point has.
     let sampled = sampled_bytes(&sampling);
-    let graph_bound = (sampling.nodes.len() as u64).saturating_mul(budget.graph_bytes_per_node);
+    let graph_bound = {
+        let f = world.fingers();
+        let moves = f.slides() || f.rolls();
+        let base = graph::bytes_per_node(f.count(), 1, moves);
+        let per_partner = graph::bytes_per_node(f.count(), 2, moves) - base;
+        let partners = graph::transition_partner_counts(world, states);
+        let nodes = &sampling.nodes;
+        let total: u64 = (0..nodes.len())
+            .map(|i| u64::from(partners[nodes.state[i] as usize][nodes.pose[i] as usize]))
+            .sum();
+        (nodes.len() as u64)
+            .saturating_mul(base)
+            .saturating_add(total.saturating_mul(per_partner))
+            .min((nodes.len() as u64).saturating_mul(budget.graph_bytes_per_node))
+    };
     let estimate = sampled.saturating_add(graph_bound);
     if estimate > planner.max_memory {
         return Err(SceneError::new(

@@ -599,7 +599,28 @@ fn regrasp_path(
     }
     let inside =
         |p: Vector| p.x >= box_.0.x && p.y >= box_.0.y && p.x <= box_.1.x && p.y <= box_.1.y;
-    let mut nodes = vec![lift_a, lift_b];
+    // Beside a reflex corner, lifting along the normal by the clearance
+    // leaves the disk nearer the neighbouring edge than that: it goes on
+    // straight away from the object's nearest point until it has the
+    // clearance (an escape point), touching-clear of the object on the way.
+    let object_pose = pose.to_parry();
+    let escape = |lift: Vector| -> Option<Vector> {
+        let mut p = lift;
+        for _ in 0..16 {
+            let near = object.shape().project_point(&object_pose, p, true).point;
+            let d = (p - near).length();
+            if d >= r + clearance - tol {
+                return (p == lift || clear(lift, p, &touching)).then_some(p);
+            }
+            if d <= tol {
+                return None;
+            }
+            p += (p - near) * ((r + clearance - d) / d + 1e-3);
+        }
+        None
+    };
+    let (start, end) = (escape(lift_a)?, escape(lift_b)?);
+    let mut nodes = vec![start, end];
     let push = 1.02;
     // The object's corners, rounded by r + clearance: tangent points every ≤ 30°.
     let grow = r + clearance;
@@ -652,11 +673,7 @@ fn regrasp_path(
         .enumerate()
         .map(|(i, &p)| inside(p) && (i < 2 || fits(p, &obstacles)))
         .collect();
-    // Near a reflex corner the neighbouring edge stays within the clearance
-    // of a lifted disk: there the disk leaves (and reaches) its lift point
-    // touching-clear of the object, not by the clearance.
-    let relaxed = [!fits(lift_a, &obstacles), !fits(lift_b, &obstacles)];
-    if !keep[0] || !keep[1] || !fits(lift_a, &touching) || !fits(lift_b, &touching) {
+    if !keep[0] || !keep[1] || !fits(start, &obstacles) || !fits(end, &obstacles) {
         return None;
     }
     let mut graph = petgraph::graph::UnGraph::<Vector, Real>::new_undirected();
@@ -666,9 +683,7 @@ fn regrasp_path(
             continue;
         }
         for k in i + 1..nodes.len() {
-            let near = (i < 2 && relaxed[i]) || (k < 2 && relaxed[k]);
-            let by = if near { &touching } else { &obstacles };
-            if keep[k] && clear(nodes[i], nodes[k], by) {
+            if keep[k] && clear(nodes[i], nodes[k], &obstacles) {
                 graph.add_edge(ids[i], ids[k], (nodes[k] - nodes[i]).length());
             }
         }
@@ -676,7 +691,13 @@ fn regrasp_path(
     let (_, route) =
         petgraph::algo::astar(&graph, ids[0], |g| g == ids[1], |e| *e.weight(), |_| 0.0)?;
     let mut path = vec![a.center];
+    if start != lift_a {
+        path.push(lift_a);
+    }
     path.extend(route.iter().map(|&g| graph[g]));
+    if end != lift_b {
+        path.push(lift_b);
+    }
     path.push(b.center);
     Some(path)
 }

@@ -747,6 +747,33 @@ impl ContactState {
     }
 }
 
+impl ContactState {
+    /// Each contact's signed distance from its line at `pose` (for a face,
+    /// the larger of its two vertices'), whether or not its point lies on
+    /// the edge's extent: positive apart, negative penetrating.
+    pub fn contact_gaps(&self, world: &World, pose: &Pose) -> Vec<Real> {
+        let object = &world.object;
+        let r = pose.rotation();
+        let widest = |a: Real, b: Real| if a.abs() >= b.abs() { a } else { b };
+        self.contacts
+            .iter()
+            .map(|contact| match contact {
+                StateContact::Vertex { vertex, on } => {
+                    on.height_of(pose.transform_point(object.vertex(*vertex)))
+                }
+                StateContact::Edge { edge, on } => widest(
+                    on.height_of(pose.transform_point(object.vertex(*edge))),
+                    on.height_of(pose.transform_point(object.vertex(*edge + 1))),
+                ),
+                StateContact::EnvVertex { corner, edge, .. } => {
+                    let v = pose.transform_point(object.vertex(*edge));
+                    r.apply(object.edge_normal(*edge)).dot(*corner - v)
+                }
+            })
+            .collect()
+    }
+}
+
 /// The orientations θ (degrees, in (-360, 360)) at which two point contacts
 /// on parallel lines can both hold, or `None` when their lines are not
 /// parallel: two object vertices on parallel environment edges, or two

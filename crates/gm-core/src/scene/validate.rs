@@ -375,7 +375,41 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
                 ),
             ));
         };
+        // A face's own ends are on its line already: listed again they would
+        // count twice.
+        for (c, contact) in contacts.iter().enumerate() {
+            for (k, face) in contacts.iter().enumerate() {
+                let StateContact::Edge { edge, on } = face else {
+                    continue;
+                };
+                let duplicate = match contact {
+                    StateContact::Vertex { vertex, on: o } => {
+                        o.element == on.element
+                            && o.origin == on.origin
+                            && o.normal == on.normal
+                            && (*vertex == *edge || *vertex == (*edge + 1) % n)
+                    }
+                    StateContact::EnvVertex { corner, .. } => {
+                        let tol = 1e-9 * world.object.size;
+                        [on.lo, on.hi].iter().any(|&s| {
+                            s.is_finite()
+                                && (on.origin + on.tangent() * s - *corner).length() <= tol
+                        })
+                    }
+                    StateContact::Edge { .. } => false,
+                };
+                if duplicate {
+                    return Err(SceneError::new(
+                        format!("{field}.contacts[{c}]"),
+                        format!(
+                            "it is an end of the face contact contacts[{k}], which holds it already: list it once"
+                        ),
+                    ));
+                }
+            }
+        }
         let slide = coordinate(&format!("{field}.slide"), slide)?;
+        check_corner_slide(world, &field, &contacts, &slide)?;
         let state = ContactState::new(
             spec.name.clone(),
             contacts,
@@ -383,17 +417,18 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             slide,
         );
         let q = state.lattice_coords(0);
-        if let Some(pose) = state.pose(&world.object, &q)
-            && let Err(crate::contact::GeometryFault::Apart { contact, distance }) =
-                state.environment_contacts(world, &pose, None)
-        {
-            return Err(SceneError::new(
-                format!("{field}.contacts[{contact}]"),
-                format!(
-                    "its line is parallel to the first contact's but {:.6} away from where the object touches it: the object cannot touch both",
-                    distance.abs()
-                ),
-            ));
+        if let Some(pose) = state.pose(&world.object, &q) {
+            let tol = crate::contact::GEOMETRY_TOLERANCE * world.object.size;
+            let gaps = state.contact_gaps(world, &pose);
+            if let Some((c, gap)) = gaps.iter().enumerate().find(|(_, g)| g.abs() > tol) {
+                return Err(SceneError::new(
+                    format!("{field}.contacts[{c}]"),
+                    format!(
+                        "its line is parallel to the first contact's but {:.6} away from where the object touches it: the object cannot touch both",
+                        gap.abs()
+                    ),
+                ));
+            }
         }
         return Ok(state);
     }
@@ -494,9 +529,28 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             )
         });
     }
-    // A corner contact's slide is the corner's place along the object edge.
+    check_corner_slide(world, &field, &contacts, &slide)?;
+    let state = ContactState::new(spec.name.clone(), contacts, theta, slide);
+    let q = state.lattice_coords(0);
+    if state.pose(&world.object, &q).is_none() {
+        return Err(SceneError::new(
+            format!("{field}.contacts"),
+            "the contacts and `slide` do not determine the object's position (their lines are parallel)",
+        ));
+    }
+    Ok(state)
+}
+
+/// A corner contact's slide is the corner's place along the object edge: it
+/// must lie on the edge.
+fn check_corner_slide(
+    world: &World,
+    field: &str,
+    contacts: &[StateContact],
+    slide: &Coordinate,
+) -> Result<(), SceneError> {
     if let Some(StateContact::EnvVertex { edge, .. }) = contacts.first()
-        && slide != Coordinate::Unused
+        && *slide != Coordinate::Unused
     {
         let length = world.object.edge_length(*edge);
         let tol = 1e-9 * world.object.size;
@@ -510,15 +564,7 @@ fn state(world: &World, index: usize, spec: &StateSpec) -> Result<ContactState, 
             ));
         }
     }
-    let state = ContactState::new(spec.name.clone(), contacts, theta, slide);
-    let q = state.lattice_coords(0);
-    if state.pose(&world.object, &q).is_none() {
-        return Err(SceneError::new(
-            format!("{field}.contacts"),
-            "the contacts and `slide` do not determine the object's position (their lines are parallel)",
-        ));
-    }
-    Ok(state)
+    Ok(())
 }
 
 fn coordinate(field: &str, spec: &CoordinateSpec) -> Result<Coordinate, SceneError> {
@@ -950,20 +996,29 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
     if let Some(c) = f.clearance {
         non_negative("fingers.clearance", c)?;
     }
-    // Disk centres lie on the boundary offset by one radius. Around a convex
-    // polygon that curve is P + 2πr long; a reflex vertex turning by β
-    // (clockwise) adds rβ to the convex turns but cuts 2r·tan(β/2) off its
-    // two edges, so P + r(2π + Σβ) - Σ 2r·tan(β/2) bounds it from above
-    // (narrow notches lose more). N disks that may not overlap need N·2r of it.
-    let reflex: Real = (0..object.edge_count())
+    // Disk centres lie on the boundary offset by one radius: offset edges no
+    // longer than the edges, and arcs of r times the exterior angle at convex
+    // vertices, whose angles sum to 2π plus the reflex turns β. So P + r(2π +
+    // Σβ) bounds its length; where both of a reflex vertex's edges are long
+    // enough for the trim, 2r·tan(β/2) comes off it (a narrow notch or slit,
+    // whose trim does not fit, keeps the bound without it). N disks that may
+    // not overlap need N·2r of it.
+    let n = object.edge_count();
+    let reflex: Real = (0..n)
         .filter(|&i| object.is_reflex(i))
         .map(|i| {
-            let (din, dout) = (
-                object.edge_direction(i + object.edge_count() - 1),
-                object.edge_direction(i),
-            );
+            let (din, dout) = (object.edge_direction(i + n - 1), object.edge_direction(i));
             let beta = crate::math::cross(din, dout).atan2(din.dot(dout)).abs();
-            f.radius * (beta - 2.0 * (beta / 2.0).tan())
+            let trim = f.radius * (beta / 2.0).tan();
+            let room = 0.5
+                * object
+                    .edge_length((i + n - 1) % n)
+                    .min(object.edge_length(i));
+            if trim <= room {
+                f.radius * beta - 2.0 * trim
+            } else {
+                f.radius * beta
+            }
         })
         .sum();
     let room = object.perimeter() + std::f64::consts::TAU * f.radius + reflex;

@@ -72,6 +72,10 @@ pub struct Generation {
     pub contact_paths: usize,
 }
 
+/// The most contact-state paths [`ContactGraph::elaborated`] takes, ties
+/// with the k-th included.
+pub const MAX_TIED_PATHS: usize = 256;
+
 /// A contact primitive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Primitive {
@@ -1448,40 +1452,23 @@ impl ContactGraph {
         let fixed = |c: Real| (c / unit).round() as u64;
         let size = self.size;
         let holds = |list: &[usize], s: usize| list.binary_search(&s).is_ok();
-        // Ties go to the states with more contacts for the LP (a U on both
-        // feet before a U on one vertex of them): a few units of 1e-9 × size
-        // per state entered, too little to reorder paths of different cost.
-        let tie = |s: usize| {
-            let contacts: usize = self.info[s]
-                .primitives
-                .iter()
-                .map(|p| {
-                    if matches!(p, Primitive::Face { .. }) {
-                        2
-                    } else {
-                        1
-                    }
-                })
-                .sum();
-            16u64.saturating_sub(contacts as u64)
-        };
         let successors = |node: &Node| -> Vec<(Node, u64)> {
             match *node {
                 Node::Source => {
                     let mut out = Vec::new();
                     for (e, x) in self.edges.iter().enumerate() {
                         for rev in [false, true] {
-                            let (from, to) = ends(e, rev);
+                            let (from, _) = ends(e, rev);
                             if holds(&self.start, from) {
                                 let c = metric(self.start_pose, x.meeting, size) + size;
-                                out.push((Node::Pass(e, rev), fixed(c) + tie(from) + tie(to)));
+                                out.push((Node::Pass(e, rev), fixed(c)));
                             }
                         }
                     }
                     for &s in &self.start {
                         if holds(&self.goal, s) {
                             let c = metric(self.start_pose, self.goal_pose, size);
-                            out.push((Node::Alone(s), fixed(c) + tie(s)));
+                            out.push((Node::Alone(s), fixed(c)));
                         }
                     }
                     out
@@ -1496,7 +1483,7 @@ impl ContactGraph {
                             let (a, c) = ends(f, r2);
                             if a == to && c != from {
                                 let cost = metric(here, x.meeting, size) + size;
-                                out.push((Node::Pass(f, r2), fixed(cost) + tie(c)));
+                                out.push((Node::Pass(f, r2), fixed(cost)));
                             }
                         }
                     }
@@ -1532,11 +1519,30 @@ impl ContactGraph {
             })
             .collect()
     }
-    /// The states on the first `k` paths, ascending, and whether they are all
-    /// the paths there are.
+    /// The states on the first `k` paths and on every further path as cheap
+    /// as the k-th (up to [`MAX_TIED_PATHS`] paths in all), ascending, the
+    /// paths, and whether they are all the paths there are. Ties are common:
+    /// an upside-down U rests in its two-foot state, in each foot's and on
+    /// each of its corners at the start and the goal, and every one-state
+    /// path then costs the same; which of them the k come from would
+    /// otherwise be an accident of order.
     pub fn elaborated(&self, k: usize) -> (Vec<usize>, Vec<StatePath>, bool) {
-        let paths = self.paths(k);
-        let exhausted = paths.len() < k;
+        let mut paths = self.paths(k);
+        let mut exhausted = paths.len() < k;
+        if let (false, Some(last)) = (exhausted, paths.last().map(|p| p.cost)) {
+            // Costs are sums of per-segment rounded units: equal within a few.
+            let tied = |c: Real| c <= last + 16e-9 * self.size;
+            let mut m = k;
+            while !exhausted && m < MAX_TIED_PATHS && paths.last().is_some_and(|p| tied(p.cost)) {
+                m = (2 * m).min(MAX_TIED_PATHS);
+                paths = self.paths(m);
+                exhausted = paths.len() < m;
+            }
+            if let Some(cut) = paths.iter().position(|p| !tied(p.cost)) {
+                paths.truncate(cut.max(k));
+                exhausted = false;
+            }
+        }
         let mut states: Vec<usize> = paths.iter().flat_map(|p| p.states.clone()).collect();
         states.sort_unstable();
         states.dedup();
