@@ -92,7 +92,11 @@ fn plan_in_pool(
     // them, and the start may be stable only in another.
     let mut ends = false;
     loop {
-        let (mut keep, mut paths, exhausted) = graph.elaborated(k);
+        let (mut keep, mut paths, mut exhausted) = graph.elaborated(k);
+        // Tied paths come along only where the lattice stays in budget.
+        if budget(&scene.with_states(&keep)).is_err() {
+            (keep, paths, exhausted) = graph.elaborated_with(k, false);
+        }
         if ends {
             keep.extend(graph.start.iter().chain(&graph.goal));
             keep.sort_unstable();

@@ -1527,9 +1527,16 @@ impl ContactGraph {
     /// path then costs the same; which of them the k come from would
     /// otherwise be an accident of order.
     pub fn elaborated(&self, k: usize) -> (Vec<usize>, Vec<StatePath>, bool) {
+        self.elaborated_with(k, true)
+    }
+
+    /// [`ContactGraph::elaborated`], with the paths tied with the k-th only
+    /// when `ties` (the planner leaves them out where they would take the
+    /// lattice over its budget).
+    pub fn elaborated_with(&self, k: usize, ties: bool) -> (Vec<usize>, Vec<StatePath>, bool) {
         let mut paths = self.paths(k);
         let mut exhausted = paths.len() < k;
-        if let (false, Some(last)) = (exhausted, paths.last().map(|p| p.cost)) {
+        if let (true, false, Some(last)) = (ties, exhausted, paths.last().map(|p| p.cost)) {
             // Costs are sums of per-segment rounded units: equal within a few.
             let tied = |c: Real| c <= last + 16e-9 * self.size;
             let mut m = k;
