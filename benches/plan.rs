@@ -85,6 +85,9 @@ fn generated(c: &mut Criterion) {
         "book",
         "step",
         "hexagon",
+        "l-bracket",
+        "t-shape",
+        "u-channel",
     ] {
         let scene = example(name, &[]);
         for mode in [GraphMode::Eager, GraphMode::Lazy] {

@@ -1128,3 +1128,24 @@ fn the_geometry_check_catches_a_disk_in_the_object_and_an_object_in_the_ground()
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_clear(&scene, &bad)));
     assert!(caught.is_err());
 }
+
+#[test]
+fn paths_tied_with_the_kth_are_elaborated_within_the_budget_only() {
+    // The composite scene: the 4 shortest contact-state paths hold 4 states
+    // (3,852,000 candidates); a fifth path, as cheap as the fourth, adds
+    // `v2@floor` (5,709,600 in all).
+    let scene = generated("generated-slide-tumble-slide");
+    let plan = Planner::new(&scene).plan().unwrap();
+    let cs = plan.contact_states.as_ref().unwrap();
+    assert_eq!(cs.paths.len(), 5);
+    assert_eq!(cs.states.iter().filter(|s| s.elaborated).count(), 5);
+    assert_eq!(plan.stats.candidates, 5_709_600);
+    // Under a budget of 4 million candidates the tied path is left out.
+    let tight = scene
+        .with_overrides(&[("planner.max_candidates".into(), "4000000".into())])
+        .unwrap();
+    let lean = Planner::new(&tight).plan().unwrap();
+    assert_eq!(lean.status, PlanStatus::Found, "{:?}", lean.reason);
+    assert_eq!(lean.stats.candidates, 3_852_000);
+    assert_eq!(lean.summary.regrasps, plan.summary.regrasps);
+}
