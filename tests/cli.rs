@@ -744,8 +744,9 @@ fn states_json_is_the_graph_the_planner_elaborates() {
     assert_eq!(lying["dof"], 1);
     assert_eq!(lying["contacts"][0], "object edge 0 on `floor`");
     assert_eq!(lying["coordinates"]["theta"], serde_json::json!([0.0, 0.0]));
-    // k shortest paths: from a start state to a goal state along edges,
-    // cheapest first; their states, and only those, are elaborated.
+    // k shortest paths and those tied with the k-th: from a start state to a
+    // goal state along edges, cheapest first; their states, and only those,
+    // are elaborated.
     assert_eq!(report["k"], 4);
     assert_eq!(report["attempts"], serde_json::json!([]));
     let edges = report["edges"].as_array().unwrap();
@@ -760,7 +761,11 @@ fn states_json_is_the_graph_the_planner_elaborates() {
         assert!(e["cost"].as_f64().unwrap() > 0.0 && e["shared"].as_u64().unwrap() > 0);
     }
     let paths = report["paths"].as_array().unwrap();
-    assert_eq!(paths.len(), 4);
+    assert!(paths.len() >= 4, "{paths:?}");
+    let cost = |p: &serde_json::Value| p["cost"].as_f64().unwrap();
+    for p in &paths[4..] {
+        assert!((cost(p) - cost(&paths[3])).abs() < 1e-6, "{paths:?}");
+    }
     let mut on_paths = std::collections::BTreeSet::new();
     let mut last_cost = 0.0;
     for p in paths {
@@ -782,7 +787,11 @@ fn states_json_is_the_graph_the_planner_elaborates() {
     // --set reaches the generation settings.
     let two = states_json(&[&scene, "--set", "planner.contact_paths=2"]);
     assert_eq!(two["k"], 2);
-    assert_eq!(two["paths"], serde_json::json!(paths[..2]));
+    let two_paths = two["paths"].as_array().unwrap();
+    assert_eq!(two_paths[..2], paths[..2]);
+    for p in &two_paths[2..] {
+        assert!((cost(p) - cost(&paths[1])).abs() < 1e-6, "{two_paths:?}");
+    }
 
     // `gm plan` reports the same graph, with its attempts.
     let out_file = temp("corner-plan.json");

@@ -53,7 +53,10 @@ def test_scene_contact_states_is_gm_states_json(gm, tmp_path):
     assert [s["name"] for s in report["states"]] == scene.states
     assert {"v1@floor", "e0@floor"} <= set(report["start"])
     assert "e1@floor+e2@wall" in report["goal"]
-    assert report["k"] == 4 and len(report["paths"]) == 4 and report["attempts"] == []
+    # The 4 shortest paths, and those as cheap as the 4th.
+    paths = report["paths"]
+    assert report["k"] == 4 and len(paths) >= 4 and report["attempts"] == []
+    assert all(abs(p["cost"] - paths[3]["cost"]) < 1e-6 for p in paths[4:])
     on_paths = {s for p in report["paths"] for s in p["states"]}
     assert {s["name"] for s in report["states"] if s["elaborated"]} == on_paths
     # The same as `gm states --json`.
@@ -64,7 +67,8 @@ def test_scene_contact_states_is_gm_states_json(gm, tmp_path):
     assert json.loads(run.stdout) == report
     # k follows planner.contact_paths.
     two = scene.with_overrides({"planner.contact_paths": 2}).contact_states()
-    assert two["k"] == 2 and two["paths"] == report["paths"][:2]
+    assert two["k"] == 2 and two["paths"][:2] == report["paths"][:2]
+    assert all(abs(p["cost"] - paths[1]["cost"]) < 1e-6 for p in two["paths"][2:])
     # Hand-written states have no graph.
     assert graspless.Scene.from_toml(example("tumbling")).contact_states() is None
 
