@@ -92,16 +92,22 @@ fn plan_in_pool(
     // them, and the start may be stable only in another.
     let mut ends = false;
     loop {
-        let (mut keep, mut paths, mut exhausted) = graph.elaborated(k);
-        // Tied paths come along only where the lattice stays in budget.
-        if budget(&scene.with_states(&keep)).is_err() {
-            (keep, paths, exhausted) = graph.elaborated_with(k, false);
-        }
-        if ends {
-            keep.extend(graph.start.iter().chain(&graph.goal));
-            keep.sort_unstable();
-            keep.dedup();
-        }
+        // Tied paths come along only where the lattice, the start's and the
+        // goal's states included, stays in budget.
+        let mut ties = true;
+        let (mut keep, mut paths, exhausted) = loop {
+            let (mut keep, paths, exhausted) = graph.elaborated_with(k, ties);
+            if ends {
+                keep.extend(graph.start.iter().chain(&graph.goal));
+                keep.sort_unstable();
+                keep.dedup();
+            }
+            if ties && budget(&scene.with_states(&keep)).is_err() {
+                ties = false;
+                continue;
+            }
+            break (keep, paths, exhausted);
+        };
         if exhausted && ends && last_count == Some(keep.len()) {
             // No path of the state graph is left untried: take every state.
             keep = (0..all).collect();
