@@ -229,31 +229,12 @@ pub fn transition_partner_counts(world: &World, states: &[ContactState]) -> Vec<
 /// pose (within [`POSE_TOLERANCE`]): a node has at most this many transition
 /// partners with its finger cells. From the lattices' poses alone.
 pub fn transition_partners(world: &World, states: &[ContactState]) -> usize {
-    let scale = world.length_scale();
-    let tol = POSE_TOLERANCE * scale;
-    let poses = lattice_poses(world, states);
-    let mut most = 0;
-    for (k, (p, s)) in poses.iter().enumerate() {
-        let mut others: Vec<usize> = Vec::new();
-        for (q, t) in poses[k + 1..].iter() {
-            if q.position.x - p.position.x > tol {
-                break;
-            }
-            if t != s && same_pose(p, q, scale) {
-                others.push(*t);
-            }
-        }
-        for (q, t) in poses[..k].iter().rev() {
-            if p.position.x - q.position.x > tol {
-                break;
-            }
-            if t != s && same_pose(p, q, scale) {
-                others.push(*t);
-            }
-        }
-        most = most.max(others.len());
-    }
-    most
+    transition_partner_counts(world, states)
+        .iter()
+        .flatten()
+        .copied()
+        .max()
+        .unwrap_or(0) as usize
 }
 
 /// Two states whose lattices come close but do not meet.

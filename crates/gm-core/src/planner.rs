@@ -164,21 +164,13 @@ fn plan_in_pool(
 /// Why a pose belongs to no generated state: it penetrates an element, or
 /// it touches nothing, with the nearest object feature, element and distance.
 fn untouched_reason(scene: &Scene, pose: &Pose, which: &str) -> String {
-    use parry2d_f64::query;
     let world = scene.world();
     let object = world.object();
     let pos = pose.to_parry();
     let [x, y, t] = pose.to_array();
     let mut nearest: Option<(Real, String)> = None;
     for e in world.environment() {
-        let (shape, epos) = e.collider();
-        // Piece by piece, the element first (see `contact::check_object`).
-        let Some(c) = object
-            .pieces()
-            .iter()
-            .filter_map(|piece| query::contact(&epos, shape, &pos, piece, Real::MAX).ok()?)
-            .min_by(|a, b| a.dist.total_cmp(&b.dist))
-        else {
+        let Some(c) = crate::contact::geometry::object_contact(world, e, &pos, Real::MAX) else {
             continue;
         };
         if c.dist < -1e-6 * object.size() {

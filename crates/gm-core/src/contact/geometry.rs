@@ -251,35 +251,34 @@ pub fn check_object_within(world: &World, pose: &Pose, tol: Real) -> Result<(), 
     }
     let pos = pose.to_parry();
     for (element, e) in world.environment.iter().enumerate() {
-        if let Some(depth) = object_depth(world, e, &pos)
-            && depth > tol
+        if let Some(c) = object_contact(world, e, &pos, 0.0)
+            && c.dist < -tol
         {
-            return Err(GeometryFault::ObjectPenetrates { element, depth });
+            return Err(GeometryFault::ObjectPenetrates {
+                element,
+                depth: -c.dist,
+            });
         }
     }
     Ok(())
 }
 
-/// How deep the object at parry pose `pos` reaches into element `e` (the
-/// deepest of its pieces; negative: the least distance apart, when within
-/// `Real::MAX`), or `None` if parry cannot tell.
-pub(crate) fn object_depth(
+/// parry's contact between element `e` and the object at parry pose `pos`
+/// within `prediction`: the deepest (or, apart, the nearest) of its pieces'
+/// contacts, the element queried first (see [`check_object`]).
+pub fn object_contact(
     world: &World,
     e: &crate::world::Element,
     pos: &parry2d_f64::math::Pose,
-) -> Option<Real> {
+    prediction: Real,
+) -> Option<query::Contact> {
     let (shape, epos) = e.collider();
     world
         .object
         .pieces
         .iter()
-        .filter_map(|piece| {
-            query::contact(&epos, shape, pos, piece, 0.0)
-                .ok()
-                .flatten()
-                .map(|c| -c.dist)
-        })
-        .reduce(Real::max)
+        .filter_map(|piece| query::contact(&epos, shape, pos, piece, prediction).ok()?)
+        .min_by(|a, b| a.dist.total_cmp(&b.dist))
 }
 
 /// Whether finger `index`'s disk, placed on the object at `pose`, penetrates
