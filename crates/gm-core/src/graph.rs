@@ -87,16 +87,15 @@ impl Arc {
     }
 }
 
-/// A regrasp hub: the group of nodes among which finger `finger` moves.
+/// A regrasp hub: the group of nodes among which one finger moves while
+/// the others hold the object.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hub {
     /// The state of the group.
     pub state: u16,
     /// Its lattice point.
     pub pose: u32,
-    /// The finger that moves.
-    pub finger: u8,
-    /// The other fingers' cells, in finger order, as base-C digits (see
+    /// The other fingers' cells, in increasing order, as base-C digits (see
     /// [`cells_code`]).
     pub others: u64,
     /// The margin d with that finger removed (> d_min).
@@ -317,10 +316,6 @@ pub fn build_graph(
     let d_min = settings.d_min;
     let usable: Vec<bool> = nodes.d.iter().map(|&d| d > d_min).collect();
 
-    // Arcs are tested for each finger set once, in its increasing-cell
-    // labelling; every other labelling has the same arcs (fingers are
-    // identical disks), so it reuses them.
-    let canonical = |i: usize| nodes.cells_of(i).is_sorted();
     progress.start("arcs", nodes.len() as u64);
     let tests: Vec<Result<Vec<(Axis, ArcTest)>>> = (0..nodes.len())
         .into_par_iter()
@@ -328,7 +323,7 @@ pub fn build_graph(
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
-            let out = if usable[i] && canonical(i) {
+            let out = if usable[i] {
                 displacement_tests(world, states, settings, cells, sampling, &usable, i, solver)
             } else {
                 Vec::new()
@@ -344,12 +339,7 @@ pub fn build_graph(
     for i in (0..nodes.len()).filter(|&i| usable[i]) {
         let s = nodes.state[i] as usize;
         let p = nodes.pose[i] as usize;
-        let mut sorted = nodes.cells_of(i).to_vec();
-        sorted.sort_unstable();
-        let base = nodes
-            .find(s, p, &sorted, cells.len())
-            .expect("every labelling of a node is a node");
-        for (axis, test) in &tests[base] {
+        for (axis, test) in &tests[i] {
             let q = states[s]
                 .neighbour(p, *axis, true)
                 .expect("tested arcs have a neighbour");
@@ -648,9 +638,7 @@ pub fn test_arc_between(
     }
 }
 
-/// The finger motion arcs of every usable node: each finger set's moves are
-/// tested once, in its increasing-cell labelling, and every labelling takes
-/// them over with the moving finger's label.
+/// The finger motion arcs of every usable node.
 fn finger_move_arcs(
     world: &World,
     settings: &PlannerSettings,
@@ -663,7 +651,7 @@ fn finger_move_arcs(
     let nodes = &sampling.nodes;
     let c = cells.len();
     progress.start("finger moves", nodes.len() as u64);
-    type Tested = Vec<(u16, u16, FingerMotion, Real)>;
+    type Tested = Vec<(u32, FingerMotion, Real)>;
     let tests: Vec<Result<(Tested, u64)>> = (0..nodes.len())
         .into_par_iter()
         .map(|i| {
@@ -673,7 +661,7 @@ fn finger_move_arcs(
             let set = nodes.cells_of(i);
             let mut out = Vec::new();
             let mut lps = 0;
-            if usable[i] && set.is_sorted() {
+            if usable[i] {
                 let (s, p) = (nodes.state[i] as usize, nodes.pose[i] as usize);
                 let sample = &sampling.poses[s][p];
                 for (k, to, head) in finger_moves(set, c) {
@@ -683,7 +671,8 @@ fn finger_move_arcs(
                     let t = test_finger_move(world, settings, cells, sample, set, k, to, solver);
                     lps += t.lp_solves;
                     if let Some((motion, cost)) = t.motion {
-                        out.push((set[k], to, motion, cost));
+                        let j = nodes.find(s, p, &head, c).expect("tested above");
+                        out.push((j as u32, motion, cost));
                     }
                 }
             }
@@ -695,25 +684,9 @@ fn finger_move_arcs(
     let tests: Vec<(Tested, u64)> = tests.into_iter().collect::<Result<_>>()?;
     let lp_solves = tests.iter().map(|t| t.1).sum();
     let mut arcs = Vec::new();
-    for i in (0..nodes.len()).filter(|&i| usable[i]) {
-        let (s, p) = (nodes.state[i] as usize, nodes.pose[i] as usize);
-        let labelled = nodes.cells_of(i);
-        let mut sorted = labelled.to_vec();
-        sorted.sort_unstable();
-        let base = nodes
-            .find(s, p, &sorted, c)
-            .expect("every labelling is a node");
-        for &(from, to, motion, cost) in &tests[base].0 {
-            let mut head = labelled.to_vec();
-            let f = head
-                .iter()
-                .position(|&x| x == from)
-                .expect("the moving finger");
-            head[f] = to;
-            let j = nodes
-                .find(s, p, &head, c)
-                .expect("every labelling is a node");
-            arcs.push(Arc::new(i as u32, j as u32, cost, motion.arc_kind()));
+    for (i, (tested, _)) in tests.iter().enumerate() {
+        for &(j, motion, cost) in tested {
+            arcs.push(Arc::new(i as u32, j, cost, motion.arc_kind()));
         }
     }
     Ok((arcs, lp_solves))
@@ -734,35 +707,26 @@ fn regrasp_arcs(
     let nodes = &sampling.nodes;
     let n = nodes.fingers;
     let v = nodes.len();
-    // Group key: (state, pose, removed finger, the other fingers' cells in order).
-    let mut groups: BTreeMap<(u16, u32, u8, Vec<u16>), Vec<u32>> = BTreeMap::new();
+    // Group key: (state, pose, the other fingers' cells in increasing
+    // order): the hold that remains when one finger lifts.
+    let mut groups: BTreeMap<(u16, u32, Vec<u16>), Vec<u32>> = BTreeMap::new();
     for i in (0..v).filter(|&i| usable[i]) {
         let cells = nodes.cells_of(i);
         for j in 0..n {
             let mut others = cells.to_vec();
             others.remove(j);
             groups
-                .entry((nodes.state[i], nodes.pose[i], j as u8, others))
+                .entry((nodes.state[i], nodes.pose[i], others))
                 .or_default()
                 .push(i as u32);
         }
     }
     groups.retain(|_, members| members.len() >= 2);
-    // The physical holding configurations: (state, pose, sorted remaining cells).
-    let mut holds: Vec<(u16, u32, Vec<u16>)> = groups
-        .keys()
-        .map(|(s, p, _, others)| {
-            let mut o = others.clone();
-            o.sort_unstable();
-            (*s, *p, o)
-        })
-        .collect();
-    holds.sort_unstable();
-    holds.dedup();
+    let holds: Vec<&(u16, u32, Vec<u16>)> = groups.keys().collect();
     progress.start("regrasps", holds.len() as u64);
     let margins: Vec<Result<Real>> = holds
         .par_iter()
-        .map(|(s, p, others)| {
+        .map(|&(s, p, others)| {
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
@@ -784,14 +748,7 @@ fn regrasp_arcs(
     let half = settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
     let mut hubs = Vec::new();
     let mut arcs = Vec::new();
-    for ((s, p, j, others), members) in groups {
-        let others_labelled = others.clone();
-        let mut sorted = others;
-        sorted.sort_unstable();
-        let k = holds
-            .binary_search(&(s, p, sorted))
-            .expect("every group has a hold");
-        let d_hold = margins[k];
+    for (((s, p, others), members), d_hold) in groups.into_iter().zip(margins) {
         if d_hold <= settings.d_min {
             continue;
         }
@@ -799,8 +756,7 @@ fn regrasp_arcs(
         hubs.push(Hub {
             state: s,
             pose: p,
-            finger: j,
-            others: cells_code(&others_labelled, cell_count),
+            others: cells_code(&others, cell_count),
             d_hold,
         });
         for m in members {

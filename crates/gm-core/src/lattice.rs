@@ -415,7 +415,7 @@ pub fn sample_nodes(
     let n = world.fingers.count;
     let c = cells.len();
     let placements = (c as u64).pow(n as u32);
-    let labellings = permutations(n);
+    let labellings: u64 = (1..=n as u64).product();
     let mut nodes = Nodes {
         fingers: n,
         state_start: vec![0],
@@ -462,27 +462,17 @@ pub fn sample_nodes(
         };
         let mut results: Vec<(Vec<Candidate>, Outcomes)> =
             results.into_iter().collect::<Result<_>>()?;
-        let labelled = results
+        let sets = results
             .iter()
-            .fold(0u64, |a, (sets, _)| a.saturating_add(sets.len() as u64))
-            .saturating_mul(labellings.len() as u64);
+            .fold(0u64, |a, (sets, _)| a.saturating_add(sets.len() as u64));
         let mut found = Vec::new();
-        reserve(&mut found, labelled, "nodes")?;
+        reserve(&mut found, sets, "nodes")?;
         for (sets, outcomes) in results.drain(..) {
             count.geometry_ok += outcomes.sets - outcomes.geometry_faults();
             count.outcomes.add(&outcomes);
-            // The fingers are identical disks: every labelling of a finger set
-            // is a node of its own, with the same margin and permuted forces.
-            for set in &sets {
-                for perm in &labellings {
-                    found.push(Candidate {
-                        pose: set.pose,
-                        cells: perm.iter().map(|&k| set.cells[k]).collect(),
-                        d: set.d,
-                        forces: perm.iter().map(|&k| set.forces[k]).collect(),
-                    });
-                }
-            }
+            // The fingers are identical disks: a node is a finger set, its
+            // cells in increasing order, standing for all its labellings.
+            found.extend(sets);
         }
         found.sort_unstable_by_key(|cand| candidate_key(cand.pose, &cand.cells, c));
         let more = found.len() as u64;
@@ -500,7 +490,7 @@ pub fn sample_nodes(
             nodes.cells.extend_from_slice(&cand.cells);
             nodes.d.push(cand.d);
             nodes.finger_force.extend_from_slice(&cand.forces);
-            count.valid += 1;
+            count.valid += labellings;
         }
         nodes.state_start.push(nodes.len());
         counts.push(count);
@@ -519,26 +509,6 @@ struct Candidate {
     cells: Vec<u16>,
     d: Real,
     forces: Vec<Real>,
-}
-
-/// All permutations of `0..n`, in lexicographic order.
-fn permutations(n: usize) -> Vec<Vec<usize>> {
-    if n == 0 {
-        return vec![Vec::new()];
-    }
-    let mut out = Vec::new();
-    for first in 0..n {
-        for mut rest in permutations(n - 1) {
-            for r in &mut rest {
-                if *r >= first {
-                    *r += 1;
-                }
-            }
-            rest.insert(0, first);
-            out.push(rest);
-        }
-    }
-    out
 }
 
 /// The finger sets (strictly increasing cells) whose lowest cell is `first`, at

@@ -39,25 +39,32 @@ use crate::world::World;
 
 /// The identity of a graph node, independent of how the graph is stored:
 /// the order in which the search breaks ties between equal path costs.
-/// Nodes order by (state, lattice point, finger cells); a regrasp hub comes
-/// after the nodes of its lattice point, by (moving finger, other fingers'
-/// cells).
+///
+/// The fingers are identical disks, so a node is a finger *set*: its cells
+/// in increasing order, standing for every labelling of the fingers (the
+/// graph of labelled nodes is N! copies of this one, joined nowhere, with the
+/// same arc costs). A regrasp hub is the hold that remains when one finger
+/// lifts: the other cells, again in increasing order. Nodes order by (state,
+/// lattice point, cells); a hub comes after the nodes of its lattice point.
+/// [`label_path`] gives the fingers of a found path their identities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Id {
     /// The contact state.
     pub state: u16,
     /// The object lattice point within the state.
     pub point: u32,
-    /// 0 for a node; j + 1 for the hub where finger j moves.
+    /// 0 for a node, 1 for a regrasp hub.
     pub hub: u8,
-    /// The fingers' cells in finger order (a hub's: the other fingers'), as
-    /// base-C digits, the first finger most significant ([`graph::cells_code`]).
+    /// The fingers' cells in increasing order (a hub's: the fingers that
+    /// stay), as base-C digits, the first most significant
+    /// ([`graph::cells_code`]).
     pub cells: u64,
 }
 
 impl Id {
-    /// A node's identity.
+    /// A node's identity; `cells` in increasing order.
     pub fn node(state: u16, point: u32, cells: &[u16], cell_count: usize) -> Self {
+        debug_assert!(cells.windows(2).all(|w| w[0] < w[1]));
         Self {
             state,
             point,
@@ -66,9 +73,23 @@ impl Id {
         }
     }
 
-    /// The finger that moves at this hub, if it is one.
-    pub fn hub_finger(&self) -> Option<usize> {
-        self.hub.checked_sub(1).map(usize::from)
+    /// The identity of the hub where the fingers at `others` (increasing)
+    /// hold the object while one more finger moves.
+    pub fn hub(state: u16, point: u32, others: &[u16], cell_count: usize) -> Self {
+        Self {
+            hub: 1,
+            ..Self::node(state, point, others, cell_count)
+        }
+    }
+
+    /// Whether this is a regrasp hub.
+    pub fn is_hub(&self) -> bool {
+        self.hub > 0
+    }
+
+    /// The cells of a node (`fingers` of them) or of a hub (one fewer).
+    pub fn cells(&self, fingers: usize, cell_count: usize) -> Vec<u16> {
+        Self::decode(self.cells, fingers - usize::from(self.is_hub()), cell_count)
     }
 
     /// The `n` cells of `cells` (base-`cell_count` digits), first finger first.
@@ -81,6 +102,54 @@ impl Id {
         }
         out
     }
+}
+
+/// The fingers of a found path, labelled: finger j keeps its identity from
+/// the start (where the fingers are numbered in increasing cell order)
+/// through every step. For each element of `path`: the fingers' cells in
+/// finger order, and at a hub the finger that lifts (its cell there is the
+/// one it leaves). Between nodes, displacements and transitions keep every
+/// cell, a finger motion changes one, and a regrasp through a hub puts the
+/// lifted finger on the one new cell.
+pub fn label_path(
+    path: &[Id],
+    fingers: usize,
+    cell_count: usize,
+) -> Vec<(Vec<u16>, Option<usize>)> {
+    let mut out = Vec::with_capacity(path.len());
+    let Some(first) = path.first() else {
+        return out;
+    };
+    let mut labels = first.cells(fingers, cell_count);
+    let mut lifted = None;
+    for id in path {
+        let cells = id.cells(fingers, cell_count);
+        if id.is_hub() {
+            let j = labels
+                .iter()
+                .position(|c| !cells.contains(c))
+                .expect("a hub holds all the fingers but one");
+            lifted = Some(j);
+            out.push((labels.clone(), lifted));
+            continue;
+        }
+        let left: Vec<usize> = (0..fingers)
+            .filter(|&k| !cells.contains(&labels[k]))
+            .collect();
+        let new: Vec<u16> = cells
+            .iter()
+            .copied()
+            .filter(|c| !labels.contains(c))
+            .collect();
+        match (left.as_slice(), new.as_slice()) {
+            ([], []) => {}
+            ([k], [to]) => labels[lifted.unwrap_or(*k)] = *to,
+            _ => unreachable!("an arc moves at most one finger"),
+        }
+        lifted = None;
+        out.push((labels.clone(), None));
+    }
+    out
 }
 
 /// One arc out of a node, as the search relaxes it.
@@ -107,6 +176,13 @@ pub trait Expand {
     fn id(&self, n: u32) -> Id;
     /// Whether `n` is a goal node.
     fn is_goal(&self, n: u32) -> bool;
+    /// Evaluates ahead what expanding `upcoming` will need, where the graph
+    /// evaluates lazily: a hint that changes when work is done, never what
+    /// [`Expand::expand`] returns.
+    fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+        let _ = (upcoming, settled);
+        Ok(())
+    }
     /// The arcs out of each node of `batch` into nodes not `settled`, one
     /// list per node of the batch.
     fn expand(
@@ -197,6 +273,10 @@ pub struct LazyGraph<'a> {
     values: Vec<Real>,
     /// Hold margins by (state, point, sorted remaining cells).
     holds: HashMap<SetKey, Real, Fx>,
+    /// Displacement tests evaluated and not yet taken by an expansion.
+    tests: HashMap<ArcKey, graph::ArcTest, Fx>,
+    /// Finger-motion tests evaluated and not yet taken by an expansion.
+    moves: HashMap<MoveKey, graph::FingerMoveTest, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
     handles: HashMap<Id, u32, Fx>,
@@ -233,6 +313,8 @@ impl<'a> LazyGraph<'a> {
             sets: HashMap::default(),
             values: Vec::new(),
             holds: HashMap::default(),
+            tests: HashMap::default(),
+            moves: HashMap::default(),
             ids: Vec::new(),
             handles: HashMap::default(),
             goal_points: HashSet::default(),
@@ -254,7 +336,7 @@ impl<'a> LazyGraph<'a> {
     }
 
     /// Evaluates every finger set at `points` and returns the nodes there
-    /// (every labelling of each valid set) as (identity, d), in identity order.
+    /// as (identity, d), in identity order.
     pub fn nodes_at(&mut self, points: &[(u16, u32)]) -> Result<Vec<(Id, Real)>> {
         let n = self.fingers;
         let c = self.cells.len();
@@ -263,16 +345,12 @@ impl<'a> LazyGraph<'a> {
             for_each_set(n, c, |set| keys.push((s, p, graph::cells_code(set, c))));
         }
         self.evaluate(keys)?;
-        let perms = permutations(n);
         let mut out = Vec::new();
         for &(s, p) in points {
             for_each_set(n, c, |set| {
                 let key = (s, p, graph::cells_code(set, c));
                 if let Some(d) = self.valid(&key).map(|v| v[0]) {
-                    for perm in &perms {
-                        let labelled: Vec<u16> = perm.iter().map(|&k| set[k]).collect();
-                        out.push((Id::node(s, p, &labelled, c), d));
-                    }
+                    out.push((Id::node(s, p, set, c), d));
                 }
             });
         }
@@ -299,6 +377,11 @@ impl<'a> LazyGraph<'a> {
         map(self.sets.capacity(), size_of::<(SetKey, u32)>())
             + (self.values.capacity() * size_of::<Real>()) as u64
             + map(self.holds.capacity(), size_of::<(SetKey, Real)>())
+            + map(self.tests.capacity(), size_of::<(ArcKey, graph::ArcTest)>())
+            + map(
+                self.moves.capacity(),
+                size_of::<(MoveKey, graph::FingerMoveTest)>(),
+            )
             + map(self.handles.capacity(), size_of::<(Id, u32)>())
             + (self.ids.capacity() * size_of::<Id>()) as u64
     }
@@ -362,11 +445,9 @@ impl<'a> LazyGraph<'a> {
         Ok(())
     }
 
-    /// d of the node `(s, p, cells)` (any labelling), if it has been
-    /// evaluated and is usable (d > d_min).
-    fn usable(&self, s: u16, p: u32, sorted: &[u16]) -> Option<Real> {
-        let key = (s, p, graph::cells_code(sorted, self.cells.len()));
-        self.valid(&key)
+    /// d of the node `key`, if it has been evaluated and is usable (d > d_min).
+    fn usable_key(&self, key: &SetKey) -> Option<Real> {
+        self.valid(key)
             .map(|v| v[0])
             .filter(|&d| d > self.settings.d_min)
     }
@@ -382,27 +463,13 @@ impl<'a> LazyGraph<'a> {
     }
 }
 
-/// The hub of node `id` with finger `j` (of its cells `labelled`) lifted,
-/// and the key of the hold the other fingers make.
-fn hub_and_hold(id: &Id, labelled: &[u16], j: usize, c: usize) -> (Id, SetKey) {
-    let mut others = labelled.to_vec();
+/// The hub of node `id` with the finger at `set[j]` lifted, and the key of
+/// the hold the other fingers make.
+fn hub_and_hold(id: &Id, set: &[u16], j: usize, c: usize) -> (Id, SetKey) {
+    let mut others = set.to_vec();
     others.remove(j);
-    let hub = Id {
-        state: id.state,
-        point: id.point,
-        hub: j as u8 + 1,
-        cells: graph::cells_code(&others, c),
-    };
-    others.sort_unstable();
-    (hub, (id.state, id.point, graph::cells_code(&others, c)))
-}
-
-/// Sorted copy of `cells`, or `None` where two fingers share a cell (never a
-/// node: geometry rejects it).
-fn sorted_distinct(cells: &[u16]) -> Option<Vec<u16>> {
-    let mut s = cells.to_vec();
-    s.sort_unstable();
-    s.windows(2).all(|w| w[0] < w[1]).then_some(s)
+    let hub = Id::hub(id.state, id.point, &others, c);
+    (hub, (id.state, id.point, hub.cells))
 }
 
 /// Calls `f` with every strictly increasing set of `n` cells of `0..c`, in
@@ -424,22 +491,6 @@ fn for_each_set(n: usize, c: usize, mut f: impl FnMut(&[u16])) {
     }
 }
 
-/// All permutations of `0..n`, in lexicographic order.
-fn permutations(n: usize) -> Vec<Vec<usize>> {
-    if n == 0 {
-        return vec![Vec::new()];
-    }
-    let mut out = Vec::new();
-    for first in 0..n {
-        for rest in permutations(n - 1) {
-            let mut p = vec![first];
-            p.extend(rest.into_iter().map(|r| if r >= first { r + 1 } else { r }));
-            out.push(p);
-        }
-    }
-    out
-}
-
 /// An arc to test: (state, lower lattice point, axis, sorted cells' code,
 /// direction); the upper end is one step forward.
 type ArcKey = (u16, u32, Axis, u64, bool);
@@ -448,118 +499,138 @@ type ArcKey = (u16, u32, Axis, u64, bool);
 /// code, the moving finger's cell, its new cell).
 type MoveKey = (u16, u32, u64, u16, u16);
 
-impl Expand for LazyGraph<'_> {
-    fn len(&self) -> usize {
-        self.ids.len()
-    }
+/// A node's arcs, as [`LazyGraph`] enumerates them: what each arc of a
+/// node needs evaluated, and the arc itself once it is.
+///
+/// One enumeration serves the preparation of a batch (what to evaluate) and
+/// the arcs handed to the search, so the two cannot disagree.
+enum Neighbour {
+    /// A displacement to lattice point `to` (test key `key`).
+    Displace { to: u32, key: ArcKey },
+    /// A finger motion to the set `head` (test key `key`).
+    Move { head: Vec<u16>, key: MoveKey },
+    /// Into the hub `hub`, held by `hold`.
+    Lift { hub: Id, hold: SetKey },
+    /// A transition to lattice point `to` of state `state`.
+    Transition { state: u16, to: u32 },
+}
 
-    fn id(&self, n: u32) -> Id {
-        self.ids[n as usize]
-    }
-
-    fn is_goal(&self, n: u32) -> bool {
-        let id = self.ids[n as usize];
-        id.hub == 0 && self.goal_points.contains(&(id.state, id.point))
-    }
-
-    fn expand(
-        &mut self,
-        batch: &[u32],
-        settled: &dyn Fn(u32) -> bool,
-    ) -> Result<Vec<Vec<Successor>>> {
-        let n = self.fingers;
+impl LazyGraph<'_> {
+    /// The arcs out of node `id` (cells `set`, increasing), before testing,
+    /// in a fixed order: displacements by axis and direction, finger
+    /// motions, lifts by finger, transitions.
+    fn neighbours(&self, id: &Id, set: &[u16]) -> Vec<Neighbour> {
         let c = self.cells.len();
-        let states = self.states;
-        let batch_ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
-        self.counts.expanded += batch.len() as u64;
-
-        // 1. The nodes the batch's arcs lead to.
-        let mut wanted: Vec<SetKey> = Vec::new();
-        for id in &batch_ids {
-            let state = &states[id.state as usize];
-            let labelled = Id::decode(id.cells, n - usize::from(id.hub > 0), c);
-            match id.hub_finger() {
-                None => {
-                    let sorted = sorted_distinct(&labelled).expect("nodes have distinct cells");
-                    let code = graph::cells_code(&sorted, c);
-                    for axis in state.axes() {
-                        for forward in [true, false] {
-                            if let Some(q) = state.neighbour(id.point as usize, axis, forward) {
-                                wanted.push((id.state, q as u32, code));
-                            }
-                        }
-                    }
-                    for (t, q) in self.index.partners(id.state, id.point) {
-                        wanted.push((t, q, code));
-                    }
-                    if self.world.fingers().moves() {
-                        for (_, _, head) in graph::finger_moves(&sorted, c) {
-                            wanted.push((id.state, id.point, graph::cells_code(&head, c)));
-                        }
-                    }
-                }
-                Some(j) => {
-                    for cell in 0..c as u16 {
-                        let mut member = labelled.clone();
-                        member.insert(j, cell);
-                        if let Some(sorted) = sorted_distinct(&member) {
-                            wanted.push((id.state, id.point, graph::cells_code(&sorted, c)));
-                        }
-                    }
+        let state = &self.states[id.state as usize];
+        let code = id.cells;
+        let mut out = Vec::new();
+        for axis in state.axes() {
+            for forward in [true, false] {
+                if let Some(q) = state.neighbour(id.point as usize, axis, forward) {
+                    let lower = if forward { id.point } else { q as u32 };
+                    out.push(Neighbour::Displace {
+                        to: q as u32,
+                        key: (id.state, lower, axis, code, forward),
+                    });
                 }
             }
         }
+        if self.world.fingers().moves() {
+            for (k, to, head) in graph::finger_moves(set, c) {
+                let key = (id.state, id.point, code, set[k], to);
+                out.push(Neighbour::Move { head, key });
+            }
+        }
+        for j in 0..set.len() {
+            let (hub, hold) = hub_and_hold(id, set, j, c);
+            out.push(Neighbour::Lift { hub, hold });
+        }
+        for (t, q) in self.index.partners(id.state, id.point) {
+            out.push(Neighbour::Transition { state: t, to: q });
+        }
+        out
+    }
+
+    /// The node sets a hub's arcs lead to: its hold plus one more cell.
+    fn hub_members(&self, id: &Id) -> Vec<Vec<u16>> {
+        let c = self.cells.len();
+        let others = id.cells(self.fingers, c);
+        (0..c as u16)
+            .filter(|cell| !others.contains(cell))
+            .map(|cell| {
+                let mut member = others.clone();
+                let at = member.partition_point(|&x| x < cell);
+                member.insert(at, cell);
+                member
+            })
+            .collect()
+    }
+
+    /// Evaluates, in parallel, everything the arcs of `ids` into nodes not
+    /// `settled` need: the nodes they lead to, then their displacement and
+    /// finger-motion tests and the holds of their hubs. Results are kept
+    /// until [`Self::arcs_of`] takes them, so preparing nodes ahead of their
+    /// expansion changes only when the work is done, never its outcome.
+    fn prepare(&mut self, ids: &[Id], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+        let (n, c) = (self.fingers, self.cells.len());
+        let mut wanted: Vec<SetKey> = Vec::new();
+        let mut lists = Vec::with_capacity(ids.len());
+        for id in ids {
+            let set = id.cells(n, c);
+            if id.is_hub() {
+                for member in self.hub_members(id) {
+                    wanted.push((id.state, id.point, graph::cells_code(&member, c)));
+                }
+                lists.push(Vec::new());
+                continue;
+            }
+            let list = self.neighbours(id, &set);
+            for nb in &list {
+                match nb {
+                    Neighbour::Displace { to, .. } => wanted.push((id.state, *to, id.cells)),
+                    Neighbour::Move { head, .. } => {
+                        wanted.push((id.state, id.point, graph::cells_code(head, c)))
+                    }
+                    Neighbour::Transition { state, to } => wanted.push((*state, *to, id.cells)),
+                    Neighbour::Lift { .. } => {}
+                }
+            }
+            lists.push(list);
+        }
         self.evaluate(wanted)?;
 
-        // 2. The displacement and finger motion arcs to test and the hold
-        // margins to solve.
         let mut tests: Vec<ArcKey> = Vec::new();
         let mut moves: Vec<MoveKey> = Vec::new();
         let mut holds: Vec<SetKey> = Vec::new();
-        for id in batch_ids.iter().filter(|id| id.hub == 0) {
-            let state = &states[id.state as usize];
-            let labelled = Id::decode(id.cells, n, c);
-            let sorted = sorted_distinct(&labelled).expect("nodes have distinct cells");
-            let code = graph::cells_code(&sorted, c);
-            for axis in state.axes() {
-                for forward in [true, false] {
-                    let Some(q) = state.neighbour(id.point as usize, axis, forward) else {
-                        continue;
-                    };
-                    let to = Id::node(id.state, q as u32, &labelled, c);
-                    if self.usable(id.state, q as u32, &sorted).is_none()
-                        || self.settled_id(&to, settled)
-                    {
-                        continue;
+        for (id, list) in ids.iter().zip(&lists) {
+            for nb in list {
+                match nb {
+                    Neighbour::Displace { to, key } => {
+                        let target = Id { point: *to, ..*id };
+                        if !self.tests.contains_key(key)
+                            && self.usable_key(&(id.state, *to, id.cells)).is_some()
+                            && !self.settled_id(&target, settled)
+                        {
+                            tests.push(*key);
+                        }
                     }
-                    let lower = if forward { id.point } else { q as u32 };
-                    tests.push((id.state, lower, axis, code, forward));
-                }
-            }
-            if self.world.fingers().moves() {
-                for (k, to, head) in graph::finger_moves(&sorted, c) {
-                    let mut labelled_head = labelled.clone();
-                    let f = labelled
-                        .iter()
-                        .position(|&x| x == sorted[k])
-                        .expect("the moving finger");
-                    labelled_head[f] = to;
-                    let target = Id::node(id.state, id.point, &labelled_head, c);
-                    if self.usable(id.state, id.point, &head).is_none()
-                        || self.settled_id(&target, settled)
-                    {
-                        continue;
+                    Neighbour::Move { head, key } => {
+                        let target = Id::node(id.state, id.point, head, c);
+                        if !self.moves.contains_key(key)
+                            && self
+                                .usable_key(&(id.state, id.point, target.cells))
+                                .is_some()
+                            && !self.settled_id(&target, settled)
+                        {
+                            moves.push(*key);
+                        }
                     }
-                    moves.push((id.state, id.point, code, sorted[k], to));
-                }
-            }
-            for j in 0..n {
-                let (hub, key) = hub_and_hold(id, &labelled, j, c);
-                if self.settled_id(&hub, settled) {
-                    continue;
-                }
-                if !self.holds.contains_key(&key) {
-                    holds.push(key);
+                    Neighbour::Lift { hub, hold } => {
+                        if !self.holds.contains_key(hold) && !self.settled_id(hub, settled) {
+                            holds.push(*hold);
+                        }
+                    }
+                    Neighbour::Transition { .. } => {}
                 }
             }
         }
@@ -569,15 +640,19 @@ impl Expand for LazyGraph<'_> {
         moves.dedup();
         holds.sort_unstable();
         holds.dedup();
+        if tests.is_empty() && moves.is_empty() && holds.is_empty() {
+            return Ok(());
+        }
         if self.progress.cancelled() {
             return Err(Error::Cancelled);
         }
-        let (world, settings, cells, poses, solver) = (
+        let (world, settings, cells, poses, solver, states) = (
             self.world,
             self.settings,
             self.cells,
             self.poses,
             self.solver,
+            self.states,
         );
         let (sets, values) = (&self.sets, &self.values);
         let tested: Vec<graph::ArcTest> = tests
@@ -592,13 +667,12 @@ impl Expand for LazyGraph<'_> {
                     let slot = sets[&(s, p, code)] as usize;
                     &values[slot + 1..slot + 1 + n]
                 };
-                let (fa, fb) = (forces(lower), forces(upper as u32));
                 let ends = ArcEnds {
                     a: &poses[s as usize][lower as usize],
                     b: &poses[s as usize][upper],
                     cells: &sorted,
-                    forces_a: fa,
-                    forces_b: fb,
+                    forces_a: forces(lower),
+                    forces_b: forces(upper as u32),
                 };
                 graph::test_arc_between(
                     world,
@@ -632,7 +706,6 @@ impl Expand for LazyGraph<'_> {
                 )
             })
             .collect();
-        self.counts.arc_lps += moved.iter().map(|t| t.lp_solves).sum::<u64>();
         let margins: Vec<Real> = holds
             .par_iter()
             .map(|&(s, p, code)| {
@@ -640,137 +713,153 @@ impl Expand for LazyGraph<'_> {
                 graph::hold_margin(world, &poses[s as usize][p as usize], &others, solver)
             })
             .collect();
-        self.counts.hold_lps += holds.len() as u64;
         self.counts.arc_lps += tested.iter().map(|t| t.lp_solves).sum::<u64>();
-        for (key, d) in holds.into_iter().zip(margins) {
-            self.holds.insert(key, d);
-        }
+        self.counts.arc_lps += moved.iter().map(|t| t.lp_solves).sum::<u64>();
+        self.counts.hold_lps += holds.len() as u64;
+        self.tests.extend(tests.into_iter().zip(tested));
+        self.moves.extend(moves.into_iter().zip(moved));
+        self.holds.extend(holds.into_iter().zip(margins));
+        Ok(())
+    }
 
-        // 3. The arcs, node by node in the batch's order.
+    /// The arcs out of `id` into nodes not `settled`, from what
+    /// [`Self::prepare`] evaluated; the node's tests are dropped once used.
+    fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
+        let (n, c) = (self.fingers, self.cells.len());
         let half = self.settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
         let d_min = self.settings.d_min;
-        let mut out = Vec::with_capacity(batch.len());
-        for id in &batch_ids {
-            let mut succ = Vec::new();
-            let state = &states[id.state as usize];
-            match id.hub_finger() {
-                None => {
-                    let labelled = Id::decode(id.cells, n, c);
-                    let sorted = sorted_distinct(&labelled).expect("nodes have distinct cells");
-                    let code = graph::cells_code(&sorted, c);
-                    for axis in state.axes() {
-                        for forward in [true, false] {
-                            let Some(q) = state.neighbour(id.point as usize, axis, forward) else {
-                                continue;
-                            };
-                            let lower = if forward { id.point } else { q as u32 };
-                            let Ok(k) =
-                                tests.binary_search(&(id.state, lower, axis, code, forward))
-                            else {
-                                continue;
-                            };
-                            let test = &tested[k];
-                            let cost = if forward { test.forward } else { test.backward };
-                            if let Some(cost) = cost {
-                                let to = self.handle(Id::node(id.state, q as u32, &labelled, c));
-                                self.counts.arcs.displace += 1;
-                                succ.push(Successor {
-                                    to,
-                                    cost,
-                                    kind: ArcKind::Displace {
-                                        axis,
-                                        forward,
-                                        sliding: test.sliding,
-                                    },
-                                });
-                            }
-                        }
-                    }
-                    for (k, to, _) in graph::finger_moves(&sorted, c) {
-                        let key = (id.state, id.point, code, sorted[k], to);
-                        let Ok(m) = moves.binary_search(&key) else {
-                            continue;
-                        };
-                        let Some((motion, cost)) = moved[m].motion else {
-                            continue;
-                        };
-                        let mut head = labelled.clone();
-                        let f = head
-                            .iter()
-                            .position(|&x| x == sorted[k])
-                            .expect("the moving finger");
-                        head[f] = to;
-                        let to = self.handle(Id::node(id.state, id.point, &head, c));
-                        let kind = motion.arc_kind();
-                        match kind {
-                            ArcKind::FingerSlide => self.counts.arcs.finger_slide += 1,
-                            _ => self.counts.arcs.finger_roll += 1,
-                        }
-                        succ.push(Successor { to, cost, kind });
-                    }
-                    for j in 0..n {
-                        let (hub, key) = hub_and_hold(id, &labelled, j, c);
-                        if self.settled_id(&hub, settled) {
-                            continue;
-                        }
-                        if self.holds[&key] > d_min {
-                            let fresh = !self.handles.contains_key(&hub);
-                            let to = self.handle(hub);
-                            self.counts.arcs.regrasp_groups += u64::from(fresh);
-                            self.counts.arcs.regrasp += 1;
-                            succ.push(Successor {
-                                to,
-                                cost: half,
-                                kind: ArcKind::Regrasp,
-                            });
-                        }
-                    }
-                    let partners: Vec<(u16, u32)> =
-                        self.index.partners(id.state, id.point).collect();
-                    for (t, q) in partners {
-                        if self.usable(t, q, &sorted).is_some() {
-                            let to = Id::node(t, q, &labelled, c);
-                            if self.settled_id(&to, settled) {
-                                continue;
-                            }
-                            let to = self.handle(to);
-                            self.counts.arcs.transition += 1;
-                            *self.counts.transitions.entry((id.state, t)).or_insert(0) += 1;
-                            succ.push(Successor {
-                                to,
-                                cost: 0.0,
-                                kind: ArcKind::Transition,
-                            });
-                        }
-                    }
+        let mut succ = Vec::new();
+        if id.is_hub() {
+            for member in self.hub_members(id) {
+                let to = Id::node(id.state, id.point, &member, c);
+                if self.usable_key(&(id.state, id.point, to.cells)).is_none()
+                    || self.settled_id(&to, settled)
+                {
+                    continue;
                 }
-                Some(j) => {
-                    let others = Id::decode(id.cells, n - 1, c);
-                    for cell in 0..c as u16 {
-                        let mut member = others.clone();
-                        member.insert(j, cell);
-                        let Some(sorted) = sorted_distinct(&member) else {
-                            continue;
-                        };
-                        if self.usable(id.state, id.point, &sorted).is_none() {
-                            continue;
-                        }
-                        let to = Id::node(id.state, id.point, &member, c);
-                        if self.settled_id(&to, settled) {
-                            continue;
-                        }
-                        let to = self.handle(to);
-                        self.counts.arcs.regrasp += 1;
+                let to = self.handle(to);
+                self.counts.arcs.regrasp += 1;
+                succ.push(Successor {
+                    to,
+                    cost: half,
+                    kind: ArcKind::Regrasp,
+                });
+            }
+            return succ;
+        }
+        let set = id.cells(n, c);
+        for nb in self.neighbours(id, &set) {
+            match nb {
+                Neighbour::Displace { to, key } => {
+                    let Some(test) = self.tests.remove(&key) else {
+                        continue;
+                    };
+                    let target = Id { point: to, ..*id };
+                    if self.settled_id(&target, settled) {
+                        continue;
+                    }
+                    let forward = key.4;
+                    let cost = if forward { test.forward } else { test.backward };
+                    if let Some(cost) = cost {
+                        let to = self.handle(target);
+                        self.counts.arcs.displace += 1;
                         succ.push(Successor {
                             to,
-                            cost: half,
-                            kind: ArcKind::Regrasp,
+                            cost,
+                            kind: ArcKind::Displace {
+                                axis: key.2,
+                                forward,
+                                sliding: test.sliding,
+                            },
                         });
                     }
                 }
+                Neighbour::Move { head, key } => {
+                    let Some(test) = self.moves.remove(&key) else {
+                        continue;
+                    };
+                    let target = Id::node(id.state, id.point, &head, c);
+                    let Some((motion, cost)) = test.motion else {
+                        continue;
+                    };
+                    if self.settled_id(&target, settled) {
+                        continue;
+                    }
+                    let to = self.handle(target);
+                    let kind = motion.arc_kind();
+                    match kind {
+                        ArcKind::FingerSlide => self.counts.arcs.finger_slide += 1,
+                        _ => self.counts.arcs.finger_roll += 1,
+                    }
+                    succ.push(Successor { to, cost, kind });
+                }
+                Neighbour::Lift { hub, hold } => {
+                    if self.settled_id(&hub, settled) || self.holds[&hold] <= d_min {
+                        continue;
+                    }
+                    let fresh = !self.handles.contains_key(&hub);
+                    let to = self.handle(hub);
+                    self.counts.arcs.regrasp_groups += u64::from(fresh);
+                    self.counts.arcs.regrasp += 1;
+                    succ.push(Successor {
+                        to,
+                        cost: half,
+                        kind: ArcKind::Regrasp,
+                    });
+                }
+                Neighbour::Transition { state, to } => {
+                    let target = Id::node(state, to, &set, c);
+                    if self.usable_key(&(state, to, id.cells)).is_none()
+                        || self.settled_id(&target, settled)
+                    {
+                        continue;
+                    }
+                    let to = self.handle(target);
+                    self.counts.arcs.transition += 1;
+                    *self
+                        .counts
+                        .transitions
+                        .entry((id.state, state))
+                        .or_insert(0) += 1;
+                    succ.push(Successor {
+                        to,
+                        cost: 0.0,
+                        kind: ArcKind::Transition,
+                    });
+                }
             }
-            out.push(succ);
         }
-        Ok(out)
+        succ
+    }
+}
+
+impl Expand for LazyGraph<'_> {
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    fn id(&self, n: u32) -> Id {
+        self.ids[n as usize]
+    }
+
+    fn is_goal(&self, n: u32) -> bool {
+        let id = self.ids[n as usize];
+        id.hub == 0 && self.goal_points.contains(&(id.state, id.point))
+    }
+
+    fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+        let ids: Vec<Id> = upcoming.iter().map(|&h| self.ids[h as usize]).collect();
+        self.prepare(&ids, settled)
+    }
+
+    fn expand(
+        &mut self,
+        batch: &[u32],
+        settled: &dyn Fn(u32) -> bool,
+    ) -> Result<Vec<Vec<Successor>>> {
+        let ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
+        self.counts.expanded += batch.len() as u64;
+        self.prepare(&ids, settled)?;
+        Ok(ids.iter().map(|id| self.arcs_of(id, settled)).collect())
     }
 }

@@ -14,7 +14,7 @@ use crate::contact::{Axis, Coordinate, Coords, FingerPoint};
 use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arc, ArcKind};
 use crate::lattice::{self, LatticeSize, Sampling};
-use crate::lazy::{Id, LazyGraph};
+use crate::lazy::{self, Id, LazyGraph};
 use crate::math::{Pose, Real};
 use crate::plan::{
     ArcStats, ContactAttempt, ContactStates, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES,
@@ -363,9 +363,12 @@ fn plan_eager(
 
     let nodes = &sampling.nodes;
     let d_min = planner.d_min;
+    // Nodes are finger sets; the statistics count every labelling, as the
+    // paper's graph of labelled fingers has them.
+    let labellings: u64 = (1..=world.fingers().count() as u64).product();
     let mut stats = Stats {
-        valid_nodes: nodes.len() as u64,
-        usable_nodes: nodes.d.iter().filter(|&&d| d > d_min).count() as u64,
+        valid_nodes: nodes.len() as u64 * labellings,
+        usable_nodes: nodes.d.iter().filter(|&&d| d > d_min).count() as u64 * labellings,
         states: states
             .iter()
             .zip(&sampling.counts)
@@ -825,13 +828,14 @@ fn report(
     solver: &Solver,
 ) -> Plan {
     let n = scene.world().fingers().count();
+    let labelled = lazy::label_path(path, n, cells.len());
     let mut steps: Vec<Step> = Vec::new();
     // A regrasp enters a hub and leaves it: its two halves make one step.
     let mut pending: Option<(usize, Real)> = None;
     let into = std::iter::once(None).chain(arcs.iter().map(Some));
-    let before = std::iter::once(None).chain(path.iter().map(Some));
-    for ((id, arc), prev) in path.iter().zip(into).zip(before) {
-        if let Some(finger) = id.hub_finger() {
+    let before = std::iter::once(None).chain(path.iter().zip(&labelled).map(Some));
+    for (((id, (fingers, lifted)), arc), prev) in path.iter().zip(&labelled).zip(into).zip(before) {
+        if let Some(finger) = *lifted {
             let arc = arc.expect("a path starts at a node, not a hub");
             pending = Some((finger, arc.cost));
             continue;
@@ -845,13 +849,8 @@ fn report(
                 ArcKind::Displace { .. } => (StepKind::Displace, None, a.cost),
                 ArcKind::Transition => (StepKind::Transition, None, 0.0),
                 ArcKind::FingerSlide | ArcKind::FingerRoll => {
-                    let before = Id::decode(
-                        prev.expect("a finger move has a tail").cells,
-                        n,
-                        cells.len(),
-                    );
-                    let after = Id::decode(id.cells, n, cells.len());
-                    let f = (0..n).find(|&f| before[f] != after[f]);
+                    let before = &prev.expect("a finger move has a tail").1.0;
+                    let f = (0..n).find(|&f| before[f] != fingers[f]);
                     let kind = if a.kind == ArcKind::FingerSlide {
                         StepKind::FingerSlide
                     } else {
@@ -868,26 +867,19 @@ fn report(
         };
         let state = &scene.states()[s];
         let coords = state.lattice_coords(point);
-        let us: Vec<Real> = Id::decode(id.cells, n, cells.len())
-            .iter()
-            .map(|&c| cells[c as usize].u)
-            .collect();
+        let us: Vec<Real> = fingers.iter().map(|&c| cells[c as usize].u).collect();
         let stability = assess(scene, s, &coords, &us, None, solver);
         let motion = arc.and_then(|a| match a.kind {
             ArcKind::Displace { axis, .. } => {
                 // The signed change of the coordinate along the arc.
                 let from =
-                    state.lattice_coords(prev.expect("a displacement has a tail").point as usize);
+                    state.lattice_coords(prev.expect("a displacement has a tail").0.point as usize);
                 let delta = coords.get(axis) - from.get(axis);
                 Some(motion(scene, s, &coords, &us, axis, delta, solver))
             }
             ArcKind::FingerSlide | ArcKind::FingerRoll => {
                 let f = finger_moved.expect("a finger move moves a finger");
-                let before = Id::decode(
-                    prev.expect("a finger move has a tail").cells,
-                    n,
-                    cells.len(),
-                );
+                let before = &prev.expect("a finger move has a tail").1.0;
                 Some(finger_motion(
                     scene,
                     s,

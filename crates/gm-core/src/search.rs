@@ -338,7 +338,7 @@ impl Expand for EagerGraph<'_> {
             Id {
                 state: h.state,
                 point: h.pose,
-                hub: h.finger + 1,
+                hub: 1,
                 cells: h.others,
             }
         }
