@@ -36,6 +36,8 @@ mod exit {
     pub const INVALID_GOAL: u8 = 4;
     /// `gm plan`: the graph does not join start and goal.
     pub const NO_PATH: u8 = 5;
+    /// `gm plan`: the time limit passed before the search ended.
+    pub const TIMED_OUT: u8 = 6;
 }
 
 #[derive(Parser)]
@@ -47,7 +49,7 @@ mod exit {
 tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
 (Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
     after_help = "Exit codes: 0 success (a plan was found), 1 failure (e.g. an output file could not be written), \
-2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path."
+2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path, 6 timed out."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -139,6 +141,11 @@ struct PlanArgs {
     /// does not depend on it.
     #[arg(long, value_enum, default_value_t = GraphArg::Lazy)]
     graph: GraphArg,
+    /// Seconds the search may take (the same as `--set planner.time_limit=S`):
+    /// past them the status is `timed_out`, with a lower bound on any plan's
+    /// cost.
+    #[arg(long, value_name = "S")]
+    time_limit: Option<f64>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -781,7 +788,18 @@ impl Progress for Bar {
 }
 
 fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
-    let scene = args.scene.load()?;
+    let scene = match args.time_limit {
+        None => args.scene.load()?,
+        Some(t) => {
+            let mut with = args.scene.overrides.clone();
+            with.push(format!("planner.time_limit={t:?}"));
+            SceneArgs {
+                scene: args.scene.scene.clone(),
+                overrides: with,
+            }
+            .load()?
+        }
+    };
     let bar = Bar::new(args.quiet);
     let settings = PlanSettings {
         threads: args.threads,
@@ -871,9 +889,22 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         st.fallbacks,
         st.threads
     );
+    let optimality = match &st.optimality {
+        Some(o) => match o.gap {
+            Some(gap) if gap == 0.0 => "; proved least cost".to_string(),
+            Some(gap) => format!(
+                "; cost within {:.3} % of the least (lower bound {:.6})",
+                100.0 * gap,
+                o.lower_bound
+            ),
+            None => format!("; lower bound on any plan's cost {:.6}", o.lower_bound),
+        },
+        None => String::new(),
+    };
     outln!(
         out,
-        "search: {} graph, {} nodes evaluated, {} expanded",
+        "search: {} ({} graph), {} nodes evaluated, {} expanded{optimality}",
+        st.search,
         st.graph,
         st.nodes_evaluated,
         st.nodes_expanded
@@ -909,6 +940,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         PlanStatus::InvalidStart => exit::INVALID_START,
         PlanStatus::InvalidGoal => exit::INVALID_GOAL,
         PlanStatus::NoPath => exit::NO_PATH,
+        PlanStatus::TimedOut => exit::TIMED_OUT,
     })
 }
 

@@ -38,6 +38,7 @@
 //! simple polygons and splits them into convex pieces; [`error`] the errors.
 
 pub mod assess;
+pub mod bound;
 pub mod contact;
 pub mod error;
 pub mod graph;

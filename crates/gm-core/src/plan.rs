@@ -28,6 +28,8 @@ pub enum PlanStatus {
     InvalidGoal,
     /// Start and goal nodes exist but the graph does not join them.
     NoPath,
+    /// `planner.time_limit` passed before the search ended.
+    TimedOut,
 }
 
 impl PlanStatus {
@@ -38,6 +40,7 @@ impl PlanStatus {
             PlanStatus::InvalidStart => "invalid_start",
             PlanStatus::InvalidGoal => "invalid_goal",
             PlanStatus::NoPath => "no_path",
+            PlanStatus::TimedOut => "timed_out",
         }
     }
 }
@@ -303,6 +306,13 @@ pub struct Stats {
     /// Nodes and regrasp hubs the search settled and expanded.
     #[serde(default)]
     pub nodes_expanded: u64,
+    /// The search's order: `optimal` or `bounded`.
+    #[serde(default)]
+    pub search: String,
+    /// How close the plan's cost is proved to the least (a found or timed
+    /// out plan).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimality: Option<Optimality>,
     /// Memory held by the graph's data structures.
     pub memory: Memory,
     /// LPs where the dense solver reported trouble and clarabel answered.
@@ -316,6 +326,22 @@ pub struct Stats {
     /// `report`, `total`; lazy `poses`, `search` (the nodes and arcs it
     /// evaluates included), `report`, `total`.
     pub seconds: BTreeMap<String, Real>,
+}
+
+/// What the search proved about the least cost.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Optimality {
+    /// A lower bound on the least cost (in `summary.cost`'s terms: with
+    /// `planner.regrasp_cost`, X_regr per regrasp plus Σ c_disp; without it,
+    /// Σ c_disp of plans with `regrasps` regrasps).
+    pub lower_bound: Real,
+    /// Without `planner.regrasp_cost`: a lower bound on the regrasps of any
+    /// plan (a found plan's own count where the bound holds with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regrasps: Option<u64>,
+    /// (cost − lower_bound) / cost, 0 where the plan is proved the least;
+    /// `null` without a plan.
+    pub gap: Option<Real>,
 }
 
 /// Bytes held by the planner's data structures (from their sizes and

@@ -17,13 +17,17 @@ use crate::lattice::{self, LatticeSize, Sampling};
 use crate::lazy::{self, Id, LazyGraph};
 use crate::math::{Pose, Real};
 use crate::plan::{
-    ArcStats, ContactAttempt, ContactStates, Memory, Motion, Plan, PlanStatus, REACHED_SAMPLES,
+    ArcStats, ContactAttempt, ContactStates, Memory, Motion, Optimality, Plan, PlanStatus,
+    REACHED_SAMPLES,
     Reached, ReachedPose, ReachedState, StateStats, Stats, Step, StepKind, Summary,
     TransitionStats,
 };
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
-use crate::search::{self, EagerGraph, SearchOutcome};
+use crate::bound::GoalBound;
+use crate::lazy::Expand;
+use crate::scene::SearchMode;
+use crate::search::{self, EagerGraph, Order, PathCost, SearchCounts, SearchOptions, SearchOutcome};
 use crate::stability::{CountingSolver, Solver};
 
 /// How to run the planner.
@@ -61,8 +65,12 @@ fn plan_in_pool(
     progress: &dyn Progress,
     threads: usize,
 ) -> Result<Plan> {
+    let deadline = scene
+        .planner()
+        .time_limit
+        .map(|t| Instant::now() + std::time::Duration::from_secs_f64(t));
     let Some(graph) = scene.contact_graph() else {
-        return plan_states(scene, settings, progress, threads);
+        return plan_states(scene, settings, progress, threads, deadline);
     };
     // Generated states: elaborate the states on the k shortest paths of the
     // contact-state graph, doubling k (and at last taking every state) until
@@ -121,16 +129,17 @@ fn plan_in_pool(
                 "no path of the contact-state graph joins a state of the start pose to one of the goal pose".into(),
             )
         } else {
-            plan_states(&sub, settings, progress, threads)?
+            plan_states(&sub, settings, progress, threads, deadline)?
         };
         attempts.push(ContactAttempt {
             k,
             states: keep.len(),
             status: plan.status,
         });
-        let done = plan.status == PlanStatus::Found || keep.len() == all;
+        let done = matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut)
+            || keep.len() == all;
         if done {
-            if plan.status != PlanStatus::Found {
+            if !matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) {
                 let tried: Vec<String> = attempts
                     .iter()
                     .map(|a| format!("k = {}: {} states", a.k, a.states))
@@ -220,15 +229,21 @@ fn plan_states(
     settings: &PlanSettings,
     progress: &dyn Progress,
     threads: usize,
+    deadline: Option<Instant>,
 ) -> Result<Plan> {
     let total = Instant::now();
     let budget = budget(scene)?;
     let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
     let solver = &CountingSolver::new(settings.solver);
     let mut plan = match settings.graph {
-        GraphMode::Eager => plan_eager(scene, &budget, &cells, solver, progress)?,
-        GraphMode::Lazy => plan_lazy(scene, &cells, solver, progress)?,
+        GraphMode::Eager => plan_eager(scene, &budget, &cells, solver, progress, deadline)?,
+        GraphMode::Lazy => plan_lazy(scene, &cells, solver, progress, deadline)?,
     };
+    plan.stats.search = match scene.planner().search {
+        SearchMode::Optimal => "optimal",
+        SearchMode::Bounded { .. } => "bounded",
+    }
+    .to_string();
     plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
     plan.stats.fallbacks = solver.fallbacks();
     plan.stats.threads = threads;
@@ -287,12 +302,56 @@ fn outcome_plan(
     empty_state: &dyn Fn(usize) -> Option<lattice::Outcomes>,
     solver: &Solver,
 ) -> Plan {
+    let lexicographic = scene.planner().regrasp_cost.is_none();
+    let regrasps = |bound: &PathCost| lexicographic.then(|| bound.hub_arcs.div_ceil(2));
     match outcome {
         SearchOutcome::Found {
             cost,
+            lower_bound,
             path,
             arcs: path_arcs,
-        } => report(scene, cells, &path, &path_arcs, cost.sum, solver),
+        } => {
+            let mut plan = report(scene, cells, &path, &path_arcs, cost.sum, solver);
+            let gap = if cost.sum > 0.0 {
+                ((cost.sum - lower_bound.sum) / cost.sum).max(0.0)
+            } else {
+                0.0
+            };
+            plan.stats.optimality = Some(Optimality {
+                lower_bound: lower_bound.sum,
+                regrasps: regrasps(&lower_bound),
+                gap: Some(gap),
+            });
+            plan
+        }
+        SearchOutcome::TimedOut {
+            lower_bound,
+            reached,
+        } => {
+            let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
+            let limit = scene.planner().time_limit.unwrap_or_default();
+            let regrasps_note = regrasps(&lower_bound)
+                .map(|r| format!("at least {r} regrasps, then "))
+                .unwrap_or_default();
+            let mut plan = Plan {
+                reached: reached_poses(scene, poses, &reached),
+                ..no_plan(
+                    scene,
+                    PlanStatus::TimedOut,
+                    format!(
+                        "planner.time_limit = {limit} s passed after {} nodes settled; any plan costs {regrasps_note}at least {:.6}",
+                        reached.len(),
+                        lower_bound.sum
+                    ),
+                )
+            };
+            plan.stats.optimality = Some(Optimality {
+                lower_bound: lower_bound.sum,
+                regrasps: regrasps(&lower_bound),
+                gap: None,
+            });
+            plan
+        }
         SearchOutcome::NoPath { reached } => {
             let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
             Plan {
@@ -307,12 +366,49 @@ fn outcome_plan(
     }
 }
 
+/// The search of one attempt over either graph: the A* bound towards the
+/// goal's usable finger sets `goal_sets`, the scene's order, the deadline.
+#[allow(clippy::too_many_arguments)]
+fn run_search(
+    scene: &Scene,
+    graph: &mut dyn Expand,
+    starts: &[u32],
+    poses: &[Vec<lattice::PoseSample>],
+    cells: &[FingerPoint],
+    goal_sets: &[Vec<u16>],
+    deadline: Option<Instant>,
+) -> Result<(SearchOutcome, SearchCounts)> {
+    let planner = scene.planner();
+    let bound = GoalBound::new(
+        scene.world(),
+        poses,
+        cells,
+        scene.goal(),
+        goal_sets,
+        planner.d_min,
+        planner.regrasp_cost,
+    );
+    let at = |id: &Id| bound.at(id);
+    let options = SearchOptions {
+        lexicographic: planner.regrasp_cost.is_none(),
+        bound: Some(&at),
+        order: match planner.search {
+            SearchMode::Optimal => Order::Exact,
+            SearchMode::Bounded { w } => Order::Bounded { w },
+        },
+        deadline,
+        ..SearchOptions::default()
+    };
+    search::search(graph, starts, &options)
+}
+
 fn plan_eager(
     scene: &Scene,
     budget: &Budget,
     cells: &[FingerPoint],
     solver: &CountingSolver,
     progress: &dyn Progress,
+    deadline: Option<Instant>,
 ) -> Result<Plan> {
     let mut seconds = BTreeMap::new();
     let world = scene.world();
@@ -426,9 +522,20 @@ fn plan_eager(
             ),
         )
     } else {
-        let lexicographic = planner.regrasp_cost.is_none();
+        let goal_sets: Vec<Vec<u16>> = goals
+            .iter()
+            .map(|&g| nodes.cells_of(g as usize).to_vec())
+            .collect();
         let mut eager = EagerGraph::new(&sampling, &arcs.hubs, cells.len(), arcs.arcs, &goals);
-        let (outcome, counts) = search::search(&mut eager, &starts, lexicographic)?;
+        let (outcome, counts) = run_search(
+            scene,
+            &mut eager,
+            &starts,
+            &sampling.poses,
+            cells,
+            &goal_sets,
+            deadline,
+        )?;
         stats.nodes_expanded = counts.expanded;
         search_bytes = counts.bytes + eager.heap_bytes();
         seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
@@ -467,6 +574,7 @@ fn plan_lazy(
     cells: &[FingerPoint],
     solver: &CountingSolver,
     progress: &dyn Progress,
+    deadline: Option<Instant>,
 ) -> Result<Plan> {
     use rayon::prelude::*;
     let mut seconds = BTreeMap::new();
@@ -542,8 +650,20 @@ fn plan_lazy(
             )
         } else {
             lazy.set_goal(&goal_points);
-            let lexicographic = planner.regrasp_cost.is_none();
-            let result = search::search(&mut lazy, &starts, lexicographic);
+            let goal_sets: Vec<Vec<u16>> = goal_nodes
+                .iter()
+                .filter(|(_, d)| *d > d_min)
+                .map(|(id, _)| id.cells(world.fingers().count(), cells.len()))
+                .collect();
+            let result = run_search(
+                scene,
+                &mut lazy,
+                &starts,
+                &poses,
+                cells,
+                &goal_sets,
+                deadline,
+            );
             progress.finish();
             let (outcome, counts) = result?;
             nodes_expanded = counts.expanded;
@@ -776,6 +896,8 @@ fn empty_stats() -> Stats {
         graph: String::new(),
         nodes_evaluated: 0,
         nodes_expanded: 0,
+        search: String::new(),
+        optimality: None,
         memory: Memory::default(),
         fallbacks: 0,
         threads: 0,

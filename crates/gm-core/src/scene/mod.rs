@@ -46,6 +46,22 @@ pub struct PlannerSettings {
     pub max_memory: u64,
     /// Lattice steps and k for generated states.
     pub generation: Generation,
+    /// The search's order.
+    pub search: SearchMode,
+    /// Seconds the search may take.
+    pub time_limit: Option<Real>,
+}
+
+/// `planner.search`: how close to the least cost a plan must be.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SearchMode {
+    /// The least-cost plan on the lattice (eq. 11-12), exactly.
+    Optimal,
+    /// A plan whose cost is at most `w` times the least.
+    Bounded {
+        /// The suboptimality factor, at least 1.
+        w: Real,
+    },
 }
 
 /// A validated scene.

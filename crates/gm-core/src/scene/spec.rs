@@ -197,7 +197,21 @@ pub struct PlannerSpec {
     /// first (default [`DEFAULT_CONTACT_PATHS`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_paths: Option<usize>,
+    /// `"optimal"` (the default: the least-cost plan on the lattice, exactly)
+    /// or `"bounded"` (a plan proved within `suboptimality` times the least).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<String>,
+    /// w of the bounded search (default [`DEFAULT_SUBOPTIMALITY`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub suboptimality: Option<Real>,
+    /// Seconds the search may take; past them planning stops with the status
+    /// `timed_out` and a lower bound on the least cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit: Option<Real>,
 }
+
+/// Default of [`PlannerSpec::suboptimality`].
+pub const DEFAULT_SUBOPTIMALITY: Real = 1.5;
 
 /// Default of [`PlannerSpec::theta_step`], degrees.
 pub const DEFAULT_THETA_STEP: Real = 3.0;

@@ -5,10 +5,11 @@
 use std::collections::BTreeSet;
 
 use super::spec::{
-    CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_THETA_STEP, ElementSpec, FORMAT_VERSION,
+    CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_SUBOPTIMALITY, DEFAULT_THETA_STEP, ElementSpec,
+    FORMAT_VERSION,
     ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
 };
-use super::{PlannerSettings, Scene};
+use super::{PlannerSettings, Scene, SearchMode};
 use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
@@ -56,6 +57,16 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         );
     }
     let generation = build_generation(p, &object)?;
+    let search = build_search(p)?;
+    if let Some(t) = p.time_limit
+        && !(t > 0.0 && t.is_finite())
+    {
+        return Err(SceneError::new(
+            "planner.time_limit",
+            format!("must be a positive number of seconds, not {t}"),
+        )
+        .into());
+    }
     let planner = PlannerSettings {
         d_min: p.d_min,
         regrasp_cost: p.regrasp_cost,
@@ -63,6 +74,8 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         max_candidates: p.max_candidates,
         max_memory: p.max_memory,
         generation,
+        search,
+        time_limit: p.time_limit,
     };
     let start = build_pose("start.pose", &spec.start)?;
     let goal = build_pose("goal.pose", &spec.goal)?;
@@ -161,6 +174,34 @@ fn build_workspace(spec: &WorkspaceSpec) -> Result<Workspace, SceneError> {
         min: vector(spec.min[0], spec.min[1]),
         max: vector(spec.max[0], spec.max[1]),
     })
+}
+
+/// `planner.search` and `planner.suboptimality`.
+fn build_search(p: &PlannerSpec) -> Result<SearchMode> {
+    match (p.search.as_deref(), p.suboptimality) {
+        (None | Some("optimal"), None) => Ok(SearchMode::Optimal),
+        (None | Some("optimal"), Some(_)) => Err(SceneError::new(
+            "planner.suboptimality",
+            "applies only with planner.search = \"bounded\" (the optimal search finds the least cost exactly)",
+        )
+        .into()),
+        (Some("bounded"), w) => {
+            let w = w.unwrap_or(DEFAULT_SUBOPTIMALITY);
+            if !(w >= 1.0 && w.is_finite()) {
+                return Err(SceneError::new(
+                    "planner.suboptimality",
+                    format!("must be a finite number of at least 1 (the plan costs at most w times the least), not {w}"),
+                )
+                .into());
+            }
+            Ok(SearchMode::Bounded { w })
+        }
+        (Some(other), _) => Err(SceneError::new(
+            "planner.search",
+            format!("must be \"optimal\" or \"bounded\", not {other:?}"),
+        )
+        .into()),
+    }
 }
 
 /// `planner.theta_step`, `slide_step` and `contact_paths`, with defaults.
