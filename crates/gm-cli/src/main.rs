@@ -805,6 +805,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         threads: args.threads,
         solver: args.solver.into(),
         graph: args.graph.into(),
+        ..PlanSettings::default()
     };
     let plan = gm_core::planner::plan(&scene, &settings, &bar)?;
     if let Some(path) = &args.out {

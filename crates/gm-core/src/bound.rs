@@ -122,7 +122,10 @@ impl<'a> GoalBound<'a> {
             poses,
             cells,
             fingers,
-            goal_points: cells.iter().map(|f| goal.transform_point(f.point)).collect(),
+            goal_points: cells
+                .iter()
+                .map(|f| goal.transform_point(f.point))
+                .collect(),
             floor: force_floor(world, d_min),
             regrasp_cost,
             moves: world.fingers.moves(),
@@ -178,7 +181,10 @@ impl<'a> GoalBound<'a> {
             None => {
                 if self.moves {
                     return if hub {
-                        PathCost { hub_arcs: 1, sum: 0.0 }
+                        PathCost {
+                            hub_arcs: 1,
+                            sum: 0.0,
+                        }
                     } else {
                         PathCost {
                             hub_arcs: 0,

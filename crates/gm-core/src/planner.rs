@@ -10,24 +10,25 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::assess::assess;
+use crate::bound::GoalBound;
 use crate::contact::{Axis, Coordinate, Coords, FingerPoint};
 use crate::error::{Error, Result, SceneError};
 use crate::graph::{self, Arc, ArcKind};
 use crate::lattice::{self, LatticeSize, Sampling};
+use crate::lazy::Expand;
 use crate::lazy::{self, Id, LazyGraph};
 use crate::math::{Pose, Real};
 use crate::plan::{
     ArcStats, ContactAttempt, ContactStates, Memory, Motion, Optimality, Plan, PlanStatus,
-    REACHED_SAMPLES,
-    Reached, ReachedPose, ReachedState, StateStats, Stats, Step, StepKind, Summary,
-    TransitionStats,
+    REACHED_SAMPLES, Reached, ReachedPose, ReachedState, StateStats, Stats, Step, StepKind,
+    Summary, TransitionStats,
 };
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
-use crate::bound::GoalBound;
-use crate::lazy::Expand;
 use crate::scene::SearchMode;
-use crate::search::{self, EagerGraph, Order, PathCost, SearchCounts, SearchOptions, SearchOutcome};
+use crate::search::{
+    self, EagerGraph, Order, PathCost, SearchCounts, SearchOptions, SearchOutcome,
+};
 use crate::stability::{CountingSolver, Solver};
 
 /// How to run the planner.
@@ -39,6 +40,9 @@ pub struct PlanSettings {
     pub solver: Solver,
     /// How the graph is evaluated; the plan does not depend on it.
     pub graph: GraphMode,
+    /// Search without the A* bound (Dijkstra's method), for comparison: the
+    /// same least cost, with more nodes expanded.
+    pub uninformed: bool,
 }
 
 /// Plans the scene's manipulation from its start to its goal pose.
@@ -136,8 +140,8 @@ fn plan_in_pool(
             states: keep.len(),
             status: plan.status,
         });
-        let done = matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut)
-            || keep.len() == all;
+        let done =
+            matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) || keep.len() == all;
         if done {
             if !matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) {
                 let tried: Vec<String> = attempts
@@ -236,8 +240,23 @@ fn plan_states(
     let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
     let solver = &CountingSolver::new(settings.solver);
     let mut plan = match settings.graph {
-        GraphMode::Eager => plan_eager(scene, &budget, &cells, solver, progress, deadline)?,
-        GraphMode::Lazy => plan_lazy(scene, &cells, solver, progress, deadline)?,
+        GraphMode::Eager => plan_eager(
+            scene,
+            &budget,
+            &cells,
+            solver,
+            progress,
+            deadline,
+            settings.uninformed,
+        )?,
+        GraphMode::Lazy => plan_lazy(
+            scene,
+            &cells,
+            solver,
+            progress,
+            deadline,
+            settings.uninformed,
+        )?,
     };
     plan.stats.search = match scene.planner().search {
         SearchMode::Optimal => "optimal",
@@ -377,6 +396,7 @@ fn run_search(
     cells: &[FingerPoint],
     goal_sets: &[Vec<u16>],
     deadline: Option<Instant>,
+    uninformed: bool,
 ) -> Result<(SearchOutcome, SearchCounts)> {
     let planner = scene.planner();
     let bound = GoalBound::new(
@@ -391,7 +411,7 @@ fn run_search(
     let at = |id: &Id| bound.at(id);
     let options = SearchOptions {
         lexicographic: planner.regrasp_cost.is_none(),
-        bound: Some(&at),
+        bound: (!uninformed).then_some(&at as &dyn Fn(&Id) -> PathCost),
         order: match planner.search {
             SearchMode::Optimal => Order::Exact,
             SearchMode::Bounded { w } => Order::Bounded { w },
@@ -409,6 +429,7 @@ fn plan_eager(
     solver: &CountingSolver,
     progress: &dyn Progress,
     deadline: Option<Instant>,
+    uninformed: bool,
 ) -> Result<Plan> {
     let mut seconds = BTreeMap::new();
     let world = scene.world();
@@ -535,6 +556,7 @@ fn plan_eager(
             cells,
             &goal_sets,
             deadline,
+            uninformed,
         )?;
         stats.nodes_expanded = counts.expanded;
         search_bytes = counts.bytes + eager.heap_bytes();
@@ -565,6 +587,7 @@ fn plan_eager(
         ..memory(&sampling, arcs.hubs.capacity(), search_bytes, evaluated)
     };
     stats.seconds = seconds;
+    stats.optimality = plan.stats.optimality.take();
     plan.stats = stats;
     Ok(plan)
 }
@@ -575,6 +598,7 @@ fn plan_lazy(
     solver: &CountingSolver,
     progress: &dyn Progress,
     deadline: Option<Instant>,
+    uninformed: bool,
 ) -> Result<Plan> {
     use rayon::prelude::*;
     let mut seconds = BTreeMap::new();
@@ -656,13 +680,7 @@ fn plan_lazy(
                 .map(|(id, _)| id.cells(world.fingers().count(), cells.len()))
                 .collect();
             let result = run_search(
-                scene,
-                &mut lazy,
-                &starts,
-                &poses,
-                cells,
-                &goal_sets,
-                deadline,
+                scene, &mut lazy, &starts, &poses, cells, &goal_sets, deadline, uninformed,
             );
             progress.finish();
             let (outcome, counts) = result?;
@@ -709,7 +727,9 @@ fn plan_lazy(
     let nodes = lazy.heap_bytes() + poses_bytes(&poses);
     let evaluated = c.sets.max(1) as Real;
     let valid_nodes: u64 = c.valid.iter().sum();
+    let optimality = plan.stats.optimality.take();
     plan.stats = Stats {
+        optimality,
         valid_nodes,
         usable_nodes: c.usable,
         states: states
@@ -1458,6 +1478,12 @@ impl<'a> Planner<'a> {
     /// Evaluates the graph in `mode`; the plan does not depend on it.
     pub fn graph(mut self, mode: GraphMode) -> Self {
         self.settings.graph = mode;
+        self
+    }
+
+    /// Searches without the A* bound (see [`PlanSettings::uninformed`]).
+    pub fn uninformed(mut self, yes: bool) -> Self {
+        self.settings.uninformed = yes;
         self
     }
 

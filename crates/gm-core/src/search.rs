@@ -356,7 +356,11 @@ pub fn search(
                     if e.settled {
                         counts.reopened += 1;
                     }
-                    let bound = if e.seen { e.bound } else { bound_of(&graph.id(to)) };
+                    let bound = if e.seen {
+                        e.bound
+                    } else {
+                        bound_of(&graph.id(to))
+                    };
                     *e = Entry {
                         cost: new,
                         bound,

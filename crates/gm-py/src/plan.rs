@@ -69,6 +69,7 @@ pub fn plan(
             threads,
             solver: parse_solver(solver)?,
             graph: graph.map_or(Ok(GraphMode::default()), |g| GraphMode::parse(g, "graph"))?,
+            ..PlanSettings::default()
         })
     })?;
     let scene = &scene.inner;

@@ -6,8 +6,7 @@ use std::collections::BTreeSet;
 
 use super::spec::{
     CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_SUBOPTIMALITY, DEFAULT_THETA_STEP, ElementSpec,
-    FORMAT_VERSION,
-    ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
+    FORMAT_VERSION, ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene, SearchMode};
 use crate::contact::state::{angle_close, face_angle, parallel_thetas};
