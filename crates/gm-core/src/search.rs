@@ -13,8 +13,7 @@
 //! regrasps is ever traded for load.
 
 use std::cmp::{Ordering, Reverse};
-use std::collections::{BTreeSet, BinaryHeap};
-use std::ops::Bound;
+use std::collections::BinaryHeap;
 
 use crate::error::Result;
 use crate::graph::{Arc, ArcKind, Hub};
@@ -61,6 +60,15 @@ impl std::ops::Add for PathCost {
 }
 
 impl PathCost {
+    /// The lesser of the two.
+    fn min_with(self, other: PathCost) -> PathCost {
+        if other.key() < self.key() {
+            other
+        } else {
+            self
+        }
+    }
+
     /// A total order for the search's queue: path costs are finite and not
     /// negative, where it agrees with the derived order.
     fn key(&self) -> (u64, OrdReal) {
@@ -124,27 +132,35 @@ pub struct SearchCounts {
     pub expanded: u64,
     /// Batches of equal-cost nodes expanded together.
     pub batches: u64,
-    /// Nodes expanded again after a cheaper path to them was found (the
-    /// bounded order only).
-    pub reopened: u64,
     /// Bytes of the search's own state at its end: an entry per node and
     /// hub, and the queue.
     pub bytes: u64,
 }
 
 /// Which nodes the search expands first.
+///
+/// **Why the bounded order keeps its factor.** Write w ⊙ (r, s) = (r, w s)
+/// for the lexicographic pair (regrasp-hub arcs first) and w ⊙ c = w c for a
+/// weighted cost: it distributes over sums, keeps order, and a ≤ w ⊙ a for
+/// a ≥ 0. The bounded order expands by f' = g + w ⊙ h, h consistent, and
+/// never expands a node twice (weighted A* without re-expansions; Likhachev,
+/// Gordon and Thrun 2003). Claim: every expanded node u has
+/// g(u) ≤ w ⊙ g*(u). By induction over expansions: on a least-cost path to u
+/// let s be the first node not expanded yet (the start, or a node whose
+/// expanded predecessor p relaxed it): g(s) ≤ g(p) + c(p, s) ≤ w ⊙ g*(p) +
+/// w ⊙ c(p, s) = w ⊙ g*(s), and s is on the frontier. As u is taken first,
+/// g(u) + w ⊙ h(u) ≤ g(s) + w ⊙ h(s) ≤ w ⊙ (g*(s) + h(s)) ≤ w ⊙ (g*(u) +
+/// h(u)) by consistency along the path, so g(u) ≤ w ⊙ g*(u). For the goal:
+/// the plan has the least number of regrasps under the lexicographic cost,
+/// and at most w times the least Σ c_disp (or weighted cost). The same s
+/// gives the lower bound reported with the plan: C* ≥ g*(s) + h(s) ≥
+/// g(s) ⊘ w + h(s), the least of which over the frontier is taken (and at
+/// least cost ⊘ w).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Order {
     /// A* on the consistent bound: the least-cost path, exactly.
     Exact,
-    /// Focal search: among the frontier nodes whose g + h is within `w` times
-    /// the least g + h (regrasps equal, under the lexicographic cost), the one
-    /// nearest the goal by the bound is expanded first; a node reached again
-    /// more cheaply is expanded again. The path found costs at most `w` times
-    /// the least (Pearl and Kim 1982): when a goal node leaves the focal list
-    /// its cost is at most w · f_min, and f_min never exceeds the least cost,
-    /// since some node of a least-cost path is always on the frontier with
-    /// its least g.
+    /// Weighted A* without re-expansions: a path within `w` of the least.
     Bounded {
         /// The suboptimality factor w ≥ 1.
         w: Real,
@@ -228,18 +244,27 @@ pub fn search(
     };
     let bound_of = |id: &Id| options.bound.map_or(PathCost::default(), |b| b(id));
     let w = match options.order {
-        Order::Exact => None,
-        Order::Bounded { w } => Some(w),
+        Order::Exact => 1.0,
+        Order::Bounded { w } => w,
+    };
+    // f' = g + w ⊙ h, the queue's order.
+    let priority = |g: PathCost, h: PathCost| PathCost {
+        hub_arcs: g.hub_arcs + h.hub_arcs,
+        sum: if w == 1.0 {
+            g.sum + h.sum
+        } else {
+            g.sum + w * h.sum
+        },
     };
     let mut entries: Vec<Entry> = vec![blank; graph.len()];
-    let mut frontier = Frontier::new(w);
+    let mut heap: Queue = BinaryHeap::new();
     let mut counts = SearchCounts::default();
     for &s in starts {
         let e = &mut entries[s as usize];
         if !e.seen {
             e.seen = true;
             e.bound = bound_of(&graph.id(s));
-            frontier.push(e.bound, e.bound.key(), graph.id(s), s);
+            heap.push(Reverse((priority(e.cost, e.bound).key(), graph.id(s), s)));
         }
     }
     let mut batch = Vec::new();
@@ -249,37 +274,48 @@ pub fn search(
         if let Some(deadline) = options.deadline
             && std::time::Instant::now() >= deadline
         {
-            let lower_bound = frontier.least().unwrap_or_default();
-            counts.bytes = search_bytes(&entries, &frontier, &settled_all);
+            let lower_bound = frontier_bound(&entries, &heap, w);
+            counts.bytes = search_bytes(&entries, &heap, &settled_all);
             let mut reached: Vec<Id> = settled_all.iter().map(|&n| graph.id(n)).collect();
             reached.sort_unstable();
-            reached.dedup();
             return Ok((
                 SearchOutcome::TimedOut {
-                    lower_bound,
+                    lower_bound: lower_bound.unwrap_or_default(),
                     reached,
                 },
                 counts,
             ));
         }
+        // Every frontier node tied at the least f' is settled at once. A node
+        // is queued again only at a strictly smaller cost, so it appears at
+        // most once among the entries of one key.
         batch.clear();
-        let live = |n: u32, f: Key| {
+        let live = |entries: &[Entry], n: u32, f: Key| {
             let e = &entries[n as usize];
-            !e.settled && (e.cost + e.bound).key() == f
+            !e.settled && priority(e.cost, e.bound).key() == f
         };
-        if !frontier.pop_batch(&mut batch, live) {
+        while let Some(Reverse((key, _, first))) = heap.pop() {
+            if !live(&entries, first, key) {
+                continue;
+            }
+            batch.push(first);
+            while let Some(&Reverse((k, _, n))) = heap.peek() {
+                if k != key {
+                    break;
+                }
+                heap.pop();
+                if live(&entries, n, k) {
+                    batch.push(n);
+                }
+            }
+            break;
+        }
+        if batch.is_empty() {
             break;
         }
         for &n in &batch {
             entries[n as usize].settled = true;
         }
-        let lower_bound = frontier.least().map_or(
-            entries[batch[0] as usize].cost + entries[batch[0] as usize].bound,
-            |l| {
-                let f = entries[batch[0] as usize].cost + entries[batch[0] as usize].bound;
-                if l.key() < f.key() { l } else { f }
-            },
-        );
         settled_all.extend_from_slice(&batch);
         counts.expanded += batch.len() as u64;
         counts.batches += 1;
@@ -302,9 +338,20 @@ pub fn search(
                 })
                 .collect();
             let cost = entries[goal as usize].cost;
-            let lower_bound = if w.is_some() { lower_bound } else { cost };
+            let lower_bound = if w == 1.0 {
+                cost
+            } else {
+                let own = PathCost {
+                    hub_arcs: cost.hub_arcs,
+                    sum: cost.sum / w,
+                };
+                match frontier_bound(&entries, &heap, w) {
+                    Some(f) if f > own => f.min_with(cost),
+                    _ => own,
+                }
+            };
             let path = path.iter().map(|&n| graph.id(n)).collect();
-            counts.bytes = search_bytes(&entries, &frontier, &settled_all);
+            counts.bytes = search_bytes(&entries, &heap, &settled_all);
             return Ok((
                 SearchOutcome::Found {
                     cost,
@@ -315,28 +362,33 @@ pub fn search(
                 counts,
             ));
         }
-        // In the bounded order a node reached again more cheaply is expanded
-        // again, so arcs into settled nodes are kept.
-        let reopen = w.is_some();
         if options.lookahead > 1 && batch.iter().any(|&n| !entries[n as usize].prepared) {
+            // The frontier nodes next in line, prepared with the batch.
             upcoming.clear();
             upcoming.extend(batch.iter().copied());
-            frontier.peek_next(options.lookahead, &mut upcoming, |n, f| {
-                let e = &entries[n as usize];
-                !e.settled && !e.prepared && (e.cost + e.bound).key() == f
-            });
+            let mut taken = Vec::with_capacity(options.lookahead);
+            while taken.len() < options.lookahead {
+                let Some(e) = heap.pop() else { break };
+                let Reverse((f, _, n)) = e;
+                let entry = &entries[n as usize];
+                if live(&entries, n, f) && !entry.prepared && !upcoming.contains(&n) {
+                    upcoming.push(n);
+                }
+                taken.push(e);
+            }
+            heap.extend(taken);
             for &n in &upcoming {
                 entries[n as usize].prepared = true;
             }
             let entries = &entries;
             graph.prefetch(&upcoming, &|n: u32| {
-                !reopen && entries.get(n as usize).is_some_and(|e| e.settled)
+                entries.get(n as usize).is_some_and(|e| e.settled)
             })?;
         }
         let successors = {
             let entries = &entries;
             graph.expand(&batch, &|n: u32| {
-                !reopen && entries.get(n as usize).is_some_and(|e| e.settled)
+                entries.get(n as usize).is_some_and(|e| e.settled)
             })?
         };
         entries.resize(graph.len(), blank);
@@ -344,7 +396,7 @@ pub fn search(
             let base = entries[u as usize].cost;
             for Successor { to, cost, kind } in succ {
                 let e = &mut entries[to as usize];
-                if e.settled && !reopen {
+                if e.settled {
                     continue;
                 }
                 let step = PathCost {
@@ -353,9 +405,6 @@ pub fn search(
                 };
                 let new = base + step;
                 if !e.seen || new < e.cost {
-                    if e.settled {
-                        counts.reopened += 1;
-                    }
                     let bound = if e.seen {
                         e.bound
                     } else {
@@ -371,211 +420,37 @@ pub fn search(
                         settled: false,
                         prepared: false,
                     };
-                    frontier.push(bound, (new + bound).key(), graph.id(to), to);
+                    heap.push(Reverse((priority(new, bound).key(), graph.id(to), to)));
                 }
             }
         }
     }
-    counts.bytes = search_bytes(&entries, &frontier, &settled_all);
+    counts.bytes = search_bytes(&entries, &heap, &settled_all);
     let mut reached: Vec<Id> = settled_all.iter().map(|&n| graph.id(n)).collect();
     reached.sort_unstable();
-    reached.dedup();
     Ok((SearchOutcome::NoPath { reached }, counts))
 }
 
-type QueueEntry = Reverse<(Key, Id, u32)>;
-
-/// An entry of the bounded order's open set: (g + h, identity, handle, h).
-type OpenEntry = (Key, Id, u32, Key);
-
-/// The frontier: a queue by g + h; in the bounded order also the focal list
-/// of the nodes within w of the least, by h.
-struct Frontier {
-    open: BinaryHeap<QueueEntry>,
-    /// The bounded order's w, its open set ordered by g + h (to move nodes
-    /// into the focal list as the least grows) and the focal list by
-    /// (h, g + h, identity).
-    focal: Option<Focal>,
-}
-
-struct Focal {
-    w: Real,
-    open: BTreeSet<OpenEntry>,
-    list: BinaryHeap<Reverse<(Key, Key, Id, u32)>>,
-    /// The least g + h when nodes last moved into the list.
-    threshold: Option<Key>,
-}
-
-impl Focal {
-    fn within(&self, f: Key, least: Key) -> bool {
-        f.0 == least.0 && f.1.0 <= self.w * least.1.0
-    }
-}
-
-impl Frontier {
-    fn new(w: Option<Real>) -> Self {
-        Self {
-            open: BinaryHeap::new(),
-            focal: w.map(|w| Focal {
-                w,
-                open: BTreeSet::new(),
-                list: BinaryHeap::new(),
-                threshold: None,
-            }),
-        }
-    }
-
-    fn push(&mut self, h: PathCost, f: Key, id: Id, n: u32) {
-        match &mut self.focal {
-            None => self.open.push(Reverse((f, id, n))),
-            Some(focal) => {
-                focal.open.insert((f, id, n, h.key()));
-                if let Some(t) = focal.threshold
-                    && focal.within(f, t)
-                {
-                    focal.list.push(Reverse((h.key(), f, id, n)));
-                }
-            }
-        }
-    }
-
-    /// The least g + h on the frontier (stale entries included, which only
-    /// lowers it: still a lower bound).
-    fn least(&self) -> Option<PathCost> {
-        let key = match &self.focal {
-            None => self.open.peek().map(|Reverse((f, _, _))| *f),
-            Some(focal) => focal.open.first().map(|e| e.0),
-        }?;
-        Some(PathCost {
-            hub_arcs: key.0,
-            sum: key.1.0,
-        })
-    }
-
-    /// Takes the next batch into `batch`: in the exact order every live
-    /// entry tied at the least g + h, in identity order; in the bounded order
-    /// the focal node nearest the goal. `live(n, f)` says whether an entry is
-    /// current. False when the frontier is empty.
-    fn pop_batch(&mut self, batch: &mut Vec<u32>, live: impl Fn(u32, Key) -> bool) -> bool {
-        let Some(focal) = &mut self.focal else {
-            while let Some(Reverse((key, _, first))) = self.open.pop() {
-                if !live(first, key) {
-                    continue;
-                }
-                // A node is queued again only at a strictly smaller cost, so
-                // it appears at most once among the entries of one key.
-                batch.push(first);
-                while let Some(&Reverse((k, _, n))) = self.open.peek() {
-                    if k != key {
-                        break;
-                    }
-                    self.open.pop();
-                    if live(n, k) {
-                        batch.push(n);
-                    }
-                }
-                return true;
-            }
-            return false;
-        };
-        loop {
-            while let Some(&(f, _, n, _)) = focal.open.first() {
-                if live(n, f) {
-                    break;
-                }
-                focal.open.pop_first();
-            }
-            let Some(&(least, _, _, _)) = focal.open.first() else {
-                return false;
-            };
-            if focal.threshold.is_none_or(|t| least > t) {
-                // The least grew: the nodes now within w of it join the list
-                // (those within w of the last threshold are in it already).
-                let from = match focal.threshold {
-                    Some(t) if t.0 == least.0 => {
-                        let top = Id {
-                            state: u16::MAX,
-                            point: u32::MAX,
-                            hub: u8::MAX,
-                            cells: u64::MAX,
-                        };
-                        let edge = (t.0, OrdReal(focal.w * t.1.0));
-                        Bound::Excluded((edge, top, u32::MAX, (u64::MAX, OrdReal(Real::INFINITY))))
-                    }
-                    _ => Bound::Unbounded,
-                };
-                let joining: Vec<OpenEntry> = focal
-                    .open
-                    .range((from, Bound::Unbounded))
-                    .take_while(|e| focal.within(e.0, least))
-                    .copied()
-                    .collect();
-                for (f, id, n, h) in joining {
-                    focal.list.push(Reverse((h, f, id, n)));
-                }
-                focal.threshold = Some(least);
-            }
-            while let Some(Reverse((h, f, id, n))) = focal.list.pop() {
-                if focal.open.remove(&(f, id, n, h)) && live(n, f) {
-                    batch.push(n);
-                    return true;
-                }
-            }
-            // Every entry within w is stale: the least itself is live.
-            let (f, _, n, _) = focal.open.pop_first().expect("checked above");
-            if live(n, f) {
-                batch.push(n);
-                return true;
-            }
-        }
-    }
-
-    /// Appends to `out` up to `count` more live frontier entries that would
-    /// come next, leaving the frontier as it was.
-    fn peek_next(&mut self, count: usize, out: &mut Vec<u32>, live: impl Fn(u32, Key) -> bool) {
-        match &mut self.focal {
-            None => {
-                let mut taken = Vec::with_capacity(count);
-                while taken.len() < count {
-                    let Some(e) = self.open.pop() else { break };
-                    let Reverse((f, _, n)) = e;
-                    if live(n, f) && !out.contains(&n) {
-                        out.push(n);
-                    }
-                    taken.push(e);
-                }
-                self.open.extend(taken);
-            }
-            Some(focal) => {
-                let mut taken = Vec::with_capacity(count);
-                while taken.len() < count {
-                    let Some(e) = focal.list.pop() else { break };
-                    let Reverse((_, f, _, n)) = e;
-                    if live(n, f) && !out.contains(&n) {
-                        out.push(n);
-                    }
-                    taken.push(e);
-                }
-                focal.list.extend(taken);
-            }
-        }
-    }
-
-    fn bytes(&self) -> usize {
-        use std::mem::size_of;
-        // A B-tree holds its entries in nodes of about 2/3 occupancy.
-        self.open.capacity() * size_of::<QueueEntry>()
-            + self.focal.as_ref().map_or(0, |f| {
-                f.open.len() * size_of::<OpenEntry>() * 3 / 2
-                    + f.list.capacity() * size_of::<Reverse<(Key, Key, Id, u32)>>()
+/// The least g ⊘ w + h over the live frontier: a lower bound on the least
+/// cost (see [`Order`]).
+fn frontier_bound(entries: &[Entry], heap: &Queue, w: Real) -> Option<PathCost> {
+    heap.iter()
+        .filter_map(|Reverse((_, _, n))| {
+            let e = &entries[*n as usize];
+            (!e.settled).then_some(PathCost {
+                hub_arcs: e.cost.hub_arcs + e.bound.hub_arcs,
+                sum: e.cost.sum / w + e.bound.sum,
             })
-    }
+        })
+        .min_by(|a, b| a.key().cmp(&b.key()))
 }
 
-fn search_bytes(entries: &Vec<Entry>, frontier: &Frontier, settled: &Vec<u32>) -> u64 {
+type Queue = BinaryHeap<Reverse<(Key, Id, u32)>>;
+
+fn search_bytes(entries: &Vec<Entry>, heap: &Queue, settled: &Vec<u32>) -> u64 {
     use std::mem::size_of;
     (entries.capacity() * size_of::<Entry>()
-        + frontier.bytes()
+        + heap.capacity() * size_of::<Reverse<(Key, Id, u32)>>()
         + settled.capacity() * size_of::<u32>()) as u64
 }
 
