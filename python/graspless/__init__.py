@@ -12,6 +12,9 @@ Kijimoto, Aiyama and Arai, ICRA 2001). The API mirrors the ``gm`` command:
 - :func:`sweep` plans one scene under many override sets, on a local process
   pool or any ``concurrent.futures`` executor (a dask.distributed cluster's
   among them).
+- :func:`simulate` executes a found plan in MuJoCo (``pip install
+  'graspless[sim]'``) and reports whether the object follows it, as a
+  :class:`Simulation`; ``python -m graspless.simulate PLAN.json`` from a shell.
 
 Errors derive from :class:`GrasplessError`: :class:`SceneError` for a bad
 scene, :class:`ArgumentError` for a bad query argument,
@@ -34,6 +37,7 @@ from ._graspless import (
     plan,
     stability,
 )
+from .simulation import Simulation, simulate
 from .sweep import sweep
 
 __all__ = [
@@ -45,9 +49,11 @@ __all__ = [
     "PlanFileError",
     "Scene",
     "SceneError",
+    "Simulation",
     "Stability",
     "__version__",
     "plan",
+    "simulate",
     "stability",
     "sweep",
 ]
