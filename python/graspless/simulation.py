@@ -69,7 +69,9 @@ MIN_PHASE = 0.3
 STIFFNESS = 1000.0
 TIMESTEP = 0.002
 #: Contact time constant (MuJoCo solref), seconds, and noslip iterations (no creep at sticking contacts).
-SOLREF = 0.005
+SOLREF = 0.004
+#: Contact impedance (MuJoCo solimp): stiff, for penetrations of about 1e-5 of the size.
+SOLIMP = "0.99 0.999 0.001"
 NOSLIP = 10
 #: Control updates (the commanded finger positions) every this many steps.
 CONTROL_EVERY = 10
@@ -217,6 +219,7 @@ class _Model:
     finger_geoms: List[str]
     env_geoms: List[Tuple[str, str]]  # (geom, element name)
     kp: float
+    kp_turn: float
     mass: float
     size: float
 
@@ -237,7 +240,7 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
     # MuJoCo frame: X = scene x, Y = depth, Z = scene y.
     inertia = [syy + lat, sxx + syy, sxx + lat, 0.0, -sxy, 0.0]  # Ixx Iyy Izz Ixy Ixz Iyz
     kp = STIFFNESS * weight / size
-    finger_mass = 0.1 * mass
+    finger_mass = mass
     kv = 2.0 * math.sqrt(kp * finger_mass)
     finger_inertia = finger_mass * radius * radius / 2.0
     kv_turn = 2.0 * math.sqrt(kp * radius * radius * finger_inertia)
@@ -293,7 +296,10 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
         ]
 
     def pair(a: str, b: str, mu: float) -> str:
-        return f'<pair geom1="{a}" geom2="{b}" condim="3" friction="{_fmt([mu, mu, 0.005, 0.0001, 0.0001])}"/>'
+        return (
+            f'<pair geom1="{a}" geom2="{b}" condim="3" solref="{SOLREF:g} 1" solimp="{SOLIMP}" '
+            f'friction="{_fmt([mu, mu, 0.005, 0.0001, 0.0001])}"/>'
+        )
 
     pairs: List[str] = []
     for g, _ in env_geoms:
@@ -308,7 +314,7 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
     xml = f"""<mujoco model="graspless">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{TIMESTEP}" gravity="0 0 {-GRAVITY}" cone="elliptic" impratio="10" noslip_iterations="{NOSLIP}" integrator="implicitfast"/>
-  <default><geom contype="0" conaffinity="0" condim="3" solref="{SOLREF} 1" solimp="0.95 0.99 0.001"/></default>
+  <default><geom contype="0" conaffinity="0"/></default>
   <asset>{"".join(assets)}</asset>
   <worldbody>
     {"".join(world)}
@@ -325,7 +331,7 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
   <actuator>{"".join(actuators)}</actuator>
 </mujoco>
 """
-    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, mass, size)
+    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, kp * radius * radius, mass, size)
 
 
 def mjcf(plan: Union[Plan, str, os.PathLike], friction: Any = None) -> str:
@@ -504,6 +510,16 @@ def _rot(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def _closest_on_boundary(verts: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The point of a polygon's boundary nearest c."""
+    a = verts
+    b = np.roll(verts, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", c - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    q = a + t[:, None] * ab
+    return q[np.argmin(np.linalg.norm(q - c, axis=1))]
+
+
 def _smoothstep(u: float) -> float:
     u = min(max(u, 0.0), 1.0)
     return u * u * (3.0 - 2.0 * u)
@@ -601,6 +617,7 @@ class _Runner:
         self.frames_wanted = frames
         self.n = int(scene["fingers"]["count"])
         self.radius = float(scene["fingers"]["radius"])
+        self.verts = np.asarray(scene["object"]["vertices"], dtype=float)
         self.steps = plan.steps
         tr = plan.trajectory(samples=samples, frame=False)
         self.tr = tr
@@ -618,9 +635,18 @@ class _Runner:
             "centres": np.array([[tr[f"cx_{i}"][r], tr[f"cy_{i}"][r]] for i in range(self.n)]),
             "turns": np.array([math.radians(tr[f"turn_{i}"][r]) for i in range(self.n)]),
             "forces": np.array([[tr[f"fx_{i}"][r], tr[f"fy_{i}"][r]] for i in range(self.n)]),
+            "torques": np.zeros(self.n),
             "contact": np.array([tr[f"contact_{i}"][r] for i in range(self.n)], dtype=bool),
             "path_found": bool(tr["path_found"][r]),
         }
+        # The object pushes disk i back with -f at its contact point p, a torque (c - p) x f
+        # about the disk's centre c that the disk's hinge must hold.
+        verts = self.verts @ _rot(out["pose"][2]).T + out["pose"][:2]
+        for i in range(self.n):
+            c, f = out["centres"][i], out["forces"][i]
+            if np.isfinite(c).all() and np.isfinite(f).all():
+                lever = c - _closest_on_boundary(verts, c)
+                out["torques"][i] = lever[0] * f[1] - lever[1] * f[0]
         return out
 
     def commands(self, a: Dict[str, Any], b: Dict[str, Any], u: float) -> Tuple[np.ndarray, Dict[str, Any]]:
@@ -630,6 +656,7 @@ class _Runner:
         # A finger fixed on the object turns with it (its contact point stays put on both
         # bodies), plus the turns of its rolls.
         turns = (1 - u) * (a["turns"] + a["pose"][2]) + u * (b["turns"] + b["pose"][2])
+        turns = turns - ((1 - u) * a["torques"] + u * b["torques"]) / self.spec.kp_turn
         fa = np.where(np.isnan(a["forces"]), 0.0, a["forces"])
         fb = np.where(np.isnan(b["forces"]), 0.0, b["forces"])
         forces = (1 - u) * fa + u * fb
@@ -752,6 +779,7 @@ class _Runner:
         n_settle = int(round(SETTLE / (TIMESTEP * CONTROL_EVERY)))
         zero = dict(start)
         zero["forces"] = np.zeros_like(start["forces"])
+        zero["torques"] = np.zeros_like(start["torques"])
         for tick in range(2 * n_settle):
             u = _smoothstep(tick / n_settle)
             ctrl, planned = self.commands(zero, start, u)
