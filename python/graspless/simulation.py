@@ -219,7 +219,9 @@ class _Model:
     finger_geoms: List[str]
     env_geoms: List[Tuple[str, str]]  # (geom, element name)
     kp: float
+    kv: float
     kp_turn: float
+    kv_turn: float
     mass: float
     size: float
 
@@ -331,7 +333,7 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
   <actuator>{"".join(actuators)}</actuator>
 </mujoco>
 """
-    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, kp * radius * radius, mass, size)
+    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, kv, kp * radius * radius, kv_turn, mass, size)
 
 
 def mjcf(plan: Union[Plan, str, os.PathLike], friction: Any = None) -> str:
@@ -672,9 +674,15 @@ class _Runner:
         }
         return ctrl, planned
 
-    def duration(self, rows: List[Dict[str, Any]]) -> float:
-        """Quasi-static: the fastest point's path length L over the phase, moved with a smoothstep
-        time law (peak acceleration 6 L / T²), accelerates by at most ACCELERATION_FRACTION g."""
+    def duration(self, length: float) -> float:
+        """Quasi-static: a path of length L moved with a smoothstep time law (peak acceleration
+        6 L / T²) accelerates by at most ACCELERATION_FRACTION g."""
+        t = math.sqrt(6.0 * length / (ACCELERATION_FRACTION * GRAVITY)) if length > 0 else 0.0
+        return max(MIN_PHASE, t)
+
+    def path_length(self, rows: List[Dict[str, Any]]) -> float:
+        """The longest path of an object vertex or a finger centre over one phase (bounded by the
+        sum of the largest moves between samples)."""
         length = 0.0
         verts = np.asarray(self.scene["object"]["vertices"], dtype=float)
         for a, b in zip(rows, rows[1:]):
@@ -685,8 +693,7 @@ class _Runner:
             if not (np.isnan(ca).any() or np.isnan(cb).any()):
                 step = max(step, float(np.max(np.linalg.norm(cb - ca, axis=1))))
             length += step
-        t = math.sqrt(6.0 * length / (ACCELERATION_FRACTION * GRAVITY)) if length > 0 else 0.0
-        return max(MIN_PHASE, t)
+        return length
 
     def object_pose(self) -> np.ndarray:
         q = self.d.qpos
@@ -785,6 +792,7 @@ class _Runner:
             ctrl, planned = self.commands(zero, start, u)
             d.ctrl[:] = ctrl
             mj.mj_step(m, d, nstep=CONTROL_EVERY)
+        settled = np.array(d.ctrl)
         planned = self.commands(start, start, 1.0)[1]
         record(0.0, 0, planned)
 
@@ -806,8 +814,33 @@ class _Runner:
                 r += 1
             schedule.append((k, rows))
             prev = rows[-1]
-        durations = [self.duration(rows) for _, rows in schedule]
-        all_ticks = sum(int(math.ceil(T / (TIMESTEP * CONTROL_EVERY))) for T in durations)
+        # The time law: consecutive displacements are one smooth motion (a smoothstep over the
+        # whole run, so the object never stops between them and sliding never turns into
+        # stick-slip); any other phase is a smoothstep of its own.
+        dt_c = TIMESTEP * CONTROL_EVERY
+        s_lists: List[List[float]] = []
+        durations: List[float] = []
+        i = 0
+        while i < len(schedule):
+            j = i + 1
+            if self.steps[schedule[i][0]]["kind"] == "displace":
+                while j < len(schedule) and self.steps[schedule[j][0]]["kind"] == "displace":
+                    j += 1
+            length = sum(self.path_length(rows) for _, rows in schedule[i:j])
+            T = self.duration(length)
+            ticks = int(math.ceil(T / dt_c))
+            lists: List[List[float]] = [[] for _ in range(j - i)]
+            for tick in range(1, ticks + 1):
+                P = _smoothstep(tick / ticks) * (j - i)
+                q = min(int(math.ceil(P)) - 1, j - i - 1) if P > 0 else 0
+                lists[q].append(min(1.0, max(0.0, P - q)))
+            for q in range(j - i):
+                if not lists[q] or lists[q][-1] < 1.0:
+                    lists[q].append(1.0)
+                s_lists.append(lists[q])
+                durations.append(len(lists[q]) * dt_c)
+            i = j
+        all_ticks = sum(len(x) for x in s_lists)
         frame_every = max(1, all_ticks // max(1, self.frames_wanted))
         tick_count = 0
 
@@ -822,7 +855,9 @@ class _Runner:
             )
 
         snapshot(0.0, planned)
-        for (k, rows), T in zip(schedule, durations):
+        prev_ctrl = settled
+        feed = np.tile([self.spec.kv / self.spec.kp] * 2 + [self.spec.kv_turn / self.spec.kp_turn], self.n)
+        for (k, rows), T, s_list in zip(schedule, durations, s_lists):
             step = self.steps[k]
             kind = step["kind"]
             if lost:
@@ -841,17 +876,21 @@ class _Runner:
                     reason = f"phase {k} ({kind}, state {step['state']}): {cause}"
                 lost = True
                 break
-            ticks = int(math.ceil(T / (TIMESTEP * CONTROL_EVERY)))
             seg = len(rows) - 1
             ph_pos = ph_ang = 0.0
             stray_here = False
             events: List[Tuple[float, str]] = []
             monitor = _Monitor(self, k, rows[0], step)
-            for tick in range(1, ticks + 1):
-                s = _smoothstep(tick / ticks) * seg
+            for sv in s_list:
+                s = sv * seg
                 i0 = min(int(math.floor(s)), seg - 1)
                 ctrl, planned = self.commands(rows[i0], rows[i0 + 1], s - i0)
-                d.ctrl[:] = ctrl
+                # Velocity feed-forward: the actuators' damping acts on the joint's velocity,
+                # so the target leads by kv / kp times the commanded velocity, and the finger
+                # follows its path without lagging behind by its damping.
+                velocity = (ctrl - prev_ctrl) / dt_c
+                prev_ctrl = ctrl
+                d.ctrl[:] = ctrl + feed * velocity
                 mj.mj_step(m, d, nstep=CONTROL_EVERY)
                 tick_count += 1
                 t_plan = k - 1 + s / seg
