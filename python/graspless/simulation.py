@@ -79,6 +79,8 @@ CONTROL_EVERY = 10
 SLIP_FRACTION = 0.02
 #: A finger meant to touch that touches nothing for this long has lost contact.
 LOST_CONTACT_TIME = 0.05
+#: Samples per phase of the phases where a finger moves by itself (regrasps, finger slides, rolls).
+FINE_SAMPLES = 64
 #: Settling at the start: forces ramp from 0 over this time, then hold as long again.
 SETTLE = 0.5
 
@@ -623,6 +625,11 @@ class _Runner:
         self.steps = plan.steps
         tr = plan.trajectory(samples=samples, frame=False)
         self.tr = tr
+        # A finger that moves on its own (regrasp, finger slide or roll) follows a polyline
+        # around the object: interpolating between a few samples would cut its corners, through
+        # the object. Those phases take their rows from a finer sampling.
+        moving = any(st["kind"] not in ("start", "displace", "transition") for st in plan.steps)
+        self.fine = plan.trajectory(samples=max(samples, FINE_SAMPLES), frame=False) if moving else tr
         self.K = samples
         geom = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g): g for g in range(model.ngeom)}
         self.object_ids = {geom[g] for g in spec.object_geoms}
@@ -630,8 +637,8 @@ class _Runner:
         self.env_ids = {geom[g]: name for g, name in spec.env_geoms}
 
     # Planned configuration at a row of the trajectory.
-    def row(self, r: int) -> Dict[str, Any]:
-        tr = self.tr
+    def row(self, r: int, tr: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+        tr = self.tr if tr is None else tr
         out: Dict[str, Any] = {
             "pose": np.array([tr["x"][r], tr["y"][r], math.radians(tr["theta"][r])]),
             "centres": np.array([[tr[f"cx_{i}"][r], tr[f"cy_{i}"][r]] for i in range(self.n)]),
@@ -806,12 +813,18 @@ class _Runner:
         n_phases = int(phases.max()) if rows_total > 1 else 0
         all_ticks = 0
         schedule = []
+        fine_phase = self.fine["phase"]
         while r < rows_total:
             k = int(phases[r])
             rows = [prev]
-            while r < rows_total and int(phases[r]) == k:
-                rows.append(self.row(r))
-                r += 1
+            if self.steps[k]["kind"] in ("displace", "transition"):
+                while r < rows_total and int(phases[r]) == k:
+                    rows.append(self.row(r))
+                    r += 1
+            else:
+                rows += [self.row(int(f), self.fine) for f in np.nonzero(fine_phase == k)[0]]
+                while r < rows_total and int(phases[r]) == k:
+                    r += 1
             schedule.append((k, rows))
             prev = rows[-1]
         # The time law: consecutive displacements are one smooth motion (a smoothstep over the
