@@ -75,6 +75,9 @@ SOLIMP = "0.99 0.999 0.001"
 NOSLIP = 10
 #: Control updates (the commanded finger positions) every this many steps.
 CONTROL_EVERY = 10
+#: Time constant of the actuators' first-order filters on the commanded positions, seconds: it
+#: smooths the staircase of control updates, whose steps would otherwise kick the contact forces.
+FILTER = 0.02
 #: Indicators of a cause: a slip or lift-off beyond this fraction of the size.
 SLIP_FRACTION = 0.02
 #: A finger meant to touch that touches nothing for this long has lost contact.
@@ -294,9 +297,10 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
             f'rgba="0.9 0.5 0.1 1"/></body>'
         )
         actuators += [
-            f'<position name="a{i}x" joint="f{i}x" kp="{kp:.10g}" kv="{kv:.10g}"/>',
-            f'<position name="a{i}z" joint="f{i}z" kp="{kp:.10g}" kv="{kv:.10g}"/>',
-            f'<position name="a{i}turn" joint="f{i}turn" kp="{kp * radius * radius:.10g}" kv="{kv_turn:.10g}"/>',
+            f'<position name="a{i}x" joint="f{i}x" kp="{kp:.10g}" kv="{kv:.10g}" timeconst="{FILTER:g}"/>',
+            f'<position name="a{i}z" joint="f{i}z" kp="{kp:.10g}" kv="{kv:.10g}" timeconst="{FILTER:g}"/>',
+            f'<position name="a{i}turn" joint="f{i}turn" kp="{kp * radius * radius:.10g}" kv="{kv_turn:.10g}" '
+            f'timeconst="{FILTER:g}"/>',
         ]
 
     def pair(a: str, b: str, mu: float) -> str:
@@ -365,10 +369,11 @@ class PhaseReport:
     #: The errors at the end of the phase (step k's configuration).
     final_position_error: float
     final_angle_error: float
-    #: Per finger, the force it exerts on the object at the end of the phase: planned and simulated.
+    #: Per finger, the force it exerts on the object: planned at the end of the phase, and
+    #: simulated, averaged over the phase's second half.
     planned_finger_forces: List[List[float]]
     finger_forces: List[List[float]]
-    #: The environment's total force on the object at the end, planned and simulated.
+    #: The environment's total force on the object, planned and simulated (likewise).
     planned_environment_force: List[float]
     environment_force: List[float]
     strays: bool
@@ -756,6 +761,7 @@ class _Runner:
         for i in range(self.n):
             d.qpos[3 + 3 * i : 5 + 3 * i] = start["centres"][i]
             d.qpos[5 + 3 * i] = start["turns"][i] + start["pose"][2]
+        d.act[:] = d.qpos[3:]  # the actuators' filters start where the fingers are
         mj.mj_forward(m, d)
 
         size = self.size
@@ -776,9 +782,9 @@ class _Runner:
             dang = abs(math.degrees(pose[2] - planned_pose[2]))
             return dpos, dang, pose
 
-        def record(t_plan: float, phase: int, planned: Dict[str, Any]) -> Tuple[float, float, np.ndarray]:
+        def record(t_plan: float, phase: int, planned: Dict[str, Any]) -> Tuple[float, float, np.ndarray, np.ndarray, np.ndarray]:
             dpos, dang, pose = errors(planned["pose"])
-            ff, _, touch, _ = self.contact_forces()
+            ff, fe, touch, _ = self.contact_forces()
             centres = self.finger_centres()
             vals = [d.time, t_plan, phase, planned["pose"][0], planned["pose"][1]]
             vals += [math.degrees(planned["pose"][2]), pose[0], pose[1], math.degrees(pose[2]), dpos, dang]
@@ -787,7 +793,7 @@ class _Runner:
                 vals += [planned["forces"][i, 0], planned["forces"][i, 1], float(touch[i])]
             for k, v in zip(keys, vals):
                 rec[k].append(float(v))
-            return dpos, dang, touch
+            return dpos, dang, touch, ff, fe
 
         # Settle: the fingers press from 0 to the start's forces, then hold.
         n_settle = int(round(SETTLE / (TIMESTEP * CONTROL_EVERY)))
@@ -870,6 +876,9 @@ class _Runner:
         snapshot(0.0, planned)
         prev_ctrl = settled
         feed = np.tile([self.spec.kv / self.spec.kp] * 2 + [self.spec.kv_turn / self.spec.kp_turn], self.n)
+        # The targets are held over a control period and smoothed by the actuators' first-order
+        # filters: leading by half a period plus the filter's time constant cancels both lags.
+        lead = dt_c / 2 + FILTER
         for (k, rows), T, s_list in zip(schedule, durations, s_lists):
             step = self.steps[k]
             kind = step["kind"]
@@ -894,6 +903,7 @@ class _Runner:
             stray_here = False
             events: List[Tuple[float, str]] = []
             monitor = _Monitor(self, k, rows[0], step)
+            forces_log: List[Tuple[np.ndarray, np.ndarray]] = []
             for sv in s_list:
                 s = sv * seg
                 i0 = min(int(math.floor(s)), seg - 1)
@@ -903,11 +913,12 @@ class _Runner:
                 # follows its path without lagging behind by its damping.
                 velocity = (ctrl - prev_ctrl) / dt_c
                 prev_ctrl = ctrl
-                d.ctrl[:] = ctrl + feed * velocity
+                d.ctrl[:] = ctrl + (feed + lead) * velocity
                 mj.mj_step(m, d, nstep=CONTROL_EVERY)
                 tick_count += 1
                 t_plan = k - 1 + s / seg
-                dpos, dang, touch = record(t_plan, k, planned)
+                dpos, dang, touch, ff, fe = record(t_plan, k, planned)
+                forces_log.append((ff, fe))
                 if tick_count % frame_every == 0:
                     snapshot(t_plan, planned)
                 ph_pos, ph_ang = max(ph_pos, dpos), max(ph_ang, dang)
@@ -926,7 +937,10 @@ class _Runner:
                     lost = True
                     break
             fpos, fang = errors(rows[-1]["pose"])[:2]
-            ff, fe, _, _ = self.contact_forces()
+            # Contact forces jitter from step to step: the report averages the last half of the phase.
+            half = forces_log[len(forces_log) // 2 :] or [self.contact_forces()[:2]]
+            ff = np.mean([f for f, _ in half], axis=0)
+            fe = np.mean([e for _, e in half], axis=0)
             end = rows[-1]
             pf = np.where(np.isnan(end["forces"]), 0.0, end["forces"])
             contacts = step["motion"]["contacts"] if kind == "displace" and step.get("motion") else step["contacts"]
