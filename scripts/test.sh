@@ -20,7 +20,7 @@ python -m pip install --quiet --upgrade pip
 # Uninstalling first makes pip build this tree even when the version is
 # unchanged. maturin builds the release wheel in its own target folder.
 python -m pip uninstall --quiet --yes graspless 2>/dev/null || true
-CARGO_TARGET_DIR="$PWD/target-py" python -m pip install --quiet ".[test,dask]"
+CARGO_TARGET_DIR="$PWD/target-py" python -m pip install --quiet ".[test,dask,sim]"
 # From tests/python, `import graspless` finds the installed package, not python/.
 export GM="$PWD/target/debug/gm"
 cd tests/python

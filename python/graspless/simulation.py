@@ -50,7 +50,7 @@ import numpy as np
 
 from ._graspless import Plan
 
-__all__ = ["simulate", "Simulation", "PhaseReport", "mjcf", "POSITION_TOLERANCE", "ANGLE_TOLERANCE"]
+__all__ = ["simulate", "Simulation", "PhaseReport", "mjcf", "plan_holds", "convex_pieces"]
 
 GRAVITY = 9.81
 #: Success: the object ends within this fraction of its size of the goal ...
@@ -1086,6 +1086,32 @@ def _row_end_theta(self: _Runner, k: int) -> float:
 _Runner.row_end_theta = _row_end_theta  # type: ignore[attr-defined]
 
 
+def plan_holds(plan: Union[Plan, str, os.PathLike], friction: Any = None) -> Tuple[bool, float]:
+    """The planner's own verdict on a found plan under other friction: every step's
+    configuration (object pose and finger places) checked again by the stability LP of
+    ``graspless.stability``, with the step's velocity for a displacement, without planning
+    anew. Returns whether every step is stable and the least margin d met."""
+    from ._graspless import stability
+
+    p = _load(plan)
+    scene = p.scene
+    mu_env, mu_f = _friction(scene.to_dict(), friction)
+    scene = scene.with_overrides({"friction.environment": mu_env, "friction.fingers": mu_f})
+    least = math.inf
+    holds = True
+    for st in p.steps:
+        us = [f["u"] for f in st["fingers"]]
+        velocity = st["motion"]["velocity"] if st["kind"] == "displace" and st.get("motion") else None
+        s = stability(scene, st["state"], dict(st["coords"]), us, velocity=velocity)
+        if s.status != "stable":
+            holds = False
+        if s.d is not None:
+            least = min(least, float(s.d))
+        else:
+            least = -math.inf
+    return holds, least
+
+
 # --------------------------------------------------------------------------
 # HTML frames
 
@@ -1166,6 +1192,7 @@ show(0);
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m graspless.simulate PLAN.json [--html out.html] [--csv out.csv]``."""
     import argparse
+    import sys
 
     parser = argparse.ArgumentParser(
         prog="python -m graspless.simulate", description="Execute a saved plan in MuJoCo and report whether it works."
@@ -1190,7 +1217,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         sim = simulate(args.plan, samples=args.samples, friction=friction or None, seed=args.seed)
     except (OSError, ValueError, _graspless.GrasplessError) as e:
-        print(f"error: {args.plan}: {e}")
+        print(f"error: {args.plan}: {e}", file=sys.stderr)
         return 2
     for p in sim.phases:
         mark = "  STRAYS" if p.strays else ""
