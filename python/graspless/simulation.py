@@ -7,7 +7,7 @@ position actuators and measures where the object goes. It returns a
 contact forces against the plan's, ``success`` by the fixed rule below, and for
 a plan that fails the first phase that strays with its mechanical cause.
 
-The model (see the README's "Simulation" section):
+The model (the README's "Executing a plan in MuJoCo" describes it in full):
 
 - The scene's plane is MuJoCo's x-z plane (scene y is MuJoCo z), gravity
   ``-z`` with g = 9.81, so a body of mass ``weight / g`` weighs ``weight`` and
@@ -19,22 +19,27 @@ The model (see the README's "Simulation" section):
   from the weight, its inertia from the polygon (uniform density).
 - Half-planes are MuJoCo planes, polygons one fixed mesh prism per convex
   piece.
-- Each finger is a cylinder of the finger radius on its own slide x, slide z
-  joints (and a hinge for the disk's turn, for rolling fingers), gravity
-  compensated, each joint driven by a position actuator of stiffness
-  ``kp = 1000 weight / size`` and critical damping. A finger that pushes with
-  the plan's force f is commanded to its planned centre plus f / kp, into the
-  object: the actuator's spring then pushes with f when the disk sits where the
-  plan puts it. Nothing is teleported after the start.
+- Each finger is a cylinder of the finger radius (mass: the object's, gravity
+  compensated) on slide x, slide z and a hinge, each driven by a position
+  actuator of stiffness ``kp = 1000 weight / size`` (``kp r²`` for the hinge),
+  critical damping, and a 20 ms first-order filter on its target. A finger
+  that pushes with the plan's force f is commanded to its planned centre plus
+  f / kp, into the object, and its hinge to the object's angle (a finger fixed
+  on the object turns with it) less the contact torque over the hinge's
+  stiffness: the springs then push with f when the disk sits where the plan
+  puts it. Nothing is teleported after the start.
 - Every contact pair is listed with the scene's friction (object-environment
   μ_env, object-finger μ_fingers, finger-environment μ_env, finger-finger
-  μ_fingers), ``condim`` 3, elliptic cones, ``impratio`` 10, 10 noslip iterations (no creep at sticking contacts), timestep 2 ms.
+  μ_fingers), ``condim`` 3, elliptic cones, ``impratio`` 10, stiff contacts
+  (``solref`` 4 ms, ``solimp`` 0.99-0.999), 10 noslip iterations (no creep
+  at sticking contacts), timestep 2 ms.
 
-The speed is quasi-static: every phase lasts long enough that the fastest point
-of the object or a finger, moving along the phase with a smoothstep time law
-(at rest at every step), never accelerates by more than 1 % of g, so inertial
-forces stay below 1 % of the weight; every phase lasts at least
-``MIN_PHASE`` seconds so that force changes (transitions, regrasps) settle.
+The speed is quasi-static: a run of consecutive displacements is one motion with
+a smoothstep time law over the whole run, any other phase one of its own, each
+long enough that the longest path of an object vertex or finger centre,
+travelled that way (peak acceleration 6 L / T²), never accelerates by more than
+1 % of g: inertial forces stay below 1 % of the weight. Every phase lasts at
+least ``MIN_PHASE`` seconds, so that changes of force settle.
 """
 
 from __future__ import annotations
@@ -378,6 +383,8 @@ class PhaseReport:
     environment_force: List[float]
     strays: bool
     cause: Optional[str] = None
+    #: The contact events seen in the phase (slips, lift-offs, lost contacts), in order.
+    events: List[str] = field(default_factory=list)
 
     def to_dict(self) -> Dict[str, Any]:
         return dict(self.__dict__)
@@ -964,6 +971,7 @@ class _Runner:
                     environment_force=fe.tolist(),
                     strays=stray_here,
                     cause=monitor.cause(events, ph_pos, ph_ang, None) if stray_here else None,
+                    events=[msg for _, msg in sorted(events, key=lambda e: e[0])],
                 )
             )
             max_pos, max_ang = max(max_pos, ph_pos), max(max_ang, ph_ang)
@@ -983,6 +991,20 @@ class _Runner:
         )
         if not success and reason is None:
             reason = f"the object ends {fpos * 100:.1f} % of its size and {fang:.1f} deg from the goal"
+            # Never strayed, but ended too far: name the phase where the error grew most.
+            done = [p for p in reports if not math.isnan(p.final_position_error)]
+            if done:
+                angle = fang > FINAL_ANGLE_TOLERANCE and fpos <= FINAL_POSITION_TOLERANCE
+                key = (lambda p: p.final_angle_error / FINAL_ANGLE_TOLERANCE) if angle else (
+                    lambda p: p.final_position_error / FINAL_POSITION_TOLERANCE
+                )
+                growth = [key(b) - key(a) for a, b in zip([None] + done[:-1], done) if a is not None]
+                growth = [key(done[0])] + growth
+                worst = done[int(np.argmax(growth))]
+                what = "; ".join(worst.events[:3]) or "no contact event above the thresholds"
+                reason += (
+                    f"; the error grows most in phase {worst.phase} ({worst.kind}, state {worst.state}): {what}"
+                )
         series = {k: np.array(v) for k, v in rec.items()}
         return Simulation(
             success=success,

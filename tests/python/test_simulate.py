@@ -30,6 +30,9 @@ FAIL = {
     "slide-tumble-slide": (12, "slip at the contact with `floor` meant to stick"),
     "u-channel": (4, "lost contact"),
     "book": (23, "lost contact"),
+    # Never 10 % off the path, but ends 9 % of its size short: the fingers slide along the
+    # object during the last slide, which the plan carries almost off the floor.
+    "t-shape": (None, "finger 0 slipped on the object"),
 }
 
 _plans = {}
@@ -60,7 +63,12 @@ def test_examples_that_fail_name_phase_and_cause(name):
     sim = graspless.simulate(planned(name), samples=SAMPLES)
     assert not sim.success
     assert sim.first_stray == phase, sim.reason
-    assert f"phase {phase} " in sim.reason and cause in sim.reason, sim.reason
+    assert cause in sim.reason, sim.reason
+    if phase is None:
+        assert sim.final_position_error > 0.05 or sim.final_angle_error > 5.0
+        assert "the error grows most in phase" in sim.reason
+        return
+    assert f"phase {phase} " in sim.reason
     report = next(p for p in sim.phases if p.phase == phase)
     assert report.strays and cause in report.cause
 
