@@ -129,7 +129,7 @@ def _convex(p: np.ndarray) -> bool:
     return True
 
 
-def convex_pieces(polygon: Sequence[Sequence[float]]) -> List[np.ndarray]:
+def convex_pieces(polygon: Union[Sequence[Sequence[float]], np.ndarray]) -> List[np.ndarray]:
     """Convex pieces of a simple counter-clockwise polygon: ear clipping, then Hertel-Mehlhorn.
 
     The planner does the same in Rust (``polygon.rs``, parry's ear clipping and
@@ -387,6 +387,7 @@ class PhaseReport:
     events: List[str] = field(default_factory=list)
 
     def to_dict(self) -> Dict[str, Any]:
+        """The phase's report as plain data."""
         return dict(self.__dict__)
 
 
@@ -410,8 +411,10 @@ class Simulation:
     friction: Tuple[float, float]
     #: Time series, one row per record: columns as in :meth:`to_csv`.
     series: Dict[str, np.ndarray] = field(repr=False)
+    #: The plan executed.
+    plan: Any = field(repr=False)
+    #: The model's MJCF text.
     mjcf: str = field(repr=False, default="")
-    plan: Any = field(repr=False, default=None)
     frames: List[Dict[str, Any]] = field(repr=False, default_factory=list)
     wall_time: float = 0.0
     simulated_time: float = 0.0
@@ -430,6 +433,7 @@ class Simulation:
         return "\n".join(lines)
 
     def to_dict(self) -> Dict[str, Any]:
+        """The report as plain data (what ``--json`` writes), without the time series."""
         return {
             "success": self.success,
             "reason": self.reason,
@@ -569,7 +573,7 @@ def simulate(
     if not isinstance(samples, int) or samples < 1:
         raise ValueError(f"samples: {samples!r} is not a whole number >= 1")
     try:
-        import mujoco
+        import mujoco  # type: ignore[import-untyped,unused-ignore]
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("simulating a plan needs MuJoCo: pip install 'graspless[sim]'") from e
 
@@ -714,6 +718,11 @@ class _Runner:
             length += step
         return length
 
+    def end_theta(self, k: int) -> float:
+        """The planned angle at the end of phase k, radians."""
+        idx = np.nonzero(self.tr["phase"] == k)[0]
+        return math.radians(float(self.tr["theta"][idx[-1]])) if len(idx) else 0.0
+
     def object_pose(self) -> np.ndarray:
         q = self.d.qpos
         return np.array([q[0], q[1], q[2]])
@@ -777,8 +786,8 @@ class _Runner:
         keys += ["position_error", "angle_error"]
         for i in range(self.n):
             keys += [f"cx_{i}", f"cy_{i}", f"fx_{i}", f"fy_{i}", f"fx_plan_{i}", f"fy_plan_{i}", f"touch_{i}"]
-        for k in keys:
-            rec[k] = []
+        for key in keys:
+            rec[key] = []
         frame_log: List[Dict[str, Any]] = []
 
         def errors(planned_pose: np.ndarray) -> Tuple[float, float, np.ndarray]:
@@ -798,8 +807,8 @@ class _Runner:
             for i in range(self.n):
                 vals += [centres[i, 0], centres[i, 1], ff[i, 0], ff[i, 1]]
                 vals += [planned["forces"][i, 0], planned["forces"][i, 1], float(touch[i])]
-            for k, v in zip(keys, vals):
-                rec[k].append(float(v))
+            for key, v in zip(keys, vals):
+                rec[key].append(float(v))
             return dpos, dang, touch, ff, fe
 
         # Settle: the fingers press from 0 to the start's forces, then hold.
@@ -995,17 +1004,17 @@ class _Runner:
             done = [p for p in reports if not math.isnan(p.final_position_error)]
             if done:
                 angle = fang > FINAL_ANGLE_TOLERANCE and fpos <= FINAL_POSITION_TOLERANCE
-                key = (lambda p: p.final_angle_error / FINAL_ANGLE_TOLERANCE) if angle else (
-                    lambda p: p.final_position_error / FINAL_POSITION_TOLERANCE
-                )
-                growth = [key(b) - key(a) for a, b in zip([None] + done[:-1], done) if a is not None]
-                growth = [key(done[0])] + growth
+                scaled = [
+                    p.final_angle_error / FINAL_ANGLE_TOLERANCE if angle else p.final_position_error / FINAL_POSITION_TOLERANCE
+                    for p in done
+                ]
+                growth = [scaled[0]] + [b - a for a, b in zip(scaled[:-1], scaled[1:])]
                 worst = done[int(np.argmax(growth))]
                 what = "; ".join(worst.events[:3]) or "no contact event above the thresholds"
                 reason += (
                     f"; the error grows most in phase {worst.phase} ({worst.kind}, state {worst.state}): {what}"
                 )
-        series = {k: np.array(v) for k, v in rec.items()}
+        series = {name: np.array(v) for name, v in rec.items()}
         return Simulation(
             success=success,
             reason=reason,
@@ -1088,7 +1097,7 @@ class _Monitor:
                     events.append((t, f"finger {i} slipped on the object ({shift / size * 100:.1f} % of its size) where it is meant to stick"))
 
     def cause(self, events: List[Tuple[float, str]], dpos: float, dang: float, planned: Optional[Dict[str, Any]]) -> str:
-        turn_plan = math.degrees(self.r.row_end_theta(self.k) - self.theta0_plan)
+        turn_plan = math.degrees(self.r.end_theta(self.k) - self.theta0_plan)
         turn_sim = math.degrees(float(self.r.object_pose()[2]) - self.theta0_sim)
         parts = [msg for _, msg in sorted(events, key=lambda e: e[0])]
         if abs(turn_sim) > 1.0 and turn_plan * turn_sim < 0:
@@ -1100,12 +1109,6 @@ class _Monitor:
         return "; ".join(parts[:3])
 
 
-def _row_end_theta(self: _Runner, k: int) -> float:
-    idx = np.nonzero(self.tr["phase"] == k)[0]
-    return math.radians(float(self.tr["theta"][idx[-1]])) if len(idx) else 0.0
-
-
-_Runner.row_end_theta = _row_end_theta  # type: ignore[attr-defined]
 
 
 def plan_holds(plan: Union[Plan, str, os.PathLike], friction: Any = None) -> Tuple[bool, float]:
