@@ -232,8 +232,6 @@ class _Model:
     kv: float
     kp_turn: float
     kv_turn: float
-    mass: float
-    size: float
 
 
 def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model:
@@ -344,7 +342,7 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
   <actuator>{"".join(actuators)}</actuator>
 </mujoco>
 """
-    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, kv, kp * radius * radius, kv_turn, mass, size)
+    return _Model(xml, object_geoms, finger_geoms, env_geoms, kp, kv, kp * radius * radius, kv_turn)
 
 
 def mjcf(plan: Union[Plan, str, os.PathLike], friction: Any = None) -> str:
@@ -832,8 +830,6 @@ class _Runner:
         lost = False
         r = 1
         prev = start
-        n_phases = int(phases.max()) if rows_total > 1 else 0
-        all_ticks = 0
         schedule = []
         fine_phase = self.fine["phase"]
         while r < rows_total:
@@ -944,7 +940,7 @@ class _Runner:
                     stray_here = True
                     if first_stray is None:
                         first_stray = k
-                        why = monitor.cause(events, dpos, dang, planned)
+                        why = monitor.cause(events, dang)
                         reason = (
                             f"phase {k} ({kind}, state {step['state']}) strays: "
                             f"{dpos * 100:.1f} % of size, {dang:.1f} deg off the plan at t = {t_plan:.3f}; {why}"
@@ -979,7 +975,7 @@ class _Runner:
                     planned_environment_force=pe.tolist(),
                     environment_force=fe.tolist(),
                     strays=stray_here,
-                    cause=monitor.cause(events, ph_pos, ph_ang, None) if stray_here else None,
+                    cause=monitor.cause(events, ph_ang) if stray_here else None,
                     events=[msg for _, msg in sorted(events, key=lambda e: e[0])],
                 )
             )
@@ -1096,7 +1092,8 @@ class _Monitor:
                     self.seen.add(("fslip", i))
                     events.append((t, f"finger {i} slipped on the object ({shift / size * 100:.1f} % of its size) where it is meant to stick"))
 
-    def cause(self, events: List[Tuple[float, str]], dpos: float, dang: float, planned: Optional[Dict[str, Any]]) -> str:
+    def cause(self, events: List[Tuple[float, str]], dang: float) -> str:
+        """The events in order of time, and how the object turned against the plan."""
         turn_plan = math.degrees(self.r.end_theta(self.k) - self.theta0_plan)
         turn_sim = math.degrees(float(self.r.object_pose()[2]) - self.theta0_sim)
         parts = [msg for _, msg in sorted(events, key=lambda e: e[0])]
