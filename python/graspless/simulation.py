@@ -72,11 +72,13 @@ ACCELERATION_FRACTION = 0.01
 MIN_PHASE = 0.3
 #: Finger stiffness per axis, in weight / size.
 STIFFNESS = 1000.0
+#: MuJoCo's timestep, seconds.
 TIMESTEP = 0.002
-#: Contact time constant (MuJoCo solref), seconds, and noslip iterations (no creep at sticking contacts).
+#: Contact time constant (MuJoCo solref), seconds: two timesteps, the stiffest MuJoCo advises.
 SOLREF = 0.004
 #: Contact impedance (MuJoCo solimp): stiff, for penetrations of about 1e-5 of the size.
 SOLIMP = "0.99 0.999 0.001"
+#: Noslip iterations: no creep at contacts that should stick.
 NOSLIP = 10
 #: Control updates (the commanded finger positions) every this many steps.
 CONTROL_EVERY = 10
