@@ -236,7 +236,7 @@ class _Model:
     kv_turn: float
 
 
-def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model:
+def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float, removed: Sequence[int] = ()) -> _Model:
     obj = np.asarray(scene["object"]["vertices"], dtype=float)
     weight = float(scene["object"]["weight"])
     fingers = scene["fingers"]
@@ -314,15 +314,17 @@ def _build(scene: Mapping[str, Any], mu_env: float, mu_fingers: float) -> _Model
             f'friction="{_fmt([mu, mu, 0.005, 0.0001, 0.0001])}"/>'
         )
 
+    # A removed finger keeps its body and actuators but touches nothing.
+    touching = [f for i, f in enumerate(finger_geoms) if i not in removed]
     pairs: List[str] = []
     for g, _ in env_geoms:
         pairs += [pair(g, o, mu_env) for o in object_geoms]
-        pairs += [pair(g, f, mu_env) for f in finger_geoms]
-    for f in finger_geoms:
+        pairs += [pair(g, f, mu_env) for f in touching]
+    for f in touching:
         pairs += [pair(f, o, mu_fingers) for o in object_geoms]
-    for i in range(count):
-        for j in range(i + 1, count):
-            pairs.append(pair(finger_geoms[i], finger_geoms[j], mu_fingers))
+    for i, f in enumerate(touching):
+        for other in touching[i + 1 :]:
+            pairs.append(pair(f, other, mu_fingers))
 
     xml = f"""<mujoco model="graspless">
   <compiler angle="radian" autolimits="true"/>
@@ -552,6 +554,7 @@ def simulate(
     friction: Any = None,
     seed: Optional[int] = None,
     frames: int = 120,
+    without_fingers: Sequence[int] = (),
 ) -> Simulation:
     """Execute a found plan in MuJoCo and report whether the object follows it.
 
@@ -564,7 +567,8 @@ def simulate(
     1 % of its size and 1° (the fingers start at their planned places), to see
     whether the plan tolerates a small placement error; without it the run is
     exact and deterministic. ``frames`` is the number of pictures kept for
-    :meth:`Simulation.to_html`.
+    :meth:`Simulation.to_html`. ``without_fingers`` breaks the plan on purpose:
+    the listed fingers (0-based) still move but touch nothing, as if removed.
     """
     import time
 
@@ -599,7 +603,11 @@ def simulate(
             series={},
             plan=p,
         )
-    model_spec = _build(scene, mu_env, mu_f)
+    count = int(scene["fingers"]["count"])
+    for i in without_fingers:
+        if not isinstance(i, int) or not 0 <= i < count:
+            raise ValueError(f"without_fingers: {i!r} is not a finger index from 0 to {count - 1}")
+    model_spec = _build(scene, mu_env, mu_f, tuple(without_fingers))
     model = mujoco.MjModel.from_xml_string(model_spec.xml)
     data = mujoco.MjData(model)
     runner = _Runner(mujoco, model, data, model_spec, p, scene, samples, size, centroid, seed, frames)

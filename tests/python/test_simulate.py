@@ -89,6 +89,16 @@ def test_low_finger_friction_breaks_the_tumble():
     assert "slipped on the object" in sim.reason or "lost contact" in sim.reason, sim.reason
 
 
+def test_a_removed_finger_breaks_the_tumble():
+    """Without finger 1 (its disk touches nothing) the other cannot tip the box alone."""
+    sim = graspless.simulate(planned("tumbling"), samples=SAMPLES, without_fingers=[1])
+    assert not sim.success
+    assert sim.first_stray is not None and sim.first_stray <= 3, sim.reason
+    assert "finger 1 lost contact" in sim.reason
+    with pytest.raises(ValueError, match="without_fingers"):
+        graspless.simulate(planned("tumbling"), without_fingers=[2])
+
+
 def test_friction_sweep_agrees_with_the_planner():
     """Where the plan's configurations are stable at μ_env by the planner's LP, the
     simulation succeeds; where they are not, it fails."""
