@@ -987,7 +987,16 @@ fn export(args: &ExportArgs, out: &mut String) -> Result<(), Failure> {
         ),
         other => other,
     })?;
-    write_file(&args.csv, &trajectory.to_csv())?;
+    let written = std::fs::File::create(&args.csv).and_then(|f| {
+        let mut w = std::io::BufWriter::new(f);
+        trajectory.write_csv(&mut w)
+    });
+    written.map_err(|source| {
+        Failure::Write(Error::Io {
+            path: args.csv.display().to_string(),
+            source,
+        })
+    })?;
     for note in &trajectory.notes {
         outln!(out, "warning: {note}");
     }

@@ -24,6 +24,7 @@ use crate::plan::{
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, EagerGraph, SearchOutcome};
+use crate::states::MAX_CONTACT_PATHS;
 use crate::stability::{CountingSolver, Solver};
 
 /// How to run the planner.
@@ -87,6 +88,7 @@ fn plan_in_pool(
     let mut k = scene.planner().generation.contact_paths;
     let mut attempts = Vec::new();
     let mut last_count = None;
+    let mut last_keep: Option<Vec<usize>> = None;
     // After a first attempt on the paths alone, every state that holds the
     // start or the goal takes part: the paths may pass through only some of
     // them, and the start may be stable only in another.
@@ -112,6 +114,18 @@ fn plan_in_pool(
             // No path of the state graph is left untried: take every state.
             keep = (0..all).collect();
             paths = graph.paths(k);
+        }
+        if ends && k >= MAX_CONTACT_PATHS && keep.len() < all {
+            // Paths past the bound would mostly revisit the states already
+            // taken (loopless paths grow exponentially, states do not):
+            // take every state instead of enumerating more.
+            keep = (0..all).collect();
+        }
+        if last_keep.as_ref() == Some(&keep) {
+            // The wider k brought no new state: the same lattice would give
+            // the same plan again.
+            k = k.saturating_mul(2).min(MAX_CONTACT_PATHS);
+            continue;
         }
         let sub = scene.with_states(&keep);
         let mut plan = if keep.is_empty() {
@@ -154,10 +168,11 @@ fn plan_in_pool(
                 .chain(&graph.goal)
                 .all(|s| keep.contains(s))
         {
-            k = k.saturating_mul(2);
+            k = k.saturating_mul(2).min(MAX_CONTACT_PATHS);
         }
         ends = true;
         last_count = Some(keep.len());
+        last_keep = Some(keep);
     }
 }
 

@@ -57,6 +57,15 @@ use crate::scene::Scene;
 /// The most samples a trajectory may hold (after the start sample).
 pub const MAX_SAMPLES: usize = 10_000_000;
 
+/// The most cells (samples × CSV columns) a trajectory may hold, checked
+/// before anything is allocated: about 10 bytes of memory and 16 of CSV each.
+pub const MAX_CELLS: usize = 10_000_000;
+
+/// The CSV columns of a trajectory with `fingers` fingers.
+pub fn csv_columns(fingers: usize) -> usize {
+    8 + 6 * fingers
+}
+
 /// One sample of a trajectory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
@@ -136,6 +145,17 @@ pub fn trajectory_within(
             "samples",
             format!(
                 "{samples} per step over the plan's {phases} moves is more than the {MAX_SAMPLES} samples a trajectory may hold"
+            ),
+        ));
+    }
+    let columns = csv_columns(plan.scene.fingers.count);
+    let rows = samples.saturating_mul(phases).saturating_add(1);
+    if rows.checked_mul(columns).is_none_or(|n| n > MAX_CELLS) {
+        return Err(Error::argument(
+            "samples",
+            format!(
+                "{samples} per step over the plan's {phases} moves gives {rows} rows of {columns} columns, more than the {MAX_CELLS} cells a trajectory may hold; use at most {} per step",
+                ((MAX_CELLS / columns).saturating_sub(1) / phases.max(1)).max(1)
             ),
         ));
     }
@@ -741,11 +761,17 @@ impl Trajectory {
     /// The samples as CSV text, one row per sample after the header; NaN is
     /// written `NaN`.
     pub fn to_csv(&self) -> String {
-        use std::fmt::Write as _;
-        let mut out = self.csv_header();
-        out.push('\n');
+        let mut out = Vec::new();
+        self.write_csv(&mut out).expect("writing to memory");
+        String::from_utf8(out).expect("CSV is UTF-8")
+    }
+
+    /// [`Trajectory::to_csv`], written row by row to `out` (wrap a file in
+    /// a `BufWriter`).
+    pub fn write_csv(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        writeln!(out, "{}", self.csv_header())?;
         for s in &self.samples {
-            let _ = write!(
+            write!(
                 out,
                 "{},{},{},{},{},{},{}",
                 s.phase,
@@ -755,9 +781,9 @@ impl Trajectory {
                 s.pose[0],
                 s.pose[1],
                 s.pose[2]
-            );
+            )?;
             for f in &s.fingers {
-                let _ = write!(
+                write!(
                     out,
                     ",{},{},{},{},{},{}",
                     f.center[0],
@@ -766,10 +792,10 @@ impl Trajectory {
                     f.force[0],
                     f.force[1],
                     u8::from(f.contact)
-                );
+                )?;
             }
-            let _ = writeln!(out, ",{}", u8::from(s.path_found));
+            writeln!(out, ",{}", u8::from(s.path_found))?;
         }
-        out
+        out.flush()
     }
 }

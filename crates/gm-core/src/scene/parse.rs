@@ -55,15 +55,43 @@ fn override_error(table: &toml::Table, overrides: &[(String, String)]) -> SceneE
 
 /// Sets `key` (dotted path; numeric segments index arrays) to the TOML `value`.
 fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(), SceneError> {
-    let parsed: toml::Table = toml::from_str(&format!("v = {value}")).map_err(|e| {
+    // One override sets one key to one value: a line break, a comment or
+    // text after the value would let it say more than it seems to.
+    if let Some(c) = value.chars().find(|c| matches!(c, '\n' | '\r')) {
+        return Err(SceneError::new(
+            key,
+            format!(
+                "`{}` holds a line break ({}): one --set sets one key to one value",
+                value.escape_debug(),
+                c.escape_debug()
+            ),
+        ));
+    }
+    let parts: Vec<&str> = key.split('.').collect();
+    if let Some(bad) = parts
+        .iter()
+        .find(|p| p.is_empty() || p.chars().any(|c| c.is_whitespace() || c.is_control() || c == '#'))
+    {
+        return Err(SceneError::new(
+            key.escape_debug().to_string(),
+            format!(
+                "`{}` is not a key part: a key is names or indices joined by `.`, without spaces, e.g. `friction.environment` or `state.0.slide`",
+                bad.escape_debug()
+            ),
+        ));
+    }
+    let parsed: toml::Value = value.parse().map_err(|e: toml::de::Error| {
         SceneError::new(
             key,
-            format!("`{value}` is not a TOML value: {}", e.message().trim()),
+            format!(
+                "`{}` is not one TOML value (nothing may follow it, not even a comment): {}",
+                value.escape_debug(),
+                e.message().trim()
+            ),
         )
     })?;
-    let parts: Vec<&str> = key.split('.').collect();
     let mut root = toml::Value::Table(std::mem::take(table));
-    let done = set_path(&mut root, &parts, parsed["v"].clone());
+    let done = set_path(&mut root, &parts, parsed);
     if let toml::Value::Table(t) = root {
         *table = t;
     }

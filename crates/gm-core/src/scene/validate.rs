@@ -13,7 +13,7 @@ use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, right_of, vector};
-use crate::states::Generation;
+use crate::states::{Generation, MAX_CONTACT_PATHS, MAX_GENERATION_PRODUCT};
 use crate::world::{
     DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object,
     Workspace, World,
@@ -93,6 +93,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         }
     }
     if spec.state.is_empty() {
+        generation_cost(&world)?;
         let (states, graph) = crate::states::generate(&world, &generation, &start, &goal)
             .map_err(|e| SceneError::new(e.field, e.reason))?;
         return Ok(Scene {
@@ -192,10 +193,12 @@ fn build_generation(p: &PlannerSpec, object: &Object) -> Result<Generation, Scen
         ));
     }
     let contact_paths = p.contact_paths.unwrap_or(DEFAULT_CONTACT_PATHS);
-    if contact_paths == 0 {
+    if contact_paths == 0 || contact_paths > MAX_CONTACT_PATHS {
         return Err(SceneError::new(
             "planner.contact_paths",
-            "must be at least 1",
+            format!(
+                "must lie in 1 to {MAX_CONTACT_PATHS}, not {contact_paths} (past {MAX_CONTACT_PATHS} paths the planner elaborates every state instead)"
+            ),
         ));
     }
     Ok(Generation {
@@ -756,6 +759,13 @@ fn parse_index(
 /// Refuses names with control characters, which would garble messages and
 /// drawings wherever they are printed.
 fn control_free(field: &str, name: &str) -> Result<(), SceneError> {
+    let chars = name.chars().count();
+    if chars > MAX_NAME_CHARS {
+        return Err(SceneError::new(
+            field,
+            format!("names may have at most {MAX_NAME_CHARS} characters, not {chars}"),
+        ));
+    }
     match name.chars().position(char::is_control) {
         Some(k) => Err(SceneError::new(
             field,
@@ -826,7 +836,51 @@ fn non_negative(field: &str, v: Real) -> Result<Real, SceneError> {
     }
 }
 
+/// The most vertices of one polygon (object or environment element).
+pub const MAX_POLYGON_VERTICES: usize = 1000;
+
+/// Characters an element name may not hold: generated state names join
+/// element names with them.
+const RESERVED_NAME_CHARS: &str = "+@./";
+
+/// The most characters of a state or element name.
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Refuses a generated scene whose generation would run for minutes: the
+/// object's vertices × the environment's edges over
+/// [`MAX_GENERATION_PRODUCT`], checked before anything is generated.
+fn generation_cost(world: &World) -> Result<(), SceneError> {
+    let n = world.object.edge_count();
+    let edges: usize = world
+        .environment
+        .iter()
+        .map(|e| match &e.shape {
+            ElementShape::HalfPlane { .. } => 1,
+            ElementShape::Polygon { vertices, .. } => vertices.len(),
+        })
+        .sum();
+    let product = n.saturating_mul(edges);
+    if product > MAX_GENERATION_PRODUCT {
+        return Err(SceneError::new(
+            "object.vertices",
+            format!(
+                "generating contact states for {n} object vertices against {edges} environment edges ({product} pairs) is over the bound of {MAX_GENERATION_PRODUCT} object vertices × environment edges; simplify the outlines, or write the states by hand as [[state]] tables"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
+    if raw.len() > MAX_POLYGON_VERTICES {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "{} vertices are more than the {MAX_POLYGON_VERTICES} a polygon may have",
+                raw.len()
+            ),
+        ));
+    }
     raw.iter()
         .enumerate()
         .map(|(i, p)| {
@@ -926,13 +980,21 @@ fn build_environment(spec: &[ElementSpec]) -> Result<Vec<Element>, SceneError> {
         .enumerate()
         .map(|(i, e)| {
             let field = format!("environment[{i}]");
-            if e.name.is_empty() || e.name.contains('.') {
+            control_free(&format!("{field}.name"), &e.name)?;
+            if let Some(c) = e.name.chars().find(|c| RESERVED_NAME_CHARS.contains(*c)) {
                 return Err(SceneError::new(
                     format!("{field}.name"),
-                    "names must be non-empty and contain no `.`",
+                    format!(
+                        "`{c}` is reserved: element names may not contain `+`, `@`, `.` or `/`, which generated state names use to join contacts (`v1@floor+e0@step.v2`, `step.e2/1`)"
+                    ),
                 ));
             }
-            control_free(&format!("{field}.name"), &e.name)?;
+            if e.name.is_empty() {
+                return Err(SceneError::new(
+                    format!("{field}.name"),
+                    "names must be non-empty",
+                ));
+            }
             if !names.insert(e.name.as_str()) {
                 return Err(SceneError::new(
                     format!("{field}.name"),

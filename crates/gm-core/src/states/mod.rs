@@ -76,6 +76,19 @@ pub struct Generation {
 /// with the k-th included.
 pub const MAX_TIED_PATHS: usize = 256;
 
+/// The largest `planner.contact_paths`, and the k at which the planner's
+/// widening stops enumerating paths and takes every state: Yen's algorithm
+/// costs about k shortest-path searches, and a state graph has far more
+/// loopless paths than states.
+pub const MAX_CONTACT_PATHS: usize = 256;
+
+/// The most object vertices × environment edges (a half-plane counts as one
+/// edge) a scene whose states are generated may have: generation pairs every
+/// contact primitive with every other and bisects each pair's ranges against
+/// the whole object, so its cost grows with about the cube of this product.
+/// At the bound a dev build takes about ten seconds.
+pub const MAX_GENERATION_PRODUCT: usize = 128;
+
 /// A contact primitive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Primitive {
