@@ -903,3 +903,262 @@ fn finger_motions_must_be_slide_or_roll_each_once() {
     );
     assert!(edit(TUMBLING, "spacing = 0.2", "spacing = 0.2\nmotion = []").is_ok());
 }
+
+// ---- Bounds on work and names ----
+
+#[test]
+fn contact_paths_are_bounded_and_the_widening_stops() {
+    use gm_core::states::MAX_CONTACT_PATHS;
+    let generated = include_str!("../examples/generated-tumbling.toml");
+    for k in ["0", "257", "1000000000", "9223372036854775807"] {
+        expect(
+            edit(
+                generated,
+                "contact_paths = 1",
+                &format!("contact_paths = {k}"),
+            ),
+            "planner.contact_paths",
+            "must lie in 1 to 256",
+        );
+    }
+    assert!(edit(generated, "contact_paths = 1", "contact_paths = 256").is_ok());
+    // One finger cannot hold the book: no plan, and the widening stops at
+    // the bound with every state, instead of doubling k without end.
+    let book = Scene::from_toml_str(include_str!("../examples/book.toml"))
+        .unwrap()
+        .with_overrides(&[("fingers.count".into(), "1".into())])
+        .unwrap();
+    let plan = Planner::new(&book).plan().unwrap();
+    assert_ne!(plan.status, gm_core::plan::PlanStatus::Found);
+    let cs = plan.contact_states.unwrap();
+    let last = cs.attempts.last().unwrap();
+    assert!(last.k <= MAX_CONTACT_PATHS, "{:?}", cs.attempts);
+    assert_eq!(last.states, book.states().len(), "{:?}", cs.attempts);
+    // No attempt plans the same set of states twice.
+    for w in cs.attempts.windows(2) {
+        assert!(w[0].states < w[1].states, "{:?}", cs.attempts);
+    }
+}
+
+/// A star with `spikes` spikes (2 × spikes vertices) resting on the floor.
+fn star(spikes: usize) -> String {
+    let pts: Vec<String> = (0..2 * spikes)
+        .map(|i| {
+            let r = if i % 2 == 0 { 1.0 } else { 0.7 };
+            let a = std::f64::consts::PI * i as f64 / spikes as f64;
+            format!("[{:.9}, {:.9}]", r * a.cos(), r * a.sin() + 1.0)
+        })
+        .collect();
+    let generated = include_str!("../examples/generated-tumbling.toml");
+    generated
+        .replacen(
+            "vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]",
+            &format!("vertices = [{}]", pts.join(", ")),
+            1,
+        )
+        .replacen("pose = [0.0, 1.0, 0.0]", "pose = [0.0, 0.0, 0.0]", 1)
+        .replacen("pose = [3.0, 2.0, -90.0]", "pose = [1.0, 0.0, 0.0]", 1)
+}
+
+#[test]
+fn generation_is_refused_up_front_past_its_cost_bound() {
+    let r = Scene::from_toml_str(&star(100));
+    expect(
+        r,
+        "object.vertices",
+        "200 object vertices against 1 environment edges (200 pairs) is over the bound of 128",
+    );
+    // A polygon of more than 1000 vertices is refused whatever its states.
+    let r = Scene::from_toml_str(&star(501));
+    expect(
+        r,
+        "object.vertices",
+        "1002 vertices are more than the 1000 a polygon may have",
+    );
+}
+
+#[test]
+fn element_names_hold_no_state_name_syntax_and_are_short() {
+    for bad in ["floor+v2@wall", "a@b", "step.1", "x/1"] {
+        expect(
+            edit(TUMBLING, "name = \"floor\"", &format!("name = \"{bad}\"")),
+            "environment[0].name",
+            "element names may not contain `+`, `@`, `.` or `/`",
+        );
+    }
+    let long = "f".repeat(65);
+    expect(
+        edit(TUMBLING, "name = \"floor\"", &format!("name = \"{long}\"")),
+        "environment[0].name",
+        "names may have at most 64 characters, not 65",
+    );
+    expect(
+        edit(TUMBLING, "name = \"pivot\"", &format!("name = \"{long}\"")),
+        "state[0].name",
+        "at most 64 characters",
+    );
+    let ok = "f".repeat(64);
+    let scene = TUMBLING
+        .replacen("name = \"floor\"", &format!("name = \"{ok}\""), 1)
+        .replace("on = \"floor\"", &format!("on = \"{ok}\""));
+    assert!(Scene::from_toml_str(&scene).is_ok());
+}
+
+#[test]
+fn one_override_sets_one_key() {
+    let over = |k: &str, v: &str| {
+        Scene::from_toml_str_with(TUMBLING, None, &[(k.to_string(), v.to_string())])
+    };
+    for (value, reason) in [
+        ("0.2\nfingers.count=1", "holds a line break"),
+        ("0.2\nfriction.fingers=0.1", "holds a line break"),
+        ("0.2\r", "holds a line break"),
+        ("0.2 # a comment", "is not one TOML value"),
+        ("0.2 fingers.count=1", "is not one TOML value"),
+        ("0.2, 0.3", "is not one TOML value"),
+    ] {
+        expect(over("friction.environment", value), "friction.environment", reason);
+    }
+    expect(
+        over("friction. environment", "0.2"),
+        "friction. environment",
+        "is not a key part",
+    );
+    let scene = over("friction.environment", " 0.25 ".trim()).unwrap();
+    assert_eq!(scene.spec().friction.environment, 0.25);
+    assert_eq!(scene.spec().fingers.count, 2);
+    let scene = over("start.pose", "[0.0, 1.0, 0.0]").unwrap();
+    assert_eq!(scene.start().to_array(), [0.0, 1.0, 0.0]);
+}
+
+#[test]
+fn a_trajectory_past_its_cell_bound_is_refused_before_allocating() {
+    use gm_core::trajectory::{MAX_CELLS, csv_columns, trajectory};
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let plan = Planner::new(&scene).threads(1).plan().unwrap();
+    let phases = plan.steps.len() - 1;
+    // Within the sample bound (10,000,000) but 20 columns each: refused.
+    let samples = 9_000_000 / phases;
+    let Err(Error::Argument { name, reason }) = trajectory(&plan, samples) else {
+        panic!("accepted")
+    };
+    assert_eq!(name, "samples");
+    assert!(reason.contains("cells a trajectory may hold"), "{reason}");
+    let most = (MAX_CELLS / csv_columns(2) - 1) / phases;
+    assert!(reason.contains(&format!("use at most {most} per step")), "{reason}");
+    let t = trajectory(&plan, most).unwrap();
+    assert!(t.samples.len() * csv_columns(2) <= MAX_CELLS);
+    // The streamed CSV is the text one.
+    let t = trajectory(&plan, 3).unwrap();
+    let mut out = Vec::new();
+    t.write_csv(&mut out).unwrap();
+    assert_eq!(String::from_utf8(out).unwrap(), t.to_csv());
+}
+
+#[test]
+fn a_plan_that_contradicts_its_scene_is_refused_naming_the_step() {
+    let good = saved_plan();
+    let lie = |f: &dyn Fn(&mut serde_json::Value), reason: &str| {
+        let mut p = good.clone();
+        f(&mut p);
+        refused_plan(&p, reason);
+    };
+    // The pose pushed 0.5 into the floor.
+    lie(
+        &|p| {
+            let y = p["steps"][5]["pose"][1].as_f64().unwrap();
+            p["steps"][5]["pose"][1] = serde_json::json!(y - 0.5);
+        },
+        "steps[5].pose: ",
+    );
+    // Coordinates that contradict the pose, off the lattice or out of range.
+    lie(
+        &|p| p["steps"][5]["coords"]["theta"] = serde_json::json!(-16.0),
+        "steps[5].coords: ",
+    );
+    lie(
+        &|p| p["steps"][5]["coords"]["slide"] = serde_json::json!(1e15),
+        "is not a lattice point of state `pivot`",
+    );
+    // Consistent coordinates and pose, but a jump past lattice points.
+    lie(
+        &|p| {
+            let later = p["steps"][9].clone();
+            for key in ["coords", "pose", "centroid", "contacts", "fingers", "d"] {
+                p["steps"][5][key] = later[key].clone();
+            }
+        },
+        "steps[5]: `theta` jumps from -12 to -27",
+    );
+    // A finger moved along the boundary, or far off it.
+    lie(
+        &|p| {
+            let u = p["steps"][5]["fingers"][0]["u"].as_f64().unwrap();
+            p["steps"][5]["fingers"][0]["u"] = serde_json::json!(u + 0.37);
+        },
+        "steps[5].fingers[0]: ",
+    );
+    lie(
+        &|p| p["steps"][5]["fingers"][0]["u"] = serde_json::json!(1e15),
+        "steps[5]",
+    );
+    // The step moved to another state of the scene.
+    lie(
+        &|p| {
+            let mut other = p["scene"]["state"][0].clone();
+            other["name"] = serde_json::json!("pivot2");
+            other["slide"] = serde_json::json!(2.5);
+            p["scene"]["state"].as_array_mut().unwrap().push(other);
+            p["steps"][5]["state"] = serde_json::json!("pivot2");
+        },
+        "steps[5].coords: ",
+    );
+    // A ceiling the plan crosses; friction set to zero.
+    lie(
+        &|p| {
+            p["scene"]["environment"]
+                .as_array_mut()
+                .unwrap()
+                .push(serde_json::json!({"name": "ceiling", "half_plane": {"point": [0.0, 2.5], "normal": [0.0, -1.0]}}))
+        },
+        "steps[0]: the scene does not hold this configuration: finger 0 penetrates `ceiling`",
+    );
+    lie(
+        &|p| p["scene"]["friction"]["environment"] = serde_json::json!(0.0),
+        "steps[0]: the scene does not hold this configuration",
+    );
+    // d or a cost past the limit, or d changed within it.
+    lie(
+        &|p| p["steps"][5]["d"] = serde_json::json!(1e16),
+        "steps[5].d: 1e16 is larger than 1e15",
+    );
+    lie(
+        &|p| p["steps"][5]["d"] = serde_json::json!(3.0),
+        "steps[5].d: 3, but the stability LP gives",
+    );
+    lie(
+        &|p| p["steps"][5]["cost"] = serde_json::json!(1e300),
+        "steps[5].cost: 1e300 is larger than 1e15",
+    );
+    lie(
+        &|p| {
+            let c = p["steps"][5]["cost"].as_f64().unwrap();
+            p["steps"][5]["cost"] = serde_json::json!(c + 1.0);
+        },
+        "summary.cost: ",
+    );
+    // A force that is not the force rule's.
+    lie(
+        &|p| p["steps"][5]["contacts"][1]["force"][1] = serde_json::json!(0.123),
+        "steps[5].contacts[1]: not the contact the scene gives",
+    );
+    // Steps emptied, or a plan relabelled.
+    lie(
+        &|p| p["steps"] = serde_json::json!([]),
+        "status: a found plan needs steps",
+    );
+    lie(
+        &|p| p["status"] = serde_json::json!("no_path"),
+        "steps: a plan with status `no_path` has no steps",
+    );
+}

@@ -318,7 +318,7 @@ impl Failure {
     }
 }
 
-fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), Failure> {
+fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, Failure> {
     let scene = args.load()?;
     let world = scene.world();
     let (object, fingers) = (world.object(), world.fingers());
@@ -329,10 +329,10 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
         out,
         "object: {} vertices, perimeter {}, weight {}; {} finger(s) of radius {}, {} boundary cells",
         object.vertices().len(),
-        object.perimeter(),
-        object.weight(),
+        number(object.perimeter()),
+        number(object.weight()),
         fingers.count(),
-        fingers.radius(),
+        number(fingers.radius()),
         size.cells
     );
     let mut total = 0u64;
@@ -344,16 +344,19 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
                     "{} {} values from {} to {}",
                     axis.name(),
                     r.count,
-                    r.from,
-                    r.value(r.count - 1)
+                    number(r.from),
+                    number(r.value(r.count - 1))
                 ),
                 Sampled { from, to, step } => format!(
-                    "{} {} values from {from} to {to} (grid step {step}, with the states' meeting points)",
+                    "{} {} values from {} to {} (grid step {}, with the states' meeting points)",
                     axis.name(),
-                    st.lattice_values(axis)
+                    st.lattice_values(axis),
+                    number(from),
+                    number(to),
+                    number(step)
                 ),
-                Fixed(v) => format!("{} fixed at {v}", axis.name()),
-                Determined(v) => format!("{} = {v} (fixed by the contacts)", axis.name()),
+                Fixed(v) => format!("{} fixed at {}", axis.name(), number(v)),
+                Determined(v) => format!("{} = {} (fixed by the contacts)", axis.name(), number(v)),
                 Unused => format!("{} determined by the contacts", axis.name()),
             }
         };
@@ -447,7 +450,23 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<(), F
             mib(scene.planner().max_memory)
         );
     }
-    Ok(())
+    // As `gm plan` does: a start or goal in no generated state exits 3 or 4.
+    if let Some(graph) = scene.contact_graph() {
+        for (list, pose, which, code) in [
+            (&graph.start, scene.start(), "start", exit::INVALID_START),
+            (&graph.goal, scene.goal(), "goal", exit::INVALID_GOAL),
+        ] {
+            if list.is_empty() {
+                outln!(
+                    out,
+                    "invalid {which}: {}",
+                    gm_core::planner::untouched_reason(&scene, pose, which)
+                );
+                return Ok(code);
+            }
+        }
+    }
+    Ok(exit::OK)
 }
 
 /// Render settings titled by the name of the file drawn from.
@@ -503,8 +522,12 @@ fn span_text(name: &str, [lo, hi]: [Real; 2]) -> String {
     }
 }
 
-/// A number for text output: at most 6 decimals, no trailing zeros.
+/// A number for text output: at most 6 decimals, no trailing zeros; in
+/// exponent form (shortest round trip) from 1e9 in magnitude.
 fn number(v: Real) -> String {
+    if !v.is_finite() || v.abs() >= 1e9 {
+        return format!("{v:e}");
+    }
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }
@@ -1021,7 +1044,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut out = String::new();
     let result = match &cli.command {
-        Command::Check { scene, svg } => check(scene, svg.as_deref(), &mut out).map(|()| exit::OK),
+        Command::Check { scene, svg } => check(scene, svg.as_deref(), &mut out),
         Command::States(args) => states(args, &mut out).map(|()| exit::OK),
         Command::Stability(args) => stability(args, &mut out)
             .map(|()| exit::OK)

@@ -519,7 +519,7 @@ impl Plan {
             Some(v) => Err(format!("{field}: must be a finite number, not {v}")),
             None => Ok(()),
         };
-        let big = Real::MAX;
+        let big = MAX_PLAN_COORDINATE;
         finite(
             "summary.cost",
             &self.summary.cost.into_iter().collect::<Vec<_>>(),
@@ -604,12 +604,238 @@ impl Plan {
                 )?;
             }
         }
+        self.check_steps(&scene)
+    }
+
+    /// Checks that the steps are what the embedded scene gives: the status
+    /// agrees with the steps; each step's coordinates are a lattice point of
+    /// its state; its pose, centroid, fingers and contacts are those of a
+    /// fresh [`assess`](crate::assess::assess) there (with the plan's
+    /// solver), which must find the configuration stable with the same d;
+    /// consecutive steps change what their kind changes and no more; costs
+    /// are non-negative and add up to the summary's.
+    fn check_steps(&self, scene: &Scene) -> Result<(), String> {
+        use crate::assess::{Query, assess_query};
+        let found = self.status == PlanStatus::Found;
+        if found == self.steps.is_empty() {
+            return Err(if found {
+                "status: a found plan needs steps, and this one has none".to_string()
+            } else {
+                format!(
+                    "steps: a plan with status `{}` has no steps, and this one has {}",
+                    self.status.as_str(),
+                    self.steps.len()
+                )
+            });
+        }
+        if !found {
+            return Ok(());
+        }
+        let object = scene.world().object();
+        let (size, weight) = (object.size(), object.weight());
+        let near = |a: Real, b: Real, scale: Real, rel: Real| (a - b).abs() <= rel * (scale + b.abs());
+        let near_all = |a: &[Real], b: &[Real], scale: Real, rel: Real| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| near(*x, *y, scale, rel))
+        };
+        let solver = self.stats.solver;
+        let mut total = 0.0;
+        for (i, step) in self.steps.iter().enumerate() {
+            let at = format!("steps[{i}]");
+            let first = i == 0;
+            if first != (step.kind == StepKind::Start) {
+                return Err(format!(
+                    "{at}.kind: `{}`, but the first step and only it is `start`",
+                    step.kind.as_str()
+                ));
+            }
+            if !(step.cost >= 0.0) {
+                return Err(format!("{at}.cost: must not be negative, not {}", step.cost));
+            }
+            total += step.cost;
+            let s = scene.state_index(&step.state).map_err(|e| format!("{at}.state: {e}"))?;
+            let st = &scene.states()[s];
+            let query = Query {
+                state: step.state.clone(),
+                coords: step.coords.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                fingers: step.stability.fingers.iter().map(|f| f.u).collect(),
+                velocity: None,
+            };
+            let coords = st
+                .coords_from(step.coords.get("theta").copied(), step.coords.get("slide").copied())
+                .map_err(|e| format!("{at}.coords: {e}"))?;
+            if st.lattice_point(&coords).is_none() {
+                return Err(format!(
+                    "{at}.coords: {:?} is not a lattice point of state `{}`",
+                    step.coords,
+                    st.name()
+                ));
+            }
+            let fresh = assess_query(scene, &query, &solver).map_err(|e| format!("{at}.{e}"))?;
+            let a = &step.stability;
+            if fresh.status != StabilityStatus::Stable {
+                return Err(format!(
+                    "{at}: the scene does not hold this configuration: {}",
+                    fresh.reason.clone().unwrap_or_else(|| format!(
+                        "the stability LP finds it {} (d = {})",
+                        fresh.status.as_str(),
+                        fresh.d.map_or("none".to_string(), |d| d.to_string())
+                    ))
+                ));
+            }
+            if a.status != fresh.status {
+                return Err(format!(
+                    "{at}.status: `{}`, but the configuration is `{}`",
+                    a.status.as_str(),
+                    fresh.status.as_str()
+                ));
+            }
+            let [x, y, t] = a.pose;
+            let [fx, fy, ft] = fresh.pose;
+            if !(near(x, fx, size, 1e-9) && near(y, fy, size, 1e-9) && near(t, ft, 1.0, 1e-9)) {
+                return Err(format!(
+                    "{at}.pose: [{x}, {y}, {t}], but state `{}` at {:?} has the pose [{fx}, {fy}, {ft}]",
+                    st.name(),
+                    step.coords
+                ));
+            }
+            if !near_all(&a.centroid, &fresh.centroid, size, 1e-9) {
+                return Err(format!("{at}.centroid: not the centroid at the step's pose"));
+            }
+            for (k, (f, g)) in a.fingers.iter().zip(&fresh.fingers).enumerate() {
+                if !(near(f.u, g.u, size, 1e-12)
+                    && near_all(&f.point, &g.point, size, 1e-9)
+                    && near_all(&f.center, &g.center, size, 1e-9))
+                {
+                    return Err(format!(
+                        "{at}.fingers[{k}]: u = {}, point {:?} and centre {:?} are not a finger on the object's boundary at the step's pose (u = {} there puts the contact at {:?} and the centre at {:?})",
+                        f.u, f.point, f.center, g.u, g.point, g.center
+                    ));
+                }
+            }
+            let (d, fd) = (a.d.unwrap_or(Real::NAN), fresh.d.unwrap_or(Real::NAN));
+            if !near(d, fd, weight, 1e-6) {
+                return Err(format!(
+                    "{at}.d: {d}, but the stability LP gives {fd} at this configuration"
+                ));
+            }
+            if a.contacts.len() != fresh.contacts.len() {
+                return Err(format!(
+                    "{at}.contacts: {} contacts, but the configuration has {}",
+                    a.contacts.len(),
+                    fresh.contacts.len()
+                ));
+            }
+            for (k, (c, g)) in a.contacts.iter().zip(&fresh.contacts).enumerate() {
+                let force = |c: &crate::assess::ContactReport| c.force.unwrap_or([Real::NAN; 2]);
+                if c.kind != g.kind
+                    || c.element != g.element
+                    || c.finger != g.finger
+                    || !near_all(&c.point, &g.point, size, 1e-9)
+                    || !near_all(&c.normal, &g.normal, 1.0, 1e-9)
+                    || c.mu != g.mu
+                    || c.fmax != g.fmax
+                    || !near_all(&force(c), &force(g), weight, 1e-6)
+                {
+                    return Err(format!(
+                        "{at}.contacts[{k}]: not the contact the scene gives at this configuration"
+                    ));
+                }
+            }
+            if first {
+                continue;
+            }
+            let prev = &self.steps[i - 1];
+            let us = |st: &Step| st.stability.fingers.iter().map(|f| f.u).collect::<Vec<_>>();
+            let (u0, u1) = (us(prev), us(step));
+            let moved: Vec<usize> = (0..u1.len()).filter(|&j| u0[j] != u1[j]).collect();
+            let (p0, p1) = (prev.stability.pose, a.pose);
+            let turn = (p1[2] - p0[2] + 180.0).rem_euclid(360.0) - 180.0;
+            let same_pose = near_all(&p0[..2], &p1[..2], size, 1e-9) && turn.abs() <= 1e-9;
+            let fault = match step.kind {
+                StepKind::Start => None,
+                StepKind::Displace => {
+                    let changed: Vec<&String> = step
+                        .coords
+                        .iter()
+                        .filter(|(k, v)| prev.coords.get(*k) != Some(*v))
+                        .map(|(k, _)| k)
+                        .collect();
+                    if prev.state != step.state {
+                        Some("a displacement stays in its state".to_string())
+                    } else if !moved.is_empty() {
+                        Some(format!("finger {} moved during a displacement", moved[0]))
+                    } else if changed.len() != 1 {
+                        Some("a displacement changes exactly one coordinate".to_string())
+                    } else if !neighbours(st, &prev.coords, &step.coords, changed[0]) {
+                        Some(format!(
+                            "`{}` jumps from {} to {}, past lattice points between",
+                            changed[0], prev.coords[changed[0]], step.coords[changed[0]]
+                        ))
+                    } else {
+                        None
+                    }
+                }
+                StepKind::Transition => (!same_pose || !moved.is_empty() || prev.state == step.state)
+                    .then(|| "a transition changes the state, not the pose or the fingers".to_string()),
+                StepKind::Regrasp | StepKind::FingerSlide | StepKind::FingerRoll => {
+                    if !same_pose || prev.state != step.state {
+                        Some("a finger move leaves the object where it is".to_string())
+                    } else if moved.len() != 1 || step.finger_moved != Some(moved[0]) {
+                        Some("a finger move moves `finger_moved` and no other finger".to_string())
+                    } else {
+                        None
+                    }
+                }
+            };
+            if let Some(fault) = fault {
+                return Err(format!("{at}: {fault} (`{}` step)", step.kind.as_str()));
+            }
+        }
+        if let Some(cost) = self.summary.cost
+            && !near(cost, total, 0.0, 1e-9)
+        {
+            return Err(format!(
+                "summary.cost: {cost}, but the steps' costs add up to {total}"
+            ));
+        }
+        let regrasps = self.steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
+        if self.summary.steps + 1 != self.steps.len() || self.summary.regrasps != regrasps {
+            return Err(format!(
+                "summary: {} steps and {} regrasps, but the plan has {} and {regrasps}",
+                self.summary.steps,
+                self.summary.regrasps,
+                self.steps.len() - 1
+            ));
+        }
         Ok(())
     }
 }
 
-/// The largest coordinate or force a plan file may hold: drawing it must not
-/// overflow.
+/// Whether `b` is a lattice neighbour of `a` in `state` along `axis`: no
+/// lattice point lies strictly between them on that axis with the other
+/// coordinate equal.
+fn neighbours(
+    state: &crate::contact::ContactState,
+    a: &BTreeMap<String, Real>,
+    b: &BTreeMap<String, Real>,
+    axis: &str,
+) -> bool {
+    let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+    let other = if axis == "theta" { Axis::Slide } else { Axis::Theta };
+    let keep = b.get(other.name()).copied();
+    let along = if axis == "theta" { Axis::Theta } else { Axis::Slide };
+    !state.lattice().points().iter().any(|q| {
+        let v = q.get(along);
+        let same = match other {
+            Axis::Theta => keep.is_none_or(|t| q.theta == t),
+            Axis::Slide => q.slide == keep,
+        };
+        same && v > lo && v < hi
+    })
+}
+
+/// The largest coordinate, force, margin or cost a plan file may hold:
+/// drawing it must not overflow, and sums of costs stay exact enough.
 pub const MAX_PLAN_COORDINATE: Real = 1e15;
 
 #[cfg(test)]

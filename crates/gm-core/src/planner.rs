@@ -178,7 +178,7 @@ fn plan_in_pool(
 
 /// Why a pose belongs to no generated state: it penetrates an element, or
 /// it touches nothing, with the nearest object feature, element and distance.
-fn untouched_reason(scene: &Scene, pose: &Pose, which: &str) -> String {
+pub fn untouched_reason(scene: &Scene, pose: &Pose, which: &str) -> String {
     let world = scene.world();
     let object = world.object();
     let pos = pose.to_parry();

@@ -32,6 +32,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         .into());
     }
     let object = build_object(&spec.object)?;
+    resolvable_coordinates(&spec, object.size)?;
     let environment = build_environment(&spec.environment)?;
     let f = &spec.friction;
     non_negative("friction.environment", f.environment)?;
@@ -836,6 +837,57 @@ fn non_negative(field: &str, v: Real) -> Result<Real, SceneError> {
     }
 }
 
+/// The largest coordinate, in units of the object's size: beyond it the
+/// spacing of f64 values (2.2e-16 of the value) exceeds 1e-10 of the size,
+/// and the geometry, whose tolerance is 1e-6 of the size and whose ranges
+/// are bisected to 1e-12 of their length, is no longer resolved.
+pub const MAX_COORDINATE_RATIO: Real = 1e6;
+
+/// The smallest finger radius, as a fraction of the object's size: below
+/// it a disk centre lies within the geometric tolerance (1e-6 of the size)
+/// of the boundary and cannot be told from one inside the object.
+pub const MIN_RADIUS_FRACTION: Real = 1e-4;
+
+/// Refuses coordinates (environment, workspace, start and goal) more than
+/// [`MAX_COORDINATE_RATIO`] × the object's size from the origin.
+fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError> {
+    let bound = MAX_COORDINATE_RATIO * size;
+    let mut places: Vec<(String, [Real; 2])> = Vec::new();
+    for (i, e) in spec.environment.iter().enumerate() {
+        if let Some(h) = &e.half_plane {
+            places.push((format!("environment[{i}].half_plane.point"), h.point));
+        }
+        for (k, v) in e.polygon.iter().flatten().enumerate() {
+            places.push((format!("environment[{i}].polygon[{k}]"), *v));
+        }
+    }
+    if let Some(w) = &spec.workspace {
+        places.push(("workspace.min".into(), w.min));
+        places.push(("workspace.max".into(), w.max));
+    }
+    places.push(("start.pose".into(), [spec.start.pose[0], spec.start.pose[1]]));
+    places.push(("goal.pose".into(), [spec.goal.pose[0], spec.goal.pose[1]]));
+    for (field, [x, y]) in places {
+        if x.abs().max(y.abs()) > bound {
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "[{x:e}, {y:e}] is more than {MAX_COORDINATE_RATIO:e} × the object's size {size:e} from the origin: f64 cannot resolve the object's geometry there; move the scene nearer the origin (a half-plane's point can be any point of its boundary line)"
+                ),
+            ));
+        }
+    }
+    for (k, t) in [("start.pose", spec.start.pose[2]), ("goal.pose", spec.goal.pose[2])] {
+        if t.abs() > 1e6 {
+            return Err(SceneError::new(
+                k,
+                format!("θ = {t:e} degrees: give an angle of at most 1e6 degrees in magnitude"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The most vertices of one polygon (object or environment element).
 pub const MAX_POLYGON_VERTICES: usize = 1000;
 
@@ -915,7 +967,10 @@ fn pieces_shape(
         .iter()
         .map(|p| {
             ConvexPolygon::from_convex_polyline(p.clone()).ok_or_else(|| {
-                SceneError::new(field, "parry rejected a convex piece of the polygon")
+                SceneError::new(
+                    field,
+                    "a convex piece of the polygon is too thin for the geometry library (a sliver: nearly collinear vertices); widen it or drop the vertex that makes it",
+                )
             })
         })
         .collect::<Result<_, _>>()?;
@@ -939,6 +994,26 @@ fn pieces_shape(
 
 fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
     let vertices = points("object.vertices", &spec.vertices)?;
+    // The outline far from its own origin: f64 cannot hold its shape there.
+    if let Some(first) = vertices.first() {
+        let spread = vertices
+            .iter()
+            .map(|v| (*v - *first).length())
+            .fold(0.0, Real::max);
+        if let Some((k, v)) = vertices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.x.abs().max(v.y.abs()) > MAX_COORDINATE_RATIO * spread)
+        {
+            return Err(SceneError::new(
+                format!("object.vertices[{k}]"),
+                format!(
+                    "[{:e}, {:e}] is more than {MAX_COORDINATE_RATIO:e} × the object's extent {spread:e} from the object frame's origin: at that distance f64 cannot resolve the outline's geometry; put the object frame's origin inside the object",
+                    v.x, v.y
+                ),
+            ));
+        }
+    }
     let pieces = simple_polygon("object.vertices", &vertices)?;
     positive("object.weight", spec.weight)?;
     let n = vertices.len();
@@ -1053,6 +1128,15 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
         ));
     }
     positive("fingers.radius", f.radius)?;
+    if f.radius < MIN_RADIUS_FRACTION * object.size {
+        return Err(SceneError::new(
+            "fingers.radius",
+            format!(
+                "{:e} is below {MIN_RADIUS_FRACTION:e} of the object's size {}: a disk that small cannot be told from a point inside the object at the geometric tolerance (1e-6 of the size); point fingers are not supported",
+                f.radius, object.size
+            ),
+        ));
+    }
     non_negative("fingers.max_gap", f.max_gap)?;
     positive("fingers.spacing", f.spacing)?;
     if let Some(c) = f.clearance {
