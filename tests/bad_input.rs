@@ -1162,3 +1162,92 @@ fn a_plan_that_contradicts_its_scene_is_refused_naming_the_step() {
         "steps: a plan with status `no_path` has no steps",
     );
 }
+
+#[test]
+fn coordinates_f64_cannot_resolve_and_tiny_fingers_are_refused() {
+    // A ground polygon 1e11 wide under a 4 × 2 box.
+    let ground = "half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }";
+    expect(
+        edit(
+            TUMBLING,
+            ground,
+            "polygon = [[-1e11, -1.0], [1e11, -1.0], [1e11, 0.0], [-1e11, 0.0]]",
+        ),
+        "environment[0].polygon[0]",
+        "f64 cannot resolve the object's geometry there",
+    );
+    expect(
+        edit(TUMBLING, "point = [0.0, 0.0]", "point = [0.0, -1e10]"),
+        "environment[0].half_plane.point",
+        "is more than 1e6 × the object's size",
+    );
+    // Within the bound it plans as the half-plane does.
+    let wide = Scene::from_toml_str(
+        &TUMBLING
+            .replacen(
+                ground,
+                "polygon = [[-1e5, -1.0], [1e5, -1.0], [1e5, 0.0], [-1e5, 0.0]]",
+                1,
+            )
+            .replace("on = \"floor\"", "on = \"floor.2\"")
+            // The slide runs along edge 2 from its first vertex, [1e5, 0].
+            .replacen("slide = 2.0 ", "slide = -99998.0 ", 1),
+    )
+    .unwrap();
+    let plan = Planner::new(&wide).threads(1).plan().unwrap();
+    let reference = Planner::new(&Scene::from_toml_str(TUMBLING).unwrap())
+        .threads(1)
+        .plan()
+        .unwrap();
+    assert_eq!(plan.status, reference.status);
+    assert_eq!(plan.summary.steps, reference.summary.steps);
+    let (a, b) = (plan.summary.cost.unwrap(), reference.summary.cost.unwrap());
+    assert!((a - b).abs() <= 1e-6 * b, "{a} vs {b}");
+    // An object outline offset by 1e12 from its frame's origin.
+    expect(
+        edit(
+            TUMBLING,
+            "vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]",
+            "vertices = [[1e12, 0.0], [1.000000000004e12, 0.0], [1.000000000004e12, 2.0], [1e12, 2.0]]",
+        ),
+        "object.vertices[0]",
+        "put the object frame's origin inside the object",
+    );
+    for r in ["1e-300", "1e-5"] {
+        expect(
+            edit(TUMBLING, "radius = 1.0", &format!("radius = {r}")),
+            "fingers.radius",
+            "point fingers are not supported",
+        );
+    }
+    assert!(edit(TUMBLING, "radius = 1.0", "radius = 0.01").is_ok());
+}
+
+#[test]
+fn a_huge_velocity_is_refused_and_arc_samples_has_a_default() {
+    use gm_core::assess::{Query, QueryArgument, assess_query};
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let query = Query {
+        state: "pivot".into(),
+        coords: vec![("theta".into(), -30.0)],
+        fingers: vec![10.5, 9.0],
+        velocity: Some(vec![1e155, 0.0, 0.0]),
+    };
+    let e = assess_query(&scene, &query, &Default::default()).unwrap_err();
+    assert_eq!(e.argument, QueryArgument::Velocity);
+    assert!(e.reason.contains("1e155 is larger than 1e15"), "{}", e.reason);
+    let scene = edit(TUMBLING, "arc_samples = 3\n", "").unwrap();
+    assert_eq!(scene.planner().arc_samples, 3);
+}
+
+#[test]
+fn a_plan_file_with_a_bom_is_read_and_a_scene_given_as_a_plan_is_named() {
+    let good = saved_plan().to_string();
+    assert!(gm_core::Plan::from_json(&format!("\u{feff}{good}")).is_ok());
+    match gm_core::Plan::from_json(TUMBLING) {
+        Err(Error::PlanFile { reason, .. }) => {
+            assert!(reason.contains("it looks like a TOML scene"), "{reason}")
+        }
+        other => panic!("{:?}", other.map(|p| p.status)),
+    }
+}

@@ -351,12 +351,12 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, F
                     "{} {} values from {} to {} (grid step {}, with the states' meeting points)",
                     axis.name(),
                     st.lattice_values(axis),
-                    number(from),
-                    number(to),
-                    number(step)
+                    number(*from),
+                    number(*to),
+                    number(*step)
                 ),
-                Fixed(v) => format!("{} fixed at {}", axis.name(), number(v)),
-                Determined(v) => format!("{} = {} (fixed by the contacts)", axis.name(), number(v)),
+                Fixed(v) => format!("{} fixed at {}", axis.name(), number(*v)),
+                Determined(v) => format!("{} = {} (fixed by the contacts)", axis.name(), number(*v)),
                 Unused => format!("{} determined by the contacts", axis.name()),
             }
         };

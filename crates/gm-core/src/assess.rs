@@ -326,6 +326,10 @@ impl std::fmt::Display for QueryError {
 
 impl std::error::Error for QueryError {}
 
+/// The largest velocity component a [`Query`] may give (length or degrees
+/// per unit time).
+pub const MAX_VELOCITY: Real = 1e15;
+
 /// Checks `query` and [`assess`]es it.
 pub fn assess_query(
     scene: &Scene,
@@ -391,6 +395,15 @@ pub fn assess_query(
         None => None,
         Some(v) => {
             finite(A::Velocity, v)?;
+            // Slip speeds are squared: past this the LP's inputs overflow.
+            if let Some(x) = v.iter().find(|x| x.abs() > MAX_VELOCITY) {
+                return Err(QueryError::new(
+                    A::Velocity,
+                    format!(
+                        "{x:e} is larger than {MAX_VELOCITY:e} in magnitude; only the velocity's direction sets the contact modes, so give it in smaller units"
+                    ),
+                ));
+            }
             if v.len() != 3 {
                 return Err(QueryError::new(
                     A::Velocity,

@@ -493,7 +493,24 @@ impl Plan {
             reason,
         };
         input::check_text_len(text, MAX_INPUT_BYTES).map_err(|r| fail(format!("the text {r}")))?;
-        let plan: Plan = serde_json::from_str(text).map_err(|e| fail(e.to_string()))?;
+        // A byte-order mark, as scene files may have one.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let plan: Plan = serde_json::from_str(text).map_err(|e| {
+            let first = text.trim_start().chars().next();
+            if first.is_some_and(|c| c != '{') {
+                fail(format!(
+                    "not a plan file: a plan is the JSON object `gm plan --out` writes, and this text starts with `{}`{}",
+                    first.map_or(String::new(), |c| c.escape_debug().to_string()),
+                    if text.contains("[object]") || text.contains("version =") {
+                        " (it looks like a TOML scene: plan it with `gm plan SCENE --out PLAN`)"
+                    } else {
+                        ""
+                    }
+                ))
+            } else {
+                fail(e.to_string())
+            }
+        })?;
         plan.check().map_err(fail)?;
         Ok(plan)
     }

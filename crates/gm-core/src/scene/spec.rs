@@ -174,7 +174,9 @@ pub struct PlannerSpec {
     /// (regrasps, Σ c_disp), lexicographically.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regrasp_cost: Option<Real>,
-    /// Interior sample points checked on each displacement arc.
+    /// Interior sample points checked on each displacement arc (default
+    /// [`DEFAULT_ARC_SAMPLES`]).
+    #[serde(default = "default_arc_samples")]
     pub arc_samples: usize,
     /// Node budget: scenes with more candidates than this are refused before
     /// any allocation.
@@ -207,6 +209,13 @@ pub const DEFAULT_CONTACT_PATHS: usize = 4;
 
 fn default_max_memory() -> u64 {
     DEFAULT_MAX_MEMORY
+}
+
+/// Default of [`PlannerSpec::arc_samples`].
+pub const DEFAULT_ARC_SAMPLES: usize = 3;
+
+fn default_arc_samples() -> usize {
+    DEFAULT_ARC_SAMPLES
 }
 
 fn default_max_candidates() -> u64 {

@@ -868,7 +868,8 @@ fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError
     places.push(("start.pose".into(), [spec.start.pose[0], spec.start.pose[1]]));
     places.push(("goal.pose".into(), [spec.goal.pose[0], spec.goal.pose[1]]));
     for (field, [x, y]) in places {
-        if x.abs().max(y.abs()) > bound {
+        // Non-finite values are named by the checks that follow.
+        if (x.is_finite() && x.abs() > bound) || (y.is_finite() && y.abs() > bound) {
             return Err(SceneError::new(
                 field,
                 format!(
@@ -878,7 +879,7 @@ fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError
         }
     }
     for (k, t) in [("start.pose", spec.start.pose[2]), ("goal.pose", spec.goal.pose[2])] {
-        if t.abs() > 1e6 {
+        if t.is_finite() && t.abs() > 1e6 {
             return Err(SceneError::new(
                 k,
                 format!("θ = {t:e} degrees: give an angle of at most 1e6 degrees in magnitude"),
