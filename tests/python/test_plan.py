@@ -110,7 +110,9 @@ def test_pickle_round_trip(tumbling_plan):
     assert again == tumbling_plan
     assert again is not tumbling_plan
     np.testing.assert_array_equal(again.finger_forces, tumbling_plan.finger_forces)
-    assert again != graspless.Plan.from_json(tumbling_plan.to_json().replace('"found"', '"no_path"', 1))
+    other = json.loads(tumbling_plan.to_json())
+    other["stats"]["lp_solves"] += 1
+    assert again != graspless.Plan.from_json(json.dumps(other))
 
 
 def test_equality_ignores_timings(tumbling_plan):
