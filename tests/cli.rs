@@ -1079,3 +1079,54 @@ fn check_explains_a_hand_written_state_on_a_reflex_vertex() {
         "{err}"
     );
 }
+
+#[test]
+fn export_refuses_too_many_cells_and_a_plan_that_lies_exits_2() {
+    let plan = temp("cells-plan.json");
+    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]);
+    assert_eq!(code, 0, "{err}");
+    let csv = temp("cells.csv");
+    let (code, _, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "100000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--samples: 100000 per step") && err.contains("cells a trajectory may hold"),
+        "{err}"
+    );
+    // The pose of step 5 pushed 0.5 into the floor.
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let y = json["steps"][5]["pose"][1].as_f64().unwrap();
+    json["steps"][5]["pose"][1] = serde_json::json!(y - 0.5);
+    let lie = temp("cells-lie.json");
+    std::fs::write(&lie, json.to_string()).unwrap();
+    for args in [
+        &["export", &lie, "--csv", &csv][..],
+        &["render", &lie, "--svg", &temp("lie.svg")][..],
+    ] {
+        let (code, _, err) = gm(args);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("cells-lie.json: steps[5].pose: "), "{err}");
+    }
+}
+
+#[test]
+fn check_exits_3_or_4_when_an_endpoint_touches_nothing() {
+    let scene = "examples/generated-tumbling.toml";
+    let (code, out, _) = gm(&["check", scene, "--set", "start.pose=[0.0, 3.0, 0.0]"]);
+    assert_eq!(code, 3, "{out}");
+    assert!(out.contains("invalid start: "), "{out}");
+    let (code, out, _) = gm(&["check", scene, "--set", "goal.pose=[3.0, 2.5, -90.0]"]);
+    assert_eq!(code, 4, "{out}");
+    assert!(out.contains("invalid goal: "), "{out}");
+    let (code, _, _) = gm(&["check", scene]);
+    assert_eq!(code, 0);
+    // Numbers at a sensible precision: no 300-digit decimals.
+    let (code, out, _) = gm(&[
+        "check",
+        "examples/tumbling.toml",
+        "--set",
+        "object.weight=1e300",
+    ]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("weight 1e300"), "{out}");
+}
