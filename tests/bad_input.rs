@@ -1017,7 +1017,11 @@ fn one_override_sets_one_key() {
         ("0.2 fingers.count=1", "is not one TOML value"),
         ("0.2, 0.3", "is not one TOML value"),
     ] {
-        expect(over("friction.environment", value), "friction.environment", reason);
+        expect(
+            over("friction.environment", value),
+            "friction.environment",
+            reason,
+        );
     }
     expect(
         over("friction. environment", "0.2"),
@@ -1045,7 +1049,10 @@ fn a_trajectory_past_its_cell_bound_is_refused_before_allocating() {
     assert_eq!(name, "samples");
     assert!(reason.contains("cells a trajectory may hold"), "{reason}");
     let most = (MAX_CELLS / csv_columns(2) - 1) / phases;
-    assert!(reason.contains(&format!("use at most {most} per step")), "{reason}");
+    assert!(
+        reason.contains(&format!("use at most {most} per step")),
+        "{reason}"
+    );
     let t = trajectory(&plan, most).unwrap();
     assert!(t.samples.len() * csv_columns(2) <= MAX_CELLS);
     // The streamed CSV is the text one.
@@ -1235,7 +1242,11 @@ fn a_huge_velocity_is_refused_and_arc_samples_has_a_default() {
     };
     let e = assess_query(&scene, &query, &Default::default()).unwrap_err();
     assert_eq!(e.argument, QueryArgument::Velocity);
-    assert!(e.reason.contains("1e155 is larger than 1e15"), "{}", e.reason);
+    assert!(
+        e.reason.contains("1e155 is larger than 1e15"),
+        "{}",
+        e.reason
+    );
     let scene = edit(TUMBLING, "arc_samples = 3\n", "").unwrap();
     assert_eq!(scene.planner().arc_samples, 3);
 }

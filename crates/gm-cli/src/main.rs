@@ -356,7 +356,9 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, F
                     number(*step)
                 ),
                 Fixed(v) => format!("{} fixed at {}", axis.name(), number(*v)),
-                Determined(v) => format!("{} = {} (fixed by the contacts)", axis.name(), number(*v)),
+                Determined(v) => {
+                    format!("{} = {} (fixed by the contacts)", axis.name(), number(*v))
+                }
                 Unused => format!("{} determined by the contacts", axis.name()),
             }
         };

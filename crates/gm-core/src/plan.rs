@@ -650,7 +650,8 @@ impl Plan {
         }
         let object = scene.world().object();
         let (size, weight) = (object.size(), object.weight());
-        let near = |a: Real, b: Real, scale: Real, rel: Real| (a - b).abs() <= rel * (scale + b.abs());
+        let near =
+            |a: Real, b: Real, scale: Real, rel: Real| (a - b).abs() <= rel * (scale + b.abs());
         let near_all = |a: &[Real], b: &[Real], scale: Real, rel: Real| {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| near(*x, *y, scale, rel))
         };
@@ -666,10 +667,15 @@ impl Plan {
                 ));
             }
             if !(step.cost >= 0.0) {
-                return Err(format!("{at}.cost: must not be negative, not {}", step.cost));
+                return Err(format!(
+                    "{at}.cost: must not be negative, not {}",
+                    step.cost
+                ));
             }
             total += step.cost;
-            let s = scene.state_index(&step.state).map_err(|e| format!("{at}.state: {e}"))?;
+            let s = scene
+                .state_index(&step.state)
+                .map_err(|e| format!("{at}.state: {e}"))?;
             let st = &scene.states()[s];
             let query = Query {
                 state: step.state.clone(),
@@ -678,7 +684,10 @@ impl Plan {
                 velocity: None,
             };
             let coords = st
-                .coords_from(step.coords.get("theta").copied(), step.coords.get("slide").copied())
+                .coords_from(
+                    step.coords.get("theta").copied(),
+                    step.coords.get("slide").copied(),
+                )
                 .map_err(|e| format!("{at}.coords: {e}"))?;
             if st.lattice_point(&coords).is_none() {
                 return Err(format!(
@@ -716,7 +725,9 @@ impl Plan {
                 ));
             }
             if !near_all(&a.centroid, &fresh.centroid, size, 1e-9) {
-                return Err(format!("{at}.centroid: not the centroid at the step's pose"));
+                return Err(format!(
+                    "{at}.centroid: not the centroid at the step's pose"
+                ));
             }
             for (k, (f, g)) in a.fingers.iter().zip(&fresh.fingers).enumerate() {
                 if !(near(f.u, g.u, size, 1e-12)
@@ -792,8 +803,11 @@ impl Plan {
                         None
                     }
                 }
-                StepKind::Transition => (!same_pose || !moved.is_empty() || prev.state == step.state)
-                    .then(|| "a transition changes the state, not the pose or the fingers".to_string()),
+                StepKind::Transition => {
+                    (!same_pose || !moved.is_empty() || prev.state == step.state).then(|| {
+                        "a transition changes the state, not the pose or the fingers".to_string()
+                    })
+                }
                 StepKind::Regrasp | StepKind::FingerSlide | StepKind::FingerRoll => {
                     if !same_pose || prev.state != step.state {
                         Some("a finger move leaves the object where it is".to_string())
@@ -815,7 +829,11 @@ impl Plan {
                 "summary.cost: {cost}, but the steps' costs add up to {total}"
             ));
         }
-        let regrasps = self.steps.iter().filter(|s| s.kind == StepKind::Regrasp).count();
+        let regrasps = self
+            .steps
+            .iter()
+            .filter(|s| s.kind == StepKind::Regrasp)
+            .count();
         if self.summary.steps + 1 != self.steps.len() || self.summary.regrasps != regrasps {
             return Err(format!(
                 "summary: {} steps and {} regrasps, but the plan has {} and {regrasps}",
@@ -838,9 +856,17 @@ fn neighbours(
     axis: &str,
 ) -> bool {
     let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
-    let other = if axis == "theta" { Axis::Slide } else { Axis::Theta };
+    let other = if axis == "theta" {
+        Axis::Slide
+    } else {
+        Axis::Theta
+    };
     let keep = b.get(other.name()).copied();
-    let along = if axis == "theta" { Axis::Theta } else { Axis::Slide };
+    let along = if axis == "theta" {
+        Axis::Theta
+    } else {
+        Axis::Slide
+    };
     !state.lattice().points().iter().any(|q| {
         let v = q.get(along);
         let same = match other {

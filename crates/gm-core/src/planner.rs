@@ -24,8 +24,8 @@ use crate::plan::{
 use crate::progress::{Progress, Silent};
 use crate::scene::Scene;
 use crate::search::{self, EagerGraph, SearchOutcome};
-use crate::states::MAX_CONTACT_PATHS;
 use crate::stability::{CountingSolver, Solver};
+use crate::states::MAX_CONTACT_PATHS;
 
 /// How to run the planner.
 #[derive(Clone, Debug, Default, PartialEq)]

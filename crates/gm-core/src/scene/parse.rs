@@ -68,10 +68,11 @@ fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(),
         ));
     }
     let parts: Vec<&str> = key.split('.').collect();
-    if let Some(bad) = parts
-        .iter()
-        .find(|p| p.is_empty() || p.chars().any(|c| c.is_whitespace() || c.is_control() || c == '#'))
-    {
+    if let Some(bad) = parts.iter().find(|p| {
+        p.is_empty()
+            || p.chars()
+                .any(|c| c.is_whitespace() || c.is_control() || c == '#')
+    }) {
         return Err(SceneError::new(
             key.escape_debug().to_string(),
             format!(

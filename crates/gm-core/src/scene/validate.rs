@@ -865,7 +865,10 @@ fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError
         places.push(("workspace.min".into(), w.min));
         places.push(("workspace.max".into(), w.max));
     }
-    places.push(("start.pose".into(), [spec.start.pose[0], spec.start.pose[1]]));
+    places.push((
+        "start.pose".into(),
+        [spec.start.pose[0], spec.start.pose[1]],
+    ));
     places.push(("goal.pose".into(), [spec.goal.pose[0], spec.goal.pose[1]]));
     for (field, [x, y]) in places {
         // Non-finite values are named by the checks that follow.
@@ -878,7 +881,10 @@ fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError
             ));
         }
     }
-    for (k, t) in [("start.pose", spec.start.pose[2]), ("goal.pose", spec.goal.pose[2])] {
+    for (k, t) in [
+        ("start.pose", spec.start.pose[2]),
+        ("goal.pose", spec.goal.pose[2]),
+    ] {
         if t.is_finite() && t.abs() > 1e6 {
             return Err(SceneError::new(
                 k,
