@@ -330,7 +330,7 @@ fn finger_move_path(
 }
 
 /// The disk centre (world) and turn (radians) of a finger at time `s` along
-/// `path`, the object at `step`'s pose; linear between the path's points.
+/// `path`, the object at `step`'s pose (see [`centre_along`]).
 fn along_finger_path(
     scene: &Scene,
     step: &Step,
@@ -338,14 +338,29 @@ fn along_finger_path(
     s: Real,
 ) -> (Vector, Real) {
     let pose = crate::math::Pose::from_array(step.stability.pose);
-    let r = scene.world().fingers().radius();
+    let (local, turn) = centre_along(path, scene.world().fingers().radius(), s);
+    (pose.transform_point(local), turn)
+}
+
+/// The disk centre (object frame) and turn of a finger of radius `r` at time
+/// `s` along `path`: linear between two points on one edge, and between two
+/// points on one vertex a rotation about the vertex, as the disk turns
+/// there (a chord would cut into the object by r(1 - cos(Δφ/2))).
+fn centre_along(path: &[crate::graph::FingerPathPoint], r: Real, s: Real) -> (Vector, Real) {
     let x = s * (path.len() - 1) as Real;
     let k = (x.floor() as usize).min(path.len() - 2);
     let t = x - k as Real;
     let (p, q) = (&path[k], &path[k + 1]);
+    let turn = p.turn + (q.turn - p.turn) * t;
+    if (p.point - q.point).length() <= GEOMETRY_TOLERANCE * r.max(1e-300) {
+        let phi = crate::math::cross(p.outward, q.outward).atan2(p.outward.dot(q.outward));
+        let (sin, cos) = (phi * t).sin_cos();
+        let a = p.outward;
+        let dir = vector(a.x * cos - a.y * sin, a.x * sin + a.y * cos);
+        return (p.point + dir * r, turn);
+    }
     let centre = |p: &crate::graph::FingerPathPoint| p.point + p.outward * r;
-    let local = centre(p) + (centre(q) - centre(p)) * t;
-    (pose.transform_point(local), p.turn + (q.turn - p.turn) * t)
+    (centre(p) + (centre(q) - centre(p)) * t, turn)
 }
 
 fn arr(v: Vector) -> [Real; 2] {
@@ -797,5 +812,53 @@ impl Trajectory {
             writeln!(out, ",{}", u8::from(s.path_found))?;
         }
         out.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::FingerPathPoint;
+
+    #[test]
+    fn a_roll_over_a_vertex_keeps_the_disk_on_its_circle() {
+        // Over the corner at the origin from the bottom edge's normal (0, -1)
+        // to the right edge's (1, 0): a quarter turn about the vertex.
+        let at = |outward: Vector, turn: Real| FingerPathPoint {
+            point: vector(0.0, 0.0),
+            outward,
+            turn,
+        };
+        let path = [
+            at(vector(0.0, -1.0), 0.0),
+            at(vector(1.0, 0.0), std::f64::consts::FRAC_PI_2),
+        ];
+        let r = 0.5;
+        for s in [0.25, 0.5, 0.75] {
+            let (c, turn) = centre_along(&path, r, s);
+            assert!(
+                (c.length() - r).abs() < 1e-12,
+                "s = {s}: |c| = {}",
+                c.length()
+            );
+            // The direction turns counter-clockwise with the disk.
+            let angle = c.y.atan2(c.x) + std::f64::consts::FRAC_PI_2;
+            assert!((angle - turn).abs() < 1e-12, "s = {s}: {angle} vs {turn}");
+        }
+        // Along an edge the centre moves on the offset line.
+        let edge = [
+            FingerPathPoint {
+                point: vector(0.0, 0.0),
+                outward: vector(0.0, -1.0),
+                turn: 0.0,
+            },
+            FingerPathPoint {
+                point: vector(2.0, 0.0),
+                outward: vector(0.0, -1.0),
+                turn: 4.0,
+            },
+        ];
+        let (c, _) = centre_along(&edge, r, 0.5);
+        assert!((c - vector(1.0, -0.5)).length() < 1e-15);
     }
 }
