@@ -1028,6 +1028,12 @@ fn one_override_sets_one_key() {
         "friction. environment",
         "is not a key part",
     );
+    // A table set to a plain value names the keys to set instead.
+    expect(
+        over("start", "[0, 1, 0]"),
+        "start",
+        "`start` is a table (with `pose`), not a value: set one of its keys, e.g. `--set start.pose=[0, 1, 0]`",
+    );
     let scene = over("friction.environment", " 0.25 ".trim()).unwrap();
     assert_eq!(scene.spec().friction.environment, 0.25);
     assert_eq!(scene.spec().fingers.count, 2);

@@ -666,7 +666,7 @@ impl Plan {
                     step.kind.as_str()
                 ));
             }
-            if !(step.cost >= 0.0) {
+            if step.cost < 0.0 {
                 return Err(format!(
                     "{at}.cost: must not be negative, not {}",
                     step.cost

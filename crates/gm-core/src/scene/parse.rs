@@ -91,6 +91,22 @@ fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(),
             ),
         )
     })?;
+    // A table replaced by a plain value: name its keys, which are what to set.
+    if let Some(toml::Value::Table(old)) = get_path(table, &parts)
+        && !parsed.is_table()
+    {
+        let keys: Vec<String> = old.keys().map(|k| format!("`{k}`")).collect();
+        let example = old.keys().next().map_or(String::new(), |k| {
+            format!(", e.g. `--set {key}.{k}={value}`")
+        });
+        return Err(SceneError::new(
+            key,
+            format!(
+                "`{key}` is a table (with {}), not a value: set one of its keys{example}",
+                keys.join(", ")
+            ),
+        ));
+    }
     let mut root = toml::Value::Table(std::mem::take(table));
     let done = set_path(&mut root, &parts, parsed);
     if let toml::Value::Table(t) = root {
@@ -104,6 +120,27 @@ fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(),
             "no such place in the scene to override",
         ))
     }
+}
+
+/// The value at `path` below `table` (array elements by index or by `name`).
+fn get_path<'a>(table: &'a toml::Table, path: &[&str]) -> Option<&'a toml::Value> {
+    let (head, rest) = path.split_first()?;
+    let mut node = table.get(*head)?;
+    for part in rest {
+        node = match node {
+            toml::Value::Table(t) => t.get(*part)?,
+            toml::Value::Array(a) => match part.parse::<usize>() {
+                Ok(i) => a.get(i)?,
+                Err(_) => a.iter().find(|n| {
+                    n.get("name")
+                        .and_then(toml::Value::as_str)
+                        .is_some_and(|name| name == *part)
+                })?,
+            },
+            _ => return None,
+        };
+    }
+    Some(node)
 }
 
 /// Sets the value at `path` below `node`; a missing last key of a table is added.
