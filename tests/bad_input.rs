@@ -1268,3 +1268,23 @@ fn a_plan_file_with_a_bom_is_read_and_a_scene_given_as_a_plan_is_named() {
         other => panic!("{:?}", other.map(|p| p.status)),
     }
 }
+
+#[test]
+fn a_theta_step_too_coarse_for_its_arc_checks_is_refused() {
+    let generated = include_str!("../examples/generated-tumbling.toml");
+    expect(
+        edit(generated, "theta_step = 3.0", "theta_step = 90.0"),
+        "planner.theta_step",
+        "checks displacement arcs only every 22.5°, more than the 5° a check may skip; use a step of at most 20° or planner.arc_samples = 17 or more",
+    );
+    let fine = generated
+        .replacen("theta_step = 3.0", "theta_step = 90.0", 1)
+        .replacen("arc_samples = 3", "arc_samples = 17", 1);
+    assert!(Scene::from_toml_str(&fine).is_ok());
+    expect(
+        edit(TUMBLING, "step = -3.0 ", "step = -30.0 "),
+        "state[0].theta.step",
+        "only every 7.5°",
+    );
+    assert!(edit(TUMBLING, "step = -3.0 ", "step = -18.0 ").is_ok());
+}

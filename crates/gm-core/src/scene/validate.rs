@@ -94,6 +94,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         }
     }
     if spec.state.is_empty() {
+        sample_turn("planner.theta_step", generation.theta_step, p.arc_samples)?;
         generation_cost(&world)?;
         let (states, graph) = crate::states::generate(&world, &generation, &start, &goal)
             .map_err(|e| SceneError::new(e.field, e.reason))?;
@@ -119,7 +120,15 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             )
             .into());
         }
-        states.push(state(&world, i, s)?);
+        let st = state(&world, i, s)?;
+        if let Coordinate::Range(r) = st.theta {
+            sample_turn(
+                &format!("state[{i}].theta.step"),
+                r.step.abs(),
+                p.arc_samples,
+            )?;
+        }
+        states.push(st);
     }
     Ok(Scene {
         file: None,
@@ -891,6 +900,28 @@ fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError
                 format!("θ = {t:e} degrees: give an angle of at most 1e6 degrees in magnitude"),
             ));
         }
+    }
+    Ok(())
+}
+
+/// The largest turn between the checked points of a displacement arc
+/// (degrees): its ends and `planner.arc_samples` points between.
+pub const MAX_SAMPLE_TURN: Real = 5.0;
+
+/// Refuses a θ step whose displacement arcs would turn the object more than
+/// [`MAX_SAMPLE_TURN`] between checked points, where a collision between
+/// them could go unseen.
+fn sample_turn(field: &str, step: Real, arc_samples: usize) -> Result<(), SceneError> {
+    let turn = step / (arc_samples as Real + 1.0);
+    if turn > MAX_SAMPLE_TURN {
+        let need = (step / MAX_SAMPLE_TURN).ceil() as usize - 1;
+        return Err(SceneError::new(
+            field,
+            format!(
+                "a θ step of {step}° with planner.arc_samples = {arc_samples} checks displacement arcs only every {turn}°, more than the {MAX_SAMPLE_TURN}° a check may skip; use a step of at most {}° or planner.arc_samples = {need} or more",
+                MAX_SAMPLE_TURN * (arc_samples as Real + 1.0)
+            ),
+        ));
     }
     Ok(())
 }
