@@ -102,6 +102,7 @@ def main():
         ("radius 1e-300", ["check", edited("point", "radius = 1.0", "radius = 1e-300")]),
         ("--velocity 1e155", ["stability", "examples/tumbling.toml", "--state", "pivot", "--coords", "theta=-30",
                               "--fingers", "10.5,9", "--velocity", "1e155,0,0"]),
+        ("theta_step = 90", ["check", "examples/generated-tumbling.toml", "--set", "planner.theta_step=90"]),
         ("scene given as a plan", ["render", "examples/tumbling.toml", "--svg", os.devnull]),
     ]
     for name, change in lies.items():
