@@ -13,7 +13,7 @@ use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, right_of, vector};
-use crate::states::Generation;
+use crate::states::{Generation, MAX_CONTACT_PATHS, MAX_GENERATION_PRODUCT};
 use crate::world::{
     DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object,
     Workspace, World,
@@ -32,6 +32,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         .into());
     }
     let object = build_object(&spec.object)?;
+    resolvable_coordinates(&spec, object.size)?;
     let environment = build_environment(&spec.environment)?;
     let f = &spec.friction;
     non_negative("friction.environment", f.environment)?;
@@ -105,6 +106,8 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         }
     }
     if spec.state.is_empty() {
+        sample_turn("planner.theta_step", generation.theta_step, p.arc_samples)?;
+        generation_cost(&world)?;
         let (states, graph) = crate::states::generate(&world, &generation, &start, &goal)
             .map_err(|e| SceneError::new(e.field, e.reason))?;
         return Ok(Scene {
@@ -129,7 +132,15 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             )
             .into());
         }
-        states.push(state(&world, i, s)?);
+        let st = state(&world, i, s)?;
+        if let Coordinate::Range(r) = st.theta {
+            sample_turn(
+                &format!("state[{i}].theta.step"),
+                r.step.abs(),
+                p.arc_samples,
+            )?;
+        }
+        states.push(st);
     }
     Ok(Scene {
         file: None,
@@ -232,10 +243,12 @@ fn build_generation(p: &PlannerSpec, object: &Object) -> Result<Generation, Scen
         ));
     }
     let contact_paths = p.contact_paths.unwrap_or(DEFAULT_CONTACT_PATHS);
-    if contact_paths == 0 {
+    if contact_paths == 0 || contact_paths > MAX_CONTACT_PATHS {
         return Err(SceneError::new(
             "planner.contact_paths",
-            "must be at least 1",
+            format!(
+                "must lie in 1 to {MAX_CONTACT_PATHS}, not {contact_paths} (past {MAX_CONTACT_PATHS} paths the planner elaborates every state instead)"
+            ),
         ));
     }
     Ok(Generation {
@@ -796,6 +809,13 @@ fn parse_index(
 /// Refuses names with control characters, which would garble messages and
 /// drawings wherever they are printed.
 fn control_free(field: &str, name: &str) -> Result<(), SceneError> {
+    let chars = name.chars().count();
+    if chars > MAX_NAME_CHARS {
+        return Err(SceneError::new(
+            field,
+            format!("names may have at most {MAX_NAME_CHARS} characters, not {chars}"),
+        ));
+    }
     match name.chars().position(char::is_control) {
         Some(k) => Err(SceneError::new(
             field,
@@ -866,7 +886,131 @@ fn non_negative(field: &str, v: Real) -> Result<Real, SceneError> {
     }
 }
 
+/// The largest coordinate, in units of the object's size: beyond it the
+/// spacing of f64 values (2.2e-16 of the value) exceeds 1e-10 of the size,
+/// and the geometry, whose tolerance is 1e-6 of the size and whose ranges
+/// are bisected to 1e-12 of their length, is no longer resolved.
+pub const MAX_COORDINATE_RATIO: Real = 1e6;
+
+/// The smallest finger radius, as a fraction of the object's size: below
+/// it a disk centre lies within the geometric tolerance (1e-6 of the size)
+/// of the boundary and cannot be told from one inside the object.
+pub const MIN_RADIUS_FRACTION: Real = 1e-4;
+
+/// Refuses coordinates (environment, workspace, start and goal) more than
+/// [`MAX_COORDINATE_RATIO`] × the object's size from the origin.
+fn resolvable_coordinates(spec: &SceneSpec, size: Real) -> Result<(), SceneError> {
+    let bound = MAX_COORDINATE_RATIO * size;
+    let mut places: Vec<(String, [Real; 2])> = Vec::new();
+    for (i, e) in spec.environment.iter().enumerate() {
+        if let Some(h) = &e.half_plane {
+            places.push((format!("environment[{i}].half_plane.point"), h.point));
+        }
+        for (k, v) in e.polygon.iter().flatten().enumerate() {
+            places.push((format!("environment[{i}].polygon[{k}]"), *v));
+        }
+    }
+    if let Some(w) = &spec.workspace {
+        places.push(("workspace.min".into(), w.min));
+        places.push(("workspace.max".into(), w.max));
+    }
+    places.push((
+        "start.pose".into(),
+        [spec.start.pose[0], spec.start.pose[1]],
+    ));
+    places.push(("goal.pose".into(), [spec.goal.pose[0], spec.goal.pose[1]]));
+    for (field, [x, y]) in places {
+        // Non-finite values are named by the checks that follow.
+        if (x.is_finite() && x.abs() > bound) || (y.is_finite() && y.abs() > bound) {
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "[{x:e}, {y:e}] is more than {MAX_COORDINATE_RATIO:e} × the object's size {size:e} from the origin: f64 cannot resolve the object's geometry there; move the scene nearer the origin (a half-plane's point can be any point of its boundary line)"
+                ),
+            ));
+        }
+    }
+    for (k, t) in [
+        ("start.pose", spec.start.pose[2]),
+        ("goal.pose", spec.goal.pose[2]),
+    ] {
+        if t.is_finite() && t.abs() > 1e6 {
+            return Err(SceneError::new(
+                k,
+                format!("θ = {t:e} degrees: give an angle of at most 1e6 degrees in magnitude"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The largest turn between the checked points of a displacement arc
+/// (degrees): its ends and `planner.arc_samples` points between.
+pub const MAX_SAMPLE_TURN: Real = 5.0;
+
+/// Refuses a θ step whose displacement arcs would turn the object more than
+/// [`MAX_SAMPLE_TURN`] between checked points, where a collision between
+/// them could go unseen.
+fn sample_turn(field: &str, step: Real, arc_samples: usize) -> Result<(), SceneError> {
+    let turn = step / (arc_samples as Real + 1.0);
+    if turn > MAX_SAMPLE_TURN {
+        let need = (step / MAX_SAMPLE_TURN).ceil() as usize - 1;
+        return Err(SceneError::new(
+            field,
+            format!(
+                "a θ step of {step}° with planner.arc_samples = {arc_samples} checks displacement arcs only every {turn}°, more than the {MAX_SAMPLE_TURN}° a check may skip; use a step of at most {}° or planner.arc_samples = {need} or more",
+                MAX_SAMPLE_TURN * (arc_samples as Real + 1.0)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The most vertices of one polygon (object or environment element).
+pub const MAX_POLYGON_VERTICES: usize = 1000;
+
+/// Characters an element name may not hold: generated state names join
+/// element names with them.
+const RESERVED_NAME_CHARS: &str = "+@./";
+
+/// The most characters of a state or element name.
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Refuses a generated scene whose generation would run for minutes: the
+/// object's vertices × the environment's edges over
+/// [`MAX_GENERATION_PRODUCT`], checked before anything is generated.
+fn generation_cost(world: &World) -> Result<(), SceneError> {
+    let n = world.object.edge_count();
+    let edges: usize = world
+        .environment
+        .iter()
+        .map(|e| match &e.shape {
+            ElementShape::HalfPlane { .. } => 1,
+            ElementShape::Polygon { vertices, .. } => vertices.len(),
+        })
+        .sum();
+    let product = n.saturating_mul(edges);
+    if product > MAX_GENERATION_PRODUCT {
+        return Err(SceneError::new(
+            "object.vertices",
+            format!(
+                "generating contact states for {n} object vertices against {edges} environment edges ({product} pairs) is over the bound of {MAX_GENERATION_PRODUCT} object vertices × environment edges; simplify the outlines, or write the states by hand as [[state]] tables"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
+    if raw.len() > MAX_POLYGON_VERTICES {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "{} vertices are more than the {MAX_POLYGON_VERTICES} a polygon may have",
+                raw.len()
+            ),
+        ));
+    }
     raw.iter()
         .enumerate()
         .map(|(i, p)| {
@@ -901,7 +1045,10 @@ fn pieces_shape(
         .iter()
         .map(|p| {
             ConvexPolygon::from_convex_polyline(p.clone()).ok_or_else(|| {
-                SceneError::new(field, "parry rejected a convex piece of the polygon")
+                SceneError::new(
+                    field,
+                    "a convex piece of the polygon is too thin for the geometry library (a sliver: nearly collinear vertices); widen it or drop the vertex that makes it",
+                )
             })
         })
         .collect::<Result<_, _>>()?;
@@ -925,6 +1072,26 @@ fn pieces_shape(
 
 fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
     let vertices = points("object.vertices", &spec.vertices)?;
+    // The outline far from its own origin: f64 cannot hold its shape there.
+    if let Some(first) = vertices.first() {
+        let spread = vertices
+            .iter()
+            .map(|v| (*v - *first).length())
+            .fold(0.0, Real::max);
+        if let Some((k, v)) = vertices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.x.abs().max(v.y.abs()) > MAX_COORDINATE_RATIO * spread)
+        {
+            return Err(SceneError::new(
+                format!("object.vertices[{k}]"),
+                format!(
+                    "[{:e}, {:e}] is more than {MAX_COORDINATE_RATIO:e} × the object's extent {spread:e} from the object frame's origin: at that distance f64 cannot resolve the outline's geometry; put the object frame's origin inside the object",
+                    v.x, v.y
+                ),
+            ));
+        }
+    }
     let pieces = simple_polygon("object.vertices", &vertices)?;
     positive("object.weight", spec.weight)?;
     let n = vertices.len();
@@ -966,13 +1133,21 @@ fn build_environment(spec: &[ElementSpec]) -> Result<Vec<Element>, SceneError> {
         .enumerate()
         .map(|(i, e)| {
             let field = format!("environment[{i}]");
-            if e.name.is_empty() || e.name.contains('.') {
+            control_free(&format!("{field}.name"), &e.name)?;
+            if let Some(c) = e.name.chars().find(|c| RESERVED_NAME_CHARS.contains(*c)) {
                 return Err(SceneError::new(
                     format!("{field}.name"),
-                    "names must be non-empty and contain no `.`",
+                    format!(
+                        "`{c}` is reserved: element names may not contain `+`, `@`, `.` or `/`, which generated state names use to join contacts (`v1@floor+e0@step.v2`, `step.e2/1`)"
+                    ),
                 ));
             }
-            control_free(&format!("{field}.name"), &e.name)?;
+            if e.name.is_empty() {
+                return Err(SceneError::new(
+                    format!("{field}.name"),
+                    "names must be non-empty",
+                ));
+            }
             if !names.insert(e.name.as_str()) {
                 return Err(SceneError::new(
                     format!("{field}.name"),
@@ -1031,6 +1206,15 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
         ));
     }
     positive("fingers.radius", f.radius)?;
+    if f.radius < MIN_RADIUS_FRACTION * object.size {
+        return Err(SceneError::new(
+            "fingers.radius",
+            format!(
+                "{:e} is below {MIN_RADIUS_FRACTION:e} of the object's size {}: a disk that small cannot be told from a point inside the object at the geometric tolerance (1e-6 of the size); point fingers are not supported",
+                f.radius, object.size
+            ),
+        ));
+    }
     non_negative("fingers.max_gap", f.max_gap)?;
     positive("fingers.spacing", f.spacing)?;
     if let Some(c) = f.clearance {
