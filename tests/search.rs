@@ -86,8 +86,14 @@ fn check_consistency(scene: &Scene) -> usize {
         };
         let (hu, hv) = (h(a.from), h(a.to));
         positive += usize::from(hu > PathCost::default());
+        // Up to the rounding of the sums at the cost's magnitude (X_regr
+        // and small loads added in different orders).
+        let slack = PathCost {
+            hub_arcs: 0,
+            sum: 1e-12 * (step.sum + hv.sum),
+        };
         assert!(
-            hu <= step + hv,
+            hu <= step + hv + slack,
             "{:?} -> {:?} ({:?}, cost {}): h {hu:?} > {step:?} + {hv:?}",
             eager.id(a.from),
             eager.id(a.to),

@@ -25,34 +25,42 @@
 //! distance to the nearest goal-pose cell point, which is 1-Lipschitz in
 //! p_j too.
 //!
-//! **Regrasps.** Without finger motion only a regrasp changes a cell, and it
-//! changes one. A goal node's cells are a usable finger set G at the goal
-//! pose, so at least N − m(S) regrasps remain, m(S) = max_G |S ∩ G| over
-//! the usable goal sets. A hub holds N − 1 cells O; define its bound by
-//! m(O) with one hub arc still to come. Across node → hub, m(O) ≤ m(S)
-//! (O ⊂ S); across hub → node, m(S') ≤ m(O) + 1 (one cell added).
+//! **Regrasps and load together.** Without finger motion only a regrasp
+//! changes a cell, and it changes one. A goal node's cells are a usable
+//! finger set G at the goal pose, so the fingers that never regrasp again
+//! form a subset T of S held by some usable G (T = ∅ always qualifies), each
+//! of them pays at least k a_j, and each other finger regrasps at least once.
+//! So h(S) = min over such T of ((N − |T|) regrasps, k Σ_{j∈T} a_j),
+//! combined as the cost combines them: (2(N − |T|), k Σ_T a_j) under the
+//! lexicographic cost (hub arcs, two per regrasp), X (N − |T|) + k Σ_T a_j
+//! under the weighted one (X = X_regr). A hub holds N − 1 cells O with one
+//! hub arc to come: h(O) = min over T ⊆ O held by some G of
+//! (1 + 2(N − 1 − |T|), k Σ_T a_j), or X/2 + X (N − 1 − |T|) + k Σ_T a_j.
+//! At a goal node T = S gives 0.
 //!
-//! **Lexicographic** (no X_regr): h(node) = (2(N − m(S)), k Σ a_j if
-//! m(S) = N else 0), h(hub) = (2(N − 1 − m(O)) + 1, 0); in hub arcs, two per
-//! regrasp. Over displacements, motions and transitions the first part is
-//! unchanged and the second is the load bound. Over node → hub (cost (1, 0)):
-//! 2(N − m(S)) ≤ 1 + 2(N − 1 − m(O)) + 1 = 2(N − m(O)), with equality only if
-//! m(S) = m(O) < N, where the node's second part is 0. Over hub → node:
-//! 2(N − 1 − m(O)) + 1 ≤ 1 + 2(N − m(S')), and where equal the hub's second
-//! part, 0, is no more than the node's. With finger motion the regrasp part
-//! is dropped: h(node) = (0, k Σ_j min-distance), h(hub) = (1, 0).
+//! Consistency, for each T: over displacements, motions and transitions the
+//! cells and T stay and k Σ_T a_j changes by at most the arc's cost. Over a
+//! regrasp that moves cell c to c' (node S, hub O = S \ {c}, node S' =
+//! O ∪ {c'}), let T' be best for S'. If c' ∉ T', T' ⊆ O is a choice for O
+//! and for S with the same load, one regrasp more than at S' for S, and
+//! h(S) ≤ X + h(S'), h(O) ≤ X/2 + h(S') (in hub arcs: 2 and 1). If c' ∈ T',
+//! T' \ {c'} is a choice for O and S with one regrasp more and a_{c'} less
+//! load. Node → hub: T best for O is a choice for S with one regrasp more,
+//! the cost of the two hub arcs still to come from the hub. The minimum over
+//! T of consistent bounds is consistent.
 //!
-//! **Weighted** (X = X_regr, X/2 per hub arc): h(node) = max(X (N − m(S)),
-//! Σ_j min(X, k a_j)), h(hub) = X/2 + max(X (N − 1 − m(O)), Σ_{j∈O}
-//! min(X, k a_j)). Each part alone is consistent, and so is their maximum:
-//! min(X, k a_j) changes by at most k |Δp_j| over a displacement and by at
-//! most X where finger j regrasps (cost X over its two hub arcs), and the
-//! regrasp part as above, scaled by X. With finger motion only the load part
-//! remains, with min-distances.
+//! **With finger motion** cells change without regrasps, and each finger's
+//! distance to its nearest goal-pose cell point stands alone:
+//! h(node) = (0, k Σ_j b_j), h(hub) = (1, 0) under the lexicographic cost
+//! (any regrasp costs more than any load), Σ_j min(X, k b_j) (+ X/2 at a
+//! hub) under the weighted one, where b_j changes by at most |Δp_j| and a
+//! regrasp replaces one finger's term, at most X.
 //!
-//! Floating point: path costs are sums of non-negative arc costs, and the
-//! factor 1 − 10⁻⁹ in k leaves each arc's bound that much below its cost,
-//! far above the rounding of one addition.
+//! Floating point: the factor 1 − 10⁻⁹ in k leaves each displacement's
+//! bound that much below its cost. Where X_regr and small loads are added
+//! the sums round at X_regr's magnitude (about 10⁻¹⁶ of it), so the bound is
+//! consistent up to that rounding; `tests/search.rs` checks it arc by arc
+//! to 10⁻¹² of the costs, and A* against Dijkstra's method bit for bit.
 
 use std::collections::HashSet;
 
@@ -61,6 +69,7 @@ use crate::lattice::PoseSample;
 use crate::lazy::Id;
 use crate::math::{Pose, Real, Vector};
 use crate::search::PathCost;
+
 use crate::stability::{FMAX_CAP, FORCE_RULE_TOLERANCE};
 use crate::world::World;
 
@@ -133,26 +142,19 @@ impl<'a> GoalBound<'a> {
         }
     }
 
-    /// m(S): the most cells of `set` that one usable goal set holds.
-    fn overlap(&self, set: &[u16]) -> usize {
+    /// The kept subsets T of `set` (bit masks): those that one usable goal
+    /// set holds, the empty set included.
+    fn kept(&self, set: &[u16]) -> impl Iterator<Item = u32> + '_ {
         let c = self.cells.len();
         let n = set.len();
-        for m in (1..=n).rev() {
-            // Every m-subset of `set`, by bit mask.
-            let hit = (1u32..(1 << n))
-                .filter(|mask| mask.count_ones() as usize == m)
-                .any(|mask| {
-                    let sub: Vec<u16> = (0..n)
-                        .filter(|&k| mask & (1 << k) != 0)
-                        .map(|k| set[k])
-                        .collect();
-                    self.subsets[m].contains(&crate::graph::cells_code(&sub, c))
-                });
-            if hit {
-                return m;
-            }
-        }
-        0
+        let set = set.to_vec();
+        (0u32..(1 << n)).filter(move |&mask| {
+            let sub: Vec<u16> = (0..n)
+                .filter(|&k| mask & (1 << k) != 0)
+                .map(|k| set[k])
+                .collect();
+            sub.is_empty() || self.subsets[sub.len()].contains(&crate::graph::cells_code(&sub, c))
+        })
     }
 
     /// k × the distance finger at `cell` still has to go, at `pose`.
@@ -175,55 +177,49 @@ impl<'a> GoalBound<'a> {
             return PathCost::default();
         };
         let set = id.cells(self.fingers, self.cells.len());
-        let n = self.fingers;
+        let loads: Vec<Real> = set.iter().map(|&c| self.load(pose, c)).collect();
         let hub = id.is_hub();
-        match self.regrasp_cost {
-            None => {
-                if self.moves {
-                    return if hub {
-                        PathCost {
-                            hub_arcs: 1,
-                            sum: 0.0,
-                        }
-                    } else {
-                        PathCost {
-                            hub_arcs: 0,
-                            sum: set.iter().map(|&c| self.load(pose, c)).sum(),
-                        }
-                    };
-                }
-                let m = self.overlap(&set);
-                if hub {
-                    PathCost {
-                        hub_arcs: 2 * (n - 1 - m) as u64 + 1,
-                        sum: 0.0,
-                    }
-                } else if m == n {
-                    PathCost {
-                        hub_arcs: 0,
-                        sum: set.iter().map(|&c| self.load(pose, c)).sum(),
-                    }
-                } else {
-                    PathCost {
-                        hub_arcs: 2 * (n - m) as u64,
-                        sum: 0.0,
-                    }
-                }
-            }
-            Some(x) => {
-                let load: Real = set.iter().map(|&c| self.load(pose, c).min(x)).sum();
-                let regrasps = if self.moves {
-                    0.0
-                } else {
-                    let left = set.len() - self.overlap(&set);
-                    x * left as Real
-                };
-                let h = load.max(regrasps);
-                PathCost {
+        if self.moves {
+            // Cells change without regrasps: each finger's own least.
+            return match self.regrasp_cost {
+                None if hub => PathCost {
+                    hub_arcs: 1,
+                    sum: 0.0,
+                },
+                None => PathCost {
                     hub_arcs: 0,
-                    sum: if hub { h + x / 2.0 } else { h },
-                }
+                    sum: loads.iter().sum(),
+                },
+                Some(x) => PathCost {
+                    hub_arcs: 0,
+                    sum: loads.iter().map(|&l| l.min(x)).sum::<Real>()
+                        + if hub { x / 2.0 } else { 0.0 },
+                },
+            };
+        }
+        // min over the kept subsets T of (regrasps of the others, load of T).
+        let mut best: Option<PathCost> = None;
+        for mask in self.kept(&set) {
+            let kept = mask.count_ones() as u64;
+            let load: Real = (0..set.len())
+                .filter(|&k| mask & (1 << k) != 0)
+                .map(|k| loads[k])
+                .sum();
+            let regrasps = set.len() as u64 - kept;
+            let h = match self.regrasp_cost {
+                None => PathCost {
+                    hub_arcs: 2 * regrasps + u64::from(hub),
+                    sum: load,
+                },
+                Some(x) => PathCost {
+                    hub_arcs: 0,
+                    sum: x * regrasps as Real + load + if hub { x / 2.0 } else { 0.0 },
+                },
+            };
+            if best.is_none_or(|b| h.key() < b.key()) {
+                best = Some(h);
             }
         }
+        best.expect("the empty subset is always kept")
     }
 }

@@ -71,13 +71,13 @@ impl PathCost {
 
     /// A total order for the search's queue: path costs are finite and not
     /// negative, where it agrees with the derived order.
-    fn key(&self) -> (u64, OrdReal) {
+    pub(crate) fn key(&self) -> (u64, OrdReal) {
         (self.hub_arcs, OrdReal(self.sum))
     }
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct OrdReal(Real);
+pub(crate) struct OrdReal(Real);
 
 impl Eq for OrdReal {}
 
