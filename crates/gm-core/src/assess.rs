@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::contact::{self, Coords, FingerPoint, GeometryFault, PlacedFinger};
 use crate::math::{Pose, Real, Twist, Vector, vector};
 use crate::scene::Scene;
-use crate::stability::{Mode, Solver, StabilityStatus};
+use crate::stability::{Contact, Mode, Solver, StabilityStatus};
 
 /// What a reported contact is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -140,18 +140,15 @@ pub fn assess(
     assess_modes(scene, state, coords, fingers, twist, &[], solver)
 }
 
-/// [`assess`] with the fingers' contact modes given: finger i slides or
-/// sticks as `finger_modes[i]` says (sticking where the list is short), as
-/// while a finger slides over the object.
-pub fn assess_modes(
+/// The LP contacts of a configuration, or the report of why it is invalid.
+pub(crate) fn configuration(
     scene: &Scene,
     state: usize,
     coords: &Coords,
     fingers: &[Real],
     twist: Option<&Twist>,
     finger_modes: &[Mode],
-    solver: &Solver,
-) -> Assessment {
+) -> Result<Configuration, Assessment> {
     let world = scene.world();
     let st = &scene.states()[state];
     let object = world.object();
@@ -169,7 +166,7 @@ pub fn assess_modes(
             fingers,
         };
     let Some(pose) = st.pose(object, coords) else {
-        return invalid(None, GeometryFault::Undetermined, Vec::new());
+        return Err(invalid(None, GeometryFault::Undetermined, Vec::new()));
     };
     let placed: Vec<Option<PlacedFinger>> = fingers
         .iter()
@@ -190,19 +187,19 @@ pub fn assess_modes(
         })
         .collect();
     if let Some(finger) = placed.iter().position(Option::is_none) {
-        return invalid(
+        return Err(invalid(
             Some(&pose),
             GeometryFault::FingerOnVertex { finger },
             reports,
-        );
+        ));
     }
     let placed: Vec<PlacedFinger> = placed.into_iter().flatten().collect();
     let mut contacts = match st.environment_contacts(world, &pose, twist) {
         Ok(c) => c,
-        Err(fault) => return invalid(Some(&pose), fault, reports),
+        Err(fault) => return Err(invalid(Some(&pose), fault, reports)),
     };
     if let Err(fault) = contact::check_geometry(world, &pose, &placed) {
-        return invalid(Some(&pose), fault, reports);
+        return Err(invalid(Some(&pose), fault, reports));
     }
     // Who each LP contact is: the state's environment contacts, then the fingers.
     let who: Vec<(ContactKind, Option<String>, Option<usize>)> = st
@@ -221,8 +218,60 @@ pub fn assess_modes(
         }
         c
     }));
+    Ok(Configuration {
+        pose,
+        environment: who.iter().filter(|w| w.0 == ContactKind::Environment).count(),
+        contacts,
+        who,
+        fingers: reports,
+    })
+}
+
+/// A configuration's LP contacts, as [`configuration`] builds them.
+pub(crate) struct Configuration {
+    /// The object's pose.
+    pub pose: Pose,
+    /// The environment contacts, then the fingers'.
+    pub contacts: Vec<Contact>,
+    /// How many of them are environment contacts.
+    pub environment: usize,
+    /// Who each contact is: kind, element name, finger index.
+    pub who: Vec<(ContactKind, Option<String>, Option<usize>)>,
+    /// Every finger.
+    pub fingers: Vec<FingerReport>,
+}
+
+/// [`assess`] with the fingers' contact modes given: finger i slides or
+/// sticks as `finger_modes[i]` says (sticking where the list is short), as
+/// while a finger slides over the object.
+pub fn assess_modes(
+    scene: &Scene,
+    state: usize,
+    coords: &Coords,
+    fingers: &[Real],
+    twist: Option<&Twist>,
+    finger_modes: &[Mode],
+    solver: &Solver,
+) -> Assessment {
+    let Configuration {
+        pose,
+        contacts,
+        who,
+        fingers: reports,
+        ..
+    } = match configuration(scene, state, coords, fingers, twist, finger_modes) {
+        Ok(c) => c,
+        Err(invalid) => return invalid,
+    };
+    let object = scene.world().object();
     let centroid = pose.transform_point(object.centroid());
-    let margin = solver.margin(&contacts, centroid, object.weight(), true);
+    // The nominal parameters: intervals at their midpoints.
+    let margin = solver.margin(
+        &contacts,
+        pose.transform_point(object.center_of_mass()),
+        object.weight(),
+        true,
+    );
     let reason = match margin.status {
         StabilityStatus::NoEquilibrium => Some(
             "no contact forces balance gravity (force and moment balance is infeasible)"

@@ -607,12 +607,7 @@ pub fn test_arc_between(
             let env = contacts.len();
             contacts.extend(order.iter().map(|&j| p.fingers[j].contact(&world.fingers)));
             lp_solves += 1;
-            let margin = solver.margin(
-                &contacts,
-                p.pose.transform_point(object.centroid),
-                object.weight,
-                true,
-            );
+            let margin = solver.margin_under(&contacts, env, &p.pose, &world.uncertainty, true);
             if margin.value() <= d_min {
                 return None;
             }
@@ -852,13 +847,9 @@ pub fn hold_margin(
             .expect("nodes have valid fingers");
         contacts.push(f.contact(&world.fingers));
     }
+    let env = sample.contacts.len();
     solver
-        .margin(
-            &contacts,
-            pose.transform_point(world.object.centroid),
-            world.object.weight,
-            false,
-        )
+        .margin_under(&contacts, env, pose, &world.uncertainty, false)
         .value()
 }
 
@@ -1215,7 +1206,6 @@ pub fn test_finger_move(
         placed[0].point,
         placed[placed.len() - 1].point,
     );
-    let centroid = pose.transform_point(world.object.centroid);
     let env = sample.contacts.len();
     let mut lp_solves = 0;
     let mut best: Option<(FingerMotion, Real)> = None;
@@ -1236,7 +1226,7 @@ pub fn test_finger_move(
                 }
             }
             lp_solves += 1;
-            let margin = solver.margin(&contacts, centroid, world.object.weight, true);
+            let margin = solver.margin_under(&contacts, env, pose, &world.uncertainty, true);
             if margin.value() <= settings.d_min {
                 continue 'motion;
             }

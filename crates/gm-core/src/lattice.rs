@@ -573,14 +573,13 @@ fn sample_task(
         out.finger_penetrates = sets;
         return (found, out);
     }
-    let centroid = pose.transform_point(world.object.centroid);
     // chosen[0] = first < chosen[1] < ... < chosen[n-1], advanced like an odometer.
     let mut chosen: Vec<usize> = (first..first + n).collect();
     if chosen[n - 1] >= c {
         return (found, out);
     }
     'set: loop {
-        if let Some((d, forces)) = evaluate_set(world, sample, centroid, &chosen, solver, &mut out)
+        if let Some((d, forces)) = evaluate_set(world, sample, pose, &chosen, solver, &mut out)
         {
             found.push(Candidate {
                 pose: p,
@@ -616,7 +615,7 @@ fn sample_task(
 pub fn evaluate_set(
     world: &World,
     sample: &PoseSample,
-    centroid: crate::math::Vector,
+    pose: &crate::math::Pose,
     chosen: &[usize],
     solver: &CountingSolver,
     out: &mut Outcomes,
@@ -638,7 +637,8 @@ pub fn evaluate_set(
         }
         contacts.push(f.contact(&world.fingers));
     }
-    let margin = solver.margin(&contacts, centroid, world.object.weight, true);
+    let env = sample.contacts.len();
+    let margin = solver.margin_under(&contacts, env, pose, &world.uncertainty, true);
     match margin.status {
         StabilityStatus::Stable => out.stable += 1,
         StabilityStatus::Unstable => out.unstable += 1,

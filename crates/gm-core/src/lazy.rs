@@ -333,9 +333,7 @@ impl<'a> LazyGraph<'a> {
                     .map(usize::from)
                     .collect();
                 let mut out = Outcomes::default();
-                let centroid = pose.transform_point(world.object.centroid);
-                let found =
-                    lattice::evaluate_set(world, sample, centroid, &chosen, solver, &mut out);
+                let found = lattice::evaluate_set(world, sample, pose, &chosen, solver, &mut out);
                 let solved = out.geometry_faults() == 0;
                 (found, solved)
             })

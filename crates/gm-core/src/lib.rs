@@ -25,6 +25,9 @@
 //!     over either graph.
 //! 11. [`plan`]: the result, its steps and statistics.
 //!
+//! 12. [`certify`]: whether a plan's steps hold over a box of friction,
+//!     weight and centre of mass ([`stability::robust`]).
+//!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
 //! [`progress`] reports on it.
 //!
@@ -38,6 +41,7 @@
 //! simple polygons and splits them into convex pieces; [`error`] the errors.
 
 pub mod assess;
+pub mod certify;
 pub mod contact;
 pub mod error;
 pub mod graph;

@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::input::{self, MAX_INPUT_BYTES, ReadFailure};
 use crate::math::Real;
 use crate::scene::{Scene, SceneSpec};
+use crate::stability::robust::{Bound, Corner};
 use crate::stability::{Solver, StabilityStatus};
 use crate::states::StatePath;
 
@@ -442,7 +443,27 @@ pub struct Step {
     /// regrasps and transitions.
     #[serde(default)]
     pub motion: Option<Motion>,
+    /// The worst margin over the scene's box of friction, weight and centre
+    /// of mass ([`crate::certify`]); only where the scene gives one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<Robust>,
 }
+
+/// The worst margin of one step over the box: what a plan step reports as
+/// `robust`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Robust {
+    /// The least d over the box and over every configuration the step is
+    /// checked at; `None` where balance is impossible somewhere in the box.
+    pub d_worst: Option<Real>,
+    /// The parameter values where it lies.
+    pub at: Corner,
+    /// `exact`, `lower` (a proved lower bound) or `refused` (not certified).
+    pub bound: Bound,
+    /// Whether d > d_min holds over the whole box (and was not refused).
+    pub holds: bool,
+}
+
 
 /// The stability of a configuration under the motion that reaches it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -229,6 +229,12 @@ fn plan_states(
         GraphMode::Eager => plan_eager(scene, &budget, &cells, solver, progress)?,
         GraphMode::Lazy => plan_lazy(scene, &cells, solver, progress)?,
     };
+    if crate::certify::has_box(scene) && plan.status == PlanStatus::Found {
+        let cert = crate::certify::certify(scene, &plan, &settings.solver);
+        for (step, r) in plan.steps.iter_mut().zip(cert.steps) {
+            step.robust = Some(r);
+        }
+    }
     plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
     plan.stats.fallbacks = solver.fallbacks();
     plan.stats.threads = threads;
@@ -909,6 +915,7 @@ fn report(
             cost: step_cost,
             stability,
             motion,
+            robust: None,
         });
     }
     let count = |kind| steps.iter().filter(|s| s.kind == kind).count();

@@ -9,6 +9,7 @@
 //! non-negative friction and positive force limits.
 
 use crate::math::{Real, Vector, right_of};
+use crate::stability::robust::Uncertainty;
 use crate::stability::{Contact, Mode};
 
 /// A polygonal object: any simple polygon, convex or not.
@@ -16,6 +17,8 @@ use crate::stability::{Contact, Mode};
 pub struct Object {
     pub(crate) vertices: Vec<Vector>,
     pub(crate) centroid: Vector,
+    /// The nominal centre of mass, object frame (the centroid unless given).
+    pub(crate) center_of_mass: Vector,
     pub(crate) weight: Real,
     pub(crate) arc_lengths: Vec<Real>,
     /// Convex pieces whose union is the polygon ([`crate::polygon::convex_pieces`]).
@@ -32,12 +35,17 @@ impl Object {
         &self.vertices
     }
 
-    /// Area centroid, object frame; gravity acts here.
+    /// Area centroid, object frame.
     pub fn centroid(&self) -> Vector {
         self.centroid
     }
 
-    /// Weight M·g.
+    /// The nominal centre of mass, object frame; gravity acts here.
+    pub fn center_of_mass(&self) -> Vector {
+        self.center_of_mass
+    }
+
+    /// Weight M·g (nominal: an interval's midpoint).
     pub fn weight(&self) -> Real {
         self.weight
     }
@@ -279,7 +287,7 @@ impl Fingers {
         self.clearance
     }
 
-    /// μ between object and fingers.
+    /// μ between object and fingers (nominal: an interval's midpoint).
     pub fn mu(&self) -> Real {
         self.mu
     }
@@ -305,6 +313,9 @@ impl Fingers {
 /// The object, the environment, friction, limits and fingers.
 #[derive(Clone, Debug)]
 pub struct World {
+    /// The box of friction, weight and centre of mass every margin is taken
+    /// over ([`crate::stability::robust`]).
+    pub(crate) uncertainty: Uncertainty,
     pub(crate) object: Object,
     pub(crate) environment: Vec<Element>,
     pub(crate) mu_environment: Real,
@@ -373,7 +384,21 @@ impl World {
         self.environment.iter().position(|e| e.name == name)
     }
 
-    /// μ between object and environment.
+    /// The box of friction, weight and centre of mass that margins are taken
+    /// over; a single point unless the scene gives intervals or a region.
+    pub fn uncertainty(&self) -> &Uncertainty {
+        &self.uncertainty
+    }
+
+    /// The world with margins taken over the box `u` instead.
+    pub fn with_uncertainty(&self, u: Uncertainty) -> World {
+        World {
+            uncertainty: u,
+            ..self.clone()
+        }
+    }
+
+    /// μ between object and environment (nominal: an interval's midpoint).
     pub fn mu_environment(&self) -> Real {
         self.mu_environment
     }

@@ -460,7 +460,7 @@ impl Figure {
             })
             .filter_map(|c| c.force)
             .map(|f| vector(f[0], f[1]).length())
-            .fold(scene.object.weight, Real::max);
+            .fold(scene.object.weight.bounds().1, Real::max);
         // The largest force is drawn half as long as the object is wide.
         let force_scale = 0.5 * size / largest_force;
         let moves = steps.len().saturating_sub(1);
@@ -787,15 +787,15 @@ impl Figure {
         };
         let parameters = format!(
             "μ environment {} · μ fingers {} · f_max {} / {} · d_min {} · {} finger{} of radius {} · weight {}",
-            number_text(scene.friction.environment, 3),
-            number_text(scene.friction.fingers, 3),
+            uncertain_text(scene.friction.environment, 3),
+            uncertain_text(scene.friction.fingers, 3),
             number_text(scene.limits.environment_normal_force, 3),
             number_text(scene.limits.finger_normal_force, 3),
             number_text(scene.planner.d_min, 4),
             scene.fingers.count,
             if scene.fingers.count == 1 { "" } else { "s" },
             number_text(scene.fingers.radius, 3),
-            number_text(scene.object.weight, 3)
+            uncertain_text(scene.object.weight, 3)
         );
 
         let mut legend: Vec<LegendEntry> = states
@@ -839,7 +839,7 @@ impl Figure {
                 label: format!(
                     "force {} (weight {})",
                     number_text(force, 3),
-                    number_text(scene.object.weight, 3)
+                    uncertain_text(scene.object.weight, 3)
                 ),
                 colour: INK.to_string(),
                 force,
@@ -1030,6 +1030,16 @@ pub(super) fn number_text(v: Real, digits: usize) -> String {
         s
     };
     if s == "-0" { "0".into() } else { s }
+}
+
+/// [`number_text`] of a value, or `[lo, hi]` of an interval.
+pub(super) fn uncertain_text(v: crate::scene::Uncertain, digits: usize) -> String {
+    match v {
+        crate::scene::Uncertain::Value(v) => number_text(v, digits),
+        crate::scene::Uncertain::Interval([lo, hi]) => {
+            format!("[{}, {}]", number_text(lo, digits), number_text(hi, digits))
+        }
+    }
 }
 
 /// The least round number (1, 2 or 5 times a power of ten) at least `f`.

@@ -28,7 +28,7 @@ pub mod validate;
 pub use spec::{
     ContactSpec, CoordinateSpec, DEFAULT_MAX_CANDIDATES, DEFAULT_MAX_MEMORY, ElementSpec,
     FORMAT_VERSION, FingersSpec, FrictionSpec, HalfPlaneSpec, LimitsSpec, ObjectSpec, PlannerSpec,
-    PoseSpec, RangeSpec, SceneSpec, StateSpec, WorkspaceSpec,
+    PoseSpec, RangeSpec, RegionSpec, SceneSpec, StateSpec, Uncertain, WorkspaceSpec,
 };
 
 /// Planner settings, checked; read through [`Scene::planner`].

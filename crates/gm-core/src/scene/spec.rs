@@ -61,9 +61,137 @@ pub struct ObjectSpec {
     /// object's frame.
     #[serde(deserialize_with = "strict::points")]
     pub vertices: Vec<[Real; 2]>,
-    /// Weight M·g (force units); gravity acts along -y of the world at the
-    /// polygon's area centroid.
-    pub weight: Real,
+    /// Weight M·g (force units), or an interval `[lo, hi]` of weights the
+    /// plan must hold for; gravity acts along -y of the world at the centre
+    /// of mass.
+    pub weight: Uncertain,
+    /// The centre of mass `[x, y]`, object frame. Omitted, the polygon's
+    /// area centroid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<[Real; 2]>,
+    /// Where the centre of mass may lie: a convex polygon (counter-clockwise,
+    /// object frame) or a radius around `center_of_mass`. Omitted, it lies
+    /// exactly at `center_of_mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass_region: Option<RegionSpec>,
+}
+
+/// A number, or an interval `[lo, hi]` of the values it may take.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Uncertain {
+    /// One value.
+    Value(Real),
+    /// Every value from `lo` to `hi`.
+    Interval([Real; 2]),
+}
+
+impl Uncertain {
+    /// `(lo, hi)`; both the value for a number.
+    pub fn bounds(&self) -> (Real, Real) {
+        match *self {
+            Uncertain::Value(v) => (v, v),
+            Uncertain::Interval([lo, hi]) => (lo, hi),
+        }
+    }
+
+    /// The value, or the interval's midpoint: what a single-valued report
+    /// (`gm stability`, the pictures) uses.
+    pub fn nominal(&self) -> Real {
+        let (lo, hi) = self.bounds();
+        if lo == hi { lo } else { 0.5 * (lo + hi) }
+    }
+}
+
+impl From<Real> for Uncertain {
+    fn from(v: Real) -> Self {
+        Uncertain::Value(v)
+    }
+}
+
+impl std::ops::MulAssign<Real> for Uncertain {
+    fn mul_assign(&mut self, s: Real) {
+        match self {
+            Uncertain::Value(v) => *v *= s,
+            Uncertain::Interval([lo, hi]) => {
+                *lo *= s;
+                *hi *= s;
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Uncertain {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            Uncertain::Value(v) => write!(f, "{v}"),
+            Uncertain::Interval([lo, hi]) => write!(f, "[{lo}, {hi}]"),
+        }
+    }
+}
+
+// By hand, as for [`CoordinateSpec`]: an untagged enum's error would hide
+// what is wrong.
+impl<'de> Deserialize<'de> for Uncertain {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Uncertain;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an interval `[lo, hi]`")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(Uncertain::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(Uncertain::Value(v as Real))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(Uncertain::Value(v as Real))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+                strict::Exact::<2>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(|e| Uncertain::Interval(e.0))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
+/// `object.center_of_mass_region`: a radius or a convex polygon.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum RegionSpec {
+    /// A disk of this radius around `center_of_mass`.
+    Radius(Real),
+    /// A convex polygon, counter-clockwise, object frame.
+    Polygon(Vec<[Real; 2]>),
+}
+
+impl<'de> Deserialize<'de> for RegionSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = RegionSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a radius or a list of points `[[x, y], ...]`")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(RegionSpec::Radius(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(RegionSpec::Radius(v as Real))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(RegionSpec::Radius(v as Real))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+                Vec::<strict::Exact<2>>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(|v| RegionSpec::Polygon(v.into_iter().map(|e| e.0).collect()))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 /// One `[[environment]]` element: exactly one of `half_plane` or `polygon`.
@@ -113,10 +241,10 @@ pub struct WorkspaceSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionSpec {
-    /// Object-environment coefficient μ.
-    pub environment: Real,
-    /// Object-finger coefficient μ.
-    pub fingers: Real,
+    /// Object-environment coefficient μ, or an interval `[lo, hi]`.
+    pub environment: Uncertain,
+    /// Object-finger coefficient μ, or an interval `[lo, hi]`.
+    pub fingers: Uncertain,
 }
 
 /// `[limits]`: f_max of eq. 3 and 6.
@@ -321,7 +449,7 @@ mod strict {
     use crate::math::Real;
 
     /// Exactly `N` numbers.
-    struct Exact<const N: usize>([Real; N]);
+    pub struct Exact<const N: usize>(pub [Real; N]);
 
     impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
         fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {

@@ -6,13 +6,14 @@ use std::collections::BTreeSet;
 
 use super::spec::{
     CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_THETA_STEP, ElementSpec, FORMAT_VERSION,
-    ObjectSpec, PlannerSpec, PoseSpec, SceneSpec, StateSpec, WorkspaceSpec,
+    ObjectSpec, PlannerSpec, PoseSpec, RegionSpec, SceneSpec, StateSpec, Uncertain, WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene};
 use crate::contact::state::{angle_close, face_angle, parallel_thetas};
 use crate::contact::{ContactState, Coordinate, EnvEdge, Range, StateContact};
 use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real, Vector, right_of, vector};
+use crate::stability::robust::{self, Interval, Uncertainty};
 use crate::states::Generation;
 use crate::world::{
     DEFAULT_CLEARANCE, Element, ElementShape, FingerGap, Fingers, MAX_FINGER_CELLS, Object,
@@ -31,11 +32,13 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         )
         .into());
     }
-    let object = build_object(&spec.object)?;
+    let mut object = build_object(&spec.object)?;
+    let (center_of_mass, centers) = center_of_mass_region(&spec.object, &object)?;
+    object.center_of_mass = center_of_mass;
     let environment = build_environment(&spec.environment)?;
     let f = &spec.friction;
-    non_negative("friction.environment", f.environment)?;
-    non_negative("friction.fingers", f.fingers)?;
+    let mu_environment = interval("friction.environment", f.environment, non_negative)?;
+    let mu_fingers = interval("friction.fingers", f.fingers, non_negative)?;
     positive(
         "limits.environment_normal_force",
         spec.limits.environment_normal_force,
@@ -67,10 +70,18 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
     let start = build_pose("start.pose", &spec.start)?;
     let goal = build_pose("goal.pose", &spec.goal)?;
     let workspace = spec.workspace.as_ref().map(build_workspace).transpose()?;
+    let uncertainty = Uncertainty {
+        mu_environment: (!mu_environment.is_point()).then_some(mu_environment),
+        mu_fingers: (!mu_fingers.is_point()).then_some(mu_fingers),
+        weight: interval("object.weight", spec.object.weight, positive)?,
+        centers,
+        d_min: spec.planner.d_min,
+    };
     let world = World {
+        uncertainty,
         object,
         environment,
-        mu_environment: f.environment,
+        mu_environment: f.environment.nominal(),
         fmax_environment: spec.limits.environment_normal_force,
         fingers,
         workspace,
@@ -826,6 +837,106 @@ fn non_negative(field: &str, v: Real) -> Result<Real, SceneError> {
     }
 }
 
+/// `value` as an interval, each end checked by `check` and lo ≤ hi.
+fn interval(
+    field: &str,
+    value: Uncertain,
+    check: fn(&str, Real) -> Result<Real, SceneError>,
+) -> Result<Interval, SceneError> {
+    let (lo, hi) = value.bounds();
+    if let Uncertain::Interval(_) = value {
+        check(&format!("{field}[0]"), lo)?;
+        check(&format!("{field}[1]"), hi)?;
+        if lo > hi {
+            return Err(SceneError::new(
+                field,
+                format!("the interval [{lo}, {hi}] has its low end above its high end"),
+            ));
+        }
+    } else {
+        check(field, lo)?;
+    }
+    Ok(Interval::new(lo, hi))
+}
+
+/// The centres of mass of Fact 2 ([`crate::stability::robust`]): the
+/// region's vertices, or the centre of mass alone; each inside the object.
+fn center_of_mass_region(
+    spec: &ObjectSpec,
+    object: &Object,
+) -> Result<(Vector, Vec<Vector>), SceneError> {
+    let inside = |p: Vector| {
+        let proj = object.shape().project_local_point(p, true);
+        proj.is_inside || (proj.point - p).length() <= 1e-9 * object.size
+    };
+    let center = match spec.center_of_mass {
+        Some(c) => {
+            let c = points("object.center_of_mass", &[c])?[0];
+            if !inside(c) {
+                return Err(SceneError::new(
+                    "object.center_of_mass",
+                    format!("[{}, {}] lies outside the object", c.x, c.y),
+                ));
+            }
+            c
+        }
+        None => object.centroid,
+    };
+    let field = "object.center_of_mass_region";
+    let region = match &spec.center_of_mass_region {
+        None => return Ok((center, vec![center])),
+        Some(RegionSpec::Radius(r)) => {
+            positive(field, *r)?;
+            robust::disk_polygon(center, *r)
+        }
+        Some(RegionSpec::Polygon(v)) => {
+            let v = points(field, v)?;
+            if v.len() < 3 || crate::polygon::signed_area(&v) <= 0.0 {
+                return Err(SceneError::new(
+                    field,
+                    "needs at least three counter-clockwise points enclosing an area",
+                ));
+            }
+            if (0..v.len()).any(|i| crate::polygon::is_reflex(&v, i)) {
+                return Err(SceneError::new(field, "the region must be convex"));
+            }
+            v
+        }
+    };
+    // Inside: every vertex and edge midpoint inside the object, and no object
+    // vertex (a reflex corner reaching in) strictly inside the region.
+    let n = region.len();
+    for i in 0..n {
+        for p in [region[i], 0.5 * (region[i] + region[(i + 1) % n])] {
+            if !inside(p) {
+                return Err(SceneError::new(
+                    field,
+                    format!(
+                        "the region reaches outside the object at [{}, {}] (a radius is \
+                         replaced by the {}-gon around its disk)",
+                        p.x,
+                        p.y,
+                        robust::DISK_SIDES
+                    ),
+                ));
+            }
+        }
+    }
+    let tol = 1e-9 * object.size;
+    if let Some(q) = object.vertices.iter().find(|&&q| {
+        (0..n).all(|i| {
+            let (a, b) = (region[i], region[(i + 1) % n]);
+            crate::math::cross(b - a, q - a) > tol * (b - a).length()
+        })
+    }) {
+        return Err(SceneError::new(
+            field,
+            format!("the object's corner [{}, {}] lies inside the region", q.x, q.y),
+        ));
+    }
+    Ok((center, region))
+}
+
 fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
     raw.iter()
         .enumerate()
@@ -886,7 +997,7 @@ fn pieces_shape(
 fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
     let vertices = points("object.vertices", &spec.vertices)?;
     let pieces = simple_polygon("object.vertices", &vertices)?;
-    positive("object.weight", spec.weight)?;
+    interval("object.weight", spec.weight, positive)?;
     let n = vertices.len();
     let centroid = crate::polygon::centroid(&vertices);
     let mut arc_lengths = vec![0.0];
@@ -905,7 +1016,8 @@ fn build_object(spec: &ObjectSpec) -> Result<Object, SceneError> {
     Ok(Object {
         vertices,
         centroid,
-        weight: spec.weight,
+        center_of_mass: centroid,
+        weight: spec.weight.nominal(),
         arc_lengths,
         pieces,
         shape,
@@ -1102,7 +1214,7 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
         gap,
         spacing: f.spacing,
         clearance: f.clearance.unwrap_or(DEFAULT_CLEARANCE * f.radius),
-        mu: spec.friction.fingers,
+        mu: spec.friction.fingers.nominal(),
         fmax: spec.limits.finger_normal_force,
     })
 }

@@ -14,7 +14,7 @@ use clarabel::solver::{
 use super::{Contact, FORCE_RULE_TOLERANCE, Margin, Mode, StabilityStatus, cone_norm, judge};
 use crate::math::{Real, Vector, cross};
 
-fn settings() -> DefaultSettings<Real> {
+pub(super) fn settings() -> DefaultSettings<Real> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)

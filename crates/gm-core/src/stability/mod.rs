@@ -47,10 +47,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{Real, Vector, right_of};
+use crate::math::{Pose, Real, Vector, right_of};
+use robust::Uncertainty;
 
 pub mod dense;
 pub mod interior_point;
+pub mod robust;
 
 pub use interior_point::stability_margin;
 
@@ -430,6 +432,34 @@ impl CountingSolver {
         with_forces: bool,
     ) -> Margin {
         let m = self.solver.margin(contacts, centroid, weight, with_forces);
+        if m.fallback {
+            self.fallbacks.fetch_add(1, Ordering::Relaxed);
+        }
+        m
+    }
+
+    /// The least margin over the box `u` ([`robust::worst_margin`]) of
+    /// `contacts` at the object's `pose`, the first `environment` of them
+    /// environment contacts; one LP, as [`CountingSolver::margin`], when the
+    /// box is a point.
+    pub fn margin_under(
+        &self,
+        contacts: &[Contact],
+        environment: usize,
+        pose: &Pose,
+        u: &Uncertainty,
+        with_forces: bool,
+    ) -> Margin {
+        if u.is_nominal() {
+            let point = pose.transform_point(u.centers[0]);
+            let mu = |i: Option<robust::Interval>| i.map(|i| i.lo);
+            if u.mu_environment.is_none() && u.mu_fingers.is_none() {
+                return self.margin(contacts, point, u.weight.lo, with_forces);
+            }
+            let c = robust::with_mu(contacts, environment, mu(u.mu_environment), mu(u.mu_fingers));
+            return self.margin(&c, point, u.weight.lo, with_forces);
+        }
+        let m = robust::worst_margin(&self.solver, contacts, environment, pose, u, with_forces).margin;
         if m.fallback {
             self.fallbacks.fetch_add(1, Ordering::Relaxed);
         }

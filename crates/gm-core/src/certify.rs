@@ -1,0 +1,339 @@
+//! Whether a plan holds over a box of friction, weight and centre of mass:
+//! `gm certify` and Python's `Plan.certify`.
+//!
+//! Entry points: [`certify`] checks a plan's steps against a scene's box
+//! ([`crate::stability::robust::Uncertainty`]) and [`certify_plan`] adds the
+//! largest interval of μ_env around the nominal over which the whole plan
+//! holds, found by bisection on that certified test.
+//!
+//! What each step is checked for, with the margin taken over the whole box
+//! ([`crate::stability::robust::worst_margin`]) and d > d_min required, as
+//! the planner's own checks require it:
+//! - every step: its configuration, all contacts sticking (the node);
+//! - a displacement: the arc from the previous step's configuration, at both
+//!   ends and `planner.arc_samples` interior points, under the arc's motion
+//!   (environment contacts slide where the motion makes them slide);
+//! - a regrasp: the hold of the other fingers while the moved one is off;
+//! - a finger slide or roll: the end configuration with the moving finger
+//!   sliding against its slip (a slide) or sticking (a roll). The points in
+//!   between that the planner samples along the finger's path are not
+//!   checked again here.
+
+use serde::{Deserialize, Serialize};
+
+use crate::assess::{Configuration, configuration};
+use crate::contact::{Axis, Coords, FingerPoint};
+use crate::error::Result;
+use crate::math::Real;
+use crate::plan::{Plan, Robust, StepKind};
+use crate::scene::{Scene, Uncertain};
+use crate::stability::robust::{Bound, Corner, Interval, Uncertainty, worst_margin};
+use crate::stability::{Mode, Solver};
+
+/// A plan's certificate over a box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Certificate {
+    /// Whether every step holds over the whole box.
+    pub holds: bool,
+    /// d_min of the scene.
+    pub d_min: Real,
+    /// The least d over all steps and the box.
+    pub d_worst: Option<Real>,
+    /// The step where it lies.
+    pub worst_step: Option<usize>,
+    /// The box: μ_env, μ_fingers and the weight as `[lo, hi]`, and the
+    /// centre-of-mass corners (object frame).
+    pub mu_environment: [Real; 2],
+    /// μ_fingers, `[lo, hi]`.
+    pub mu_fingers: [Real; 2],
+    /// The weight, `[lo, hi]`.
+    pub weight: [Real; 2],
+    /// The centres of mass whose corners decide (object frame).
+    pub center_of_mass: Vec<[Real; 2]>,
+    /// Each step's worst margin, in plan order.
+    pub steps: Vec<Robust>,
+    /// The largest interval `[lo, hi]` of μ_env around its nominal value
+    /// over which the whole plan holds (the other parameters as in the box),
+    /// to [`RANGE_TOLERANCE`]; `None` when it fails at the nominal itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_environment_range: Option<[Real; 2]>,
+    /// Whether that range's high end is only the search's cap
+    /// ([`RANGE_CAP`]): the plan may hold further.
+    #[serde(default)]
+    pub range_capped: bool,
+}
+
+/// Bisection stops when the bracket is this narrow (absolute, in μ).
+pub const RANGE_TOLERANCE: Real = 1e-3;
+
+/// The high end of μ_env searched: the larger of this and twice the nominal.
+pub const RANGE_CAP: Real = 2.0;
+
+impl Certificate {
+    /// One line: holds or not, the worst d and where, the μ_env range.
+    pub fn summary(&self) -> String {
+        let mut s = format!(
+            "{} over μ_env [{}, {}], μ_fingers [{}, {}], weight [{}, {}], {} centre{} of mass",
+            if self.holds { "holds" } else { "fails" },
+            self.mu_environment[0],
+            self.mu_environment[1],
+            self.mu_fingers[0],
+            self.mu_fingers[1],
+            self.weight[0],
+            self.weight[1],
+            self.center_of_mass.len(),
+            if self.center_of_mass.len() == 1 { "" } else { "s" },
+        );
+        if let (Some(i), Some(step)) = (self.worst_step, self.worst_step.map(|i| &self.steps[i])) {
+            let at = &step.at;
+            let mut place = Vec::new();
+            if let Some(m) = at.mu_environment {
+                place.push(format!("μ_env {m:.4}"));
+            }
+            if let Some(m) = at.mu_fingers {
+                place.push(format!("μ_fingers {m:.4}"));
+            }
+            place.push(format!("weight {}", at.weight));
+            place.push(format!(
+                "centre of mass [{:.4}, {:.4}]",
+                at.center_of_mass[0], at.center_of_mass[1]
+            ));
+            let d = self
+                .d_worst
+                .map_or("no equilibrium".to_string(), |d| format!("{d:.6}"));
+            s += &format!(
+                "; worst d {d} (d_min {}) at step {i} ({}), {}",
+                self.d_min,
+                place.join(", "),
+                step.bound.as_str()
+            );
+        }
+        match self.mu_environment_range {
+            Some([lo, hi]) => {
+                s += &format!(
+                    "; the plan holds for μ_env in [{lo:.3}, {hi:.3}{}]",
+                    if self.range_capped { "+" } else { "" }
+                );
+                if lo > 0.0 {
+                    s += &format!(" and fails below {lo:.3}");
+                }
+            }
+            None => s += "; the plan fails at the nominal μ_env",
+        }
+        s
+    }
+}
+
+/// The coordinates of a plan step in its state.
+fn step_coords(scene: &Scene, s: usize, coords: &std::collections::BTreeMap<String, Real>) -> Coords {
+    let base = scene.states()[s].lattice_coords(0);
+    Coords {
+        theta: coords.get("theta").copied().unwrap_or(base.theta),
+        slide: coords.get("slide").copied().or(base.slide),
+    }
+}
+
+/// The worst margin of one configuration over `u`.
+fn configuration_margin(
+    scene: &Scene,
+    u: &Uncertainty,
+    solver: &Solver,
+    s: usize,
+    coords: &Coords,
+    us: &[Real],
+    twist: Option<&crate::math::Twist>,
+    modes: &[Mode],
+) -> (Real, Corner, Bound) {
+    let none = Corner {
+        mu_environment: None,
+        mu_fingers: None,
+        weight: u.weight.lo,
+        center_of_mass: [u.centers[0].x, u.centers[0].y],
+    };
+    let Ok(Configuration {
+        pose,
+        contacts,
+        environment,
+        ..
+    }) = configuration(scene, s, coords, us, twist, modes)
+    else {
+        return (Real::NEG_INFINITY, none, Bound::Exact);
+    };
+    let r = worst_margin(solver, &contacts, environment, &pose, u, false);
+    let d = if r.bound == Bound::Refused {
+        Real::NEG_INFINITY
+    } else {
+        r.d
+    };
+    (d, r.at, r.bound)
+}
+
+/// Checks every step of `plan` (a found plan of `scene`) over the box of
+/// `scene`'s world, as the module docs list; the range of μ_env is left out.
+pub fn certify(scene: &Scene, plan: &Plan, solver: &Solver) -> Certificate {
+    certify_box(scene, plan, scene.world().uncertainty(), solver)
+}
+
+/// [`certify`] with the box `u`.
+fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> Certificate {
+    let world = scene.world();
+    let object = world.object();
+    let d_min = scene.planner().d_min;
+    let arc_samples = scene.planner().arc_samples;
+    let mut steps = Vec::with_capacity(plan.steps.len());
+    let mut prev: Option<(usize, Coords, Vec<Real>)> = None;
+    for step in &plan.steps {
+        let s = scene.state_index(&step.state).unwrap_or(0);
+        let coords = step_coords(scene, s, &step.coords);
+        let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
+        let mut worst = configuration_margin(scene, u, solver, s, &coords, &us, None, &[]);
+        let at = worst.1;
+        let mut take = |m: (Real, Corner, Bound)| {
+            let weaker = m.2 != Bound::Exact && worst.2 == Bound::Exact;
+            if m.0 < worst.0 || (m.0 == worst.0 && weaker) {
+                worst = m;
+            }
+        };
+        match (step.kind, &prev) {
+            (StepKind::Displace, Some((ps, from, _))) if *ps == s => {
+                let state = &scene.states()[s];
+                let axis = if (coords.theta - from.theta).abs() > 0.0 {
+                    Axis::Theta
+                } else {
+                    Axis::Slide
+                };
+                let delta = coords.get(axis) - from.get(axis);
+                for k in 0..arc_samples + 2 {
+                    let t = k as Real / (arc_samples + 1) as Real;
+                    let q = from.lerp(&coords, t);
+                    let Some(pose) = state.pose(object, &q) else {
+                        take((Real::NEG_INFINITY, at, Bound::Exact));
+                        continue;
+                    };
+                    let twist = state.twist(object, &q, &pose, axis).scaled(delta);
+                    take(configuration_margin(scene, u, solver, s, &q, &us, Some(&twist), &[]));
+                }
+            }
+            (StepKind::Regrasp, _) => {
+                if let Some(f) = step.finger_moved {
+                    let others: Vec<Real> = us
+                        .iter()
+                        .enumerate()
+                        .filter(|&(j, _)| j != f)
+                        .map(|(_, &u)| u)
+                        .collect();
+                    take(configuration_margin(scene, u, solver, s, &coords, &others, None, &[]));
+                }
+            }
+            (StepKind::FingerSlide, Some((_, _, before))) => {
+                if let Some(f) = step.finger_moved {
+                    let pose = scene.states()[s].pose(object, &coords);
+                    let radius = world.fingers().radius();
+                    let ends = pose.and_then(|pose| {
+                        let a = FingerPoint::at(object, before[f])?.placed(&pose, radius);
+                        let b = FingerPoint::at(object, us[f])?.placed(&pose, radius);
+                        Some((a, b))
+                    });
+                    if let Some((a, b)) = ends {
+                        let mut modes = vec![Mode::Stick; us.len()];
+                        modes[f] = Mode::Slide {
+                            sigma: crate::graph::slide_sigma(b.inward, a.point, b.point),
+                        };
+                        take(configuration_margin(scene, u, solver, s, &coords, &us, None, &modes));
+                    }
+                }
+            }
+            _ => {}
+        }
+        let (d, at, bound) = worst;
+        steps.push(Robust {
+            d_worst: d.is_finite().then_some(d),
+            at,
+            bound,
+            holds: d > d_min && bound != Bound::Refused,
+        });
+        prev = Some((s, coords, us));
+    }
+    let worst_step = steps
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            let v = |r: &Robust| r.d_worst.unwrap_or(Real::NEG_INFINITY);
+            v(a.1).total_cmp(&v(b.1))
+        })
+        .map(|(i, _)| i);
+    let range = |i: Option<Interval>, nominal: Real| i.map_or([nominal; 2], |i| [i.lo, i.hi]);
+    Certificate {
+        holds: !steps.is_empty() && steps.iter().all(|s| s.holds),
+        d_min,
+        d_worst: worst_step.and_then(|i| steps[i].d_worst),
+        worst_step,
+        mu_environment: range(u.mu_environment, world.mu_environment()),
+        mu_fingers: range(u.mu_fingers, world.fingers().mu()),
+        weight: [u.weight.lo, u.weight.hi],
+        center_of_mass: u.centers.iter().map(|c| [c.x, c.y]).collect(),
+        steps,
+        mu_environment_range: None,
+        range_capped: false,
+    }
+}
+
+/// [`certify`] of `plan` against its own scene with `overrides` set (as
+/// `gm certify --set`), and the largest interval of μ_env around the
+/// nominal (the override's value, or its midpoint) over which the whole
+/// plan holds, by bisection on the certified test at each end.
+pub fn certify_plan(
+    plan: &Plan,
+    overrides: &[(String, String)],
+    solver: &Solver,
+) -> Result<Certificate> {
+    let base = Scene::from_spec(plan.scene.clone())?;
+    let scene = Scene::from_toml_str_with(&base.to_toml_string(), None, overrides)?;
+    let mut cert = certify(&scene, plan, solver);
+    let nominal = scene.spec().friction.environment.nominal();
+    let u = scene.world().uncertainty().clone();
+    let holds_over = |lo: Real, hi: Real| {
+        let b = Uncertainty {
+            mu_environment: Some(Interval::new(lo, hi)),
+            ..u.clone()
+        };
+        certify_box(&scene, plan, &b, solver).holds
+    };
+    if holds_over(nominal, nominal) {
+        // Low end: holds over [lo, nominal] is monotone in lo.
+        let (mut bad, mut good) = (0.0, nominal);
+        if holds_over(0.0, nominal) {
+            good = 0.0;
+        } else {
+            while good - bad > RANGE_TOLERANCE {
+                let mid = 0.5 * (bad + good);
+                if holds_over(mid, nominal) { good = mid } else { bad = mid }
+            }
+        }
+        let lo = good;
+        let cap = RANGE_CAP.max(2.0 * nominal);
+        let (mut good_hi, mut bad_hi) = (nominal, cap);
+        let capped = holds_over(nominal, cap);
+        if capped {
+            good_hi = cap;
+        } else {
+            while bad_hi - good_hi > RANGE_TOLERANCE {
+                let mid = 0.5 * (good_hi + bad_hi);
+                if holds_over(nominal, mid) { good_hi = mid } else { bad_hi = mid }
+            }
+        }
+        cert.mu_environment_range = Some([lo, good_hi]);
+        cert.range_capped = capped;
+    }
+    Ok(cert)
+}
+
+/// `true` when the spec gives any interval or centre-of-mass region.
+pub fn has_box(scene: &Scene) -> bool {
+    let spec = scene.spec();
+    let interval = |v: Uncertain| matches!(v, Uncertain::Interval([lo, hi]) if lo != hi);
+    interval(spec.friction.environment)
+        || interval(spec.friction.fingers)
+        || interval(spec.object.weight)
+        || spec.object.center_of_mass_region.is_some()
+}
