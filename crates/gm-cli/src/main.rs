@@ -36,6 +36,8 @@ mod exit {
     pub const INVALID_GOAL: u8 = 4;
     /// `gm plan`: the graph does not join start and goal.
     pub const NO_PATH: u8 = 5;
+    /// `gm certify`: the plan does not hold over the whole box.
+    pub const NOT_CERTIFIED: u8 = 6;
 }
 
 #[derive(Parser)]
@@ -47,7 +49,7 @@ mod exit {
 tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
 (Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
     after_help = "Exit codes: 0 success (a plan was found), 1 failure (e.g. an output file could not be written), \
-2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path."
+2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path, 6 `gm certify`: the plan does not hold over the box."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -80,6 +82,24 @@ enum Command {
     /// Export a found plan's trajectory for a robot: the object's pose and each
     /// finger's disk centre, turning angle, force and contact, sampled in time.
     Export(ExportArgs),
+    /// Check whether a plan holds over intervals of friction and weight and a
+    /// centre-of-mass region (its own scene's, or set with --set): per step
+    /// and for the whole plan, the worst d and where, and the largest
+    /// interval of μ_env around the nominal over which the plan holds.
+    Certify(CertifyArgs),
+}
+
+#[derive(Args)]
+struct CertifyArgs {
+    /// The plan file (JSON, from `gm plan --out`).
+    plan: PathBuf,
+    /// Override a value of the plan's scene, e.g.
+    /// `--set friction.environment=[0.2,0.6]` (values in TOML syntax); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Print the certificate as one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -226,17 +246,20 @@ struct SceneArgs {
 
 impl SceneArgs {
     fn load(&self) -> Result<Scene, Error> {
-        let overrides = self
-            .overrides
-            .iter()
-            .map(|o| {
-                o.split_once('=')
-                    .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
-                    .ok_or_else(|| Error::argument("--set", format!("`{o}` is not KEY=VALUE")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Scene::from_toml_file_with(&self.scene, &overrides)
+        Scene::from_toml_file_with(&self.scene, &split_overrides(&self.overrides)?)
     }
+}
+
+/// `--set KEY=VALUE` arguments as (key, value) pairs.
+fn split_overrides(overrides: &[String]) -> Result<Vec<(String, String)>, Error> {
+    overrides
+        .iter()
+        .map(|o| {
+            o.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| Error::argument("--set", format!("`{o}` is not KEY=VALUE")))
+        })
+        .collect()
 }
 
 #[derive(Args)]
@@ -1001,6 +1024,40 @@ fn export(args: &ExportArgs, out: &mut String) -> Result<(), Failure> {
     Ok(())
 }
 
+fn certify(args: &CertifyArgs, out: &mut String) -> Result<u8, Failure> {
+    let name = args.plan.display().to_string();
+    let plan = gm_core::Plan::from_json_file(&name)?;
+    if plan.status != gm_core::PlanStatus::Found {
+        return Err(Error::PlanFile {
+            path: name,
+            reason: format!("the plan has status `{}`: only a found plan can be certified", plan.status.as_str()),
+        }
+        .into());
+    }
+    let overrides = split_overrides(&args.overrides)?;
+    let cert = gm_core::certify::certify_plan(&plan, &overrides, &plan.stats.solver)?;
+    if args.json {
+        outln!(out, "{}", serde_json::to_string_pretty(&cert).expect("certificates serialise"));
+    } else {
+        for (i, (step, r)) in plan.steps.iter().zip(&cert.steps).enumerate() {
+            let d = r.d_worst.map_or("no equilibrium".into(), |d| format!("{d:.6}"));
+            let mu = r.at.mu_environment.map_or(String::new(), |m| format!(" μ_env {m:.4}"));
+            outln!(
+                out,
+                "step {i:3} {:<12} {} d_worst {d} ({}) at{mu} weight {} com [{:.4}, {:.4}]",
+                step.kind.as_str(),
+                if r.holds { "holds" } else { "FAILS" },
+                r.bound.as_str(),
+                r.at.weight,
+                r.at.center_of_mass[0],
+                r.at.center_of_mass[1],
+            );
+        }
+        outln!(out, "{}", cert.summary());
+    }
+    Ok(if cert.holds { exit::OK } else { exit::NOT_CERTIFIED })
+}
+
 /// The process's peak resident memory in KiB, where the system reports it (Linux).
 fn peak_memory() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -1020,6 +1077,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan(args, &mut out),
         Command::Render(args) => render(args, &mut out).map(|()| exit::OK),
         Command::Export(args) => export(args, &mut out).map(|()| exit::OK),
+        Command::Certify(args) => certify(args, &mut out),
     };
     // A closed pipe (`gm ... | head`) is not an error worth a panic.
     let _ = std::io::stdout().write_all(out.as_bytes());

@@ -280,8 +280,8 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
 
 /// [`certify`] of `plan` against its own scene with `overrides` set (as
 /// `gm certify --set`), and the largest interval of μ_env around the
-/// nominal (the override's value, or its midpoint) over which the whole
-/// plan holds, by bisection on the certified test at each end.
+/// nominal (the plan's own scene's value, or its midpoint) over which the
+/// whole plan holds, by bisection on the certified test at each end.
 pub fn certify_plan(
     plan: &Plan,
     overrides: &[(String, String)],
@@ -290,7 +290,7 @@ pub fn certify_plan(
     let base = Scene::from_spec(plan.scene.clone())?;
     let scene = Scene::from_toml_str_with(&base.to_toml_string(), None, overrides)?;
     let mut cert = certify(&scene, plan, solver);
-    let nominal = scene.spec().friction.environment.nominal();
+    let nominal = base.spec().friction.environment.nominal();
     let u = scene.world().uncertainty().clone();
     let holds_over = |lo: Real, hi: Real| {
         let b = Uncertainty {
