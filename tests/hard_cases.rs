@@ -55,8 +55,8 @@ fn zero_friction_leaves_no_stable_node() {
     // With μ = 0 a sticking contact's cone margin is -|f_x| ≤ 0, so d ≤ 0
     // everywhere (eq. 2): the start has no node and the reason says so.
     let mut spec = tumbling();
-    spec.friction.environment = 0.0;
-    spec.friction.fingers = 0.0;
+    spec.friction.environment = 0.0.into();
+    spec.friction.fingers = 0.0.into();
     let scene = Scene::from_spec(spec).unwrap();
     let plan = Planner::new(&scene).plan().unwrap();
     assert_eq!(plan.status, PlanStatus::InvalidStart);
@@ -207,7 +207,7 @@ fn scaled_scenes_give_the_same_plan_up_to_scale() {
 #[test]
 fn zero_environment_friction_alone_is_named_as_the_cause() {
     let mut spec = tumbling();
-    spec.friction.environment = 0.0;
+    spec.friction.environment = 0.0.into();
     let scene = Scene::from_spec(spec).unwrap();
     let plan = Planner::new(&scene).plan().unwrap();
     assert_eq!(plan.status, PlanStatus::InvalidStart);

@@ -641,7 +641,7 @@ fn slippery_tumbling_needs_regrasps_where_grippy_tumbling_needs_none() {
     // shows it: none at 0.5, two at 0.2.
     let at = |mu: Real| {
         let mut spec = example("tumbling");
-        spec.friction.environment = mu;
+        spec.friction.environment = mu.into();
         plan(spec, 2)
     };
     let (scene, grippy) = at(0.5);
@@ -679,7 +679,7 @@ fn on_the_coarser_finger_lattice_both_slippery_results_fail_with_a_reason() {
     for name in ["tumbling", "slide-tumble-slide"] {
         let mut spec = example(name);
         spec.fingers.spacing = 0.25;
-        spec.friction.environment = 0.2;
+        spec.friction.environment = 0.2.into();
         let (scene, plan) = plan(spec, 2);
         assert_eq!(plan.status, PlanStatus::NoPath, "{name}");
         let reason = plan.reason.as_deref().unwrap();
@@ -958,7 +958,7 @@ fn with_motion(mut spec: SceneSpec, motion: &[&str]) -> SceneSpec {
 #[test]
 fn fingers_that_slide_and_roll_tumble_the_slippery_box_without_a_regrasp() {
     let mut spec = example("tumbling");
-    spec.friction.environment = 0.2;
+    spec.friction.environment = 0.2.into();
     let (_, fixed) = plan(spec.clone(), 2);
     assert_eq!(fixed.summary.regrasps, 2);
     let (scene, moving) = plan(with_motion(spec, &["slide", "roll"]), 2);
@@ -979,7 +979,7 @@ fn every_finger_motion_of_the_examples_passes_the_invariants() {
         ("slide-tumble-slide", 0.2, 0.25, &["slide", "roll"][..]),
     ] {
         let mut spec = with_motion(example(name), motion);
-        spec.friction.environment = mu;
+        spec.friction.environment = mu.into();
         spec.fingers.spacing = spacing;
         let (scene, p) = plan(spec, 2);
         if p.status == PlanStatus::Found {

@@ -178,7 +178,7 @@ fn raising_environment_friction_past_every_binding_value_changes_nothing() {
     // within rounding, so every larger μ gives the same LPs.
     let with = |mu: Real| {
         let mut spec = coarse_tumbling();
-        spec.friction.environment = mu;
+        spec.friction.environment = mu.into();
         plan(spec)
     };
     let reference = with(1e100);

@@ -14,7 +14,7 @@ fn box_scene(mu: Real) -> Scene {
     ))
     .expect("the example exists");
     let mut spec: gm_core::scene::SceneSpec = toml::from_str(&text).expect("the example parses");
-    spec.friction.environment = mu;
+    spec.friction.environment = mu.into();
     Scene::from_spec(spec).expect("the example is valid")
 }
 

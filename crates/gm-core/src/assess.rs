@@ -141,7 +141,7 @@ pub fn assess(
 }
 
 /// The LP contacts of a configuration, or the report of why it is invalid.
-pub(crate) fn configuration(
+pub fn configuration(
     scene: &Scene,
     state: usize,
     coords: &Coords,
@@ -228,7 +228,7 @@ pub(crate) fn configuration(
 }
 
 /// A configuration's LP contacts, as [`configuration`] builds them.
-pub(crate) struct Configuration {
+pub struct Configuration {
     /// The object's pose.
     pub pose: Pose,
     /// The environment contacts, then the fingers'.

@@ -1,0 +1,390 @@
+//! Margins over a box of friction, weight and centre of mass
+//! (`stability::robust`), plans that hold over it and their certificates
+//! (`certify`): every exactness claim against dense sampling with clarabel,
+//! certified plan steps against dense sampling, and the scene keys' errors.
+
+use gm_core::assess::{Configuration, configuration};
+use gm_core::certify::certify_plan;
+use gm_core::contact::{Axis, Coords};
+use gm_core::math::{Pose, Real, Vector, vector};
+use gm_core::plan::{Plan, StepKind};
+use gm_core::stability::robust::{Bound, Interval, Uncertainty, worst_margin};
+use gm_core::stability::{Contact, Mode, Solver, stability_margin};
+use gm_core::{Error, Planner, Scene};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
+    let path = format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Scene::from_toml_file_with(path, &o).expect("the example is valid")
+}
+
+fn plan(scene: &Scene) -> Plan {
+    let p = Planner::new(scene).plan().unwrap();
+    assert_eq!(p.status, gm_core::PlanStatus::Found, "{:?}", p.reason);
+    p
+}
+
+/// The LP's d by clarabel, with μ of the first `env` contacts `mu_env` and
+/// of the rest `mu_f`, weight `w` at `com` (world).
+fn reference(contacts: &[Contact], env: usize, mu_env: Real, mu_f: Real, com: Vector, w: Real) -> Real {
+    let c: Vec<Contact> = contacts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Contact {
+            mu: if i < env { mu_env } else { mu_f },
+            ..*c
+        })
+        .collect();
+    stability_margin(&c, com, w, false).value()
+}
+
+fn floor(x: Real, mode: Mode) -> Contact {
+    Contact {
+        point: vector(x, 0.0),
+        normal: vector(0.0, 1.0),
+        mu: 0.5,
+        fmax: 10.0,
+        mode,
+    }
+}
+
+fn finger(point: Vector, normal: Vector) -> Contact {
+    Contact {
+        point,
+        normal,
+        mu: 0.5,
+        fmax: 10.0,
+        mode: Mode::Stick,
+    }
+}
+
+fn mu_box(env: Interval) -> Uncertainty {
+    Uncertainty {
+        mu_environment: Some(env),
+        ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
+    }
+}
+
+/// The least of `f` over `n` evenly spaced values of `interval`.
+fn sampled_min(interval: Interval, n: usize, f: impl Fn(Real) -> Real) -> Real {
+    (0..n)
+        .map(|k| f(interval.lo + (interval.hi - interval.lo) * k as Real / (n - 1) as Real))
+        .fold(Real::INFINITY, Real::min)
+}
+
+#[test]
+fn sticking_only_the_low_end_decides() {
+    // A box on two floor corners pushed sideways by a finger on its left
+    // face: friction must carry the push, so d grows with μ_env.
+    let contacts = [
+        floor(-2.0, Mode::Stick),
+        floor(2.0, Mode::Stick),
+        finger(vector(-2.0, 1.0), vector(1.0, 0.0)),
+    ];
+    let interval = Interval::new(0.05, 1.5);
+    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &mu_box(interval), false);
+    assert_eq!(r.bound, Bound::Exact);
+    assert_eq!(r.at.mu_environment, Some(0.05));
+    let sampled = sampled_min(interval, 200, |mu| {
+        reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0)
+    });
+    assert!((r.d - sampled).abs() < 1e-7, "{} vs {sampled}", r.d);
+    // The claim would fail for a single cone side: its margin falls with μ
+    // (see the unit test in stability::robust); here d never does.
+    let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
+    assert!(d(1.5) >= d(0.05));
+}
+
+#[test]
+fn weight_and_centre_of_mass_the_vertices_decide() {
+    // Two corners and a finger pressing down on the top face: the worst
+    // case over a square region of the centre of mass and a weight interval.
+    let contacts = [
+        floor(-2.0, Mode::Stick),
+        floor(2.0, Mode::Stick),
+        finger(vector(0.5, 2.0), vector(0.0, -1.0)),
+    ];
+    let region = vec![
+        vector(-1.5, 0.5),
+        vector(1.8, 0.5),
+        vector(1.8, 1.5),
+        vector(-1.5, 1.5),
+    ];
+    let u = Uncertainty {
+        weight: Interval::new(0.5, 3.0),
+        centers: region.clone(),
+        ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
+    };
+    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &u, false);
+    assert_eq!(r.bound, Bound::Exact);
+    // Dense sampling of the box: 200 weights, 60 points inside the region.
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut least = Real::INFINITY;
+    for k in 0..200 {
+        let w = 0.5 + 2.5 * k as Real / 199.0;
+        for _ in 0..60 {
+            let c = vector(rng.random_range(-1.5..1.8), rng.random_range(0.5..1.5));
+            least = least.min(reference(&contacts, 2, 0.5, 0.5, c, w));
+        }
+    }
+    assert!(r.d <= least + 1e-7, "{} above sampled {least}", r.d);
+    // The worst case is at a corner: the sampled minimum approaches it.
+    let corner = region
+        .iter()
+        .flat_map(|&c| [0.5, 3.0].map(|w| reference(&contacts, 2, 0.5, 0.5, c, w)))
+        .fold(Real::INFINITY, Real::min);
+    assert!((r.d - corner).abs() < 1e-7);
+    // Had the centroid alone been checked, the margin would be larger: the
+    // region matters.
+    let nominal = reference(&contacts, 2, 0.5, 0.5, vector(0.0, 1.0), 1.0);
+    assert!(nominal > r.d + 1e-3);
+}
+
+#[test]
+fn one_sliding_contact_the_ends_decide() {
+    // A box sliding right on its two floor corners (one friction wrench) and
+    // pushed by a finger low on its left face: too little μ and the finger
+    // must push hard... too much and it cannot push enough before f_max.
+    let slide = Mode::Slide { sigma: -1.0 };
+    let contacts = [
+        floor(-2.0, slide),
+        floor(2.0, slide),
+        Contact {
+            fmax: 0.8,
+            ..finger(vector(-2.0, 0.5), vector(1.0, 0.0))
+        },
+    ];
+    let interval = Interval::new(0.1, 1.2);
+    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &mu_box(interval), false);
+    assert_eq!(r.bound, Bound::Exact);
+    let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
+    let sampled = sampled_min(interval, 400, d);
+    assert!((r.d - sampled).abs() < 1e-7, "{} vs {sampled}", r.d);
+    // Not monotone: here the high end decides, where Fact 1 would take the low.
+    assert!(d(1.2) < d(0.1), "{} {}", d(1.2), d(0.1));
+    assert_eq!(r.at.mu_environment, Some(1.2));
+}
+
+#[test]
+fn sliding_and_sticking_sharing_mu_get_a_proved_lower_bound() {
+    // One corner slides, a side contact of the same μ sticks: the piece LP.
+    let contacts = [
+        floor(2.0, Mode::Slide { sigma: 1.0 }),
+        Contact {
+            point: vector(-2.0, 1.0),
+            normal: vector(1.0, 0.0),
+            ..floor(0.0, Mode::Stick)
+        },
+        finger(vector(0.0, 2.0), vector(0.0, -1.0)),
+        finger(vector(2.0, 1.5), vector(-1.0, 0.0)),
+    ];
+    let interval = Interval::new(0.2, 0.8);
+    let u = Uncertainty {
+        d_min: 0.01,
+        ..mu_box(interval)
+    };
+    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &u, false);
+    assert_eq!(r.bound, Bound::Lower);
+    let sampled = sampled_min(interval, 300, |mu| {
+        reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0)
+    });
+    assert!(r.d <= sampled + 1e-7, "bound {} above sampled {sampled}", r.d);
+    if r.d > u.d_min {
+        assert!(sampled > u.d_min);
+    }
+}
+
+/// Every configuration `certify` checks for a step, as (state, coords,
+/// fingers, twist): the node, the displacement arc's points under its
+/// motion, a regrasp's hold.
+fn checked(scene: &Scene, plan: &Plan) -> Vec<Configuration> {
+    let object = scene.world().object();
+    let mut out = Vec::new();
+    let mut prev: Option<(usize, Coords)> = None;
+    for step in &plan.steps {
+        let s = scene.state_index(&step.state).unwrap();
+        let base = scene.states()[s].lattice_coords(0);
+        let coords = Coords {
+            theta: step.coords.get("theta").copied().unwrap_or(base.theta),
+            slide: step.coords.get("slide").copied().or(base.slide),
+        };
+        let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
+        out.extend(configuration(scene, s, &coords, &us, None, &[]).ok());
+        match (step.kind, &prev) {
+            (StepKind::Displace, Some((ps, from))) if *ps == s => {
+                let axis = if coords.theta != from.theta { Axis::Theta } else { Axis::Slide };
+                let delta = coords.get(axis) - from.get(axis);
+                let m = scene.planner().arc_samples;
+                for k in 0..m + 2 {
+                    let q = from.lerp(&coords, k as Real / (m + 1) as Real);
+                    let st = &scene.states()[s];
+                    let pose = st.pose(object, &q).unwrap();
+                    let twist = st.twist(object, &q, &pose, axis).scaled(delta);
+                    out.extend(configuration(scene, s, &q, &us, Some(&twist), &[]).ok());
+                }
+            }
+            (StepKind::Regrasp, _) => {
+                let f = step.finger_moved.unwrap();
+                let others: Vec<Real> =
+                    us.iter().enumerate().filter(|&(j, _)| j != f).map(|(_, &u)| u).collect();
+                out.extend(configuration(scene, s, &coords, &others, None, &[]).ok());
+            }
+            _ => {}
+        }
+        prev = Some((s, coords));
+    }
+    out
+}
+
+/// Dense sampling of a certified plan: 200 values of μ_env and, where the
+/// scene has a region, 50 centres of mass inside it (each paired with
+/// random values of the other parameters), every LP by clarabel.
+fn check_by_sampling(scene: &Scene, plan: &Plan) {
+    let u = scene.world().uncertainty();
+    let d_min = scene.planner().d_min;
+    let mu_env = u.mu_environment.unwrap_or(Interval::point(scene.world().mu_environment()));
+    let mu_f = u.mu_fingers.unwrap_or(Interval::point(scene.world().fingers().mu()));
+    let mut rng = StdRng::seed_from_u64(11);
+    // Points of the region: convex combinations of its vertices.
+    let com = |rng: &mut StdRng| {
+        let w: Vec<Real> = u.centers.iter().map(|_| rng.random_range(0.0..1.0)).collect();
+        let sum: Real = w.iter().sum();
+        u.centers.iter().zip(&w).fold(vector(0.0, 0.0), |a, (c, w)| a + *c * (*w / sum))
+    };
+    let mut samples = Vec::new();
+    for k in 0..200 {
+        let m = mu_env.lo + (mu_env.hi - mu_env.lo) * k as Real / 199.0;
+        let c = com(&mut rng);
+        samples.push((m, rng.random_range(mu_f.lo..=mu_f.hi), rng.random_range(u.weight.lo..=u.weight.hi), c));
+    }
+    if u.centers.len() > 1 {
+        for &c in u.centers.iter() {
+            samples.push((mu_env.lo, mu_f.lo, u.weight.hi, c));
+        }
+        for _ in 0..50 {
+            let c = com(&mut rng);
+            samples.push((rng.random_range(mu_env.lo..=mu_env.hi), mu_f.lo, u.weight.lo, c));
+        }
+    }
+    assert!(plan.steps.iter().all(|s| s.robust.as_ref().is_some_and(|r| r.holds)));
+    for cfg in checked(scene, plan) {
+        for &(m, mf, w, c) in &samples {
+            let d = reference(&cfg.contacts, cfg.environment, m, mf, cfg.pose.transform_point(c), w);
+            assert!(d > d_min, "d {d} ≤ d_min at μ_env {m}, μ_f {mf}, W {w}, c {c:?}");
+        }
+    }
+}
+
+#[test]
+fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
+    let boxed = example("tumbling.toml", &[("friction.environment", "[0.2, 0.5]")]);
+    let low = example("tumbling.toml", &[("friction.environment", "0.2")]);
+    let high = example("tumbling.toml", &[("friction.environment", "0.5")]);
+    let (pb, pl, ph) = (plan(&boxed), plan(&low), plan(&high));
+    assert_eq!(ph.summary.regrasps, 0);
+    assert_eq!(pl.summary.regrasps, 2);
+    assert_eq!(pb.summary.regrasps, pl.summary.regrasps);
+    // Sticking only: the low end decides every node and arc, so the plan
+    // is the low end's, step for step.
+    assert_eq!(pb.summary.cost, pl.summary.cost);
+    for s in &pb.steps {
+        let r = s.robust.as_ref().unwrap();
+        assert_eq!(r.bound, Bound::Exact);
+        assert_eq!(r.at.mu_environment, Some(0.2));
+    }
+    check_by_sampling(&boxed, &pb);
+
+    // The μ 0.5 plan fails over the box, below a μ between 0.2 and 0.5.
+    let set = [("friction.environment".to_string(), "[0.2, 0.5]".to_string())];
+    let cert = certify_plan(&ph, &set, &Solver::Dense).unwrap();
+    assert!(!cert.holds);
+    let [lo, _] = cert.mu_environment_range.unwrap();
+    assert!(lo > 0.2 && lo < 0.5, "{lo}");
+    assert!(cert.summary().contains(&format!("fails below {lo:.3}")));
+    // Just above the named μ it holds and just below it fails, each by the
+    // clarabel LPs of every checked configuration.
+    let at = |mu: Real| {
+        let s = example("tumbling.toml", &[("friction.environment", &mu.to_string())]);
+        checked(&s, &ph).iter().all(|cfg| {
+            reference(&cfg.contacts, cfg.environment, mu, 0.5, cfg.pose.transform_point(s.world().object().center_of_mass()), 1.0)
+                > s.planner().d_min
+        })
+    };
+    assert!(at(lo + 1e-3));
+    assert!(!at(lo - 2e-3));
+    // The box plan itself holds over the box.
+    let cert = certify_plan(&pb, &set, &Solver::Dense).unwrap();
+    assert!(cert.holds, "{}", cert.summary());
+}
+
+#[test]
+fn a_centre_of_mass_region_plans_more_conservatively() {
+    // At μ_env 0.2 the tumbling plan's regrasps leave little margin.
+    let mu = ("friction.environment", "0.2");
+    let scene = example("tumbling.toml", &[mu, ("object.center_of_mass_region", "0.05")]);
+    let centroid = example("tumbling.toml", &[mu]);
+    let (pr, pc) = (plan(&scene), plan(&centroid));
+    check_by_sampling(&scene, &pr);
+    // Other finger places: the region's plan is not the centroid's.
+    let places = |p: &Plan| -> Vec<Vec<Real>> {
+        p.steps.iter().map(|s| s.stability.fingers.iter().map(|f| f.u).collect()).collect()
+    };
+    assert_ne!(places(&pr), places(&pc));
+    // The centroid's plan does not hold over the region; the region's does.
+    let set = [("object.center_of_mass_region".to_string(), "0.05".to_string())];
+    let cert = certify_plan(&pc, &set, &Solver::Dense).unwrap();
+    assert!(!cert.holds, "{}", cert.summary());
+    assert!(certify_plan(&pr, &set, &Solver::Dense).unwrap().holds);
+}
+
+#[test]
+fn sliding_plans_hold_by_sampling() {
+    // The box slides on two corners (Fact 3), tumbles (Fact 1) and slides.
+    let scene = example(
+        "slide-tumble-slide.toml",
+        &[("friction.environment", "[0.4, 0.5]"), ("object.weight", "[0.8, 1.2]")],
+    );
+    let p = plan(&scene);
+    check_by_sampling(&scene, &p);
+}
+
+#[test]
+fn bad_intervals_and_regions_name_their_key() {
+    let cases = [
+        ("friction.environment", "[0.5, 0.2]", "friction.environment", "low end above"),
+        ("friction.fingers", "[-0.1, 0.2]", "friction.fingers[0]", "negative"),
+        ("object.weight", "[0.0, 1.0]", "object.weight[0]", "positive"),
+        ("object.weight", "[1.0, 2.0, 3.0]", "object.weight", "2"),
+        ("object.weight", "nan", "object.weight", "finite"),
+        ("object.center_of_mass", "[5.0, 0.0]", "object.center_of_mass", "outside"),
+        ("object.center_of_mass_region", "1.5", "object.center_of_mass_region", "outside"),
+        ("object.center_of_mass_region", "-0.1", "object.center_of_mass_region", "positive"),
+        (
+            "object.center_of_mass_region",
+            "[[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]]",
+            "object.center_of_mass_region",
+            "convex",
+        ),
+        (
+            "object.center_of_mass_region",
+            "[[0.0, 0.0], [0.0, 0.5], [0.5, 0.0]]",
+            "object.center_of_mass_region",
+            "counter-clockwise",
+        ),
+    ];
+    for (key, value, field, reason) in cases {
+        let path = format!("{}/../../examples/tumbling.toml", env!("CARGO_MANIFEST_DIR"));
+        let err = Scene::from_toml_file_with(path, &[(key.to_string(), value.to_string())])
+            .expect_err(value);
+        let Error::Scene(e) = err else {
+            panic!("{key} = {value}: {err}")
+        };
+        assert_eq!(e.field, field, "{key} = {value}: {e}");
+        assert!(e.reason.contains(reason), "{key} = {value}: {}", e.reason);
+    }
+}
