@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::errors::{guard, internal_error, to_py_err};
-use crate::scene::{Scene, json_to_py, to_json_value};
+use crate::scene::{Scene, json_to_py, override_texts, to_json_value};
 use crate::stability::parse_solver;
 
 /// How often the waiting thread takes the GIL to run Python's signal handlers.
@@ -392,6 +392,41 @@ impl Plan {
         py.import("graspless.trajectory")?
             .getattr("_finish")?
             .call1((columns, t.notes.clone(), frame))
+    }
+
+    /// Whether the plan holds over intervals of friction and weight and a
+    /// centre-of-mass region, as `gm certify --json` reports it: a dict with
+    /// `holds`, `d_worst`, `worst_step`, the box, `steps` (each `d_worst`,
+    /// `at`, `bound`, `holds`) and `mu_environment_range`, the largest
+    /// interval of μ_env around the nominal over which the plan holds.
+    /// `overrides` as in `Scene.with_overrides`, e.g.
+    /// `{"friction.environment": [0.2, 0.6]}`; without them the plan's own
+    /// scene's box. Raises `ArgumentError` for a plan that was not found.
+    #[pyo3(signature = (overrides=None))]
+    fn certify<'py>(
+        &self,
+        py: Python<'py>,
+        overrides: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let texts = match overrides {
+            Some(o) => override_texts(py, o)?,
+            None => Vec::new(),
+        };
+        let value = guard(py, || {
+            if self.inner.status != gm_core::PlanStatus::Found {
+                return Err(Error::argument(
+                    "plan",
+                    format!(
+                        "the plan's status is `{}`: only a found plan can be certified",
+                        self.inner.status.as_str()
+                    ),
+                ));
+            }
+            let cert =
+                gm_core::certify::certify_plan(&self.inner, &texts, &self.inner.stats.solver)?;
+            to_json_value(&cert)
+        })?;
+        json_to_py(py, &value)
     }
 
     /// The plan as JSON text, the format of `gm plan --out`.

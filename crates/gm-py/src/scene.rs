@@ -28,6 +28,33 @@ pub struct Scene {
 }
 
 /// A JSON value as plain Python objects (dicts, lists, floats, ...).
+/// A dict of `key -> value` overrides as the (key, TOML text) pairs that
+/// `gm --set KEY=VALUE` gives; a list `[lo, hi]` is an interval.
+pub fn override_texts(
+    py: Python<'_>,
+    overrides: &Bound<'_, PyAny>,
+) -> PyResult<Vec<(String, String)>> {
+    let pairs: Vec<(String, serde_json::Value)> = pythonize::depythonize(overrides)
+        .map_err(|e| {
+            crate::errors::to_py_err(
+                py,
+                Error::argument("overrides", format!("give a dict of key -> value: {e}")),
+            )
+        })
+        .map(|m: std::collections::BTreeMap<String, serde_json::Value>| m.into_iter().collect())?;
+    guard(py, || {
+        pairs
+            .iter()
+            .map(|(key, value)| {
+                let v = toml::Value::try_from(value)
+                    .map_err(|e| SceneError::new(key, format!("{value} has no TOML form: {e}")))?;
+                Ok((key.clone(), v.to_string()))
+            })
+            .collect::<Result<Vec<_>, SceneError>>()
+            .map_err(Error::from)
+    })
+}
+
 pub fn json_to_py<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(pythonize::pythonize(py, value)?)
 }
@@ -80,29 +107,8 @@ impl Scene {
     /// plain Python numbers, strings, lists or dicts. Raises `SceneError`
     /// naming the key when it does not exist or the result is invalid.
     fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let pairs: Vec<(String, serde_json::Value)> = pythonize::depythonize(overrides)
-            .map_err(|e| {
-                crate::errors::to_py_err(
-                    py,
-                    Error::argument("overrides", format!("give a dict of key -> value: {e}")),
-                )
-            })
-            .map(|m: std::collections::BTreeMap<String, serde_json::Value>| {
-                m.into_iter().collect()
-            })?;
-        guard(py, || {
-            let texts = pairs
-                .iter()
-                .map(|(key, value)| {
-                    let v = toml::Value::try_from(value).map_err(|e| {
-                        SceneError::new(key, format!("{value} has no TOML form: {e}"))
-                    })?;
-                    Ok((key.clone(), v.to_string()))
-                })
-                .collect::<Result<Vec<_>, SceneError>>()?;
-            self.inner.with_overrides(&texts)
-        })
-        .map(|inner| Self { inner })
+        let texts = override_texts(py, overrides)?;
+        guard(py, || self.inner.with_overrides(&texts)).map(|inner| Self { inner })
     }
 
     /// The scene's fields as a dict of plain Python values, laid out as the

@@ -1,0 +1,64 @@
+#!/usr/bin/env python3
+"""Planning time over a box of parameters against nominal planning.
+
+For each example: `gm plan` at the scene's own values, then with
+friction.environment = [0.8 mu, mu], then with that and object.weight =
+[0.9 W, 1.1 W], then with a centre-of-mass region of radius 2 % of the
+object's size. Prints the median total seconds of `repeats` runs of each,
+the ratio to nominal and the regrasps found.
+
+Usage: scripts/bench-robust.py [GM_BINARY] [repeats]
+"""
+
+import pathlib
+import re
+import statistics
+import subprocess
+import sys
+import tomllib
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+GM = sys.argv[1] if len(sys.argv) > 1 else str(ROOT / "target" / "debug" / "gm")
+REPEATS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+
+
+def run(scene, sets):
+    args = [GM, "plan", str(scene)]
+    for k, v in sets:
+        args += ["--set", f"{k}={v}"]
+    times, regrasps = [], None
+    for _ in range(REPEATS):
+        out = subprocess.run(args, capture_output=True, text=True).stdout
+        m = re.search(r"total ([0-9.]+)", out)
+        times.append(float(m.group(1)) if m else float("nan"))
+        r = re.search(r"plan: (\d+) regrasps", out)
+        regrasps = r.group(1) if r else "none"
+    return statistics.median(times), regrasps
+
+
+def main():
+    print(f"{'example':34} {'nominal s':>10} {'mu box':>16} {'mu+W box':>16} {'CoM region':>16}")
+    for scene in sorted((ROOT / "examples").glob("*.toml")):
+        spec = tomllib.loads(scene.read_text())
+        mu = spec["friction"]["environment"]
+        w = spec["object"]["weight"]
+        xs = [v[0] for v in spec["object"]["vertices"]]
+        ys = [v[1] for v in spec["object"]["vertices"]]
+        size = max(max(xs) - min(xs), max(ys) - min(ys))
+        box = ("friction.environment", f"[{0.8 * mu:.4f}, {mu}]")
+        cases = [
+            [],
+            [box],
+            [box, ("object.weight", f"[{0.9 * w:.4f}, {1.1 * w:.4f}]")],
+            [("object.center_of_mass_region", f"{0.02 * size:.4f}")],
+        ]
+        results = [run(scene, c) for c in cases]
+        base = results[0][0]
+        cells = [f"{base:10.3f}"]
+        for t, r in results[1:]:
+            cells.append(f"{t:7.3f} {t / base:4.1f}x r{r:>2}")
+        print(f"{scene.name:34} " + " ".join(f"{c:>16}" for c in cells) + f"   (nominal r{results[0][1]})")
+
+
+if __name__ == "__main__":
+    main()
