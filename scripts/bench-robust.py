@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Planning time over a box of parameters against nominal planning.
 
-For each example: `gm plan` at the scene's own values, then with
-friction.environment = [0.8 mu, mu], then with that and object.weight =
-[0.9 W, 1.1 W], then with a centre-of-mass region of radius 2 % of the
-object's size. Prints the median total seconds of `repeats` runs of each,
-the ratio to nominal and the regrasps found.
+For each example: `gm plan` at the scene's own values and at
+friction.environment = 0.8 mu, then with friction.environment =
+[0.8 mu, mu] (against planning at 0.8 mu, whose plan a box whose low end
+decides must match), with that and object.weight = [0.9 W, 1.1 W] (against
+the same), and with a centre-of-mass region of radius 2 % of the object's
+size (against the scene's own values). Prints the median total seconds of
+`repeats` runs of each, the ratio and the regrasps found (`-`: no plan or
+a scene error).
 
 Usage: scripts/bench-robust.py [GM_BINARY] [repeats]
 """
@@ -32,12 +35,12 @@ def run(scene, sets):
         m = re.search(r"total ([0-9.]+)", out)
         times.append(float(m.group(1)) if m else float("nan"))
         r = re.search(r"plan: (\d+) regrasps", out)
-        regrasps = r.group(1) if r else "none"
+        regrasps = r.group(1) if r else "-"
     return statistics.median(times), regrasps
 
 
 def main():
-    print(f"{'example':34} {'nominal s':>10} {'mu box':>16} {'mu+W box':>16} {'CoM region':>16}")
+    print(f"{'example':34} {'nominal':>10} {'at 0.8 mu':>10} {'mu box':>16} {'mu+W box':>16} {'CoM region':>16}")
     for scene in sorted((ROOT / "examples").glob("*.toml")):
         spec = tomllib.loads(scene.read_text())
         mu = spec["friction"]["environment"]
@@ -48,16 +51,17 @@ def main():
         box = ("friction.environment", f"[{0.8 * mu:.4f}, {mu}]")
         cases = [
             [],
+            [("friction.environment", f"{0.8 * mu:.4f}")],
             [box],
             [box, ("object.weight", f"[{0.9 * w:.4f}, {1.1 * w:.4f}]")],
             [("object.center_of_mass_region", f"{0.02 * size:.4f}")],
         ]
         results = [run(scene, c) for c in cases]
-        base = results[0][0]
-        cells = [f"{base:10.3f}"]
-        for t, r in results[1:]:
+        own, low = results[0][0], results[1][0]
+        cells = [f"{own:6.3f} r{results[0][1]:>2}", f"{low:6.3f} r{results[1][1]:>2}"]
+        for (t, r), base in zip(results[2:], [low, low, own]):
             cells.append(f"{t:7.3f} {t / base:4.1f}x r{r:>2}")
-        print(f"{scene.name:34} " + " ".join(f"{c:>16}" for c in cells) + f"   (nominal r{results[0][1]})")
+        print(f"{scene.name:34} " + " ".join(f"{c:>10}" for c in cells[:2]) + " " + " ".join(f"{c:>16}" for c in cells[2:]))
 
 
 if __name__ == "__main__":

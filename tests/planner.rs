@@ -657,7 +657,7 @@ fn slippery_tumbling_needs_regrasps_where_grippy_tumbling_needs_none() {
 #[test]
 fn the_shipped_composite_manipulation_is_the_papers_at_mu_0_2() {
     let spec = example("slide-tumble-slide");
-    assert_eq!(spec.friction.environment, 0.2);
+    assert_eq!(spec.friction.environment, 0.2.into());
     let (scene, plan) = plan(spec, 2);
     check_plan(&scene, &plan);
     let mut visited: Vec<&str> = plan.steps.iter().map(|s| s.state.as_str()).collect();

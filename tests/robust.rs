@@ -31,7 +31,14 @@ fn plan(scene: &Scene) -> Plan {
 
 /// The LP's d by clarabel, with μ of the first `env` contacts `mu_env` and
 /// of the rest `mu_f`, weight `w` at `com` (world).
-fn reference(contacts: &[Contact], env: usize, mu_env: Real, mu_f: Real, com: Vector, w: Real) -> Real {
+fn reference(
+    contacts: &[Contact],
+    env: usize,
+    mu_env: Real,
+    mu_f: Real,
+    com: Vector,
+    w: Real,
+) -> Real {
     let c: Vec<Contact> = contacts
         .iter()
         .enumerate()
@@ -87,7 +94,14 @@ fn sticking_only_the_low_end_decides() {
         finger(vector(-2.0, 1.0), vector(1.0, 0.0)),
     ];
     let interval = Interval::new(0.05, 1.5);
-    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &mu_box(interval), false);
+    let r = worst_margin(
+        &Solver::Dense,
+        &contacts,
+        2,
+        &Pose::from_array([0.0; 3]),
+        &mu_box(interval),
+        false,
+    );
     assert_eq!(r.bound, Bound::Exact);
     assert_eq!(r.at.mu_environment, Some(0.05));
     let sampled = sampled_min(interval, 200, |mu| {
@@ -120,7 +134,14 @@ fn weight_and_centre_of_mass_the_vertices_decide() {
         centers: region.clone(),
         ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
     };
-    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &u, false);
+    let r = worst_margin(
+        &Solver::Dense,
+        &contacts,
+        2,
+        &Pose::from_array([0.0; 3]),
+        &u,
+        false,
+    );
     assert_eq!(r.bound, Bound::Exact);
     // Dense sampling of the box: 200 weights, 60 points inside the region.
     let mut rng = StdRng::seed_from_u64(7);
@@ -160,7 +181,14 @@ fn one_sliding_contact_the_ends_decide() {
         },
     ];
     let interval = Interval::new(0.1, 1.2);
-    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &mu_box(interval), false);
+    let r = worst_margin(
+        &Solver::Dense,
+        &contacts,
+        2,
+        &Pose::from_array([0.0; 3]),
+        &mu_box(interval),
+        false,
+    );
     assert_eq!(r.bound, Bound::Exact);
     let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
     let sampled = sampled_min(interval, 400, d);
@@ -188,12 +216,23 @@ fn sliding_and_sticking_sharing_mu_get_a_proved_lower_bound() {
         d_min: 0.01,
         ..mu_box(interval)
     };
-    let r = worst_margin(&Solver::Dense, &contacts, 2, &Pose::from_array([0.0; 3]), &u, false);
+    let r = worst_margin(
+        &Solver::Dense,
+        &contacts,
+        2,
+        &Pose::from_array([0.0; 3]),
+        &u,
+        false,
+    );
     assert_eq!(r.bound, Bound::Lower);
     let sampled = sampled_min(interval, 300, |mu| {
         reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0)
     });
-    assert!(r.d <= sampled + 1e-7, "bound {} above sampled {sampled}", r.d);
+    assert!(
+        r.d <= sampled + 1e-7,
+        "bound {} above sampled {sampled}",
+        r.d
+    );
     if r.d > u.d_min {
         assert!(sampled > u.d_min);
     }
@@ -217,7 +256,11 @@ fn checked(scene: &Scene, plan: &Plan) -> Vec<Configuration> {
         out.extend(configuration(scene, s, &coords, &us, None, &[]).ok());
         match (step.kind, &prev) {
             (StepKind::Displace, Some((ps, from))) if *ps == s => {
-                let axis = if coords.theta != from.theta { Axis::Theta } else { Axis::Slide };
+                let axis = if coords.theta != from.theta {
+                    Axis::Theta
+                } else {
+                    Axis::Slide
+                };
                 let delta = coords.get(axis) - from.get(axis);
                 let m = scene.planner().arc_samples;
                 for k in 0..m + 2 {
@@ -230,8 +273,12 @@ fn checked(scene: &Scene, plan: &Plan) -> Vec<Configuration> {
             }
             (StepKind::Regrasp, _) => {
                 let f = step.finger_moved.unwrap();
-                let others: Vec<Real> =
-                    us.iter().enumerate().filter(|&(j, _)| j != f).map(|(_, &u)| u).collect();
+                let others: Vec<Real> = us
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != f)
+                    .map(|(_, &u)| u)
+                    .collect();
                 out.extend(configuration(scene, s, &coords, &others, None, &[]).ok());
             }
             _ => {}
@@ -247,20 +294,36 @@ fn checked(scene: &Scene, plan: &Plan) -> Vec<Configuration> {
 fn check_by_sampling(scene: &Scene, plan: &Plan) {
     let u = scene.world().uncertainty();
     let d_min = scene.planner().d_min;
-    let mu_env = u.mu_environment.unwrap_or(Interval::point(scene.world().mu_environment()));
-    let mu_f = u.mu_fingers.unwrap_or(Interval::point(scene.world().fingers().mu()));
+    let mu_env = u
+        .mu_environment
+        .unwrap_or(Interval::point(scene.world().mu_environment()));
+    let mu_f = u
+        .mu_fingers
+        .unwrap_or(Interval::point(scene.world().fingers().mu()));
     let mut rng = StdRng::seed_from_u64(11);
     // Points of the region: convex combinations of its vertices.
     let com = |rng: &mut StdRng| {
-        let w: Vec<Real> = u.centers.iter().map(|_| rng.random_range(0.0..1.0)).collect();
+        let w: Vec<Real> = u
+            .centers
+            .iter()
+            .map(|_| rng.random_range(0.0..1.0))
+            .collect();
         let sum: Real = w.iter().sum();
-        u.centers.iter().zip(&w).fold(vector(0.0, 0.0), |a, (c, w)| a + *c * (*w / sum))
+        u.centers
+            .iter()
+            .zip(&w)
+            .fold(vector(0.0, 0.0), |a, (c, w)| a + *c * (*w / sum))
     };
     let mut samples = Vec::new();
     for k in 0..200 {
         let m = mu_env.lo + (mu_env.hi - mu_env.lo) * k as Real / 199.0;
         let c = com(&mut rng);
-        samples.push((m, rng.random_range(mu_f.lo..=mu_f.hi), rng.random_range(u.weight.lo..=u.weight.hi), c));
+        samples.push((
+            m,
+            rng.random_range(mu_f.lo..=mu_f.hi),
+            rng.random_range(u.weight.lo..=u.weight.hi),
+            c,
+        ));
     }
     if u.centers.len() > 1 {
         for &c in u.centers.iter() {
@@ -268,14 +331,33 @@ fn check_by_sampling(scene: &Scene, plan: &Plan) {
         }
         for _ in 0..50 {
             let c = com(&mut rng);
-            samples.push((rng.random_range(mu_env.lo..=mu_env.hi), mu_f.lo, u.weight.lo, c));
+            samples.push((
+                rng.random_range(mu_env.lo..=mu_env.hi),
+                mu_f.lo,
+                u.weight.lo,
+                c,
+            ));
         }
     }
-    assert!(plan.steps.iter().all(|s| s.robust.as_ref().is_some_and(|r| r.holds)));
+    assert!(
+        plan.steps
+            .iter()
+            .all(|s| s.robust.as_ref().is_some_and(|r| r.holds))
+    );
     for cfg in checked(scene, plan) {
         for &(m, mf, w, c) in &samples {
-            let d = reference(&cfg.contacts, cfg.environment, m, mf, cfg.pose.transform_point(c), w);
-            assert!(d > d_min, "d {d} ≤ d_min at μ_env {m}, μ_f {mf}, W {w}, c {c:?}");
+            let d = reference(
+                &cfg.contacts,
+                cfg.environment,
+                m,
+                mf,
+                cfg.pose.transform_point(c),
+                w,
+            );
+            assert!(
+                d > d_min,
+                "d {d} ≤ d_min at μ_env {m}, μ_f {mf}, W {w}, c {c:?}"
+            );
         }
     }
 }
@@ -309,10 +391,20 @@ fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
     // Just above the named μ it holds and just below it fails, each by the
     // clarabel LPs of every checked configuration.
     let at = |mu: Real| {
-        let s = example("tumbling.toml", &[("friction.environment", &mu.to_string())]);
+        let s = example(
+            "tumbling.toml",
+            &[("friction.environment", &mu.to_string())],
+        );
         checked(&s, &ph).iter().all(|cfg| {
-            reference(&cfg.contacts, cfg.environment, mu, 0.5, cfg.pose.transform_point(s.world().object().center_of_mass()), 1.0)
-                > s.planner().d_min
+            reference(
+                &cfg.contacts,
+                cfg.environment,
+                mu,
+                0.5,
+                cfg.pose
+                    .transform_point(s.world().object().center_of_mass()),
+                1.0,
+            ) > s.planner().d_min
         })
     };
     assert!(at(lo + 1e-3));
@@ -326,17 +418,26 @@ fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
 fn a_centre_of_mass_region_plans_more_conservatively() {
     // At μ_env 0.2 the tumbling plan's regrasps leave little margin.
     let mu = ("friction.environment", "0.2");
-    let scene = example("tumbling.toml", &[mu, ("object.center_of_mass_region", "0.05")]);
+    let scene = example(
+        "tumbling.toml",
+        &[mu, ("object.center_of_mass_region", "0.05")],
+    );
     let centroid = example("tumbling.toml", &[mu]);
     let (pr, pc) = (plan(&scene), plan(&centroid));
     check_by_sampling(&scene, &pr);
     // Other finger places: the region's plan is not the centroid's.
     let places = |p: &Plan| -> Vec<Vec<Real>> {
-        p.steps.iter().map(|s| s.stability.fingers.iter().map(|f| f.u).collect()).collect()
+        p.steps
+            .iter()
+            .map(|s| s.stability.fingers.iter().map(|f| f.u).collect())
+            .collect()
     };
     assert_ne!(places(&pr), places(&pc));
     // The centroid's plan does not hold over the region; the region's does.
-    let set = [("object.center_of_mass_region".to_string(), "0.05".to_string())];
+    let set = [(
+        "object.center_of_mass_region".to_string(),
+        "0.05".to_string(),
+    )];
     let cert = certify_plan(&pc, &set, &Solver::Dense).unwrap();
     assert!(!cert.holds, "{}", cert.summary());
     assert!(certify_plan(&pr, &set, &Solver::Dense).unwrap().holds);
@@ -347,7 +448,10 @@ fn sliding_plans_hold_by_sampling() {
     // The box slides on two corners (Fact 3), tumbles (Fact 1) and slides.
     let scene = example(
         "slide-tumble-slide.toml",
-        &[("friction.environment", "[0.4, 0.5]"), ("object.weight", "[0.8, 1.2]")],
+        &[
+            ("friction.environment", "[0.4, 0.5]"),
+            ("object.weight", "[0.8, 1.2]"),
+        ],
     );
     let p = plan(&scene);
     check_by_sampling(&scene, &p);
@@ -356,14 +460,44 @@ fn sliding_plans_hold_by_sampling() {
 #[test]
 fn bad_intervals_and_regions_name_their_key() {
     let cases = [
-        ("friction.environment", "[0.5, 0.2]", "friction.environment", "low end above"),
-        ("friction.fingers", "[-0.1, 0.2]", "friction.fingers[0]", "negative"),
-        ("object.weight", "[0.0, 1.0]", "object.weight[0]", "positive"),
+        (
+            "friction.environment",
+            "[0.5, 0.2]",
+            "friction.environment",
+            "low end above",
+        ),
+        (
+            "friction.fingers",
+            "[-0.1, 0.2]",
+            "friction.fingers[0]",
+            "negative",
+        ),
+        (
+            "object.weight",
+            "[0.0, 1.0]",
+            "object.weight[0]",
+            "positive",
+        ),
         ("object.weight", "[1.0, 2.0, 3.0]", "object.weight", "2"),
         ("object.weight", "nan", "object.weight", "finite"),
-        ("object.center_of_mass", "[5.0, 0.0]", "object.center_of_mass", "outside"),
-        ("object.center_of_mass_region", "1.5", "object.center_of_mass_region", "outside"),
-        ("object.center_of_mass_region", "-0.1", "object.center_of_mass_region", "positive"),
+        (
+            "object.center_of_mass",
+            "[5.0, 0.0]",
+            "object.center_of_mass",
+            "outside",
+        ),
+        (
+            "object.center_of_mass_region",
+            "1.5",
+            "object.center_of_mass_region",
+            "outside",
+        ),
+        (
+            "object.center_of_mass_region",
+            "-0.1",
+            "object.center_of_mass_region",
+            "positive",
+        ),
         (
             "object.center_of_mass_region",
             "[[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]]",
@@ -378,7 +512,10 @@ fn bad_intervals_and_regions_name_their_key() {
         ),
     ];
     for (key, value, field, reason) in cases {
-        let path = format!("{}/../../examples/tumbling.toml", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/../../examples/tumbling.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
         let err = Scene::from_toml_file_with(path, &[(key.to_string(), value.to_string())])
             .expect_err(value);
         let Error::Scene(e) = err else {

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any, List, Mapping, Optional
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["plot_figure"]
+__all__ = ["plot_figure", "plot_robust_margins"]
 
 
 def _matplotlib() -> Any:
@@ -304,4 +304,39 @@ def plot_figure(
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
+    return ax
+
+
+def plot_robust_margins(
+    plan: Any,
+    mus: List[float],
+    ax: Optional["Axes"] = None,
+    overrides: Optional[Mapping[str, Any]] = None,
+) -> "Axes":
+    """Draws the worst margin d of each step of ``plan`` over μ_env.
+
+    For every value in ``mus`` the plan is certified at that μ_env (with
+    ``overrides`` for the other parameters, as in ``Plan.certify``); one line
+    per step gives its worst d, and a dashed line d_min. Steps whose line
+    falls below d_min fail at those μ.
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots()
+    certs = []
+    for mu in mus:
+        o = dict(overrides or {})
+        o["friction.environment"] = mu
+        certs.append(plan.certify(o))
+    steps = len(certs[0]["steps"]) if certs else 0
+    nan = float("nan")
+    for i in range(steps):
+        d = [c["steps"][i]["d_worst"] for c in certs]
+        ax.plot(mus, [nan if v is None else v for v in d], lw=0.8, alpha=0.7)
+    if certs:
+        ax.axhline(certs[0]["d_min"], ls="--", color="black", lw=1.0, label="d_min")
+    ax.set_xlabel("μ environment")
+    ax.set_ylabel("worst d of each step")
+    ax.legend()
     return ax

@@ -1030,18 +1030,29 @@ fn certify(args: &CertifyArgs, out: &mut String) -> Result<u8, Failure> {
     if plan.status != gm_core::PlanStatus::Found {
         return Err(Error::PlanFile {
             path: name,
-            reason: format!("the plan has status `{}`: only a found plan can be certified", plan.status.as_str()),
+            reason: format!(
+                "the plan has status `{}`: only a found plan can be certified",
+                plan.status.as_str()
+            ),
         }
         .into());
     }
     let overrides = split_overrides(&args.overrides)?;
     let cert = gm_core::certify::certify_plan(&plan, &overrides, &plan.stats.solver)?;
     if args.json {
-        outln!(out, "{}", serde_json::to_string_pretty(&cert).expect("certificates serialise"));
+        outln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&cert).expect("certificates serialise")
+        );
     } else {
         for (i, (step, r)) in plan.steps.iter().zip(&cert.steps).enumerate() {
-            let d = r.d_worst.map_or("no equilibrium".into(), |d| format!("{d:.6}"));
-            let mu = r.at.mu_environment.map_or(String::new(), |m| format!(" μ_env {m:.4}"));
+            let d = r
+                .d_worst
+                .map_or("no equilibrium".into(), |d| format!("{d:.6}"));
+            let mu =
+                r.at.mu_environment
+                    .map_or(String::new(), |m| format!(" μ_env {m:.4}"));
             outln!(
                 out,
                 "step {i:3} {:<12} {} d_worst {d} ({}) at{mu} weight {} com [{:.4}, {:.4}]",
@@ -1055,7 +1066,11 @@ fn certify(args: &CertifyArgs, out: &mut String) -> Result<u8, Failure> {
         }
         outln!(out, "{}", cert.summary());
     }
-    Ok(if cert.holds { exit::OK } else { exit::NOT_CERTIFIED })
+    Ok(if cert.holds {
+        exit::OK
+    } else {
+        exit::NOT_CERTIFIED
+    })
 }
 
 /// The process's peak resident memory in KiB, where the system reports it (Linux).

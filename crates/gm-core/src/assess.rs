@@ -148,7 +148,7 @@ pub fn configuration(
     fingers: &[Real],
     twist: Option<&Twist>,
     finger_modes: &[Mode],
-) -> Result<Configuration, Assessment> {
+) -> Result<Configuration, Box<Assessment>> {
     let world = scene.world();
     let st = &scene.states()[state];
     let object = world.object();
@@ -166,7 +166,11 @@ pub fn configuration(
             fingers,
         };
     let Some(pose) = st.pose(object, coords) else {
-        return Err(invalid(None, GeometryFault::Undetermined, Vec::new()));
+        return Err(Box::new(invalid(
+            None,
+            GeometryFault::Undetermined,
+            Vec::new(),
+        )));
     };
     let placed: Vec<Option<PlacedFinger>> = fingers
         .iter()
@@ -187,19 +191,19 @@ pub fn configuration(
         })
         .collect();
     if let Some(finger) = placed.iter().position(Option::is_none) {
-        return Err(invalid(
+        return Err(Box::new(invalid(
             Some(&pose),
             GeometryFault::FingerOnVertex { finger },
             reports,
-        ));
+        )));
     }
     let placed: Vec<PlacedFinger> = placed.into_iter().flatten().collect();
     let mut contacts = match st.environment_contacts(world, &pose, twist) {
         Ok(c) => c,
-        Err(fault) => return Err(invalid(Some(&pose), fault, reports)),
+        Err(fault) => return Err(Box::new(invalid(Some(&pose), fault, reports))),
     };
     if let Err(fault) = contact::check_geometry(world, &pose, &placed) {
-        return Err(invalid(Some(&pose), fault, reports));
+        return Err(Box::new(invalid(Some(&pose), fault, reports)));
     }
     // Who each LP contact is: the state's environment contacts, then the fingers.
     let who: Vec<(ContactKind, Option<String>, Option<usize>)> = st
@@ -220,7 +224,10 @@ pub fn configuration(
     }));
     Ok(Configuration {
         pose,
-        environment: who.iter().filter(|w| w.0 == ContactKind::Environment).count(),
+        environment: who
+            .iter()
+            .filter(|w| w.0 == ContactKind::Environment)
+            .count(),
         contacts,
         who,
         fingers: reports,
@@ -261,7 +268,7 @@ pub fn assess_modes(
         ..
     } = match configuration(scene, state, coords, fingers, twist, finger_modes) {
         Ok(c) => c,
-        Err(invalid) => return invalid,
+        Err(invalid) => return *invalid,
     };
     let object = scene.world().object();
     let centroid = pose.transform_point(object.centroid());

@@ -82,7 +82,11 @@ impl Certificate {
             self.weight[0],
             self.weight[1],
             self.center_of_mass.len(),
-            if self.center_of_mass.len() == 1 { "" } else { "s" },
+            if self.center_of_mass.len() == 1 {
+                ""
+            } else {
+                "s"
+            },
         );
         if let (Some(i), Some(step)) = (self.worst_step, self.worst_step.map(|i| &self.steps[i])) {
             let at = &step.at;
@@ -125,7 +129,11 @@ impl Certificate {
 }
 
 /// The coordinates of a plan step in its state.
-fn step_coords(scene: &Scene, s: usize, coords: &std::collections::BTreeMap<String, Real>) -> Coords {
+fn step_coords(
+    scene: &Scene,
+    s: usize,
+    coords: &std::collections::BTreeMap<String, Real>,
+) -> Coords {
     let base = scene.states()[s].lattice_coords(0);
     Coords {
         theta: coords.get("theta").copied().unwrap_or(base.theta),
@@ -134,6 +142,7 @@ fn step_coords(scene: &Scene, s: usize, coords: &std::collections::BTreeMap<Stri
 }
 
 /// The worst margin of one configuration over `u`.
+#[allow(clippy::too_many_arguments)]
 fn configuration_margin(
     scene: &Scene,
     u: &Uncertainty,
@@ -211,7 +220,16 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                         continue;
                     };
                     let twist = state.twist(object, &q, &pose, axis).scaled(delta);
-                    take(configuration_margin(scene, u, solver, s, &q, &us, Some(&twist), &[]));
+                    take(configuration_margin(
+                        scene,
+                        u,
+                        solver,
+                        s,
+                        &q,
+                        &us,
+                        Some(&twist),
+                        &[],
+                    ));
                 }
             }
             (StepKind::Regrasp, _) => {
@@ -222,7 +240,16 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                         .filter(|&(j, _)| j != f)
                         .map(|(_, &u)| u)
                         .collect();
-                    take(configuration_margin(scene, u, solver, s, &coords, &others, None, &[]));
+                    take(configuration_margin(
+                        scene,
+                        u,
+                        solver,
+                        s,
+                        &coords,
+                        &others,
+                        None,
+                        &[],
+                    ));
                 }
             }
             (StepKind::FingerSlide, Some((_, _, before))) => {
@@ -239,7 +266,9 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                         modes[f] = Mode::Slide {
                             sigma: crate::graph::slide_sigma(b.inward, a.point, b.point),
                         };
-                        take(configuration_margin(scene, u, solver, s, &coords, &us, None, &modes));
+                        take(configuration_margin(
+                            scene, u, solver, s, &coords, &us, None, &modes,
+                        ));
                     }
                 }
             }
@@ -307,7 +336,11 @@ pub fn certify_plan(
         } else {
             while good - bad > RANGE_TOLERANCE {
                 let mid = 0.5 * (bad + good);
-                if holds_over(mid, nominal) { good = mid } else { bad = mid }
+                if holds_over(mid, nominal) {
+                    good = mid
+                } else {
+                    bad = mid
+                }
             }
         }
         let lo = good;
@@ -319,7 +352,11 @@ pub fn certify_plan(
         } else {
             while bad_hi - good_hi > RANGE_TOLERANCE {
                 let mid = 0.5 * (good_hi + bad_hi);
-                if holds_over(nominal, mid) { good_hi = mid } else { bad_hi = mid }
+                if holds_over(nominal, mid) {
+                    good_hi = mid
+                } else {
+                    bad_hi = mid
+                }
             }
         }
         cert.mu_environment_range = Some([lo, good_hi]);

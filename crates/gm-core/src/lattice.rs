@@ -579,8 +579,7 @@ fn sample_task(
         return (found, out);
     }
     'set: loop {
-        if let Some((d, forces)) = evaluate_set(world, sample, pose, &chosen, solver, &mut out)
-        {
+        if let Some((d, forces)) = evaluate_set(world, sample, pose, &chosen, solver, &mut out) {
             found.push(Candidate {
                 pose: p,
                 cells: chosen.iter().map(|&k| k as u16).collect(),

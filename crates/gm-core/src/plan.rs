@@ -464,7 +464,6 @@ pub struct Robust {
     pub holds: bool,
 }
 
-
 /// The stability of a configuration under the motion that reaches it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Motion {

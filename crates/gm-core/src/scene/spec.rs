@@ -149,7 +149,10 @@ impl<'de> Deserialize<'de> for Uncertain {
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
                 Ok(Uncertain::Value(v as Real))
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<Self::Value, A::Error> {
                 strict::Exact::<2>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
                     .map(|e| Uncertain::Interval(e.0))
             }
@@ -185,9 +188,14 @@ impl<'de> Deserialize<'de> for RegionSpec {
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
                 Ok(RegionSpec::Radius(v as Real))
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
-                Vec::<strict::Exact<2>>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
-                    .map(|v| RegionSpec::Polygon(v.into_iter().map(|e| e.0).collect()))
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<Self::Value, A::Error> {
+                Vec::<strict::Exact<2>>::deserialize(serde::de::value::SeqAccessDeserializer::new(
+                    seq,
+                ))
+                .map(|v| RegionSpec::Polygon(v.into_iter().map(|e| e.0).collect()))
             }
         }
         deserializer.deserialize_any(Visitor)

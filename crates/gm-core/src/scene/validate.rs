@@ -931,7 +931,10 @@ fn center_of_mass_region(
     }) {
         return Err(SceneError::new(
             field,
-            format!("the object's corner [{}, {}] lies inside the region", q.x, q.y),
+            format!(
+                "the object's corner [{}, {}] lies inside the region",
+                q.x, q.y
+            ),
         ));
     }
     Ok((center, region))

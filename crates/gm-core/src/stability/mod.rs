@@ -456,10 +456,16 @@ impl CountingSolver {
             if u.mu_environment.is_none() && u.mu_fingers.is_none() {
                 return self.margin(contacts, point, u.weight.lo, with_forces);
             }
-            let c = robust::with_mu(contacts, environment, mu(u.mu_environment), mu(u.mu_fingers));
+            let c = robust::with_mu(
+                contacts,
+                environment,
+                mu(u.mu_environment),
+                mu(u.mu_fingers),
+            );
             return self.margin(&c, point, u.weight.lo, with_forces);
         }
-        let m = robust::worst_margin(&self.solver, contacts, environment, pose, u, with_forces).margin;
+        let m =
+            robust::worst_margin(&self.solver, contacts, environment, pose, u, with_forces).margin;
         if m.fallback {
             self.fallbacks.fetch_add(1, Ordering::Relaxed);
         }

@@ -268,10 +268,7 @@ impl Kind {
         if i.is_point() || contacts.is_empty() {
             return Kind::Value(i.lo);
         }
-        let sliding: Vec<&Contact> = contacts
-            .iter()
-            .filter(|c| c.mode != Mode::Stick)
-            .collect();
+        let sliding: Vec<&Contact> = contacts.iter().filter(|c| c.mode != Mode::Stick).collect();
         if sliding.is_empty() {
             return Kind::Monotone(i);
         }
@@ -342,22 +339,48 @@ pub fn worst_margin(
     u: &Uncertainty,
     with_forces: bool,
 ) -> RobustMargin {
+    worst_margin_until(solver, contacts, environment, pose, u, with_forces, None)
+}
+
+/// [`worst_margin`], stopping at the first corner (in a fixed order) whose
+/// d is at most `stop`, if given: the configuration fails there whatever
+/// the others give, and its d is then that corner's, an upper bound of the
+/// least.
+pub fn worst_margin_until(
+    solver: &Solver,
+    contacts: &[Contact],
+    environment: usize,
+    pose: &Pose,
+    u: &Uncertainty,
+    with_forces: bool,
+    stop: Option<Real>,
+) -> RobustMargin {
     let (env, fingers) = contacts.split_at(environment.min(contacts.len()));
     let kinds = [
         Kind::of(u.mu_environment, env),
         Kind::of(u.mu_fingers, fingers),
     ];
-    let pieces = kinds.iter().filter(|k| matches!(k, Kind::Pieces(_))).count();
+    let pieces = kinds
+        .iter()
+        .filter(|k| matches!(k, Kind::Pieces(_)))
+        .count();
     let mut fallback = false;
     // (d, corner, margin) of the worst corner so far.
     let mut worst: Option<(Real, Corner, Margin)> = None;
     let mut lower: Option<(Real, Corner)> = None;
-    for (weight, center) in u.loads() {
+    let single =
+        pieces == 0 && u.loads().len() * kinds[0].values().len() * kinds[1].values().len() == 1;
+    let stopped = |worst: &Option<(Real, Corner, Margin)>| {
+        stop.is_some_and(|s| worst.as_ref().is_some_and(|(d, ..)| *d <= s))
+    };
+    'loads: for (weight, center) in u.loads() {
         let point = pose.transform_point(center);
         for mu_env in kinds[0].values() {
             for mu_f in kinds[1].values() {
                 let c = with_mu(contacts, environment, mu_env, mu_f);
-                let m = solver.margin(&c, point, weight, false);
+                // With one corner and no pieces its LP is the answer: solve
+                // it with the forces at once.
+                let m = solver.margin(&c, point, weight, with_forces && single);
                 fallback |= m.fallback;
                 let corner = Corner {
                     mu_environment: mu_env.or(env.first().map(|c| c.mu)),
@@ -367,6 +390,9 @@ pub fn worst_margin(
                 };
                 if worst.as_ref().is_none_or(|(d, ..)| m.value() < *d) {
                     worst = Some((m.value(), corner, m));
+                }
+                if stopped(&worst) {
+                    break 'loads;
                 }
             }
         }
@@ -389,7 +415,8 @@ pub fn worst_margin(
                 } else {
                     environment..contacts.len()
                 };
-                let (bound, at) = certify_pieces(&c, range, interval, point, weight, u.d_min);
+                let (bound, at) =
+                    certify_pieces(solver, &c, range, interval, point, weight, u.d_min);
                 if lower.is_none_or(|(d, _)| bound < d) {
                     let mut corner = Corner {
                         mu_environment: mu_env.or(env.first().map(|c| c.mu)),
@@ -416,7 +443,7 @@ pub fn worst_margin(
     };
     // The reported forces: those at the worst corner, solved again only when
     // asked for.
-    let mut margin = if with_forces && m.d.is_some() {
+    let mut margin = if with_forces && m.d.is_some() && !single {
         let c = with_mu(contacts, environment, at.mu_environment, at.mu_fingers);
         let point = pose.transform_point(vector(at.center_of_mass[0], at.center_of_mass[1]));
         let f = solver.margin(&c, point, at.weight, true);
@@ -443,9 +470,11 @@ pub fn worst_margin(
 }
 
 /// Splits `interval` of the coefficient of `contacts[range]` into pieces
-/// until the piece LP's bound on each exceeds `d_min`, or [`MAX_PIECES`]:
-/// the least bound and the μ at the start of its piece.
+/// until the piece LP's bound on each exceeds `d_min`, or [`MAX_PIECES`],
+/// or the LP at a piece's midpoint fails (d ≤ d_min there, a genuine
+/// failure): the least bound (or that midpoint's d) and where.
 fn certify_pieces(
+    solver: &Solver,
     contacts: &[Contact],
     range: std::ops::Range<usize>,
     interval: Interval,
@@ -457,10 +486,17 @@ fn certify_pieces(
     let mut least: Option<(Real, Real)> = None;
     let mut pieces = 1;
     while let Some((a, b)) = todo.pop() {
-        let bound = piece_bound(contacts, range.clone(), a, b, point, weight)
-            .unwrap_or(Real::NEG_INFINITY);
+        let bound =
+            piece_bound(contacts, range.clone(), a, b, point, weight).unwrap_or(Real::NEG_INFINITY);
         if bound <= d_min && pieces < MAX_PIECES {
             let mid = 0.5 * (a + b);
+            // A genuine failure at the midpoint ends the search: no split
+            // can certify the interval then.
+            let at_mid = with_range_mu(contacts, &range, mid);
+            let d = solver.margin(&at_mid, point, weight, false).value();
+            if d <= d_min {
+                return (d, mid);
+            }
             todo.push((mid, b));
             todo.push((a, mid));
             pieces += 1;
@@ -474,6 +510,18 @@ fn certify_pieces(
         }
     }
     least.expect("at least one piece")
+}
+
+/// `contacts` with μ = `mu` for those in `range`.
+fn with_range_mu(contacts: &[Contact], range: &std::ops::Range<usize>, mu: Real) -> Vec<Contact> {
+    contacts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Contact {
+            mu: if range.contains(&i) { mu } else { c.mu },
+            ..*c
+        })
+        .collect()
 }
 
 /// The piece LP of the module docs on μ ∈ [a, b] for the contacts in
@@ -588,16 +636,20 @@ fn piece_bound(
         colptr.push(rowval.len());
     }
     let matrix = CscMatrix::new(rows_n, columns, colptr, rowval, nzval);
-    let cones: Vec<SupportedConeT<Real>> = vec![
-        ZeroConeT(equalities),
-        NonnegativeConeT(rows_n - equalities),
-    ];
+    let cones: Vec<SupportedConeT<Real>> =
+        vec![ZeroConeT(equalities), NonnegativeConeT(rows_n - equalities)];
     let mut q = vec![0.0; columns];
     q[d_col] = -1.0;
     let p = CscMatrix::zeros((columns, columns));
-    let mut solver =
-        DefaultSolver::new(&p, &q, &matrix, &rhs, &cones, super::interior_point::settings())
-            .ok()?;
+    let mut solver = DefaultSolver::new(
+        &p,
+        &q,
+        &matrix,
+        &rhs,
+        &cones,
+        super::interior_point::settings(),
+    )
+    .ok()?;
     solver.solve();
     if !matches!(
         solver.solution.status,
