@@ -24,3 +24,18 @@ def test_bad_interval_names_the_key(tumbling):
     with pytest.raises(graspless.SceneError) as e:
         tumbling.with_overrides({"friction.environment": [0.5, 0.2]})
     assert e.value.field == "friction.environment"
+
+
+def test_plot_robust_margins(tumbling):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from graspless.plot import plot_robust_margins
+
+    plan = graspless.plan(tumbling, threads=1)
+    ax = plot_robust_margins(plan, [0.3, 0.45, 0.6])
+    # One line per step, and d_min.
+    assert len(ax.lines) == len(plan.steps) + 1
+    ys = ax.lines[-2].get_ydata()
+    assert ys[0] < ys[-1]  # the last step's worst d grows with μ
