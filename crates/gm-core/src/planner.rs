@@ -278,6 +278,12 @@ fn plan_states(
         SearchMode::Bounded { .. } => "bounded",
     }
     .to_string();
+    if crate::certify::has_box(scene) && plan.status == PlanStatus::Found {
+        let cert = crate::certify::certify(scene, &plan, &settings.solver);
+        for (step, r) in plan.steps.iter_mut().zip(cert.steps) {
+            step.robust = Some(r);
+        }
+    }
     plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
     plan.stats.fallbacks = solver.fallbacks();
     plan.stats.threads = threads;
@@ -1058,6 +1064,7 @@ fn report(
             cost: step_cost,
             stability,
             motion,
+            robust: None,
         });
     }
     let count = |kind| steps.iter().filter(|s| s.kind == kind).count();
