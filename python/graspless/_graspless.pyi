@@ -112,7 +112,9 @@ class Stability:
 @final
 class Plan:
     @property
-    def status(self) -> Literal["found", "invalid_start", "invalid_goal", "no_path"]: ...
+    def status(
+        self,
+    ) -> Literal["found", "invalid_start", "invalid_goal", "no_path", "timed_out"]: ...
     @property
     def reason(self) -> Optional[str]: ...
     @property
@@ -163,6 +165,9 @@ def stability(
 def plan(
     scene: Scene,
     threads: Optional[int] = None,
-    solver: Optional[str] = None,
-    graph: Optional[str] = None,
+    solver: Optional[Literal["dense", "clarabel"]] = None,
+    graph: Optional[Literal["lazy", "eager"]] = None,
+    search: Optional[Literal["optimal", "bounded"]] = None,
+    suboptimality: Optional[float] = None,
+    time_limit: Optional[float] = None,
 ) -> Plan: ...

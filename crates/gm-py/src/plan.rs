@@ -43,7 +43,11 @@ impl Progress for Cancel {
 /// does not depend on it); `solver` the LP solver (`"dense"`, the default, or `"clarabel"`);
 /// `graph` when the graph is evaluated (`"lazy"`, the default: as the search
 /// reaches its nodes and arcs, or `"eager"`: all of it before the search; the
-/// plan does not depend on it).
+/// plan does not depend on it); `search` the search's order (`"optimal"`, the
+/// default, or `"bounded"`), `suboptimality` the bounded search's w, and
+/// `time_limit` the seconds the search may take (past them the plan's status
+/// is `"timed_out"`): the scene's `planner.search`, `planner.suboptimality`
+/// and `planner.time_limit` for this call.
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
 /// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
@@ -51,13 +55,17 @@ impl Progress for Cancel {
 /// milliseconds and raises `KeyboardInterrupt`, or whatever the Python signal
 /// handler raises.
 #[pyfunction]
-#[pyo3(signature = (scene, threads=None, solver=None, graph=None))]
+#[pyo3(signature = (scene, threads=None, solver=None, graph=None, search=None, suboptimality=None, time_limit=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
     scene: &Scene,
     threads: Option<i64>,
     solver: Option<&str>,
     graph: Option<&str>,
+    search: Option<&str>,
+    suboptimality: Option<f64>,
+    time_limit: Option<f64>,
 ) -> PyResult<Plan> {
     let settings = guard(py, || {
         let threads = threads
@@ -72,7 +80,23 @@ pub fn plan(
             ..PlanSettings::default()
         })
     })?;
-    let scene = &scene.inner;
+    let mut overrides = Vec::new();
+    if let Some(s) = search {
+        overrides.push(("planner.search".to_string(), format!("{s:?}")));
+    }
+    if let Some(w) = suboptimality {
+        overrides.push(("planner.suboptimality".to_string(), format!("{w:?}")));
+    }
+    if let Some(t) = time_limit {
+        overrides.push(("planner.time_limit".to_string(), format!("{t:?}")));
+    }
+    let owned;
+    let scene = if overrides.is_empty() {
+        &scene.inner
+    } else {
+        owned = guard(py, || scene.inner.with_overrides(&overrides))?;
+        &owned
+    };
     let cancel = Cancel::default();
     // The planner runs on a scoped thread while this (usually the main) thread
     // waits, taking the GIL now and then to run signal handlers: Python runs
@@ -192,7 +216,8 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
 #[pymethods]
 impl Plan {
     /// `"found"`, `"invalid_start"` (no usable node has the start pose),
-    /// `"invalid_goal"` or `"no_path"` (the graph does not join them).
+    /// `"invalid_goal"`, `"no_path"` (the graph does not join them) or
+    /// `"timed_out"` (the time limit passed first).
     #[getter]
     fn status(&self) -> &'static str {
         self.inner.status.as_str()
