@@ -113,6 +113,25 @@ impl LatticeSize {
         }
     }
 
+    /// The bytes of every lattice point's sample, which the lazy graph holds
+    /// before its search. `None` when it overflows.
+    pub fn poses_bytes(&self) -> Option<u64> {
+        self.point_bytes()?.checked_mul(self.lattice_points)
+    }
+
+    /// A lattice point's sample: the sample, its finger placements and at
+    /// most four environment contacts (two contacts, a face contact counting
+    /// its two ends).
+    fn point_bytes(&self) -> Option<u64> {
+        use std::mem::size_of;
+        (size_of::<PoseSample>() as u64)
+            .checked_add(heap(
+                self.cells
+                    .checked_mul(size_of::<Option<PlacedFinger>>() as u64)?,
+            ))?
+            .checked_add(heap(4 * size_of::<Contact>() as u64))
+    }
+
     /// An upper bound on the bytes that [`sample_nodes`] holds at its peak:
     /// every lattice point's sample, the tasks and their results, and the
     /// nodes and candidates as if every candidate with distinct cells were
@@ -121,13 +140,8 @@ impl LatticeSize {
         use std::mem::size_of;
         let n = self.fingers as u64;
         let c = self.cells;
-        // A sample, its finger placements and at most four environment
-        // contacts (two contacts, a face contact counting its two ends).
-        let per_point = (size_of::<PoseSample>() as u64)
-            .checked_add(heap(
-                c.checked_mul(size_of::<Option<PlacedFinger>>() as u64)?,
-            ))?
-            .checked_add(heap(4 * size_of::<Contact>() as u64))?
+        let per_point = self
+            .point_bytes()?
             // One task per (lattice point, first cell), and its result.
             .checked_add(c.checked_mul(
                 (size_of::<(usize, usize)>() + size_of::<Result<(Vec<Candidate>, u64)>>()) as u64,

@@ -858,6 +858,20 @@ impl Expand for LazyGraph<'_> {
         let ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
         self.counts.expanded += batch.len() as u64;
         self.prepare(&ids, settled)?;
+        let held = self.heap_bytes();
+        if held > self.settings.max_memory {
+            return Err(crate::error::SceneError::new(
+                "planner.max_memory",
+                format!(
+                    "the search holds {} after {} nodes expanded ({} finger sets evaluated), over the budget of {}; coarsen the lattice, raise the budget, or set planner.time_limit",
+                    crate::planner::bytes(held),
+                    self.counts.expanded,
+                    self.counts.sets,
+                    crate::planner::bytes(self.settings.max_memory)
+                ),
+            )
+            .into());
+        }
         Ok(ids.iter().map(|id| self.arcs_of(id, settled)).collect())
     }
 }

@@ -116,6 +116,8 @@ fn plan_in_pool(
                 keep.sort_unstable();
                 keep.dedup();
             }
+            // The eager bound, in both modes, so that both elaborate the
+            // same states.
             if ties && budget(&scene.with_states(&keep)).is_err() {
                 ties = false;
                 continue;
@@ -251,7 +253,7 @@ fn plan_states(
     deadline: Option<Instant>,
 ) -> Result<Plan> {
     let total = Instant::now();
-    let budget = budget(scene)?;
+    let budget = budget_for(scene, settings.graph)?;
     let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
     let solver = &CountingSolver::new(settings.solver);
     let mut plan = match settings.graph {
@@ -821,6 +823,14 @@ impl Budget {
 /// (`planner.max_memory`) before anything is allocated. The graph's share is
 /// checked again by [`plan`] once the valid nodes are known.
 pub fn budget(scene: &Scene) -> Result<Budget> {
+    budget_for(scene, GraphMode::Eager)
+}
+
+/// [`budget`] for planning in `mode`. The lazy graph samples only the
+/// lattice points' geometry up front, so only that (an exact figure) is
+/// checked before planning; its search then measures what it holds and stops
+/// at `planner.max_memory` with the figure.
+pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     let world = scene.world();
     let planner = scene.planner();
     let size = LatticeSize::of(world, scene.states());
@@ -856,14 +866,16 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
             ),
         ));
     }
-    let sampling = size.sampling_bytes().filter(|&b| b <= planner.max_memory);
-    let Some(sampling_bytes) = sampling else {
+    let (needed, what) = match mode {
+        GraphMode::Eager => (size.sampling_bytes(), "sampling the"),
+        GraphMode::Lazy => (size.poses_bytes(), "the lattice points' geometry for the"),
+    };
+    let Some(sampling_bytes) = needed.filter(|&b| b <= planner.max_memory) else {
         return Err(over(
             "planner.max_memory",
             format!(
-                "sampling the {candidates} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
-                size.sampling_bytes()
-                    .map_or("more than 2^64 bytes".to_string(), bytes),
+                "{what} {candidates} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+                needed.map_or("more than 2^64 bytes".to_string(), bytes),
                 bytes(planner.max_memory)
             ),
         ));
