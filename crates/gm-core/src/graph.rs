@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger};
+use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, travel};
 use crate::error::{Error, Result};
 use crate::lattice::{PoseSample, Sampling};
 use crate::math::{Pose, Real, Vector};
@@ -101,6 +101,9 @@ pub struct Hub {
     pub others: u64,
     /// The margin d with that finger removed (> d_min).
     pub d_hold: Real,
+    /// The group's part of the free space the finger travels in: the least
+    /// cell of its members (see [`crate::contact::travel`]).
+    pub part: u16,
 }
 
 /// The graph's arcs, before the search adds its virtual start and goal.
@@ -116,6 +119,9 @@ pub struct Arcs {
     pub lp_solves: u64,
     /// Directed transition arcs per (from state, to state), in state order.
     pub transitions: BTreeMap<(u16, u16), u64>,
+    /// Regrasps refused for finger travel per state (see
+    /// [`crate::plan::StateStats::travel_refused`]).
+    pub travel_refused: BTreeMap<u16, u64>,
 }
 
 /// An upper bound on the bytes that [`build_graph`] and the search add per
@@ -386,18 +392,13 @@ pub fn build_graph(
         arcs.extend(moves);
     }
 
-    let (hubs, regrasp, lps) = regrasp_arcs(
-        world,
-        settings,
-        cells.len(),
-        sampling,
-        &usable,
-        solver,
-        progress,
-    )?;
+    let (hubs, regrasp, lps, travel) =
+        regrasp_arcs(world, settings, cells, sampling, &usable, solver, progress)?;
     lp_solves += lps;
     counts.regrasp = regrasp.len() as u64;
     counts.regrasp_groups = hubs.len() as u64;
+    counts.travel_refused = travel.refused.values().sum();
+    counts.travel_searches = travel.searches;
     arcs.extend(regrasp);
 
     let index = PoseIndex::new(&sampling.poses, world.length_scale());
@@ -416,6 +417,7 @@ pub fn build_graph(
         counts,
         lp_solves,
         transitions: per_pair,
+        travel_refused: travel.refused,
     })
 }
 
@@ -719,18 +721,28 @@ fn finger_move_arcs(
     Ok((arcs, lp_solves))
 }
 
+/// What the travel test refused while the regrasp arcs were built.
+#[derive(Default)]
+struct TravelCounts {
+    refused: BTreeMap<u16, u64>,
+    searches: u64,
+}
+
 /// Regrasp groups, their hubs and arcs. The margin with finger j removed
 /// depends only on the pose and the other fingers' cells, so it is solved once
-/// per such configuration, whichever finger was removed.
+/// per such configuration, whichever finger was removed; so does the free
+/// space the finger travels in ([`travel::Travel`]), which splits each group
+/// into one hub per part of it.
 fn regrasp_arcs(
     world: &World,
     settings: &PlannerSettings,
-    cell_count: usize,
+    cells: &[FingerPoint],
     sampling: &Sampling,
     usable: &[bool],
     solver: &CountingSolver,
     progress: &dyn Progress,
-) -> Result<(Vec<Hub>, Vec<Arc>, u64)> {
+) -> Result<(Vec<Hub>, Vec<Arc>, u64, TravelCounts)> {
+    let cell_count = cells.len();
     let nodes = &sampling.nodes;
     let n = nodes.fingers;
     let v = nodes.len();
@@ -759,26 +771,55 @@ fn regrasp_arcs(
         .collect();
     holds.sort_unstable();
     holds.dedup();
+    let curves = travel::TravelCurves::of_world(world, cells);
+    let searches = std::sync::atomic::AtomicU64::new(0);
     progress.start("regrasps", holds.len() as u64);
-    let margins: Vec<Result<Real>> = holds
+    // By lattice point: the free space about the object is found once per
+    // point, then each hold's with its fingers.
+    let by_point: Vec<&[(u16, u32, Vec<u16>)]> =
+        holds.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)).collect();
+    let margins: Vec<Result<Vec<(Real, Option<Vec<u16>>)>>> = by_point
         .par_iter()
-        .map(|(s, p, others)| {
+        .map(|chunk| {
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
-            let margin = hold_margin(
-                world,
-                &sampling.poses[*s as usize][*p as usize],
-                others,
-                solver,
-            );
-            progress.advance(1);
-            Ok(margin)
+            let (s, p) = (chunk[0].0, chunk[0].1);
+            let sample = &sampling.poses[s as usize][p as usize];
+            let mut at_point: Option<travel::Travel> = None;
+            let out = chunk
+                .iter()
+                .map(|(_, _, others)| {
+                    let margin = hold_margin(world, sample, others, solver);
+                    let labels = (margin > settings.d_min).then(|| {
+                        let space =
+                            at_point.get_or_insert_with(|| pose_travel(world, &curves, sample));
+                        hold_travel(world, &curves, space, sample, others)
+                            .labels()
+                            .to_vec()
+                    });
+                    (margin, labels)
+                })
+                .collect();
+            if at_point.as_ref().is_some_and(|t| t.searched()) {
+                searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            progress.advance(chunk.len() as u64);
+            Ok(out)
         })
         .collect();
     progress.finish();
-    let margins: Vec<Real> = margins.into_iter().collect::<Result<_>>()?;
+    let margins: Vec<(Real, Option<Vec<u16>>)> = margins
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     let lp_solves = holds.len() as u64;
+    let mut counts = TravelCounts {
+        searches: searches.into_inner(),
+        ..Default::default()
+    };
 
     // Without X_regr, regrasp arcs cost no c_disp; the search counts them.
     let half = settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
@@ -791,24 +832,77 @@ fn regrasp_arcs(
         let k = holds
             .binary_search(&(s, p, sorted))
             .expect("every group has a hold");
-        let d_hold = margins[k];
+        let (d_hold, ref labels) = margins[k];
         if d_hold <= settings.d_min {
             continue;
         }
-        let hub = (v + hubs.len()) as u32;
-        hubs.push(Hub {
-            state: s,
-            pose: p,
-            finger: j,
-            others: cells_code(&others_labelled, cell_count),
-            d_hold,
-        });
-        for m in members {
-            arcs.push(Arc::new(m, hub, half, ArcKind::Regrasp));
-            arcs.push(Arc::new(hub, m, half, ArcKind::Regrasp));
+        let labels = labels.as_ref().expect("a hold above d_min has its space");
+        // The members by part, in order of their least cell.
+        let mut parts: BTreeMap<u16, Vec<u32>> = BTreeMap::new();
+        for &m in &members {
+            let part = labels[nodes.cells_of(m as usize)[j as usize] as usize];
+            parts.entry(part).or_default().push(m);
+        }
+        let reachable = members.len() as u64
+            - parts
+                .get(&travel::UNREACHABLE)
+                .map_or(0, |m| m.len() as u64);
+        for (part, inside) in parts {
+            if part == travel::UNREACHABLE {
+                continue;
+            }
+            let refused = reachable - inside.len() as u64;
+            if refused > 0 {
+                *counts.refused.entry(s).or_insert(0) += refused;
+            }
+            if inside.len() < 2 {
+                continue;
+            }
+            let hub = (v + hubs.len()) as u32;
+            hubs.push(Hub {
+                state: s,
+                pose: p,
+                finger: j,
+                others: cells_code(&others_labelled, cell_count),
+                d_hold,
+                part,
+            });
+            for m in inside {
+                arcs.push(Arc::new(m, hub, half, ArcKind::Regrasp));
+                arcs.push(Arc::new(hub, m, half, ArcKind::Regrasp));
+            }
         }
     }
-    Ok((hubs, arcs, lp_solves))
+    Ok((hubs, arcs, lp_solves, counts))
+}
+
+/// The free space about the object at lattice point `sample`, before any
+/// finger is placed: one per lattice point.
+pub fn pose_travel(
+    world: &World,
+    curves: &travel::TravelCurves,
+    sample: &PoseSample,
+) -> travel::Travel {
+    let pose = sample.pose.as_ref().expect("nodes have valid poses");
+    travel::Travel::at_pose(curves, world, pose)
+}
+
+/// The free space of a regrasp group's finger at lattice point `sample`
+/// (its [`pose_travel`] `at_point`) with the other fingers at `others`
+/// (their cells): one per hold, whichever finger moves.
+pub fn hold_travel(
+    world: &World,
+    curves: &travel::TravelCurves,
+    at_point: &travel::Travel,
+    sample: &PoseSample,
+    others: &[u16],
+) -> travel::Travel {
+    let pose = sample.pose.as_ref().expect("nodes have valid poses");
+    let placed: Vec<PlacedFinger> = others
+        .iter()
+        .map(|&c| sample.fingers[c as usize].expect("nodes have valid fingers"))
+        .collect();
+    at_point.with_fingers(curves, world, pose, &placed)
 }
 
 /// Zero-cost arcs both ways between nodes of different states with the same

@@ -27,7 +27,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
-use crate::contact::{Axis, ContactState, FingerPoint};
+use crate::contact::{Axis, ContactState, FingerPoint, travel};
 use crate::error::{Error, Result};
 use crate::graph::{self, ArcEnds, ArcKind, PoseIndex};
 use crate::lattice::{self, Outcomes, PoseSample};
@@ -53,6 +53,9 @@ pub struct Id {
     /// The fingers' cells in finger order (a hub's: the other fingers'), as
     /// base-C digits, the first finger most significant ([`graph::cells_code`]).
     pub cells: u64,
+    /// A hub's part of the group's free space: the least cell of the moving
+    /// finger's that reaches it ([`crate::contact::travel`]); 0 for a node.
+    pub part: u16,
 }
 
 impl Id {
@@ -63,6 +66,7 @@ impl Id {
             point,
             hub: 0,
             cells: graph::cells_code(cells, cell_count),
+            part: 0,
         }
     }
 
@@ -176,6 +180,9 @@ pub struct LazyCounts {
     pub transitions: BTreeMap<(u16, u16), u64>,
     /// Nodes and hubs expanded.
     pub expanded: u64,
+    /// Regrasps refused for finger travel per state (see
+    /// [`crate::plan::StateStats::travel_refused`]).
+    pub travel_refused: BTreeMap<u16, u64>,
 }
 
 /// The manipulation-feasibility graph, evaluated as the search reaches it.
@@ -197,6 +204,12 @@ pub struct LazyGraph<'a> {
     values: Vec<Real>,
     /// Hold margins by (state, point, sorted remaining cells).
     holds: HashMap<SetKey, Real, Fx>,
+    /// The finger travel curves and, per hold above d_min, each cell's part
+    /// of the free space ([`travel::Travel::labels`]).
+    curves: travel::TravelCurves,
+    parts: HashMap<SetKey, Vec<u16>, Fx>,
+    /// The free space about the object at each lattice point a hold needed.
+    at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
     handles: HashMap<Id, u32, Fx>,
@@ -233,6 +246,9 @@ impl<'a> LazyGraph<'a> {
             sets: HashMap::default(),
             values: Vec::new(),
             holds: HashMap::default(),
+            curves: travel::TravelCurves::of_world(world, cells),
+            parts: HashMap::default(),
+            at_points: HashMap::default(),
             ids: Vec::new(),
             handles: HashMap::default(),
             goal_points: HashSet::default(),
@@ -383,7 +399,7 @@ impl<'a> LazyGraph<'a> {
 }
 
 /// The hub of node `id` with finger `j` (of its cells `labelled`) lifted,
-/// and the key of the hold the other fingers make.
+/// its part still 0, and the key of the hold the other fingers make.
 fn hub_and_hold(id: &Id, labelled: &[u16], j: usize, c: usize) -> (Id, SetKey) {
     let mut others = labelled.to_vec();
     others.remove(j);
@@ -392,6 +408,7 @@ fn hub_and_hold(id: &Id, labelled: &[u16], j: usize, c: usize) -> (Id, SetKey) {
         point: id.point,
         hub: j as u8 + 1,
         cells: graph::cells_code(&others, c),
+        part: 0,
     };
     others.sort_unstable();
     (hub, (id.state, id.point, graph::cells_code(&others, c)))
@@ -554,10 +571,9 @@ impl Expand for LazyGraph<'_> {
                 }
             }
             for j in 0..n {
-                let (hub, key) = hub_and_hold(id, &labelled, j, c);
-                if self.settled_id(&hub, settled) {
-                    continue;
-                }
+                let (_, key) = hub_and_hold(id, &labelled, j, c);
+                // A hub exists only once its hold is solved: an unsolved
+                // hold has no settled hub.
                 if !self.holds.contains_key(&key) {
                     holds.push(key);
                 }
@@ -633,6 +649,7 @@ impl Expand for LazyGraph<'_> {
             })
             .collect();
         self.counts.arc_lps += moved.iter().map(|t| t.lp_solves).sum::<u64>();
+        let curves = &self.curves;
         let margins: Vec<Real> = holds
             .par_iter()
             .map(|&(s, p, code)| {
@@ -640,10 +657,44 @@ impl Expand for LazyGraph<'_> {
                 graph::hold_margin(world, &poses[s as usize][p as usize], &others, solver)
             })
             .collect();
+        // The free space about the object once per lattice point, then each
+        // hold above d_min's with its fingers.
+        let mut points: Vec<(u16, u32)> = holds
+            .iter()
+            .zip(&margins)
+            .filter(|&(_, &d)| d > settings.d_min)
+            .map(|(&(s, p, _), _)| (s, p))
+            .filter(|k| !self.at_points.contains_key(k))
+            .collect();
+        points.dedup();
+        let spaces: Vec<travel::Travel> = points
+            .par_iter()
+            .map(|&(s, p)| graph::pose_travel(world, curves, &poses[s as usize][p as usize]))
+            .collect();
+        for (k, space) in points.into_iter().zip(spaces) {
+            self.counts.arcs.travel_searches += u64::from(space.searched());
+            self.at_points.insert(k, space);
+        }
+        let at_points = &self.at_points;
+        let margins: Vec<(Real, Option<travel::Travel>)> = holds
+            .par_iter()
+            .zip(margins)
+            .map(|(&(s, p, code), d)| {
+                let space = (d > settings.d_min).then(|| {
+                    let others = Id::decode(code, n - 1, c);
+                    let sample = &poses[s as usize][p as usize];
+                    graph::hold_travel(world, curves, &at_points[&(s, p)], sample, &others)
+                });
+                (d, space)
+            })
+            .collect();
         self.counts.hold_lps += holds.len() as u64;
         self.counts.arc_lps += tested.iter().map(|t| t.lp_solves).sum::<u64>();
-        for (key, d) in holds.into_iter().zip(margins) {
+        for (key, (d, space)) in holds.into_iter().zip(margins) {
             self.holds.insert(key, d);
+            if let Some(space) = space {
+                self.parts.insert(key, space.labels().to_vec());
+            }
         }
 
         // 3. The arcs, node by node in the batch's order.
@@ -710,10 +761,12 @@ impl Expand for LazyGraph<'_> {
                     }
                     for j in 0..n {
                         let (hub, key) = hub_and_hold(id, &labelled, j, c);
-                        if self.settled_id(&hub, settled) {
-                            continue;
-                        }
                         if self.holds[&key] > d_min {
+                            let part = self.parts[&key][labelled[j] as usize];
+                            let hub = Id { part, ..hub };
+                            if part == travel::UNREACHABLE || self.settled_id(&hub, settled) {
+                                continue;
+                            }
                             let fresh = !self.handles.contains_key(&hub);
                             let to = self.handle(hub);
                             self.counts.arcs.regrasp_groups += u64::from(fresh);
@@ -746,6 +799,11 @@ impl Expand for LazyGraph<'_> {
                 }
                 Some(j) => {
                     let others = Id::decode(id.cells, n - 1, c);
+                    let mut hold = others.clone();
+                    hold.sort_unstable();
+                    let key = (id.state, id.point, graph::cells_code(&hold, c));
+                    let parts = self.parts[&key].clone();
+                    let mut refused = 0;
                     for cell in 0..c as u16 {
                         let mut member = others.clone();
                         member.insert(j, cell);
@@ -753,6 +811,10 @@ impl Expand for LazyGraph<'_> {
                             continue;
                         };
                         if self.usable(id.state, id.point, &sorted).is_none() {
+                            continue;
+                        }
+                        if parts[cell as usize] != id.part {
+                            refused += u64::from(parts[cell as usize] != travel::UNREACHABLE);
                             continue;
                         }
                         let to = Id::node(id.state, id.point, &member, c);
@@ -766,6 +828,10 @@ impl Expand for LazyGraph<'_> {
                             cost: half,
                             kind: ArcKind::Regrasp,
                         });
+                    }
+                    if refused > 0 {
+                        *self.counts.travel_refused.entry(id.state).or_insert(0) += refused;
+                        self.counts.arcs.travel_refused += refused;
                     }
                 }
             }

@@ -349,6 +349,12 @@ pub struct StateStats {
     pub candidates: u64,
     /// Valid nodes (d > 0).
     pub valid_nodes: u64,
+    /// Regrasps refused because the finger cannot travel between its cells
+    /// (see "Finger travel" in the README): for each regrasp hub built
+    /// (eager) or expanded (lazy), the usable members of its group outside
+    /// its part of the free space.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub travel_refused: u64,
 }
 
 /// Directed transition arcs from one state to another.
@@ -379,6 +385,13 @@ pub struct ArcStats {
     /// Directed arcs on which a finger rolls along the object.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub finger_roll: u64,
+    /// Regrasps refused for finger travel, all states together (per state in
+    /// [`StateStats::travel_refused`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub travel_refused: u64,
+    /// Regrasp groups whose free space needed the exact path search.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub travel_searches: u64,
 }
 
 fn is_zero(n: &u64) -> bool {

@@ -369,10 +369,12 @@ fn plan_eager(
         states: states
             .iter()
             .zip(&sampling.counts)
-            .map(|(s, c)| StateStats {
+            .enumerate()
+            .map(|(i, (s, c))| StateStats {
                 name: s.name().to_string(),
                 candidates: c.candidates,
                 valid_nodes: c.valid,
+                travel_refused: arcs.travel_refused.get(&(i as u16)).copied().unwrap_or(0),
             })
             .collect(),
         arcs: arcs.counts,
@@ -592,10 +594,12 @@ fn plan_lazy(
         states: states
             .iter()
             .zip(&c.valid)
-            .map(|(s, &v)| StateStats {
+            .enumerate()
+            .map(|(i, (s, &v))| StateStats {
                 name: s.name().to_string(),
                 candidates: (s.lattice_size() as u64).saturating_mul(placements),
                 valid_nodes: v,
+                travel_refused: c.travel_refused.get(&(i as u16)).copied().unwrap_or(0),
             })
             .collect(),
         arcs: c.arcs,

@@ -340,6 +340,7 @@ impl Expand for EagerGraph<'_> {
                 point: h.pose,
                 hub: h.finger + 1,
                 cells: h.others,
+                part: h.part,
             }
         }
     }

@@ -16,41 +16,28 @@
 //!   sliding or sticking under the step's own velocity.
 //! - A **transition** is instantaneous: the object and the fingers stay, and
 //!   every sample holds step k's static forces.
-//! - A **regrasp** moves one finger j while the object and the others stay.
-//!   The finger lifts along its outward normal by `fingers.clearance`,
-//!   travels along the shortest path that keeps its disk `clearance` away
-//!   from the object and off the environment and the other fingers, and
-//!   descends along its new place's normal. The path is parametrised by arc
-//!   length: s = 0 at the old place, s = 1 at the new one. While lifted, the
-//!   finger has no force (NaN, `contact` 0) and the others hold the object
-//!   with the forces of the hold without it.
-//!
-//! **Path search.** A visibility graph: its nodes are the lifted start and
-//! end points and the vertices of polygons circumscribing the obstacles as
-//! the disk centre sees them (the object inflated by radius + clearance,
-//! environment polygons by the radius, the other fingers' disks by twice the
-//! radius; arcs of the rounded corners are replaced by tangent segments, and
-//! pushed out a little further), kept where the disk fits; its edges are the
-//! segments along which parry's shape cast finds the disk touching nothing;
-//! Dijkstra's method (petgraph's A* with a zero heuristic) finds the
-//! shortest. Everything stays inside a box around the environment polygons
-//! and every pose of the plan, widened by the object's size plus four radii
-//! and the clearance. When no path exists there, the regrasp's phase is marked
-//! `path_found = false` and the lifted samples of the finger have no centre
-//! (NaN): the export never draws a path through an obstacle.
+//! - A **regrasp** moves one finger j while the object and the others stay,
+//!   along the path of the finger travel model that the planner's regrasp
+//!   arcs use ([`crate::contact::travel`]): it slides touching-clear out of
+//!   a wedge, notch or gap where it cannot lift at once, lifts by
+//!   `fingers.clearance`, goes round keeping that clearance from the object,
+//!   the environment and the other fingers, and comes down and in to its new
+//!   place. The path is parametrised by arc length: s = 0 at the old place,
+//!   s = 1 at the new one. While lifted, the finger has no force (NaN,
+//!   `contact` 0) and the others hold the object with the forces of the hold
+//!   without it. A regrasp the model refuses (only in a plan file edited by
+//!   hand or made otherwise) is marked `path_found = false`, and the lifted
+//!   samples of the finger have no centre (NaN): the export never draws a
+//!   path through an obstacle.
 //!
 //! The disk's turning angle about its centre is 0 throughout: fingers do not
 //! roll on the object.
 
-use parry2d_f64::math::Pose as ParryPose;
-use parry2d_f64::query::{self, ShapeCastOptions};
-use parry2d_f64::shape::{Ball, Shape};
-
 use crate::assess::{ContactKind, assess};
-use crate::contact::geometry::GEOMETRY_TOLERANCE;
+use crate::contact::travel::{Travel, TravelCurves};
 use crate::contact::{Axis, Coords, FingerPoint};
 use crate::error::{Error, Result};
-use crate::math::{Pose, Real, Vector, vector};
+use crate::math::{Real, Vector};
 use crate::plan::{Plan, PlanStatus, Step, StepKind};
 use crate::scene::Scene;
 
@@ -101,20 +88,10 @@ pub struct Trajectory {
     pub notes: Vec<String>,
 }
 
-/// The trajectory of a found plan with `samples` samples per phase, regrasp
-/// paths inside the default workspace (see the module docs). An argument
-/// error for `samples == 0` or a plan that was not found.
+/// The trajectory of a found plan with `samples` samples per phase (see the
+/// module docs). An argument error for `samples == 0` or a plan that was not
+/// found.
 pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
-    trajectory_within(plan, samples, None)
-}
-
-/// [`trajectory`] with the regrasp paths kept inside the box `(lo, hi)`
-/// instead of the default workspace.
-pub fn trajectory_within(
-    plan: &Plan,
-    samples: usize,
-    workspace_box: Option<(Vector, Vector)>,
-) -> Result<Trajectory> {
     if samples == 0 {
         return Err(Error::argument(
             "samples",
@@ -141,7 +118,9 @@ pub fn trajectory_within(
     }
     let scene = Scene::from_spec(plan.scene.clone())?;
     let solver = plan.stats.solver;
-    let box_ = workspace_box.unwrap_or_else(|| workspace(&scene, plan));
+    let world = scene.world();
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let curves = TravelCurves::of_world(world, &cells);
     let mut out = Vec::with_capacity(1 + samples * plan.steps.len().saturating_sub(1));
     let mut notes = Vec::new();
     let Some(first) = plan.steps.first() else {
@@ -172,11 +151,10 @@ pub fn trajectory_within(
                         format!("steps[{phase}]: a regrasp without finger_moved"),
                     )
                 })?;
-                let path = regrasp_path(&scene, prev, step, j, &box_);
+                let path = regrasp_path(&scene, &cells, &curves, prev, step, j, phase)?;
                 if path.is_none() {
                     notes.push(format!(
-                        "phase {phase}: finger {j} has no collision-free path from its old place to its new one inside the workspace [{:.3}, {:.3}] x [{:.3}, {:.3}]",
-                        box_.0.x, box_.1.x, box_.0.y, box_.1.y
+                        "phase {phase}: finger {j} has no collision-free path from its old place to its new one: the finger travel model refuses this regrasp"
                     ));
                 }
                 // The hold without finger j: the other fingers' forces while it is lifted.
@@ -264,6 +242,22 @@ pub fn trajectory_within(
     })
 }
 
+/// The finger cell nearest arc length `u`.
+fn nearest_cell(cells: &[FingerPoint], perimeter: Real, u: Real) -> u16 {
+    cells
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            let d = |c: &FingerPoint| {
+                let x = (c.u - u).abs();
+                x.min(perimeter - x)
+            };
+            d(a.1).total_cmp(&d(b.1))
+        })
+        .map(|(k, _)| k as u16)
+        .expect("at least one cell")
+}
+
 /// The path of finger `j` from its place at `prev` to its place at `step`,
 /// adjacent finger cells, with `interior` points inside.
 fn finger_move_path(
@@ -275,20 +269,7 @@ fn finger_move_path(
 ) -> Result<Vec<crate::graph::FingerPathPoint>> {
     let world = scene.world();
     let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
-    let cell = |u: Real| {
-        cells
-            .iter()
-            .enumerate()
-            .min_by(|a, b| {
-                let d = |c: &FingerPoint| {
-                    let x = (c.u - u).abs();
-                    x.min(world.object().perimeter() - x)
-                };
-                d(a.1).total_cmp(&d(b.1))
-            })
-            .map(|(k, _)| k as u16)
-            .expect("at least one cell")
-    };
+    let cell = |u: Real| nearest_cell(&cells, world.object().perimeter(), u);
     let (a, b) = (
         cell(prev.stability.fingers[j].u),
         cell(step.stability.fingers[j].u),
@@ -307,6 +288,50 @@ fn finger_move_path(
             format!("finger {j} moves between cells {a} and {b}, which are not adjacent"),
         )
     })
+}
+
+/// The moving finger's path for the regrasp into `step`, world frame: the
+/// finger travel model's path in the free space of the group (the pose and
+/// the other fingers' cells, as the planner evaluated it). `None` where the
+/// model refuses the regrasp.
+fn regrasp_path(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    curves: &TravelCurves,
+    prev: &Step,
+    step: &Step,
+    j: usize,
+    phase: usize,
+) -> Result<Option<Vec<Vector>>> {
+    let world = scene.world();
+    let object = world.object();
+    let r = world.fingers().radius();
+    let st = scene.state_index(&step.state)?;
+    let q = step_coords(scene, st, step, phase)?;
+    let pose = scene.states()[st].pose(object, &q).ok_or_else(|| {
+        Error::argument(
+            "plan",
+            format!("steps[{phase}]: the contacts do not determine the pose"),
+        )
+    })?;
+    let cell = |u: Real| nearest_cell(cells, object.perimeter(), u) as usize;
+    let (Some(from), Some(to)) = (prev.stability.fingers.get(j), step.stability.fingers.get(j))
+    else {
+        return Err(Error::argument(
+            "plan",
+            format!("steps[{phase}]: no finger {j}"),
+        ));
+    };
+    let others: Vec<_> = step
+        .stability
+        .fingers
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != j)
+        .map(|(_, f)| cells[cell(f.u)].placed(&pose, r))
+        .collect();
+    let space = Travel::new(curves, world, &pose, &others);
+    Ok(space.path(cell(from.u), cell(to.u)))
 }
 
 /// The disk centre (world) and turn (radians) of a finger at time `s` along
@@ -474,250 +499,6 @@ fn point_along(path: &[Vector], s: Real) -> Vector {
         left -= l;
     }
     *path.last().expect("a path has points")
-}
-
-/// The box the paths stay in: the environment polygons and every pose's
-/// object outline, widened by the object's size plus four radii and the
-/// clearance.
-fn workspace(scene: &Scene, plan: &Plan) -> (Vector, Vector) {
-    let world = scene.world();
-    let object = world.object();
-    let mut lo = vector(Real::INFINITY, Real::INFINITY);
-    let mut hi = -lo;
-    let mut add = |p: Vector| {
-        lo = lo.min(p);
-        hi = hi.max(p);
-    };
-    for e in world.environment() {
-        if let crate::world::ElementShape::Polygon { vertices, .. } = e.shape() {
-            vertices.iter().for_each(|&v| add(v));
-        }
-    }
-    for step in &plan.steps {
-        let pose = Pose::from_array(step.stability.pose);
-        object
-            .vertices()
-            .iter()
-            .for_each(|&v| add(pose.transform_point(v)));
-    }
-    let f = world.fingers();
-    let pad = object.size() + 4.0 * f.radius() + f.clearance();
-    (lo - vector(pad, pad), hi + vector(pad, pad))
-}
-
-/// An obstacle as the moving disk sees it: a parry shape at a pose, and how
-/// far the disk must keep from it.
-struct Obstacle<'a> {
-    shape: &'a dyn Shape,
-    pose: ParryPose,
-    keep: Real,
-}
-
-/// The moving finger's path for the regrasp into `step`: from its disk centre
-/// at `prev`, lifted, around the obstacles, down to its centre at `step`.
-/// `None` when no collision-free path exists inside `box_`.
-fn regrasp_path(
-    scene: &Scene,
-    prev: &Step,
-    step: &Step,
-    j: usize,
-    box_: &(Vector, Vector),
-) -> Option<Vec<Vector>> {
-    let world = scene.world();
-    let object = world.object();
-    let fingers = world.fingers();
-    let (r, clearance) = (fingers.radius(), fingers.clearance());
-    let tol = GEOMETRY_TOLERANCE * object.size();
-    let pose = Pose::from_array(step.stability.pose);
-    let start = prev.stability.fingers.get(j)?;
-    let end = step.stability.fingers.get(j)?;
-    let placed = |u: Real| FingerPoint::at(object, u).map(|p| p.placed(&pose, r));
-    let (a, b) = (placed(start.u)?, placed(end.u)?);
-    let lift_a = a.center - a.inward * clearance;
-    let lift_b = b.center - b.inward * clearance;
-    let finger_ball = Ball::new(r);
-    let mut obstacles = vec![Obstacle {
-        shape: object.shape(),
-        pose: pose.to_parry(),
-        keep: clearance,
-    }];
-    for e in world.environment() {
-        let (shape, epose) = e.collider();
-        obstacles.push(Obstacle {
-            shape,
-            pose: epose,
-            keep: 0.0,
-        });
-    }
-    let others: Vec<Vector> = step
-        .stability
-        .fingers
-        .iter()
-        .enumerate()
-        .filter(|&(i, _)| i != j)
-        .map(|(_, f)| vector(f.center[0], f.center[1]))
-        .collect();
-    for &c in &others {
-        obstacles.push(Obstacle {
-            shape: &finger_ball,
-            pose: ParryPose::from_translation(c),
-            keep: 0.0,
-        });
-    }
-    // The disk must keep `keep` from each obstacle; within `tol` counts as clear.
-    let clear = |from: Vector, to: Vector, obstacles: &[Obstacle]| {
-        obstacles.iter().all(|o| {
-            let ball = Ball::new(r + o.keep - tol);
-            let at = ParryPose::from_translation(from);
-            match query::cast_shapes(
-                &o.pose,
-                vector(0.0, 0.0),
-                o.shape,
-                &at,
-                to - from,
-                &ball,
-                ShapeCastOptions::with_max_time_of_impact(1.0),
-            ) {
-                Ok(Some(_)) | Err(_) => false,
-                Ok(None) => true,
-            }
-        })
-    };
-    // Lifting and descending: away from the object along its normal, so only
-    // the environment and the other fingers can block them (the object check
-    // keeps the disk's contact distance, not the clearance).
-    let touching: Vec<Obstacle> = obstacles
-        .iter()
-        .map(|o| Obstacle {
-            shape: o.shape,
-            pose: o.pose,
-            keep: 0.0,
-        })
-        .collect();
-    if !clear(a.center, lift_a, &touching) || !clear(b.center, lift_b, &touching) {
-        return None;
-    }
-    let inside =
-        |p: Vector| p.x >= box_.0.x && p.y >= box_.0.y && p.x <= box_.1.x && p.y <= box_.1.y;
-    // Beside a reflex corner, lifting along the normal by the clearance
-    // leaves the disk nearer the neighbouring edge than that: it goes on
-    // straight away from the object's nearest point until it has the
-    // clearance (an escape point), touching-clear of the object on the way.
-    let object_pose = pose.to_parry();
-    let escape = |lift: Vector| -> Option<Vector> {
-        let mut p = lift;
-        for _ in 0..16 {
-            let near = object.shape().project_point(&object_pose, p, true).point;
-            let d = (p - near).length();
-            if d >= r + clearance - tol {
-                return (p == lift || clear(lift, p, &touching)).then_some(p);
-            }
-            if d <= tol {
-                return None;
-            }
-            p += (p - near) * ((r + clearance - d) / d + 1e-3);
-        }
-        None
-    };
-    let (start, end) = (escape(lift_a)?, escape(lift_b)?);
-    let mut nodes = vec![start, end];
-    let push = 1.02;
-    // The object's corners, rounded by r + clearance: tangent points every ≤ 30°.
-    let grow = r + clearance;
-    let n = object.edge_count();
-    // Shortest paths bend only about convex corners: reflex ones are skipped.
-    for i in (0..n).filter(|&i| !object.is_reflex(i)) {
-        let v = pose.transform_point(object.vertex(i));
-        let rot = pose.rotation();
-        let na = rot.apply(object.edge_normal((i + n - 1) % n));
-        let nb = rot.apply(object.edge_normal(i));
-        corner_points(&mut nodes, v, na, nb, grow * push + tol);
-    }
-    for e in world.environment() {
-        if let crate::world::ElementShape::Polygon { vertices, .. } = e.shape() {
-            let m = vertices.len();
-            for i in (0..m).filter(|&i| !crate::polygon::is_reflex(vertices, i)) {
-                let v = vertices[i];
-                let edge_normal = |k: usize| {
-                    let d = (vertices[(k + 1) % m] - vertices[k]).normalize();
-                    vector(d.y, -d.x)
-                };
-                corner_points(
-                    &mut nodes,
-                    v,
-                    edge_normal((i + m - 1) % m),
-                    edge_normal(i),
-                    r * push + tol,
-                );
-            }
-        }
-    }
-    for &c in &others {
-        // A disk of radius 2r, circumscribed by an octagon.
-        let k = 8;
-        let big = 2.0 * r * push / (std::f64::consts::PI / k as Real).cos() + tol;
-        for i in 0..k {
-            let phi = std::f64::consts::TAU * i as Real / k as Real;
-            nodes.push(c + vector(phi.cos(), phi.sin()) * big);
-        }
-    }
-    let fits = |p: Vector, obstacles: &[Obstacle]| {
-        obstacles.iter().all(|o| {
-            let ball = Ball::new(r + o.keep - tol);
-            query::intersection_test(&o.pose, o.shape, &ParryPose::from_translation(p), &ball)
-                .is_ok_and(|i| !i.intersecting)
-        })
-    };
-    let keep: Vec<bool> = nodes
-        .iter()
-        .enumerate()
-        .map(|(i, &p)| inside(p) && (i < 2 || fits(p, &obstacles)))
-        .collect();
-    if !keep[0] || !keep[1] || !fits(start, &obstacles) || !fits(end, &obstacles) {
-        return None;
-    }
-    let mut graph = petgraph::graph::UnGraph::<Vector, Real>::new_undirected();
-    let ids: Vec<_> = nodes.iter().map(|&p| graph.add_node(p)).collect();
-    for i in 0..nodes.len() {
-        if !keep[i] {
-            continue;
-        }
-        for k in i + 1..nodes.len() {
-            if keep[k] && clear(nodes[i], nodes[k], &obstacles) {
-                graph.add_edge(ids[i], ids[k], (nodes[k] - nodes[i]).length());
-            }
-        }
-    }
-    let (_, route) =
-        petgraph::algo::astar(&graph, ids[0], |g| g == ids[1], |e| *e.weight(), |_| 0.0)?;
-    let mut path = vec![a.center];
-    if start != lift_a {
-        path.push(lift_a);
-    }
-    path.extend(route.iter().map(|&g| graph[g]));
-    if end != lift_b {
-        path.push(lift_b);
-    }
-    path.push(b.center);
-    Some(path)
-}
-
-/// Points circumscribing the arc of radius `d` about corner `v` between the
-/// outward normals `na` and `nb` (counter-clockwise from `na` to `nb`): the
-/// segments between consecutive points, and from the first and last along
-/// the edges, lie outside the rounded corner.
-fn corner_points(out: &mut Vec<Vector>, v: Vector, na: Vector, nb: Vector, d: Real) {
-    let a0 = na.y.atan2(na.x);
-    let turn = (nb.y.atan2(nb.x) - a0).rem_euclid(std::f64::consts::TAU);
-    let pieces = (turn / 30f64.to_radians()).ceil().max(1.0) as usize;
-    let half = turn / (2.0 * pieces as Real);
-    let reach = d / half.cos();
-    out.push(v + na * d);
-    for i in 0..pieces {
-        let phi = a0 + half * (2 * i + 1) as Real;
-        out.push(v + vector(phi.cos(), phi.sin()) * reach);
-    }
-    out.push(v + nb * d);
 }
 
 impl Trajectory {

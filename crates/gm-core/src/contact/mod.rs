@@ -5,6 +5,8 @@
 //!   pose and velocity along each coordinate, and the LP contacts at a pose.
 //! - [`geometry`]: fingers on the boundary and in the world, and the
 //!   penetration, overlap and gap checks of a configuration.
+//! - [`travel`]: where a lifted finger can travel during a regrasp, for the
+//!   planner's regrasp arcs and the exported paths alike.
 //!
 //! Every contact constrains the object's position linearly once θ is known, so
 //! a state's pose is the solution of a 2×2 linear system: one row per contact
@@ -13,6 +15,7 @@
 
 pub mod geometry;
 pub mod state;
+pub mod travel;
 
 pub use geometry::{
     FingerPoint, GEOMETRY_TOLERANCE, GeometryFault, PlacedFinger, check_finger, check_finger_pair,
