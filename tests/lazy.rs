@@ -2,6 +2,9 @@
 //! cost, status and reason (and the same reached set where there is no path),
 //! on every example, on the paper's failing cases, and on random small scenes.
 
+#[path = "common/export.rs"]
+mod export;
+
 use gm_core::plan::Plan;
 use gm_core::{GraphMode, Planner, Scene};
 use proptest::prelude::*;
@@ -41,6 +44,9 @@ fn same_in_both_modes(scene: &Scene) -> (Plan, Plan) {
     );
     assert_eq!(eager.stats.graph, "eager");
     assert_eq!(lazy.stats.graph, "lazy");
+    // One thread gives the same plan, and every regrasp of it exports.
+    assert_eq!(outcome(&plan(scene, GraphMode::Lazy, 1)), outcome(&lazy));
+    export::check_export(scene, &lazy, 3);
     (eager, lazy)
 }
 

@@ -1,6 +1,9 @@
 //! End-to-end planning of the shipped examples and of small scenes whose
 //! outcome is known by hand, checking every invariant of a plan.
 
+#[path = "common/export.rs"]
+mod export;
+
 use gm_core::assess::{ContactMode, assess};
 use gm_core::math::{Real, vector};
 use gm_core::plan::{Plan, PlanStatus, StepKind};
@@ -360,6 +363,7 @@ fn check_clear(scene: &Scene, plan: &Plan) {
 fn check_plan(scene: &Scene, plan: &Plan) {
     assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
     check_clear(scene, plan);
+    export::check_export(scene, plan, 4);
     let steps = &plan.steps;
     assert_eq!(steps[0].kind, StepKind::Start);
     assert!(

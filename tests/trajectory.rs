@@ -4,11 +4,14 @@
 //! avoid every obstacle, and refused requests.
 
 use gm_core::assess::ContactKind;
-use gm_core::contact::{FingerPoint, PlacedFinger, check_geometry};
+use gm_core::contact::FingerPoint;
+
+#[path = "common/export.rs"]
+mod export;
+use export::{check_export, check_samples};
 use gm_core::math::{Pose, Real, vector};
 use gm_core::plan::{Plan, PlanStatus, StepKind};
-use gm_core::trajectory::{Trajectory, trajectory, trajectory_within};
-use gm_core::world::ElementShape;
+use gm_core::trajectory::trajectory;
 use gm_core::{Error, Planner, Scene};
 use parry2d_f64::query;
 use parry2d_f64::shape::Ball;
@@ -36,78 +39,6 @@ fn finger_force(contacts: &[gm_core::assess::ContactReport], i: usize) -> [Real;
         .find(|c| c.kind == ContactKind::Finger && c.finger == Some(i))
         .and_then(|c| c.force)
         .unwrap()
-}
-
-/// Every sample: the object does not penetrate the environment; touching
-/// fingers pass the configuration check; a lifted disk penetrates neither
-/// the object, nor the environment, nor another disk (parry distances and
-/// half-plane arithmetic, not the exporter's own queries).
-fn check_samples(scene: &Scene, plan: &Plan, t: &Trajectory) -> usize {
-    let world = scene.world();
-    let object = world.object();
-    let r = world.fingers().radius();
-    let tol = 1e-6 * object.size();
-    let mut lifted = 0;
-    for (k, s) in t.samples.iter().enumerate() {
-        let pose = Pose::from_array(s.pose);
-        let step = &plan.steps[s.phase];
-        let mut touching: Vec<PlacedFinger> = Vec::new();
-        for (i, f) in s.fingers.iter().enumerate() {
-            assert_eq!(f.turn, 0.0);
-            let c = vector(f.center[0], f.center[1]);
-            if f.contact {
-                // The disk touches the object at the step's arc length.
-                let placed = FingerPoint::at(object, step.stability.fingers[i].u)
-                    .unwrap()
-                    .placed(&pose, r);
-                assert!(
-                    (placed.center - c).length() < 1e-9,
-                    "sample {k}, finger {i}"
-                );
-                touching.push(placed);
-                continue;
-            }
-            lifted += 1;
-            assert!(f.force[0].is_nan() && f.force[1].is_nan());
-            if !s.path_found {
-                assert!(c.x.is_nan());
-                continue;
-            }
-            let ball = Ball::new(r);
-            let at = parry2d_f64::math::Pose::from_translation(c);
-            // parry's contact query: a negative distance is the penetration depth.
-            let depth = |p: &parry2d_f64::math::Pose, shape: &dyn parry2d_f64::shape::Shape| {
-                query::contact(p, shape, &at, &ball, 0.0)
-                    .unwrap()
-                    .map_or(0.0, |c| -c.dist)
-            };
-            let d = depth(&pose.to_parry(), object.shape());
-            assert!(d <= tol, "sample {k}: finger {i} in the object by {d}");
-            for e in world.environment() {
-                match e.shape() {
-                    ElementShape::HalfPlane { point, normal, .. } => {
-                        let h = normal.dot(c - *point);
-                        assert!(h >= r - tol, "sample {k}: finger {i} in `{}`", e.name());
-                    }
-                    ElementShape::Polygon { shape, .. } => {
-                        let id = parry2d_f64::math::Pose::identity();
-                        let d = depth(&id, shape.as_ref());
-                        assert!(d <= tol, "sample {k}: finger {i} in `{}`", e.name());
-                    }
-                }
-            }
-            for (m, g) in s.fingers.iter().enumerate().filter(|&(m, _)| m != i) {
-                let gap = (vector(g.center[0], g.center[1]) - c).length();
-                assert!(
-                    gap >= 2.0 * r - tol,
-                    "sample {k}: fingers {i} and {m} overlap"
-                );
-            }
-        }
-        check_geometry(world, &pose, &touching)
-            .unwrap_or_else(|e| panic!("sample {k}: {}", e.describe(world)));
-    }
-    lifted
 }
 
 #[test]
@@ -230,29 +161,67 @@ fn the_default_clearance_is_half_the_radius() {
 }
 
 #[test]
-fn no_path_inside_the_workspace_is_said_not_drawn() {
-    let (_, plan) = slippery();
-    // A box around the start pose only: no way around the object inside it.
-    let lo = vector(-1.0, -1.0);
-    let hi = vector(1.0, 1.0);
-    let t = trajectory_within(&plan, 4, Some((lo, hi))).unwrap();
-    assert_eq!(t.notes.len(), 2, "{:?}", t.notes);
+fn a_regrasp_the_travel_model_refuses_is_said_not_drawn() {
+    // The slippery tumble with its first regrasp edited: finger 0's new place
+    // is under the box, beside the pivot, where its disk would be in the
+    // floor. No way leads there: the phase is marked, never drawn.
+    let (scene, mut plan) = slippery();
+    let k = plan
+        .steps
+        .iter()
+        .position(|s| s.kind == StepKind::Regrasp)
+        .unwrap();
+    let j = plan.steps[k].finger_moved.unwrap();
+    let object = scene.world().object();
+    let r = scene.world().fingers().radius();
+    let pose = Pose::from_array(plan.steps[k].stability.pose);
+    let placed = FingerPoint::at(object, 3.9).unwrap().placed(&pose, r);
+    let f = &mut plan.steps[k].stability.fingers[j];
+    f.u = 3.9;
+    f.point = [placed.point.x, placed.point.y];
+    f.center = [placed.center.x, placed.center.y];
+    let t = trajectory(&plan, 4).unwrap();
+    assert_eq!(t.notes.len(), 1, "{:?}", t.notes);
     assert!(
         t.notes[0].contains("no collision-free path"),
         "{}",
         t.notes[0]
     );
+    assert!(t.notes[0].contains(&format!("phase {k}")), "{}", t.notes[0]);
     let marked: Vec<_> = t.samples.iter().filter(|s| !s.path_found).collect();
-    assert_eq!(marked.len(), 2 * 4);
+    assert_eq!(marked.len(), 4);
     for s in marked {
         assert_eq!(s.kind, StepKind::Regrasp);
-        let j = plan.steps[s.phase].finger_moved.unwrap();
         if s.s < 1.0 {
             assert!(s.fingers[j].center.iter().all(|v| v.is_nan()));
         }
     }
     let csv = t.to_csv();
     assert!(csv.lines().skip(1).any(|l| l.ends_with(",0")));
+}
+
+#[test]
+fn every_example_exports_every_regrasp() {
+    // The shipped examples, `corner` and `hexagon` among them, and the task
+    // scenes: a path for each regrasp, every sample checked.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
+    for name in [
+        "tumbling",
+        "slide-tumble-slide",
+        "corner",
+        "hexagon",
+        "book",
+        "l-bracket",
+        "generated-tumbling",
+        "tasks/pivot-wide-table",
+        "tasks/unpack",
+        "tasks/peg-in-hole",
+    ] {
+        let scene = Scene::from_toml_file_with(format!("{dir}/{name}.toml"), &[]).unwrap();
+        let plan = Planner::new(&scene).plan().unwrap();
+        assert_eq!(plan.status, PlanStatus::Found, "{name}: {:?}", plan.reason);
+        check_export(&scene, &plan, 8);
+    }
 }
 
 #[test]

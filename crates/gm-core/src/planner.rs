@@ -458,6 +458,7 @@ fn plan_eager(
     };
     stats.seconds = seconds;
     plan.stats = stats;
+    note_travel(&mut plan);
     Ok(plan)
 }
 
@@ -619,6 +620,7 @@ fn plan_lazy(
         seconds,
         ..empty_stats()
     };
+    note_travel(&mut plan);
     Ok(plan)
 }
 
@@ -1082,6 +1084,30 @@ fn endpoint_reason(
 /// sampled coordinate among them.
 /// `empty_state(s)` gives what became of every finger set of state `s` when
 /// it has no valid node, else `None`.
+/// A `no_path` plan whose search refused regrasps for finger travel says
+/// so, per state: the travel test may be what blocked it.
+fn note_travel(plan: &mut Plan) {
+    if plan.status != PlanStatus::NoPath || plan.stats.arcs.travel_refused == 0 {
+        return;
+    }
+    let per_state: Vec<String> = plan
+        .stats
+        .states
+        .iter()
+        .filter(|s| s.travel_refused > 0)
+        .map(|s| format!("{} in `{}`", s.travel_refused, s.name))
+        .collect();
+    let note = format!(
+        "finger travel refused {} regrasps of the states reached ({}): there the lifted finger cannot travel from its cell to the new one, around the object, the environment and the other fingers",
+        plan.stats.arcs.travel_refused,
+        per_state.join(", ")
+    );
+    plan.reason = Some(match plan.reason.take() {
+        Some(r) => format!("{r}; {note}"),
+        None => note,
+    });
+}
+
 fn no_path_reason(
     scene: &Scene,
     reached: &[Id],
