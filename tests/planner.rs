@@ -731,9 +731,13 @@ fn measuring_the_gap_between_contact_points_is_stricter_than_between_disk_surfac
     // surface, while two disks side by side on an edge, 1 apart surface to
     // surface, have contact points 3 apart. The contact-point reading admits
     // a strict subset of the finger sets.
+    // With the disks that close together the regrasp cannot keep the
+    // default clearance (half the radius) from the other disk; touching
+    // (clearance 0) it can.
     let mut spec = example("tumbling");
     let (_, surface) = plan(spec.clone(), 2);
     spec.fingers.gap = "contact_points".to_string();
+    spec.fingers.clearance = Some(0.0);
     let (scene, points) = plan(spec, 2);
     check_plan(&scene, &points);
     assert!(points.stats.valid_nodes < surface.stats.valid_nodes);
@@ -744,6 +748,24 @@ fn measuring_the_gap_between_contact_points_is_stricter_than_between_disk_surfac
         .sqrt();
         assert!(dist <= 2.0 + 1e-6, "contact points {dist} apart");
     }
+}
+
+#[test]
+fn a_plan_whose_only_regrasp_no_finger_can_travel_has_no_path_and_says_why() {
+    // Tumbling with the contact points at most 2 apart: its one regrasp takes
+    // a finger past the other, which it cannot do at the default clearance
+    // (0.5) from that disk, so no plan exists, and the reason says that
+    // travel refused regrasps (per state). The clearance-0 plan above holds.
+    let mut spec = example("tumbling");
+    spec.fingers.gap = "contact_points".to_string();
+    let (_, none) = plan(spec, 2);
+    assert_eq!(none.status, PlanStatus::NoPath);
+    let reason = none.reason.as_deref().unwrap();
+    assert!(reason.contains("finger travel refused"), "{reason}");
+    assert!(reason.contains("in `pivot`"), "{reason}");
+    let pivot = none.stats.states.iter().find(|s| s.name == "pivot").unwrap();
+    assert!(pivot.travel_refused > 0);
+    assert_eq!(none.stats.arcs.travel_refused, pivot.travel_refused);
 }
 
 #[test]

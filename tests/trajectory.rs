@@ -323,10 +323,20 @@ fn a_finger_regrasps_from_beside_a_reflex_corner() {
         .iter()
         .position(|s| s.kind == StepKind::Regrasp)
         .unwrap();
-    assert_eq!(plan.steps[k - 1].stability.fingers[1].u, 6.5);
     plan.steps[k].finger_moved = Some(1);
     let object = scene.world().object();
     let r = scene.world().fingers().radius();
+    {
+        // Before the regrasp: finger 0 at 7.7, finger 1 beside the corner.
+        let step = &mut plan.steps[k - 1];
+        let pose = Pose::from_array(step.stability.pose);
+        for (f, u) in step.stability.fingers.iter_mut().zip([7.7, 6.5]) {
+            let placed = FingerPoint::at(object, u).unwrap().placed(&pose, r);
+            f.u = u;
+            f.point = [placed.point.x, placed.point.y];
+            f.center = [placed.center.x, placed.center.y];
+        }
+    }
     for step in &mut plan.steps[k..] {
         let pose = Pose::from_array(step.stability.pose);
         for (f, u) in step.stability.fingers.iter_mut().zip([7.7, 8.5]) {

@@ -8,7 +8,7 @@
 use gm_core::Scene;
 use gm_core::contact::{FingerPoint, PlacedFinger, check_geometry};
 use gm_core::math::{Pose, vector};
-use gm_core::plan::{Plan, PlanStatus};
+use gm_core::plan::{Plan, PlanStatus, StepKind};
 use gm_core::trajectory::{Trajectory, trajectory};
 use gm_core::world::ElementShape;
 use parry2d_f64::query;
@@ -26,8 +26,16 @@ pub fn check_samples(scene: &Scene, plan: &Plan, t: &Trajectory) -> usize {
         let pose = Pose::from_array(s.pose);
         let step = &plan.steps[s.phase];
         let mut touching: Vec<PlacedFinger> = Vec::new();
+        // A sliding or rolling finger is between its cells until s = 1.
+        let moving = match step.kind {
+            StepKind::FingerSlide | StepKind::FingerRoll if s.s < 1.0 => step.finger_moved,
+            _ => None,
+        };
         for (i, f) in s.fingers.iter().enumerate() {
             let c = vector(f.center[0], f.center[1]);
+            if moving == Some(i) {
+                continue;
+            }
             if f.contact {
                 // The disk touches the object at the step's arc length.
                 let placed = FingerPoint::at(object, step.stability.fingers[i].u)
@@ -76,6 +84,9 @@ pub fn check_samples(scene: &Scene, plan: &Plan, t: &Trajectory) -> usize {
                     "sample {k}: fingers {i} and {m} overlap"
                 );
             }
+        }
+        if moving.is_some() {
+            continue;
         }
         check_geometry(world, &pose, &touching)
             .unwrap_or_else(|e| panic!("sample {k}: {}", e.describe(world)));

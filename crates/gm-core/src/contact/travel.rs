@@ -74,9 +74,9 @@ pub struct TravelCurves {
     /// Per level (0 touching, 1 clear): each sample point in boundary order,
     /// `None` where it comes nearer the object than the level's distance.
     points: [Vec<Option<Vector>>; 2],
-    /// Per level and sample: whether the segment to the next sample (cyclic)
-    /// keeps the level's distance from the object.
-    segments: [Vec<bool>; 2],
+    /// Per level and sample: the next valid sample (cyclic), where the
+    /// segment to it keeps the level's distance from the object.
+    segments: [Vec<Option<usize>>; 2],
     /// Per sample: whether the lift from the touching to the clear point
     /// keeps the radius from the object.
     lifts: Vec<bool>,
@@ -158,11 +158,15 @@ impl TravelCurves {
                 .collect()
         });
         let m = gens.len();
-        let segments: [Vec<bool>; 2] = [0, 1].map(|l| {
+        // Each valid point joins the next valid one (past those nearer the
+        // object, beside a reflex corner) where the segment keeps clear.
+        let segments: [Vec<Option<usize>>; 2] = [0, 1].map(|l| {
             (0..m)
-                .map(|k| match (points[l][k], points[l][(k + 1) % m]) {
-                    (Some(a), Some(b)) => convex || cast_clear(shape, &id, a, b, levels[l] - tol),
-                    _ => false,
+                .map(|k| {
+                    let a = points[l][k]?;
+                    let next = (1..m).map(|i| (k + i) % m).find(|&i| points[l][i].is_some())?;
+                    let b = points[l][next]?;
+                    (convex || cast_clear(shape, &id, a, b, levels[l] - tol)).then_some(next)
                 })
                 .collect()
         });
@@ -359,9 +363,11 @@ impl Travel {
         {
             let off = l * m;
             for k in 0..m {
-                let (a, b) = (off + k, off + (k + 1) % m);
-                if curves.segments[l][k]
-                    && free[a]
+                let Some(next) = curves.segments[l][k] else {
+                    continue;
+                };
+                let (a, b) = (off + k, off + next);
+                if free[a]
                     && free[b]
                     && env.clear(points[a], points[b], d, tol)
                 {
