@@ -763,7 +763,12 @@ fn a_plan_whose_only_regrasp_no_finger_can_travel_has_no_path_and_says_why() {
     let reason = none.reason.as_deref().unwrap();
     assert!(reason.contains("finger travel refused"), "{reason}");
     assert!(reason.contains("in `pivot`"), "{reason}");
-    let pivot = none.stats.states.iter().find(|s| s.name == "pivot").unwrap();
+    let pivot = none
+        .stats
+        .states
+        .iter()
+        .find(|s| s.name == "pivot")
+        .unwrap();
     assert!(pivot.travel_refused > 0);
     assert_eq!(none.stats.arcs.travel_refused, pivot.travel_refused);
 }

@@ -850,6 +850,25 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         st.arcs.regrasp_groups,
         st.arcs.transition
     );
+    if st.arcs.travel_refused + st.arcs.travel_searches > 0 {
+        let per_state: Vec<String> = st
+            .states
+            .iter()
+            .filter(|s| s.travel_refused > 0)
+            .map(|s| format!("{} {}", s.name, s.travel_refused))
+            .collect();
+        outln!(
+            out,
+            "finger travel: {} regrasps refused ({}), {} lattice points needed the exact search",
+            st.arcs.travel_refused,
+            if per_state.is_empty() {
+                "none".to_string()
+            } else {
+                per_state.join(", ")
+            },
+            st.arcs.travel_searches
+        );
+    }
     if !st.transitions.is_empty() {
         let pairs: Vec<String> = st
             .transitions

@@ -164,7 +164,9 @@ impl TravelCurves {
             (0..m)
                 .map(|k| {
                     let a = points[l][k]?;
-                    let next = (1..m).map(|i| (k + i) % m).find(|&i| points[l][i].is_some())?;
+                    let next = (1..m)
+                        .map(|i| (k + i) % m)
+                        .find(|&i| points[l][i].is_some())?;
                     let b = points[l][next]?;
                     (convex || cast_clear(shape, &id, a, b, levels[l] - tol)).then_some(next)
                 })
@@ -367,10 +369,7 @@ impl Travel {
                     continue;
                 };
                 let (a, b) = (off + k, off + next);
-                if free[a]
-                    && free[b]
-                    && env.clear(points[a], points[b], d, tol)
-                {
+                if free[a] && free[b] && env.clear(points[a], points[b], d, tol) {
                     edges.push(Edge {
                         a: a as u32,
                         b: b as u32,
@@ -662,7 +661,8 @@ impl Travel {
 
 /// The points of a detour from `a` to `b` about the disk centre `q` at
 /// radius `rho`, on the side of `outward` (away from the object): radial
-/// steps out to the circle and a polygon circumscribing its arc.
+/// steps out to the circle (none where an end lies beyond it) and a polygon
+/// circumscribing its arc.
 fn detour(a: Vector, b: Vector, q: Vector, outward: Vector, rho: Real) -> Vec<Vector> {
     let ang = |v: Vector| v.y.atan2(v.x);
     let (pa, pb, po) = (ang(a - q), ang(b - q), ang(outward));
@@ -674,12 +674,13 @@ fn detour(a: Vector, b: Vector, q: Vector, outward: Vector, rho: Real) -> Vec<Ve
     let pieces = (sweep.abs() / 30f64.to_radians()).ceil().max(1.0) as usize;
     let half = sweep / (2.0 * pieces as Real);
     let reach = rho / half.cos();
-    let mut out = vec![q + vector(pa.cos(), pa.sin()) * rho];
+    // Out to the circle from an end inside it; never in from one outside.
+    let mut out = vec![q + vector(pa.cos(), pa.sin()) * rho.max((a - q).length())];
     for i in 0..pieces {
         let phi = pa + half * (2 * i + 1) as Real;
         out.push(q + vector(phi.cos(), phi.sin()) * reach);
     }
-    out.push(q + vector(pb.cos(), pb.sin()) * rho);
+    out.push(q + vector(pb.cos(), pb.sin()) * rho.max((b - q).length()));
     out
 }
 
