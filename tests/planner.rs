@@ -761,7 +761,7 @@ fn a_plan_whose_only_regrasp_no_finger_can_travel_has_no_path_and_says_why() {
     let (_, none) = plan(spec, 2);
     assert_eq!(none.status, PlanStatus::NoPath);
     let reason = none.reason.as_deref().unwrap();
-    assert!(reason.contains("finger travel refused"), "{reason}");
+    assert!(reason.contains("finger travel keeps"), "{reason}");
     assert!(reason.contains("in `pivot`"), "{reason}");
     let pivot = none
         .stats

@@ -855,9 +855,8 @@ fn regrasp_arcs(
             if refused > 0 {
                 *counts.refused.entry(s).or_insert(0) += refused;
             }
-            if inside.len() < 2 {
-                continue;
-            }
+            // A part of one member still has its hub, as the lazy graph
+            // reaches it: the searches expand the same nodes.
             let hub = (v + hubs.len()) as u32;
             hubs.push(Hub {
                 state: s,

@@ -300,7 +300,13 @@ fn outcome_plan(
                 ..no_plan(
                     scene,
                     PlanStatus::NoPath,
-                    no_path_reason(scene, &reached, goals, empty_state),
+                    {
+                        let reason = no_path_reason(scene, &reached, goals, empty_state);
+                        match travel_note(scene, cells, poses, &reached) {
+                            Some(note) => format!("{reason}; {note}"),
+                            None => reason,
+                        }
+                    },
                 )
             }
         }
@@ -458,7 +464,6 @@ fn plan_eager(
     };
     stats.seconds = seconds;
     plan.stats = stats;
-    note_travel(&mut plan);
     Ok(plan)
 }
 
@@ -620,7 +625,6 @@ fn plan_lazy(
         seconds,
         ..empty_stats()
     };
-    note_travel(&mut plan);
     Ok(plan)
 }
 
@@ -1084,28 +1088,59 @@ fn endpoint_reason(
 /// sampled coordinate among them.
 /// `empty_state(s)` gives what became of every finger set of state `s` when
 /// it has no valid node, else `None`.
-/// A `no_path` plan whose search refused regrasps for finger travel says
-/// so, per state: the travel test may be what blocked it.
-fn note_travel(plan: &mut Plan) {
-    if plan.status != PlanStatus::NoPath || plan.stats.arcs.travel_refused == 0 {
-        return;
+/// Where finger travel keeps reached nodes from regrasping to some cells:
+/// a sentence for the `no_path` reason, from the geometry of the reached
+/// nodes alone (so the same in both graph modes), or `None`.
+fn travel_note(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    poses: &[Vec<lattice::PoseSample>],
+    reached: &[Id],
+) -> Option<String> {
+    let world = scene.world();
+    let n = world.fingers().count();
+    if n < 2 {
+        return None;
     }
-    let per_state: Vec<String> = plan
-        .stats
-        .states
+    let curves = crate::contact::travel::TravelCurves::of_world(world, cells);
+    let mut at_points: BTreeMap<(u16, u32), crate::contact::travel::Travel> = BTreeMap::new();
+    let mut per_state: BTreeMap<u16, u64> = BTreeMap::new();
+    for id in reached.iter().filter(|id| id.hub == 0) {
+        let sample = &poses[id.state as usize][id.point as usize];
+        if sample.pose.is_err() {
+            continue;
+        }
+        let labelled = Id::decode(id.cells, n, cells.len());
+        let at_point = at_points
+            .entry((id.state, id.point))
+            .or_insert_with(|| graph::pose_travel(world, &curves, sample));
+        let kept = (0..n).any(|j| {
+            let mut others = labelled.clone();
+            others.remove(j);
+            others.sort_unstable();
+            let space = graph::hold_travel(world, &curves, at_point, sample, &others);
+            let labels = space.labels();
+            let own = labels[labelled[j] as usize];
+            labels
+                .iter()
+                .any(|&l| l != own && l != crate::contact::travel::UNREACHABLE)
+        });
+        if kept {
+            *per_state.entry(id.state).or_insert(0) += 1;
+        }
+    }
+    if per_state.is_empty() {
+        return None;
+    }
+    let total: u64 = per_state.values().sum();
+    let states: Vec<String> = per_state
         .iter()
-        .filter(|s| s.travel_refused > 0)
-        .map(|s| format!("{} in `{}`", s.travel_refused, s.name))
+        .map(|(s, k)| format!("{k} in `{}`", scene.states()[*s as usize].name()))
         .collect();
-    let note = format!(
-        "finger travel refused {} regrasps of the states reached ({}): there the lifted finger cannot travel from its cell to the new one, around the object, the environment and the other fingers",
-        plan.stats.arcs.travel_refused,
-        per_state.join(", ")
-    );
-    plan.reason = Some(match plan.reason.take() {
-        Some(r) => format!("{r}; {note}"),
-        None => note,
-    });
+    Some(format!(
+        "finger travel keeps {total} of the reached nodes from regrasping to some finger cells ({}): the lifted finger cannot travel there around the object, the environment and the other fingers",
+        states.join(", ")
+    ))
 }
 
 fn no_path_reason(
