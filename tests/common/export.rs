@@ -103,6 +103,6 @@ pub fn check_export(scene: &Scene, plan: &Plan, samples: usize) {
     let t = trajectory(plan, samples).unwrap();
     assert!(t.notes.is_empty(), "{:?}", t.notes);
     assert!(t.samples.iter().all(|s| s.path_found));
-    let regrasps = plan.summary.regrasps as usize;
+    let regrasps = plan.summary.regrasps;
     assert_eq!(check_samples(scene, plan, &t), regrasps * (samples - 1));
 }

@@ -721,6 +721,9 @@ fn finger_move_arcs(
     Ok((arcs, lp_solves))
 }
 
+/// A hold's margin d and, above d_min, each cell's part of its free space.
+type HoldTravel = (Real, Option<Vec<u16>>);
+
 /// What the travel test refused while the regrasp arcs were built.
 #[derive(Default)]
 struct TravelCounts {
@@ -778,7 +781,7 @@ fn regrasp_arcs(
     // point, then each hold's with its fingers.
     let by_point: Vec<&[(u16, u32, Vec<u16>)]> =
         holds.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)).collect();
-    let margins: Vec<Result<Vec<(Real, Option<Vec<u16>>)>>> = by_point
+    let margins: Vec<Result<Vec<HoldTravel>>> = by_point
         .par_iter()
         .map(|chunk| {
             if progress.cancelled() {
@@ -809,7 +812,7 @@ fn regrasp_arcs(
         })
         .collect();
     progress.finish();
-    let margins: Vec<(Real, Option<Vec<u16>>)> = margins
+    let margins: Vec<HoldTravel> = margins
         .into_iter()
         .collect::<Result<Vec<_>>>()?
         .into_iter()

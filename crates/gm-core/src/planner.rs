@@ -297,17 +297,13 @@ fn outcome_plan(
             let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
             Plan {
                 reached: reached_poses(scene, poses, &reached),
-                ..no_plan(
-                    scene,
-                    PlanStatus::NoPath,
-                    {
-                        let reason = no_path_reason(scene, &reached, goals, empty_state);
-                        match travel_note(scene, cells, poses, &reached) {
-                            Some(note) => format!("{reason}; {note}"),
-                            None => reason,
-                        }
-                    },
-                )
+                ..no_plan(scene, PlanStatus::NoPath, {
+                    let reason = no_path_reason(scene, &reached, goals, empty_state);
+                    match travel_note(scene, cells, poses, &reached) {
+                        Some(note) => format!("{reason}; {note}"),
+                        None => reason,
+                    }
+                })
             }
         }
     }
