@@ -33,13 +33,16 @@
 //! can lift (out of a wedge, a notch, a gap), goes round on the clear curve,
 //! and comes down and slides in. Touching segments weigh 100 times their
 //! length, so that [`Travel::path`] keeps the clearance wherever the graph
-//! offers it. Where more than one part of the graph holds cells and clear
-//! points, the parts are joined by an exact search: a visibility graph in the
-//! free space at clearance c (the clear points of each part and the vertices
-//! of polygons circumscribing the inflated object, environment polygons and
-//! other disks; straight moves checked by parry's shape casts), inside the box
-//! of the environment polygons, the object and the other fingers widened by
-//! the object's size plus four radii and the clearance. The parts are
+//! offers it. The graph about the object alone ([`Travel::at_pose`]) is
+//! built once per lattice point; where two or more of its parts hold cells,
+//! an exact search joins those it can: a visibility graph in the free space
+//! at clearance c (the clear points of each part and the vertices of polygons
+//! circumscribing the inflated object and environment polygons; straight
+//! moves checked by parry's shape casts), inside the box of the environment
+//! polygons and the object widened by the object's size plus four radii and
+//! the clearance. Each group ([`Travel::with_fingers`]) keeps the nodes and
+//! edges, the exact paths included, that keep their distances from its other
+//! fingers, and adds the detours. The parts are
 //! equivalence classes: a regrasp group splits into one hub per part.
 
 use parry2d_f64::math::Pose as ParryPose;
