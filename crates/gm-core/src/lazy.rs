@@ -27,7 +27,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
-use crate::contact::{Axis, ContactState, FingerPoint};
+use crate::contact::{Axis, ContactState, FingerPoint, travel};
 use crate::error::{Error, Result};
 use crate::graph::{self, ArcEnds, ArcKind, PoseIndex};
 use crate::lattice::{self, Outcomes, PoseSample};
@@ -59,6 +59,9 @@ pub struct Id {
     /// stay), as base-C digits, the first most significant
     /// ([`graph::cells_code`]).
     pub cells: u64,
+    /// A hub's part of the hold's free space, where the lifted finger
+    /// travels ([`crate::contact::travel`]); 0 for a node.
+    pub part: u16,
 }
 
 impl Id {
@@ -70,14 +73,17 @@ impl Id {
             point,
             hub: 0,
             cells: graph::cells_code(cells, cell_count),
+            part: 0,
         }
     }
 
     /// The identity of the hub where the fingers at `others` (increasing)
-    /// hold the object while one more finger moves.
-    pub fn hub(state: u16, point: u32, others: &[u16], cell_count: usize) -> Self {
+    /// hold the object while one more finger travels in `part` of the free
+    /// space.
+    pub fn hub(state: u16, point: u32, others: &[u16], cell_count: usize, part: u16) -> Self {
         Self {
             hub: 1,
+            part,
             ..Self::node(state, point, others, cell_count)
         }
     }
@@ -252,6 +258,9 @@ pub struct LazyCounts {
     pub transitions: BTreeMap<(u16, u16), u64>,
     /// Nodes and hubs expanded.
     pub expanded: u64,
+    /// Regrasps refused for finger travel per state (see
+    /// [`crate::plan::StateStats::travel_refused`]).
+    pub travel_refused: BTreeMap<u16, u64>,
 }
 
 /// The manipulation-feasibility graph, evaluated as the search reaches it.
@@ -273,6 +282,12 @@ pub struct LazyGraph<'a> {
     values: Vec<Real>,
     /// Hold margins by (state, point, sorted remaining cells).
     holds: HashMap<SetKey, Real, Fx>,
+    /// The finger travel curves and, per hold above d_min, each cell's part
+    /// of the free space ([`travel::Travel::labels`]).
+    curves: travel::TravelCurves,
+    parts: HashMap<SetKey, Vec<u16>, Fx>,
+    /// The free space about the object at each lattice point a hold needed.
+    at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Displacement tests evaluated and not yet taken by an expansion.
     tests: HashMap<ArcKey, graph::ArcTest, Fx>,
     /// Finger-motion tests evaluated and not yet taken by an expansion.
@@ -313,6 +328,9 @@ impl<'a> LazyGraph<'a> {
             sets: HashMap::default(),
             values: Vec::new(),
             holds: HashMap::default(),
+            curves: travel::TravelCurves::of_world(world, cells),
+            parts: HashMap::default(),
+            at_points: HashMap::default(),
             tests: HashMap::default(),
             moves: HashMap::default(),
             ids: Vec::new(),
@@ -461,12 +479,12 @@ impl<'a> LazyGraph<'a> {
     }
 }
 
-/// The hub of node `id` with the finger at `set[j]` lifted, and the key of
-/// the hold the other fingers make.
+/// The hub of node `id` with the finger at `set[j]` lifted, its part still
+/// 0, and the key of the hold the other fingers make.
 fn hub_and_hold(id: &Id, set: &[u16], j: usize, c: usize) -> (Id, SetKey) {
     let mut others = set.to_vec();
     others.remove(j);
-    let hub = Id::hub(id.state, id.point, &others, c);
+    let hub = Id::hub(id.state, id.point, &others, c, 0);
     (hub, (id.state, id.point, hub.cells))
 }
 
@@ -507,8 +525,9 @@ enum Neighbour {
     Displace { to: u32, key: ArcKey },
     /// A finger motion to the set `head` (test key `key`).
     Move { head: Vec<u16>, key: MoveKey },
-    /// Into the hub `hub`, held by `hold`.
-    Lift { hub: Id, hold: SetKey },
+    /// Into the hub `hub` (its part still 0), held by `hold`, the finger at
+    /// `cell` lifted.
+    Lift { hub: Id, hold: SetKey, cell: u16 },
     /// A transition to lattice point `to` of state `state`.
     Transition { state: u16, to: u32 },
 }
@@ -541,7 +560,11 @@ impl LazyGraph<'_> {
         }
         for j in 0..set.len() {
             let (hub, hold) = hub_and_hold(id, set, j, c);
-            out.push(Neighbour::Lift { hub, hold });
+            out.push(Neighbour::Lift {
+                hub,
+                hold,
+                cell: set[j],
+            });
         }
         for (t, q) in self.index.partners(id.state, id.point) {
             out.push(Neighbour::Transition { state: t, to: q });
@@ -623,8 +646,11 @@ impl LazyGraph<'_> {
                             moves.push(*key);
                         }
                     }
-                    Neighbour::Lift { hub, hold } => {
-                        if !self.holds.contains_key(hold) && !self.settled_id(hub, settled) {
+                    Neighbour::Lift { hold, .. } => {
+                        // A hub's identity needs its hold's free space, so
+                        // every hold is solved (an unsolved hold has no
+                        // settled hub).
+                        if !self.holds.contains_key(hold) {
                             holds.push(*hold);
                         }
                     }
@@ -716,7 +742,46 @@ impl LazyGraph<'_> {
         self.counts.hold_lps += holds.len() as u64;
         self.tests.extend(tests.into_iter().zip(tested));
         self.moves.extend(moves.into_iter().zip(moved));
-        self.holds.extend(holds.into_iter().zip(margins));
+        // The free space about the object once per lattice point, then each
+        // hold above d_min's with its fingers.
+        let d_min = settings.d_min;
+        let mut points: Vec<(u16, u32)> = holds
+            .iter()
+            .zip(&margins)
+            .filter(|&(_, &d)| d > d_min)
+            .map(|(&(s, p, _), _)| (s, p))
+            .filter(|k| !self.at_points.contains_key(k))
+            .collect();
+        points.dedup();
+        let curves = &self.curves;
+        let spaces: Vec<travel::Travel> = points
+            .par_iter()
+            .map(|&(s, p)| graph::pose_travel(world, curves, &poses[s as usize][p as usize]))
+            .collect();
+        for (k, space) in points.into_iter().zip(spaces) {
+            self.counts.arcs.travel_searches += u64::from(space.searched());
+            self.at_points.insert(k, space);
+        }
+        let at_points = &self.at_points;
+        let labels: Vec<Option<Vec<u16>>> = holds
+            .par_iter()
+            .zip(&margins)
+            .map(|(&(s, p, code), &d)| {
+                (d > d_min).then(|| {
+                    let others = Id::decode(code, n - 1, c);
+                    let sample = &poses[s as usize][p as usize];
+                    graph::hold_travel(world, curves, &at_points[&(s, p)], sample, &others)
+                        .labels()
+                        .to_vec()
+                })
+            })
+            .collect();
+        for ((key, d), labels) in holds.into_iter().zip(margins).zip(labels) {
+            self.holds.insert(key, d);
+            if let Some(labels) = labels {
+                self.parts.insert(key, labels);
+            }
+        }
         Ok(())
     }
 
@@ -728,11 +793,24 @@ impl LazyGraph<'_> {
         let d_min = self.settings.d_min;
         let mut succ = Vec::new();
         if id.is_hub() {
+            let parts = self.parts[&(id.state, id.point, id.cells)].clone();
+            let others = id.cells(n, c);
+            let mut refused = 0;
             for member in self.hub_members(id) {
                 let to = Id::node(id.state, id.point, &member, c);
-                if self.usable_key(&(id.state, id.point, to.cells)).is_none()
-                    || self.settled_id(&to, settled)
-                {
+                if self.usable_key(&(id.state, id.point, to.cells)).is_none() {
+                    continue;
+                }
+                let cell = member
+                    .iter()
+                    .copied()
+                    .find(|x| !others.contains(x))
+                    .expect("a member holds one cell more than its hub");
+                if parts[cell as usize] != id.part {
+                    refused += u64::from(parts[cell as usize] != travel::UNREACHABLE);
+                    continue;
+                }
+                if self.settled_id(&to, settled) {
                     continue;
                 }
                 let to = self.handle(to);
@@ -742,6 +820,10 @@ impl LazyGraph<'_> {
                     cost: half,
                     kind: ArcKind::Regrasp,
                 });
+            }
+            if refused > 0 {
+                *self.counts.travel_refused.entry(id.state).or_insert(0) += refused;
+                self.counts.arcs.travel_refused += refused;
             }
             return succ;
         }
@@ -791,8 +873,13 @@ impl LazyGraph<'_> {
                     }
                     succ.push(Successor { to, cost, kind });
                 }
-                Neighbour::Lift { hub, hold } => {
-                    if self.settled_id(&hub, settled) || self.holds[&hold] <= d_min {
+                Neighbour::Lift { hub, hold, cell } => {
+                    if self.holds[&hold] <= d_min {
+                        continue;
+                    }
+                    let part = self.parts[&hold][cell as usize];
+                    let hub = Id { part, ..hub };
+                    if part == travel::UNREACHABLE || self.settled_id(&hub, settled) {
                         continue;
                     }
                     let fresh = !self.handles.contains_key(&hub);

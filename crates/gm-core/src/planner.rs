@@ -398,11 +398,13 @@ fn outcome_plan(
             let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
             Plan {
                 reached: reached_poses(scene, poses, &reached),
-                ..no_plan(
-                    scene,
-                    PlanStatus::NoPath,
-                    no_path_reason(scene, &reached, goals, empty_state),
-                )
+                ..no_plan(scene, PlanStatus::NoPath, {
+                    let reason = no_path_reason(scene, &reached, goals, empty_state);
+                    match travel_note(scene, cells, poses, &reached) {
+                        Some(note) => format!("{reason}; {note}"),
+                        None => reason,
+                    }
+                })
             }
         }
     }
@@ -512,10 +514,12 @@ fn plan_eager(
         states: states
             .iter()
             .zip(&sampling.counts)
-            .map(|(s, c)| StateStats {
+            .enumerate()
+            .map(|(i, (s, c))| StateStats {
                 name: s.name().to_string(),
                 candidates: c.candidates,
                 valid_nodes: c.valid,
+                travel_refused: arcs.travel_refused.get(&(i as u16)).copied().unwrap_or(0),
             })
             .collect(),
         arcs: arcs.counts,
@@ -758,10 +762,12 @@ fn plan_lazy(
         states: states
             .iter()
             .zip(&c.valid)
-            .map(|(s, &v)| StateStats {
+            .enumerate()
+            .map(|(i, (s, &v))| StateStats {
                 name: s.name().to_string(),
                 candidates: (s.lattice_size() as u64).saturating_mul(placements),
                 valid_nodes: v,
+                travel_refused: c.travel_refused.get(&(i as u16)).copied().unwrap_or(0),
             })
             .collect(),
         arcs: c.arcs,
@@ -1246,6 +1252,61 @@ fn endpoint_reason(
 /// sampled coordinate among them.
 /// `empty_state(s)` gives what became of every finger set of state `s` when
 /// it has no valid node, else `None`.
+/// Where finger travel keeps reached nodes from regrasping to some cells:
+/// a sentence for the `no_path` reason, from the geometry of the reached
+/// nodes alone (so the same in both graph modes), or `None`.
+fn travel_note(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    poses: &[Vec<lattice::PoseSample>],
+    reached: &[Id],
+) -> Option<String> {
+    let world = scene.world();
+    let n = world.fingers().count();
+    if n < 2 {
+        return None;
+    }
+    let curves = crate::contact::travel::TravelCurves::of_world(world, cells);
+    let mut at_points: BTreeMap<(u16, u32), crate::contact::travel::Travel> = BTreeMap::new();
+    let mut per_state: BTreeMap<u16, u64> = BTreeMap::new();
+    for id in reached.iter().filter(|id| id.hub == 0) {
+        let sample = &poses[id.state as usize][id.point as usize];
+        if sample.pose.is_err() {
+            continue;
+        }
+        let labelled = Id::decode(id.cells, n, cells.len());
+        let at_point = at_points
+            .entry((id.state, id.point))
+            .or_insert_with(|| graph::pose_travel(world, &curves, sample));
+        let kept = (0..n).any(|j| {
+            let mut others = labelled.clone();
+            others.remove(j);
+            others.sort_unstable();
+            let space = graph::hold_travel(world, &curves, at_point, sample, &others);
+            let labels = space.labels();
+            let own = labels[labelled[j] as usize];
+            labels
+                .iter()
+                .any(|&l| l != own && l != crate::contact::travel::UNREACHABLE)
+        });
+        if kept {
+            *per_state.entry(id.state).or_insert(0) += 1;
+        }
+    }
+    if per_state.is_empty() {
+        return None;
+    }
+    let total: u64 = per_state.values().sum();
+    let states: Vec<String> = per_state
+        .iter()
+        .map(|(s, k)| format!("{k} in `{}`", scene.states()[*s as usize].name()))
+        .collect();
+    Some(format!(
+        "finger travel keeps {total} of the reached nodes from regrasping to some finger cells ({}): the lifted finger cannot travel there around the object, the environment and the other fingers",
+        states.join(", ")
+    ))
+}
+
 fn no_path_reason(
     scene: &Scene,
     reached: &[Id],

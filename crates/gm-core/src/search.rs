@@ -537,6 +537,7 @@ impl Expand for EagerGraph<'_> {
                 point: h.pose,
                 hub: 1,
                 cells: h.others,
+                part: h.part,
             }
         }
     }
