@@ -1035,7 +1035,10 @@ fn one_override_sets_one_key() {
         "`start` is a table (with `pose`), not a value: set one of its keys, e.g. `--set start.pose=[0, 1, 0]`",
     );
     let scene = over("friction.environment", " 0.25 ".trim()).unwrap();
-    assert_eq!(scene.spec().friction.environment, 0.25);
+    assert_eq!(
+        scene.spec().friction.environment,
+        gm_core::scene::Uncertain::Value(0.25)
+    );
     assert_eq!(scene.spec().fingers.count, 2);
     let scene = over("start.pose", "[0.0, 1.0, 0.0]").unwrap();
     assert_eq!(scene.start().to_array(), [0.0, 1.0, 0.0]);

@@ -959,7 +959,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
     );
     let optimality = match &st.optimality {
         Some(o) => match o.gap {
-            Some(gap) if gap == 0.0 => "; proved least cost".to_string(),
+            Some(0.0) => "; proved least cost".to_string(),
             Some(gap) => format!(
                 "; cost within {:.3} % of the least (lower bound {:.6})",
                 100.0 * gap,
