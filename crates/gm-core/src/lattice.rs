@@ -159,6 +159,15 @@ impl LatticeSize {
     }
 }
 
+/// `n` bytes for messages, in MiB or GiB.
+pub fn bytes(n: u64) -> String {
+    if n >= 1 << 30 {
+        format!("{:.1} GiB", n as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", n as f64 / (1u64 << 20) as f64)
+    }
+}
+
 /// Bytes an allocation of `bytes` takes from the allocator, conservatively
 /// (16-byte granules, a header, at least 32).
 pub(crate) fn heap(bytes: u64) -> u64 {

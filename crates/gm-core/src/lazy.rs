@@ -951,10 +951,10 @@ impl Expand for LazyGraph<'_> {
                 "planner.max_memory",
                 format!(
                     "the search holds {} after {} nodes expanded ({} finger sets evaluated), over the budget of {}; coarsen the lattice, raise the budget, or set planner.time_limit",
-                    crate::planner::bytes(held),
+                    lattice::bytes(held),
                     self.counts.expanded,
                     self.counts.sets,
-                    crate::planner::bytes(self.settings.max_memory)
+                    lattice::bytes(self.settings.max_memory)
                 ),
             )
             .into());

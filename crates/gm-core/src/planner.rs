@@ -897,14 +897,7 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     })
 }
 
-/// `n` bytes for messages, in MiB or GiB.
-pub fn bytes(n: u64) -> String {
-    if n >= 1 << 30 {
-        format!("{:.1} GiB", n as f64 / (1u64 << 30) as f64)
-    } else {
-        format!("{:.1} MiB", n as f64 / (1u64 << 20) as f64)
-    }
-}
+pub use crate::lattice::bytes;
 
 /// Bytes the sampling holds after it is done: the nodes and every lattice
 /// point's sample (from their capacities).
