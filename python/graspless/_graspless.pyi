@@ -165,8 +165,8 @@ def stability(
 def plan(
     scene: Scene,
     threads: Optional[int] = None,
-    solver: Optional[Literal["dense", "clarabel"]] = None,
-    graph: Optional[Literal["lazy", "eager"]] = None,
+    solver: Optional[str] = None,
+    graph: Optional[str] = None,
     search: Optional[Literal["optimal", "bounded"]] = None,
     suboptimality: Optional[float] = None,
     time_limit: Optional[float] = None,

@@ -23,13 +23,19 @@ SAMPLES = 3
 # 10 % / 10° off the path), and those that fail, with the first phase that strays and a
 # phrase of its mechanical cause; the README's table lists the same. `step` is left out here
 # only because its plan takes 15 s to make; `scripts/simulate-examples.py` runs it.
-SUCCEED = ["tumbling", "generated-tumbling", "tumbling-three-fingers", "l-bracket", "generated-slide-tumble-slide"]
+SUCCEED = [
+    "tumbling",
+    "generated-tumbling",
+    "tumbling-three-fingers",
+    "l-bracket",
+    "generated-slide-tumble-slide",
+    "corner",
+    "hexagon",
+]
 FAIL = {
-    "corner": (11, "no collision-free regrasp path"),
-    "hexagon": (43, "no collision-free regrasp path"),
     "slide-tumble-slide": (12, "slip at the contact with `floor` meant to stick"),
     "u-channel": (4, "lost contact"),
-    "book": (23, "lost contact"),
+    "book": (24, "lost contact"),
     # Never 10 % off the path, but ends 9 % of its size short: the fingers slide along the
     # object during the last slide, which the plan carries almost off the floor.
     "t-shape": (None, "finger 0 slipped on the object"),

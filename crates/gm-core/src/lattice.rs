@@ -85,6 +85,10 @@ pub struct LatticeSize {
     pub max_nodes: Option<u64>,
     /// Lattice points × C!/(N!(C-N)!): the most finger sets, each solved once.
     pub max_sets: Option<u64>,
+    /// C!/(N!(C-N)!): the finger sets at one lattice point.
+    pub sets_per_point: Option<u64>,
+    /// The states.
+    pub states: u64,
 }
 
 impl LatticeSize {
@@ -110,13 +114,24 @@ impl LatticeSize {
             candidates: times(placements),
             max_nodes: times(falling),
             max_sets: times(binomial),
+            sets_per_point: binomial,
+            states: states.len() as u64,
         }
     }
 
-    /// The bytes of every lattice point's sample, which the lazy graph holds
-    /// before its search. `None` when it overflows.
-    pub fn poses_bytes(&self) -> Option<u64> {
-        self.point_bytes()?.checked_mul(self.lattice_points)
+    /// The bytes the lazy graph holds before its search: every lattice
+    /// point's sample, and every finger set evaluated at the start's and the
+    /// goal's lattice points (at most one per state each, in practice) with
+    /// its key, its entry and its d and forces. `None` when it overflows.
+    pub fn lazy_bytes(&self) -> Option<u64> {
+        let per_set = 128 + 8 * self.fingers as u64;
+        let endpoints = self
+            .sets_per_point?
+            .checked_mul(2 * self.states.max(1))?
+            .checked_mul(per_set)?;
+        self.point_bytes()?
+            .checked_mul(self.lattice_points)?
+            .checked_add(endpoints)
     }
 
     /// A lattice point's sample: the sample, its finger placements and at
