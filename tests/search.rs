@@ -6,7 +6,7 @@
 use gm_core::bound::GoalBound;
 use gm_core::graph::{self, ArcKind, PoseIndex};
 use gm_core::lattice;
-use gm_core::lazy::{Expand, Id};
+use gm_core::lazy::Expand;
 use gm_core::plan::Plan;
 use gm_core::search::{self, EagerGraph, PathCost};
 use gm_core::stability::{CountingSolver, Solver};
@@ -296,7 +296,6 @@ fn finger_identities_follow_the_plan() {
     // Labels start in increasing arc length.
     let first = &p.steps[0].stability.fingers;
     assert!(first.windows(2).all(|f| f[0].u < f[1].u));
-    let _ = Id::node(0, 0, &[0, 1], 2);
 }
 
 proptest! {
