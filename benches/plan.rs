@@ -1,4 +1,4 @@
-//! Planner benchmarks: node sampling, arc building, end-to-end planning of the
+//! Planner benchmarks: the eager graph's node sampling and arcs, end-to-end planning of the
 //! examples in both graph modes, the lazy graph's targets, and how time grows
 //! with the lattice.
 //!
@@ -8,9 +8,10 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use gm_core::lattice;
+use gm_core::mfg::{EagerGraph, Graph, GraphSettings, PoseIndex};
 use gm_core::progress::Silent;
 use gm_core::stability::{CountingSolver, Solver};
-use gm_core::{GraphMode, Planner, Scene, graph};
+use gm_core::{GraphMode, Planner, Scene};
 
 fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
     let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -24,35 +25,35 @@ fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
 fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);
     let solver = CountingSolver::new(Solver::default());
-    let (world, states) = (scene.world(), scene.states());
+    let (world, states, planner) = (scene.world(), scene.states(), scene.planner());
     let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let poses = lattice::sample_poses(world, states, &cells).unwrap();
+    let index = PoseIndex::new(&poses, scene.length_scale());
+    let settings = GraphSettings {
+        d_min: planner.d_min,
+        regrasp_cost: planner.regrasp_cost,
+        arc_samples: planner.arc_samples,
+        max_memory: planner.max_memory,
+    };
+    let graph = || {
+        Graph::new(
+            world, states, settings, &cells, &poses, &index, &solver, &Silent,
+        )
+    };
     let mut group = c.benchmark_group("tumbling");
     group.sample_size(10);
-    group.throughput(Throughput::Elements(lattice::candidate_count(
-        world,
-        states,
-        cells.len(),
-    )));
+    let size = lattice::LatticeSize::of(world, states);
+    group.throughput(Throughput::Elements(size.max_sets.unwrap()));
     group.bench_function("sample_nodes", |b| {
-        b.iter(|| {
-            lattice::sample_nodes(black_box(world), states, &cells, &solver, &Silent).unwrap()
-        })
+        b.iter(|| EagerGraph::sample(&mut graph()).unwrap())
     });
-    let sampling = lattice::sample_nodes(world, states, &cells, &solver, &Silent).unwrap();
-    group.throughput(Throughput::Elements(sampling.nodes.len() as u64));
-    group.bench_function("build_graph", |b| {
+    group.bench_function("sample_nodes_and_build_arcs", |b| {
         b.iter(|| {
-            let planner = scene.planner();
-            graph::build_graph(
-                black_box(world),
-                states,
-                planner,
-                &cells,
-                &sampling,
-                &solver,
-                &Silent,
-            )
-            .unwrap()
+            let mut g = graph();
+            let usable = EagerGraph::sample(&mut g).unwrap();
+            EagerGraph::build(&mut g, usable.len())
+                .unwrap()
+                .heap_bytes()
         })
     });
     group.finish();
@@ -145,8 +146,9 @@ fn growth(c: &mut Criterion) {
             &[("state.0.theta.step", theta), ("fingers.spacing", spacing)],
         );
         let world = scene.world();
-        let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
-        let candidates = lattice::candidate_count(world, scene.states(), cells.len());
+        let candidates = lattice::LatticeSize::of(world, scene.states())
+            .candidates
+            .unwrap();
         group.throughput(Throughput::Elements(candidates));
         group.bench_with_input(
             BenchmarkId::from_parameter(candidates),

@@ -339,11 +339,23 @@ fn no_finger_rolls_over_a_reflex_vertex() {
     let r = world.fingers().radius();
     // Over vertex 1 (convex, from edge 0 to edge 1) a disk rolls; over
     // vertex 3 (reflex, from edge 2 to edge 3) it cannot.
-    let path =
-        gm_core::graph::finger_path(world.object(), &cells, last_on(0), last_on(0) + 1, r, 3);
+    let path = gm_core::contact::finger::finger_path(
+        world.object(),
+        &cells,
+        last_on(0),
+        last_on(0) + 1,
+        r,
+        3,
+    );
     assert!(path.is_some());
-    let path =
-        gm_core::graph::finger_path(world.object(), &cells, last_on(2), last_on(2) + 1, r, 3);
+    let path = gm_core::contact::finger::finger_path(
+        world.object(),
+        &cells,
+        last_on(2),
+        last_on(2) + 1,
+        r,
+        3,
+    );
     assert!(path.is_none());
 }
 

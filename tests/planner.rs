@@ -219,7 +219,7 @@ fn check_finger_move(
             .iter()
             .find(|c| c.finger == Some(j))
             .unwrap();
-        let sigma = gm_core::graph::slide_sigma(
+        let sigma = gm_core::contact::finger::slide_sigma(
             vector(contact.normal[0], contact.normal[1]),
             vector(p[0], p[1]),
             vector(q[0], q[1]),
@@ -1086,7 +1086,11 @@ pose = [1.0, 1.0, 0.0]
     let coords = scene.states()[0].coords_from(None, Some(-2.0)).unwrap();
     // u = 8 is the top edge's middle, (0, 2) in the world; the finger moves
     // towards +x, against the edge's direction, so σ = -1.
-    let sigma = gm_core::graph::slide_sigma(vector(0.0, -1.0), vector(-0.1, 2.0), vector(0.1, 2.0));
+    let sigma = gm_core::contact::finger::slide_sigma(
+        vector(0.0, -1.0),
+        vector(-0.1, 2.0),
+        vector(0.1, 2.0),
+    );
     assert_eq!(sigma, -1.0);
     let a = gm_core::assess::assess_modes(
         &scene,

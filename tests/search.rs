@@ -1,14 +1,12 @@
-//! The informed search: the A* bound of `gm_core::bound` is consistent on
+//! The informed search: the A* bound of `gm_core::search::bound` is consistent on
 //! every arc of the eager graph (checked arc by arc, not trusted), A* finds
 //! Dijkstra's least cost bit for bit, the bounded search stays within its
 //! factor, and the time limit stops with a bound that holds.
 
-use gm_core::bound::GoalBound;
-use gm_core::graph::{self, ArcKind, PoseIndex};
 use gm_core::lattice;
-use gm_core::lazy::Expand;
+use gm_core::mfg::{ArcKind, EagerGraph, Expand, Graph, GraphSettings, PoseIndex};
 use gm_core::plan::Plan;
-use gm_core::search::{self, EagerGraph, PathCost};
+use gm_core::search::{GoalBound, PathCost};
 use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{GraphMode, PlanStatus, Planner, Scene};
 use proptest::prelude::*;
@@ -39,27 +37,44 @@ fn check_consistency(scene: &Scene) -> usize {
     let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
     let solver = CountingSolver::new(Solver::Dense);
     let silent = gm_core::progress::Silent;
-    let sampling = lattice::sample_nodes(world, scene.states(), &cells, &solver, &silent).unwrap();
-    let arcs = graph::build_graph(
+    let poses = lattice::sample_poses(world, scene.states(), &cells).unwrap();
+    let index = PoseIndex::new(&poses, scene.length_scale());
+    let settings = GraphSettings {
+        d_min: planner.d_min,
+        regrasp_cost: planner.regrasp_cost,
+        arc_samples: planner.arc_samples,
+        max_memory: planner.max_memory,
+    };
+    let mut graph = Graph::new(
         world,
         scene.states(),
-        planner,
+        settings,
         &cells,
-        &sampling,
+        &poses,
+        &index,
         &solver,
         &silent,
-    )
-    .unwrap();
-    let index = PoseIndex::new(&sampling.poses, scene.length_scale());
-    let goals = search::endpoint_nodes(&sampling, &index.at(scene.goal()), planner.d_min);
-    assert!(!goals.is_empty());
-    let goal_sets: Vec<Vec<u16>> = goals
-        .iter()
-        .map(|&g| sampling.nodes.cells_of(g as usize).to_vec())
+    );
+    let usable = EagerGraph::sample(&mut graph).unwrap();
+    let goal_points = index.at(scene.goal());
+    let goal_nodes: Vec<_> = graph
+        .nodes_at(&goal_points)
+        .unwrap()
+        .into_iter()
+        .filter(|&(_, d)| d > planner.d_min)
+        .map(|(id, _)| id)
         .collect();
+    assert!(!goal_nodes.is_empty());
+    let n = world.fingers().count();
+    let goal_sets: Vec<Vec<u16>> = goal_nodes
+        .iter()
+        .map(|id| id.cells(n, cells.len()))
+        .collect();
+    let goals: Vec<u32> = goal_nodes.iter().map(|&id| graph.handle(id)).collect();
+    graph.set_goal(&goal_points);
     let bound = GoalBound::new(
         world,
-        &sampling.poses,
+        &poses,
         &cells,
         scene.goal(),
         &goal_sets,
@@ -67,19 +82,17 @@ fn check_consistency(scene: &Scene) -> usize {
         planner.regrasp_cost,
     );
     let lexicographic = planner.regrasp_cost.is_none();
-    let eager = EagerGraph::new(
-        &sampling,
-        &arcs.hubs,
-        cells.len(),
-        arcs.arcs.clone(),
-        &goals,
-    );
+    let eager = EagerGraph::build(&mut graph, usable.len()).unwrap();
+    let arcs: Vec<_> = eager.arcs().collect();
+    for &g in &goals {
+        assert!(eager.is_goal(g));
+    }
     let h = |n: u32| bound.at(&eager.id(n));
     for &g in &goals {
         assert_eq!(h(g), PathCost::default(), "goal node {:?}", eager.id(g));
     }
     let mut positive = 0;
-    for a in &arcs.arcs {
+    for a in &arcs {
         let step = PathCost {
             hub_arcs: u64::from(lexicographic && a.kind == ArcKind::Regrasp),
             sum: a.cost,
@@ -102,12 +115,8 @@ fn check_consistency(scene: &Scene) -> usize {
         );
     }
     // The bound is not trivially zero.
-    assert!(
-        positive > arcs.arcs.len() / 10,
-        "{positive} of {}",
-        arcs.arcs.len()
-    );
-    arcs.arcs.len()
+    assert!(positive > arcs.len() / 10, "{positive} of {}", arcs.len());
+    arcs.len()
 }
 
 #[test]

@@ -439,7 +439,7 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, F
         );
     }
     let states = scene.states();
-    for m in gm_core::graph::near_misses(scene.world(), states) {
+    for m in gm_core::mfg::pose_index::near_misses(scene.world(), states) {
         let [ax, ay, at] = m.pose_a.to_array();
         let [bx, by, bt] = m.pose_b.to_array();
         outln!(
@@ -448,7 +448,7 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, F
             states[m.a].name(),
             states[m.b].name(),
             m.distance,
-            gm_core::graph::POSE_TOLERANCE * scene.length_scale()
+            gm_core::mfg::POSE_TOLERANCE * scene.length_scale()
         );
     }
     if let Some(path) = svg {

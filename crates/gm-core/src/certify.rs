@@ -264,7 +264,7 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                     if let Some((a, b)) = ends {
                         let mut modes = vec![Mode::Stick; us.len()];
                         modes[f] = Mode::Slide {
-                            sigma: crate::graph::slide_sigma(b.inward, a.point, b.point),
+                            sigma: crate::contact::finger::slide_sigma(b.inward, a.point, b.point),
                         };
                         take(configuration_margin(
                             scene, u, solver, s, &coords, &us, None, &modes,

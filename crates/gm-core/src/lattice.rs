@@ -1,16 +1,15 @@
 //! Sampling the lattice of each contact state into valid nodes (section 5.2).
 //!
 //! Entry points: [`finger_cells`] places the finger lattice on the object
-//! boundary; [`sample_nodes`] evaluates every candidate (object lattice point ×
-//! finger placement) and keeps those whose geometry is valid and whose static
-//! margin d > 0.
-
-use rayon::prelude::*;
+//! boundary; [`sample_pose`] places the object at a lattice point with its
+//! environment contacts and every finger cell in the world; [`evaluate_set`]
+//! tests one finger set there (its geometry, then the LP): a node is a set
+//! whose geometry is valid and whose static margin d > 0. [`LatticeSize`]
+//! counts it all before anything is built.
 
 use crate::contact::{self, ContactState, Coords, FingerPoint, GeometryFault, PlacedFinger};
-use crate::error::{Error, Result, SceneError};
+use crate::error::{Result, SceneError};
 use crate::math::{Pose, Real};
-use crate::progress::Progress;
 use crate::stability::{Contact, CountingSolver, StabilityStatus};
 use crate::world::{MAX_FINGER_CELLS, Object, World};
 
@@ -147,32 +146,28 @@ impl LatticeSize {
             .checked_add(heap(4 * size_of::<Contact>() as u64))
     }
 
-    /// An upper bound on the bytes that [`sample_nodes`] holds at its peak:
-    /// every lattice point's sample, the tasks and their results, and the
-    /// nodes and candidates as if every candidate with distinct cells were
-    /// valid. `None` when it overflows.
+    /// An upper bound on the bytes that the eager mode holds once it has
+    /// evaluated every finger set ([`crate::mfg::EagerGraph::sample`]): every
+    /// lattice point's sample, one map entry per set (a 16-byte key and a
+    /// slot, with its control byte, three times over while the map grows), and
+    /// per set as if every set were a usable node its d and forces (twice
+    /// over, in a vector that grows by doubling) and its handle (a 24-byte
+    /// identity in a vector and a map); the sets of one batch in flight with
+    /// their results. `None` when it overflows.
     pub fn sampling_bytes(&self) -> Option<u64> {
-        use std::mem::size_of;
         let n = self.fingers as u64;
-        let c = self.cells;
-        let per_point = self
-            .point_bytes()?
-            // One task per (lattice point, first cell), and its result.
-            .checked_add(c.checked_mul(
-                (size_of::<(usize, usize)>() + size_of::<Result<(Vec<Candidate>, u64)>>()) as u64,
-            )?)?;
-        let candidate = size_of::<Candidate>() as u64 + heap(2 * n) + heap(8 * n);
-        // Node arrays (state, pose, key, d; cells and forces N each), twice
-        // over while they grow, and the state's candidates in one vector.
-        let per_node = 2 * (2 + 4 + 8 + 8 + 10 * n) + candidate;
-        // Each finger set's candidate, in a vector that grows by doubling.
-        let per_set = 2 * candidate;
-        per_point
+        let per_set = 3 * (24 + 1);
+        let per_node = 2 * 8 * (1 + n) + 2 * 24 + 3 * (32 + 1);
+        let batch = SETS_PER_BATCH * (16 + 40 + heap(8 * n));
+        self.point_bytes()?
             .checked_mul(self.lattice_points)?
-            .checked_add(per_node.checked_mul(self.max_nodes?)?)?
-            .checked_add(per_set.checked_mul(self.max_sets?)?)
+            .checked_add((per_set + per_node).checked_mul(self.max_sets?)?)?
+            .checked_add(batch)
     }
 }
+
+/// Finger sets evaluated together when the eager mode samples its nodes.
+pub(crate) const SETS_PER_BATCH: u64 = 1 << 16;
 
 /// `n` bytes for messages, in MiB or GiB.
 pub fn bytes(n: u64) -> String {
@@ -187,6 +182,28 @@ pub fn bytes(n: u64) -> String {
 /// (16-byte granules, a header, at least 32).
 pub(crate) fn heap(bytes: u64) -> u64 {
     bytes.saturating_add(8 + 15).max(32) / 16 * 16
+}
+
+/// Every lattice point of every state placed ([`sample_pose`]), in
+/// parallel: `poses[s][p]`. Cheap beside the LPs: geometry only.
+pub fn sample_poses(
+    world: &World,
+    states: &[ContactState],
+    cells: &[FingerPoint],
+) -> Result<Vec<Vec<PoseSample>>> {
+    use rayon::prelude::*;
+    let mut poses = Vec::with_capacity(states.len());
+    for state in states {
+        let mut points = Vec::new();
+        reserve(&mut points, state.lattice_size() as u64, "lattice points")?;
+        points.par_extend(
+            (0..state.lattice_size())
+                .into_par_iter()
+                .map(|i| sample_pose(world, state, i, cells)),
+        );
+        poses.push(points);
+    }
+    Ok(poses)
 }
 
 /// What one object lattice point of a state looks like: its pose, its
@@ -247,99 +264,6 @@ pub fn sample_pose(
     }
 }
 
-/// The valid nodes of all states, in (state, lattice point, finger cells)
-/// order. Fields are parallel arrays indexed by node.
-#[derive(Clone, Debug, Default)]
-pub struct Nodes {
-    /// Number of fingers N (the stride of `cells` and `finger_force`).
-    pub fingers: usize,
-    /// State of each node.
-    pub state: Vec<u16>,
-    /// Object lattice index of each node within its state.
-    pub pose: Vec<u32>,
-    /// Finger cells, N per node.
-    pub cells: Vec<u16>,
-    /// Static stability margin d (> 0 for every node).
-    pub d: Vec<Real>,
-    /// |f_j| of each finger's static force by the force rule, N per node.
-    pub finger_force: Vec<Real>,
-    /// Candidate index within the state (lattice point × placement), for lookup.
-    key: Vec<u64>,
-    /// Nodes of state s are `state_start[s] .. state_start[s + 1]`.
-    pub state_start: Vec<usize>,
-}
-
-impl Nodes {
-    /// Number of nodes.
-    pub fn len(&self) -> usize {
-        self.d.len()
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.d.is_empty()
-    }
-
-    /// Finger cells of node `i`.
-    pub fn cells_of(&self, i: usize) -> &[u16] {
-        &self.cells[i * self.fingers..(i + 1) * self.fingers]
-    }
-
-    /// Bytes held by the node arrays.
-    pub fn heap_bytes(&self) -> u64 {
-        use std::mem::size_of_val;
-        let bytes = self.state.capacity() * size_of_val(&0u16)
-            + self.pose.capacity() * size_of_val(&0u32)
-            + self.cells.capacity() * size_of_val(&0u16)
-            + self.d.capacity() * size_of_val(&0.0)
-            + self.finger_force.capacity() * size_of_val(&0.0)
-            + self.key.capacity() * size_of_val(&0u64)
-            + self.state_start.capacity() * size_of_val(&0usize);
-        bytes as u64
-    }
-
-    /// Finger force magnitudes of node `i`.
-    pub fn forces_of(&self, i: usize) -> &[Real] {
-        &self.finger_force[i * self.fingers..(i + 1) * self.fingers]
-    }
-
-    /// The node of `state` at lattice point `pose` with fingers at `cells`, if valid.
-    pub fn find(
-        &self,
-        state: usize,
-        pose: usize,
-        cells: &[u16],
-        cell_count: usize,
-    ) -> Option<usize> {
-        let key = candidate_key(pose, cells, cell_count);
-        let range = self.state_start[state]..self.state_start[state + 1];
-        self.key[range.clone()]
-            .binary_search(&key)
-            .ok()
-            .map(|k| k + range.start)
-    }
-}
-
-/// Candidate index: lattice point × placement, fingers as base-C digits.
-fn candidate_key(pose: usize, cells: &[u16], cell_count: usize) -> u64 {
-    cells
-        .iter()
-        .fold(pose as u64, |k, &c| k * cell_count as u64 + c as u64)
-}
-
-/// Counts per state, for statistics.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct StateCounts {
-    /// Lattice points × finger placements.
-    pub candidates: u64,
-    /// Candidates with valid geometry and d > 0.
-    pub valid: u64,
-    /// Candidates whose geometry passed, so an LP was solved.
-    pub geometry_ok: u64,
-    /// What became of each finger set, for the reasons of a failed plan.
-    pub outcomes: Outcomes,
-}
-
 /// What became of the finger sets (each set once, not once per labelling) of
 /// some lattice points: the first geometric fault that rejected them, or the
 /// outcome of their LP.
@@ -397,7 +321,7 @@ impl Outcomes {
 }
 
 /// The number of k-subsets of n things.
-fn binomial(n: usize, k: usize) -> u64 {
+pub(crate) fn binomial(n: usize, k: usize) -> u64 {
     if k > n {
         return 0;
     }
@@ -413,205 +337,41 @@ pub fn pose_outcomes(
     cells: &[FingerPoint],
     solver: &CountingSolver,
 ) -> Outcomes {
+    let (n, c) = (world.fingers.count, cells.len());
+    let sets = binomial(c, n);
     let mut out = Outcomes::default();
-    for first in 0..cells.len() {
-        out.add(&sample_task(world, sample, 0, first, cells, solver).1);
+    match &sample.pose {
+        Err(fault) => {
+            out.sets = sets;
+            out.object_fault = sets;
+            out.first_object_fault = (sets > 0).then(|| fault.clone());
+        }
+        Ok(pose) => for_each_set(n, c, |set| {
+            let chosen: Vec<usize> = set.iter().map(|&k| usize::from(k)).collect();
+            out.sets += 1;
+            evaluate_set(world, sample, pose, &chosen, solver, &mut out);
+        }),
     }
     out
 }
 
-/// The result of [`sample_nodes`].
-#[derive(Clone, Debug)]
-pub struct Sampling {
-    /// Every state's lattice points.
-    pub poses: Vec<Vec<PoseSample>>,
-    /// The valid nodes.
-    pub nodes: Nodes,
-    /// Counts per state.
-    pub counts: Vec<StateCounts>,
-}
-
-/// The number of candidates of a scene: Σ over states of lattice points × C^N.
-pub fn candidate_count(world: &World, states: &[ContactState], cells: usize) -> u64 {
-    let placements = (cells as u64).saturating_pow(world.fingers.count as u32);
-    states
-        .iter()
-        .map(|s| (s.lattice_size() as u64).saturating_mul(placements))
-        .fold(0, u64::saturating_add)
-}
-
-/// Evaluates every candidate of every state (section 5.2) in parallel: a node
-/// is kept when its geometry is valid and its static margin d > 0. The order
-/// of the result does not depend on the number of threads.
-pub fn sample_nodes(
-    world: &World,
-    states: &[ContactState],
-    cells: &[FingerPoint],
-    solver: &CountingSolver,
-    progress: &dyn Progress,
-) -> Result<Sampling> {
-    let n = world.fingers.count;
-    let c = cells.len();
-    let placements = (c as u64).pow(n as u32);
-    let labellings: u64 = (1..=n as u64).product();
-    let mut nodes = Nodes {
-        fingers: n,
-        state_start: vec![0],
-        ..Default::default()
-    };
-    let mut all_poses = Vec::new();
-    let mut counts = Vec::new();
-    let total: u64 = states.iter().map(|s| (s.lattice_size() * c) as u64).sum();
-    progress.start("nodes", total);
-    for (s, state) in states.iter().enumerate() {
-        let size = state.lattice_size();
-        let mut poses: Vec<PoseSample> = Vec::new();
-        reserve(&mut poses, size as u64, "lattice points")?;
-        poses.par_extend(
-            (0..size)
-                .into_par_iter()
-                .map(|i| sample_pose(world, state, i, cells)),
-        );
-        // One task per (lattice point, lowest finger cell).
-        let mut tasks: Vec<(usize, usize)> = Vec::new();
-        reserve(
-            &mut tasks,
-            (poses.len() as u64).saturating_mul(c as u64),
-            "tasks",
-        )?;
-        tasks.extend((0..poses.len()).flat_map(|p| (0..c).map(move |f| (p, f))));
-        let mut results: Vec<Result<(Vec<Candidate>, Outcomes)>> = Vec::new();
-        reserve(&mut results, tasks.len() as u64, "task results")?;
-        tasks
-            .par_iter()
-            .map(|&(p, first)| {
-                if progress.cancelled() {
-                    return Err(Error::Cancelled);
-                }
-                let out = sample_task(world, &poses[p], p, first, cells, solver);
-                progress.advance(1);
-                Ok(out)
-            })
-            .collect_into_vec(&mut results);
-        drop(tasks);
-        let mut count = StateCounts {
-            candidates: poses.len() as u64 * placements,
-            ..Default::default()
+/// Calls `f` with every strictly increasing set of `n` cells of `0..c`, in
+/// lexicographic order.
+pub(crate) fn for_each_set(n: usize, c: usize, mut f: impl FnMut(&[u16])) {
+    if n > c {
+        return;
+    }
+    let mut chosen: Vec<u16> = (0..n as u16).collect();
+    loop {
+        f(&chosen);
+        let Some(k) = (0..n).rev().find(|&k| (chosen[k] as usize) + (n - k) < c) else {
+            return;
         };
-        let mut results: Vec<(Vec<Candidate>, Outcomes)> =
-            results.into_iter().collect::<Result<_>>()?;
-        let sets = results
-            .iter()
-            .fold(0u64, |a, (sets, _)| a.saturating_add(sets.len() as u64));
-        let mut found = Vec::new();
-        reserve(&mut found, sets, "nodes")?;
-        for (sets, outcomes) in results.drain(..) {
-            count.geometry_ok += outcomes.sets - outcomes.geometry_faults();
-            count.outcomes.add(&outcomes);
-            // The fingers are identical disks: a node is a finger set, its
-            // cells in increasing order, standing for all its labellings.
-            found.extend(sets);
-        }
-        found.sort_unstable_by_key(|cand| candidate_key(cand.pose, &cand.cells, c));
-        let more = found.len() as u64;
-        let per = more.saturating_mul(n as u64);
-        reserve(&mut nodes.state, more, "nodes")?;
-        reserve(&mut nodes.pose, more, "nodes")?;
-        reserve(&mut nodes.key, more, "nodes")?;
-        reserve(&mut nodes.d, more, "nodes")?;
-        reserve(&mut nodes.cells, per, "finger cells of nodes")?;
-        reserve(&mut nodes.finger_force, per, "finger forces of nodes")?;
-        for cand in found {
-            nodes.state.push(s as u16);
-            nodes.pose.push(cand.pose as u32);
-            nodes.key.push(candidate_key(cand.pose, &cand.cells, c));
-            nodes.cells.extend_from_slice(&cand.cells);
-            nodes.d.push(cand.d);
-            nodes.finger_force.extend_from_slice(&cand.forces);
-            count.valid += labellings;
-        }
-        nodes.state_start.push(nodes.len());
-        counts.push(count);
-        all_poses.push(poses);
-    }
-    progress.finish();
-    Ok(Sampling {
-        poses: all_poses,
-        nodes,
-        counts,
-    })
-}
-
-struct Candidate {
-    pose: usize,
-    cells: Vec<u16>,
-    d: Real,
-    forces: Vec<Real>,
-}
-
-/// The finger sets (strictly increasing cells) whose lowest cell is `first`, at
-/// lattice point `p`: each set's LP is solved once, with its finger contacts
-/// in increasing cell order, for all its labellings.
-fn sample_task(
-    world: &World,
-    sample: &PoseSample,
-    p: usize,
-    first: usize,
-    cells: &[FingerPoint],
-    solver: &CountingSolver,
-) -> (Vec<Candidate>, Outcomes) {
-    let mut found = Vec::new();
-    let n = world.fingers.count;
-    let c = cells.len();
-    // The sets whose lowest cell is `first`.
-    let sets = binomial(c.saturating_sub(first + 1), n - 1);
-    let mut out = Outcomes {
-        sets,
-        ..Default::default()
-    };
-    let pose = match &sample.pose {
-        Ok(pose) => pose,
-        Err(fault) => {
-            out.object_fault = sets;
-            out.first_object_fault = (sets > 0).then(|| fault.clone());
-            return (found, out);
-        }
-    };
-    if sample.fingers[first].is_none() {
-        out.finger_penetrates = sets;
-        return (found, out);
-    }
-    // chosen[0] = first < chosen[1] < ... < chosen[n-1], advanced like an odometer.
-    let mut chosen: Vec<usize> = (first..first + n).collect();
-    if chosen[n - 1] >= c {
-        return (found, out);
-    }
-    'set: loop {
-        if let Some((d, forces)) = evaluate_set(world, sample, pose, &chosen, solver, &mut out) {
-            found.push(Candidate {
-                pose: p,
-                cells: chosen.iter().map(|&k| k as u16).collect(),
-                d,
-                forces,
-            });
-        }
-        // Next set: bump the last index that can still move, reset those after it.
-        let mut k = n - 1;
-        loop {
-            if k == 0 {
-                break 'set;
-            }
-            if chosen[k] + (n - k) < c {
-                chosen[k] += 1;
-                for j in k + 1..n {
-                    chosen[j] = chosen[j - 1] + 1;
-                }
-                continue 'set;
-            }
-            k -= 1;
+        chosen[k] += 1;
+        for j in k + 1..n {
+            chosen[j] = chosen[j - 1] + 1;
         }
     }
-    (found, out)
 }
 
 /// Evaluates one finger set at lattice point `sample` (whose pose is valid,

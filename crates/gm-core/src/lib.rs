@@ -16,16 +16,15 @@
 //! 5. [`scene`]: the scene file, its parsing and its validation into a world,
 //!    contact states, start, goal and planner settings.
 //! 6. [`assess`]: one configuration checked and reported in full.
-//! 7. [`lattice`]: sample each state's lattice into valid nodes (section 5.2).
-//! 8. [`graph`]: displacement, regrasp and finger motion arcs, and transitions between states
-//!    (sections 5.3 and 6).
-//! 9. [`lazy`]: the same graph evaluated on demand, node by node as the
-//!    search reaches it, and the node identities both modes order ties by.
-//! 10. [`search`]: start and goal nodes, and Dijkstra's method (section 7.1)
-//!     over either graph.
-//! 11. [`plan`]: the result, its steps and statistics.
-//!
-//! 12. [`certify`]: whether a plan's steps hold over a box of friction,
+//! 7. [`lattice`]: each state's lattice points and finger cells, and the
+//!    test of one finger set there (section 5.2).
+//! 8. [`mfg`]: the manipulation-feasibility graph: displacement, regrasp and
+//!    finger motion arcs, and transitions between states (sections 5.3 and
+//!    6), enumerated once and evaluated on demand (lazy) or in full (eager).
+//! 9. [`search`]: A* on a proved lower bound, or Dijkstra's method (section
+//!    7.1), over either mode.
+//! 10. [`plan`]: the result, its steps and statistics.
+//! 11. [`certify`]: whether a plan's steps hold over a box of friction,
 //!     weight and centre of mass ([`stability::robust`]).
 //!
 //! [`planner::plan`] runs the whole pipeline; [`Planner`] is its facade, and
@@ -41,15 +40,13 @@
 //! simple polygons and splits them into convex pieces; [`error`] the errors.
 
 pub mod assess;
-pub mod bound;
 pub mod certify;
 pub mod contact;
 pub mod error;
-pub mod graph;
 pub mod input;
 pub mod lattice;
-pub mod lazy;
 pub mod math;
+pub mod mfg;
 pub mod plan;
 pub mod planner;
 pub mod polygon;

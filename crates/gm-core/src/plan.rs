@@ -395,35 +395,7 @@ pub struct TransitionStats {
     pub count: u64,
 }
 
-/// Arc counts by kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ArcStats {
-    /// Directed displacement arcs.
-    pub displace: u64,
-    /// Directed arcs to and from regrasp hubs (two per member of a group).
-    pub regrasp: u64,
-    /// Directed transition arcs.
-    pub transition: u64,
-    /// Regrasp groups.
-    pub regrasp_groups: u64,
-    /// Directed arcs on which a finger slides over the object.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub finger_slide: u64,
-    /// Directed arcs on which a finger rolls along the object.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub finger_roll: u64,
-    /// Regrasps refused for finger travel, all states together (per state in
-    /// [`StateStats::travel_refused`]).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub travel_refused: u64,
-    /// Regrasp groups whose free space needed the exact path search.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub travel_searches: u64,
-}
-
-fn is_zero(n: &u64) -> bool {
-    *n == 0
-}
+pub use crate::mfg::ArcStats;
 
 /// What a step does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -965,4 +937,8 @@ mod tests {
             assert_eq!(serde_json::to_value(k).unwrap(), k.as_str());
         }
     }
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }

@@ -286,7 +286,7 @@ fn finger_move_path(
     step: &Step,
     j: usize,
     interior: usize,
-) -> Result<Vec<crate::graph::FingerPathPoint>> {
+) -> Result<Vec<crate::contact::finger::FingerPathPoint>> {
     let world = scene.world();
     let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
     let cell = |u: Real| nearest_cell(&cells, world.object().perimeter(), u);
@@ -294,7 +294,7 @@ fn finger_move_path(
         cell(prev.stability.fingers[j].u),
         cell(step.stability.fingers[j].u),
     );
-    crate::graph::finger_path(
+    crate::contact::finger::finger_path(
         world.object(),
         &cells,
         a,
@@ -359,7 +359,7 @@ fn regrasp_path(
 fn along_finger_path(
     scene: &Scene,
     step: &Step,
-    path: &[crate::graph::FingerPathPoint],
+    path: &[crate::contact::finger::FingerPathPoint],
     s: Real,
 ) -> (Vector, Real) {
     let pose = crate::math::Pose::from_array(step.stability.pose);
@@ -371,7 +371,11 @@ fn along_finger_path(
 /// `s` along `path`: linear between two points on one edge, and between two
 /// points on one vertex a rotation about the vertex, as the disk turns
 /// there (a chord would cut into the object by r(1 - cos(Δφ/2))).
-fn centre_along(path: &[crate::graph::FingerPathPoint], r: Real, s: Real) -> (Vector, Real) {
+fn centre_along(
+    path: &[crate::contact::finger::FingerPathPoint],
+    r: Real,
+    s: Real,
+) -> (Vector, Real) {
     let x = s * (path.len() - 1) as Real;
     let k = (x.floor() as usize).min(path.len() - 2);
     let t = x - k as Real;
@@ -384,7 +388,7 @@ fn centre_along(path: &[crate::graph::FingerPathPoint], r: Real, s: Real) -> (Ve
         let dir = vector(a.x * cos - a.y * sin, a.x * sin + a.y * cos);
         return (p.point + dir * r, turn);
     }
-    let centre = |p: &crate::graph::FingerPathPoint| p.point + p.outward * r;
+    let centre = |p: &crate::contact::finger::FingerPathPoint| p.point + p.outward * r;
     (centre(p) + (centre(q) - centre(p)) * t, turn)
 }
 
@@ -599,7 +603,7 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::FingerPathPoint;
+    use crate::contact::finger::FingerPathPoint;
 
     #[test]
     fn a_roll_over_a_vertex_keeps_the_disk_on_its_circle() {

@@ -5,6 +5,8 @@
 //!   pose and velocity along each coordinate, and the LP contacts at a pose.
 //! - [`geometry`]: fingers on the boundary and in the world, and the
 //!   penetration, overlap and gap checks of a configuration.
+//! - [`finger`]: a finger's cells along the boundary, its slides and rolls
+//!   to an adjacent cell and the path its contact point takes.
 //! - [`travel`]: where a lifted finger can travel during a regrasp, for the
 //!   planner's regrasp arcs and the exported paths alike.
 //!
@@ -13,6 +15,7 @@
 //! (the object point stays on its environment line) plus one for `slide` when
 //! it is given.
 
+pub mod finger;
 pub mod geometry;
 pub mod state;
 pub mod travel;

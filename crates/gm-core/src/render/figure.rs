@@ -962,7 +962,7 @@ fn finger_move_figure(
         cell(step.stability.fingers.get(f)?.u)?,
     );
     let r = world.fingers().radius();
-    let path = crate::graph::finger_path(object, &cells, a, b, r, 8)?;
+    let path = crate::contact::finger::finger_path(object, &cells, a, b, r, 8)?;
     let pose = crate::math::Pose::from_array(step.stability.pose);
     let centres = path
         .iter()

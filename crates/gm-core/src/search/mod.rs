@@ -1,97 +1,30 @@
-//! Start, goal and the least-cost search (section 7.1).
+//! The least-cost search (section 7.1).
 //!
-//! Entry points: [`endpoint_nodes`] finds the eager graph's nodes at the
-//! start or goal pose; [`search`] runs Dijkstra's method from the start nodes
-//! to the first goal node over either graph: the eager one ([`EagerGraph`],
-//! every node and arc evaluated first) or the lazy one
-//! ([`crate::lazy::LazyGraph`], evaluated as the search reaches it). Both
-//! give the same plan.
+//! Entry point: [`search`] runs A* on a consistent bound ([`bound`]), or
+//! Dijkstra's method without one, from the start nodes to the first goal
+//! node over either graph mode ([`crate::mfg::Expand`]): the eager one
+//! ([`crate::mfg::EagerGraph`], every node and arc evaluated first) or the
+//! lazy one ([`crate::mfg::Graph`], evaluated as the search reaches it).
+//! Both give the same plan.
 //!
-//! Path costs are [`PathCost`]s: with X_regr given, the paper's weighted sum
-//! X_regr · regrasps + Σ c_disp (eq. 11-12) alone; without it, the pair
-//! (regrasps, Σ c_disp) compared lexicographically, so that no number of
-//! regrasps is ever traded for load.
+//! Path costs are [`PathCost`]s ([`objective`]): with X_regr given, the
+//! paper's weighted sum X_regr · regrasps + Σ c_disp (eq. 11-12) alone;
+//! without it, the pair (regrasps, Σ c_disp) compared lexicographically, so
+//! that no number of regrasps is ever traded for load.
 
-use std::cmp::{Ordering, Reverse};
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+pub mod bound;
+pub mod objective;
+
 use crate::error::Result;
-use crate::graph::{Arc, ArcKind, Hub};
-use crate::lattice::Sampling;
-use crate::lazy::{Expand, Id, Successor};
 use crate::math::Real;
+use crate::mfg::{Arc, ArcKind, Expand, Id, Successor};
 
-/// The usable nodes (d > `d_min`) at the lattice points `points` (as
-/// [`crate::graph::PoseIndex::at`] gives them for a pose), with any fingers, ascending.
-pub fn endpoint_nodes(sampling: &Sampling, points: &[(u16, u32)], d_min: Real) -> Vec<u32> {
-    let nodes = &sampling.nodes;
-    let mut out: Vec<u32> = points
-        .iter()
-        .flat_map(|&(s, p)| {
-            let range = nodes.state_start[s as usize]..nodes.state_start[s as usize + 1];
-            range.filter(move |&i| nodes.pose[i] == p && nodes.d[i] > d_min)
-        })
-        .map(|i| i as u32)
-        .collect();
-    out.sort_unstable();
-    out
-}
-
-/// The cost of a path: the regrasp-hub arcs it takes (two per regrasp),
-/// counted only when paths compare lexicographically, then the sum of its arc
-/// costs. Ordered lexicographically (the derived order of its fields).
-#[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
-pub struct PathCost {
-    /// Regrasp-hub arcs, or 0 under the weighted sum.
-    pub hub_arcs: u64,
-    /// Σ arc costs: Σ c_disp, plus X_regr / 2 per hub arc under the weighted sum.
-    pub sum: Real,
-}
-
-impl std::ops::Add for PathCost {
-    type Output = PathCost;
-
-    fn add(self, other: PathCost) -> PathCost {
-        PathCost {
-            hub_arcs: self.hub_arcs + other.hub_arcs,
-            sum: self.sum + other.sum,
-        }
-    }
-}
-
-impl PathCost {
-    /// The lesser of the two.
-    fn min_with(self, other: PathCost) -> PathCost {
-        if other.key() < self.key() {
-            other
-        } else {
-            self
-        }
-    }
-
-    /// A total order for the search's queue: path costs are finite and not
-    /// negative, where it agrees with the derived order.
-    pub(crate) fn key(&self) -> (u64, OrdReal) {
-        (self.hub_arcs, OrdReal(self.sum))
-    }
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct OrdReal(Real);
-
-impl Eq for OrdReal {}
-
-impl PartialOrd for OrdReal {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for OrdReal {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
+pub use bound::GoalBound;
+use objective::OrdReal;
+pub use objective::{Order, PathCost};
 
 /// The outcome of [`search`].
 #[derive(Clone, Debug, PartialEq)]
@@ -135,36 +68,6 @@ pub struct SearchCounts {
     /// Bytes of the search's own state at its end: an entry per node and
     /// hub, and the queue.
     pub bytes: u64,
-}
-
-/// Which nodes the search expands first.
-///
-/// **Why the bounded order keeps its factor.** Write w ⊙ (r, s) = (r, w s)
-/// for the lexicographic pair (regrasp-hub arcs first) and w ⊙ c = w c for a
-/// weighted cost: it distributes over sums, keeps order, and a ≤ w ⊙ a for
-/// a ≥ 0. The bounded order expands by f' = g + w ⊙ h, h consistent, and
-/// never expands a node twice (weighted A* without re-expansions; Likhachev,
-/// Gordon and Thrun 2003). Claim: every expanded node u has
-/// g(u) ≤ w ⊙ g*(u). By induction over expansions: on a least-cost path to u
-/// let s be the first node not expanded yet (the start, or a node whose
-/// expanded predecessor p relaxed it): g(s) ≤ g(p) + c(p, s) ≤ w ⊙ g*(p) +
-/// w ⊙ c(p, s) = w ⊙ g*(s), and s is on the frontier. As u is taken first,
-/// g(u) + w ⊙ h(u) ≤ g(s) + w ⊙ h(s) ≤ w ⊙ (g*(s) + h(s)) ≤ w ⊙ (g*(u) +
-/// h(u)) by consistency along the path, so g(u) ≤ w ⊙ g*(u). For the goal:
-/// the plan has the least number of regrasps under the lexicographic cost,
-/// and at most w times the least Σ c_disp (or weighted cost). The same s
-/// gives the lower bound reported with the plan: C* ≥ g*(s) + h(s) ≥
-/// g(s) ⊘ w + h(s), the least of which over the frontier is taken (and at
-/// least cost ⊘ w).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Order {
-    /// A* on the consistent bound: the least-cost path, exactly.
-    Exact,
-    /// Weighted A* without re-expansions: a path within `w` of the least.
-    Bounded {
-        /// The suboptimality factor w ≥ 1.
-        w: Real,
-    },
 }
 
 /// How [`search`] runs.
@@ -452,114 +355,4 @@ fn search_bytes(entries: &Vec<Entry>, heap: &Queue, settled: &Vec<u32>) -> u64 {
     (entries.capacity() * size_of::<Entry>()
         + heap.capacity() * size_of::<Reverse<(Key, Id, u32)>>()
         + settled.capacity() * size_of::<u32>()) as u64
-}
-
-/// The eager graph as the search expands it: every node and arc evaluated
-/// before the search, held as a compressed adjacency list. Handles are graph
-/// node indices (nodes `0..V`, hubs from `V` on).
-pub struct EagerGraph<'a> {
-    sampling: &'a Sampling,
-    hubs: &'a [Hub],
-    cell_count: usize,
-    offsets: Vec<usize>,
-    targets: Vec<Successor>,
-    goal: Vec<bool>,
-}
-
-impl<'a> EagerGraph<'a> {
-    /// The graph of `arcs` over the nodes of `sampling` and `hubs`, with
-    /// `goals` its goal nodes.
-    pub fn new(
-        sampling: &'a Sampling,
-        hubs: &'a [Hub],
-        cell_count: usize,
-        mut arcs: Vec<Arc>,
-        goals: &[u32],
-    ) -> Self {
-        let v = sampling.nodes.len() + hubs.len();
-        arcs.sort_unstable_by_key(|a| (a.from, a.to));
-        arcs.dedup_by(|a, b| a.from == b.from && a.to == b.to);
-        let mut offsets = vec![0usize; v + 1];
-        for a in &arcs {
-            offsets[a.from as usize + 1] += 1;
-        }
-        for k in 0..v {
-            offsets[k + 1] += offsets[k];
-        }
-        let targets = arcs
-            .iter()
-            .map(|a| Successor {
-                to: a.to,
-                cost: a.cost,
-                kind: a.kind,
-            })
-            .collect();
-        let mut goal = vec![false; v];
-        for &g in goals {
-            goal[g as usize] = true;
-        }
-        Self {
-            sampling,
-            hubs,
-            cell_count,
-            offsets,
-            targets,
-            goal,
-        }
-    }
-
-    /// Bytes of the adjacency list.
-    pub fn heap_bytes(&self) -> u64 {
-        (self.offsets.capacity() * std::mem::size_of::<usize>()
-            + self.targets.capacity() * std::mem::size_of::<Successor>()) as u64
-    }
-}
-
-impl Expand for EagerGraph<'_> {
-    fn len(&self) -> usize {
-        self.goal.len()
-    }
-
-    fn id(&self, n: u32) -> Id {
-        let nodes = &self.sampling.nodes;
-        let n = n as usize;
-        if n < nodes.len() {
-            Id::node(
-                nodes.state[n],
-                nodes.pose[n],
-                nodes.cells_of(n),
-                self.cell_count,
-            )
-        } else {
-            let h = &self.hubs[n - nodes.len()];
-            Id {
-                state: h.state,
-                point: h.pose,
-                hub: 1,
-                cells: h.others,
-                part: h.part,
-            }
-        }
-    }
-
-    fn is_goal(&self, n: u32) -> bool {
-        self.goal[n as usize]
-    }
-
-    fn expand(
-        &mut self,
-        batch: &[u32],
-        settled: &dyn Fn(u32) -> bool,
-    ) -> Result<Vec<Vec<Successor>>> {
-        Ok(batch
-            .iter()
-            .map(|&u| {
-                self.targets[self.offsets[u as usize]..self.offsets[u as usize + 1]]
-                    .iter()
-                    .filter(|s| !settled(s.to))
-                    .copied()
-                    .collect()
-            })
-            .collect())
-    }
 }

@@ -66,8 +66,8 @@ use std::collections::HashSet;
 
 use crate::contact::FingerPoint;
 use crate::lattice::PoseSample;
-use crate::lazy::Id;
 use crate::math::{Pose, Real, Vector};
+use crate::mfg::{Id, cells_code};
 use crate::search::PathCost;
 
 use crate::stability::{FMAX_CAP, FORCE_RULE_TOLERANCE};
@@ -124,7 +124,7 @@ impl<'a> GoalBound<'a> {
                     .filter(|&k| mask & (1 << k) != 0)
                     .map(|k| set[k])
                     .collect();
-                subsets[sub.len()].insert(crate::graph::cells_code(&sub, c));
+                subsets[sub.len()].insert(cells_code(&sub, c));
             }
         }
         Self {
@@ -153,7 +153,7 @@ impl<'a> GoalBound<'a> {
                 .filter(|&k| mask & (1 << k) != 0)
                 .map(|k| set[k])
                 .collect();
-            sub.is_empty() || self.subsets[sub.len()].contains(&crate::graph::cells_code(&sub, c))
+            sub.is_empty() || self.subsets[sub.len()].contains(&cells_code(&sub, c))
         })
     }
 

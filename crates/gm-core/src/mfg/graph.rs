@@ -1,15 +1,14 @@
-//! The manipulation-feasibility graph evaluated on demand: a node's geometry
-//! and LP run when the search first needs the node, its arcs when it is
-//! expanded, and a regrasp group's hold margin the first time the group is
-//! reached.
+//! The graph's one enumeration of a node's arcs, and their evaluation: a
+//! node's geometry and LP run when they are first needed, its arcs when it is
+//! expanded (or, in the eager mode, when [`crate::mfg::eager`] asks), and a
+//! regrasp group's hold margin the first time the group is reached.
 //!
-//! Entry points: [`Id`], the identity of a node by which the search orders
-//! ties in either mode; [`Expand`], the graph as the search sees it; and
-//! [`LazyGraph`], which implements it by evaluating what is asked for. The
-//! arcs and costs are those of [`crate::graph`], computed by the same
-//! functions ([`graph::test_arc_between`], [`graph::hold_margin`],
-//! [`graph::PoseIndex::partners`], [`lattice::evaluate_set`]), so the search
-//! finds the same plan in both modes.
+//! [`Graph`] implements [`Expand`] by evaluating what the search asks for:
+//! the lazy mode. The arcs of a node are listed by `neighbours` and tested by
+//! [`checker`]'s functions ([`checker::test_arc_between`],
+//! [`checker::test_finger_move`], [`checker::hold_margin`]); the same list
+//! says what to evaluate before an expansion and which arcs come out of it,
+//! so the two cannot disagree, in either mode.
 //!
 //! **Work in batches.** The search hands over every frontier node whose cost
 //! ties at once. The nodes their arcs lead to, the arcs and the hold margins
@@ -27,181 +26,20 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
-use crate::contact::{Axis, ContactState, FingerPoint, travel};
+use crate::contact::{Axis, ContactState, FingerPoint, finger, travel};
 use crate::error::{Error, Result};
-use crate::graph::{self, ArcEnds, ArcKind, PoseIndex};
-use crate::lattice::{self, Outcomes, PoseSample};
+use crate::lattice::{self, Outcomes, PoseSample, for_each_set};
 use crate::math::Real;
+use crate::mfg::checker::{self, ArcEnds};
+use crate::mfg::{ArcKind, ArcStats, Expand, GraphSettings, Id, PoseIndex, Successor, cells_code};
 use crate::progress::Progress;
-use crate::scene::PlannerSettings;
 use crate::stability::CountingSolver;
 use crate::world::World;
-
-/// The identity of a graph node, independent of how the graph is stored:
-/// the order in which the search breaks ties between equal path costs.
-///
-/// The fingers are identical disks, so a node is a finger *set*: its cells
-/// in increasing order, standing for every labelling of the fingers (the
-/// graph of labelled nodes is N! copies of this one, joined nowhere, with the
-/// same arc costs). A regrasp hub is the hold that remains when one finger
-/// lifts: the other cells, again in increasing order. Nodes order by (state,
-/// lattice point, cells); a hub comes after the nodes of its lattice point.
-/// [`label_path`] gives the fingers of a found path their identities.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Id {
-    /// The contact state.
-    pub state: u16,
-    /// The object lattice point within the state.
-    pub point: u32,
-    /// 0 for a node, 1 for a regrasp hub.
-    pub hub: u8,
-    /// The fingers' cells in increasing order (a hub's: the fingers that
-    /// stay), as base-C digits, the first most significant
-    /// ([`graph::cells_code`]).
-    pub cells: u64,
-    /// A hub's part of the hold's free space, where the lifted finger
-    /// travels ([`crate::contact::travel`]); 0 for a node.
-    pub part: u16,
-}
-
-impl Id {
-    /// A node's identity; `cells` in increasing order.
-    pub fn node(state: u16, point: u32, cells: &[u16], cell_count: usize) -> Self {
-        debug_assert!(cells.windows(2).all(|w| w[0] < w[1]));
-        Self {
-            state,
-            point,
-            hub: 0,
-            cells: graph::cells_code(cells, cell_count),
-            part: 0,
-        }
-    }
-
-    /// The identity of the hub where the fingers at `others` (increasing)
-    /// hold the object while one more finger travels in `part` of the free
-    /// space.
-    pub fn hub(state: u16, point: u32, others: &[u16], cell_count: usize, part: u16) -> Self {
-        Self {
-            hub: 1,
-            part,
-            ..Self::node(state, point, others, cell_count)
-        }
-    }
-
-    /// Whether this is a regrasp hub.
-    pub fn is_hub(&self) -> bool {
-        self.hub > 0
-    }
-
-    /// The cells of a node (`fingers` of them) or of a hub (one fewer).
-    pub fn cells(&self, fingers: usize, cell_count: usize) -> Vec<u16> {
-        Self::decode(self.cells, fingers - usize::from(self.is_hub()), cell_count)
-    }
-
-    /// The `n` cells of `cells` (base-`cell_count` digits), first finger first.
-    pub fn decode(code: u64, n: usize, cell_count: usize) -> Vec<u16> {
-        let mut out = vec![0u16; n];
-        let mut k = code;
-        for c in out.iter_mut().rev() {
-            *c = (k % cell_count as u64) as u16;
-            k /= cell_count as u64;
-        }
-        out
-    }
-}
-
-/// The fingers of a found path, labelled: finger j keeps its identity from
-/// the start (where the fingers are numbered in increasing cell order)
-/// through every step. For each element of `path`: the fingers' cells in
-/// finger order, and at a hub the finger that lifts (its cell there is the
-/// one it leaves). Between nodes, displacements and transitions keep every
-/// cell, a finger motion changes one, and a regrasp through a hub puts the
-/// lifted finger on the one new cell.
-pub fn label_path(
-    path: &[Id],
-    fingers: usize,
-    cell_count: usize,
-) -> Vec<(Vec<u16>, Option<usize>)> {
-    let mut out = Vec::with_capacity(path.len());
-    let Some(first) = path.first() else {
-        return out;
-    };
-    let mut labels = first.cells(fingers, cell_count);
-    let mut lifted = None;
-    for id in path {
-        let cells = id.cells(fingers, cell_count);
-        if id.is_hub() {
-            let j = labels
-                .iter()
-                .position(|c| !cells.contains(c))
-                .expect("a hub holds all the fingers but one");
-            lifted = Some(j);
-            out.push((labels.clone(), lifted));
-            continue;
-        }
-        let left: Vec<usize> = (0..fingers)
-            .filter(|&k| !cells.contains(&labels[k]))
-            .collect();
-        let new: Vec<u16> = cells
-            .iter()
-            .copied()
-            .filter(|c| !labels.contains(c))
-            .collect();
-        match (left.as_slice(), new.as_slice()) {
-            ([], []) => {}
-            ([k], [to]) => labels[lifted.unwrap_or(*k)] = *to,
-            _ => unreachable!("an arc moves at most one finger"),
-        }
-        lifted = None;
-        out.push((labels.clone(), None));
-    }
-    out
-}
-
-/// One arc out of a node, as the search relaxes it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Successor {
-    /// The head's handle.
-    pub to: u32,
-    /// Its cost (eq. 11-12).
-    pub cost: Real,
-    /// What it does.
-    pub kind: ArcKind,
-}
-
-/// A graph as the search explores it: nodes are dense handles `0..len()`,
-/// handed out as the graph discovers them.
-pub trait Expand {
-    /// Handles so far.
-    fn len(&self) -> usize;
-    /// Whether there are none yet.
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// The identity of node `n`.
-    fn id(&self, n: u32) -> Id;
-    /// Whether `n` is a goal node.
-    fn is_goal(&self, n: u32) -> bool;
-    /// Evaluates ahead what expanding `upcoming` will need, where the graph
-    /// evaluates lazily: a hint that changes when work is done, never what
-    /// [`Expand::expand`] returns.
-    fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
-        let _ = (upcoming, settled);
-        Ok(())
-    }
-    /// The arcs out of each node of `batch` into nodes not `settled`, one
-    /// list per node of the batch.
-    fn expand(
-        &mut self,
-        batch: &[u32],
-        settled: &dyn Fn(u32) -> bool,
-    ) -> Result<Vec<Vec<Successor>>>;
-}
 
 /// A fast hasher for the integer keys of the lazy graph (FxHash's multiply
 /// and rotate); the maps' iteration order is never used.
 #[derive(Default, Clone, Copy)]
-pub struct FxHasher(u64);
+pub(crate) struct FxHasher(u64);
 
 impl Hasher for FxHasher {
     fn finish(&self) -> u64 {
@@ -237,9 +75,9 @@ type SetKey = (u16, u32, u64);
 /// A finger set's d and forces where it is a node, and whether an LP ran.
 type Evaluated = (Option<(Real, Vec<Real>)>, bool);
 
-/// What the lazy graph did, for the plan's statistics.
+/// What the graph evaluated and handed out, for the plan's statistics.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct LazyCounts {
+pub struct Counts {
     /// Finger sets evaluated (geometry, then an LP where it holds).
     pub sets: u64,
     /// LPs solved for nodes (finger sets whose geometry held).
@@ -253,7 +91,7 @@ pub struct LazyCounts {
     /// Of them, those with d > d_min.
     pub usable: u64,
     /// Arcs handed to the search, by kind.
-    pub arcs: crate::plan::ArcStats,
+    pub arcs: ArcStats,
     /// Directed transition arcs handed to the search, per (from, to) state.
     pub transitions: BTreeMap<(u16, u16), u64>,
     /// Nodes and hubs expanded.
@@ -264,10 +102,10 @@ pub struct LazyCounts {
 }
 
 /// The manipulation-feasibility graph, evaluated as the search reaches it.
-pub struct LazyGraph<'a> {
+pub struct Graph<'a> {
     world: &'a World,
     states: &'a [ContactState],
-    settings: &'a PlannerSettings,
+    settings: GraphSettings,
     cells: &'a [FingerPoint],
     poses: &'a [Vec<PoseSample>],
     index: &'a PoseIndex,
@@ -289,26 +127,31 @@ pub struct LazyGraph<'a> {
     /// The free space about the object at each lattice point a hold needed.
     at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Displacement tests evaluated and not yet taken by an expansion.
-    tests: HashMap<ArcKey, graph::ArcTest, Fx>,
+    tests: HashMap<ArcKey, checker::ArcTest, Fx>,
     /// Finger-motion tests evaluated and not yet taken by an expansion.
-    moves: HashMap<MoveKey, graph::FingerMoveTest, Fx>,
+    moves: HashMap<MoveKey, checker::FingerMoveTest, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
     handles: HashMap<Id, u32, Fx>,
     /// Lattice points (state, point) at the goal pose.
     goal_points: HashSet<(u16, u32), Fx>,
+    /// Whether a displacement test serves both of its arcs (eager), or only
+    /// the one an expansion needs (lazy: the other end is settled by then).
+    both_ways: bool,
+    /// Whether every finger set at every lattice point is evaluated.
+    complete: bool,
     /// What was done.
-    pub counts: LazyCounts,
+    pub counts: Counts,
 }
 
-impl<'a> LazyGraph<'a> {
+impl<'a> Graph<'a> {
     /// A graph over the sampled lattice points `poses` (`poses[s][p]`), with
     /// no node evaluated yet.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         world: &'a World,
         states: &'a [ContactState],
-        settings: &'a PlannerSettings,
+        settings: GraphSettings,
         cells: &'a [FingerPoint],
         poses: &'a [Vec<PoseSample>],
         index: &'a PoseIndex,
@@ -336,11 +179,48 @@ impl<'a> LazyGraph<'a> {
             ids: Vec::new(),
             handles: HashMap::default(),
             goal_points: HashSet::default(),
-            counts: LazyCounts {
+            both_ways: false,
+            complete: false,
+            counts: Counts {
                 valid: vec![0; states.len()],
                 ..Default::default()
             },
         }
+    }
+
+    /// Makes each displacement test serve both of its arcs, for a graph
+    /// whose every node is expanded.
+    pub(crate) fn test_both_ways(&mut self) {
+        self.both_ways = true;
+    }
+
+    /// Records that every finger set at every lattice point is evaluated.
+    pub(crate) fn set_complete(&mut self) {
+        self.complete = true;
+    }
+
+    /// The settings the graph was made with.
+    pub fn settings(&self) -> &GraphSettings {
+        &self.settings
+    }
+
+    /// The progress the graph reports to.
+    pub(crate) fn progress(&self) -> &dyn Progress {
+        self.progress
+    }
+
+    /// Every lattice point (state, point), in order.
+    pub(crate) fn points(&self) -> Vec<(u16, u32)> {
+        self.poses
+            .iter()
+            .enumerate()
+            .flat_map(|(s, p)| (0..p.len() as u32).map(move |p| (s as u16, p)))
+            .collect()
+    }
+
+    /// Fingers N.
+    pub fn fingers(&self) -> usize {
+        self.fingers
     }
 
     /// Finger cells C.
@@ -360,13 +240,13 @@ impl<'a> LazyGraph<'a> {
         let c = self.cells.len();
         let mut keys = Vec::new();
         for &(s, p) in points {
-            for_each_set(n, c, |set| keys.push((s, p, graph::cells_code(set, c))));
+            for_each_set(n, c, |set| keys.push((s, p, cells_code(set, c))));
         }
         self.evaluate(keys)?;
         let mut out = Vec::new();
         for &(s, p) in points {
             for_each_set(n, c, |set| {
-                let key = (s, p, graph::cells_code(set, c));
+                let key = (s, p, cells_code(set, c));
                 if let Some(d) = self.valid(&key).map(|v| v[0]) {
                     out.push((Id::node(s, p, set, c), d));
                 }
@@ -395,10 +275,13 @@ impl<'a> LazyGraph<'a> {
         map(self.sets.capacity(), size_of::<(SetKey, u32)>())
             + (self.values.capacity() * size_of::<Real>()) as u64
             + map(self.holds.capacity(), size_of::<(SetKey, Real)>())
-            + map(self.tests.capacity(), size_of::<(ArcKey, graph::ArcTest)>())
+            + map(
+                self.tests.capacity(),
+                size_of::<(ArcKey, checker::ArcTest)>(),
+            )
             + map(
                 self.moves.capacity(),
-                size_of::<(MoveKey, graph::FingerMoveTest)>(),
+                size_of::<(MoveKey, checker::FingerMoveTest)>(),
             )
             + map(self.handles.capacity(), size_of::<(Id, u32)>())
             + (self.ids.capacity() * size_of::<Id>()) as u64
@@ -475,6 +358,10 @@ impl<'a> LazyGraph<'a> {
     }
 
     fn settled_id(&self, id: &Id, settled: &dyn Fn(u32) -> bool) -> bool {
+        if self.both_ways {
+            // Every node is expanded with nothing settled.
+            return false;
+        }
         self.handles.get(id).is_some_and(|&h| settled(h))
     }
 }
@@ -488,25 +375,6 @@ fn hub_and_hold(id: &Id, set: &[u16], j: usize, c: usize) -> (Id, SetKey) {
     (hub, (id.state, id.point, hub.cells))
 }
 
-/// Calls `f` with every strictly increasing set of `n` cells of `0..c`, in
-/// lexicographic order.
-fn for_each_set(n: usize, c: usize, mut f: impl FnMut(&[u16])) {
-    if n > c {
-        return;
-    }
-    let mut chosen: Vec<u16> = (0..n as u16).collect();
-    loop {
-        f(&chosen);
-        let Some(k) = (0..n).rev().find(|&k| (chosen[k] as usize) + (n - k) < c) else {
-            return;
-        };
-        chosen[k] += 1;
-        for j in k + 1..n {
-            chosen[j] = chosen[j - 1] + 1;
-        }
-    }
-}
-
 /// An arc to test: (state, lower lattice point, axis, sorted cells' code,
 /// direction); the upper end is one step forward.
 type ArcKey = (u16, u32, Axis, u64, bool);
@@ -515,7 +383,7 @@ type ArcKey = (u16, u32, Axis, u64, bool);
 /// code, the moving finger's cell, its new cell).
 type MoveKey = (u16, u32, u64, u16, u16);
 
-/// A node's arcs, as [`LazyGraph`] enumerates them: what each arc of a
+/// A node's arcs, as [`Graph`] enumerates them: what each arc of a
 /// node needs evaluated, and the arc itself once it is.
 ///
 /// One enumeration serves the preparation of a batch (what to evaluate) and
@@ -532,7 +400,7 @@ enum Neighbour {
     Transition { state: u16, to: u32 },
 }
 
-impl LazyGraph<'_> {
+impl Graph<'_> {
     /// The arcs out of node `id` (cells `set`, increasing), before testing,
     /// in a fixed order: displacements by axis and direction, finger
     /// motions, lifts by finger, transitions.
@@ -553,7 +421,7 @@ impl LazyGraph<'_> {
             }
         }
         if self.world.fingers().moves() {
-            for (k, to, head) in graph::finger_moves(set, c) {
+            for (k, to, head) in finger::finger_moves(set, c) {
                 let key = (id.state, id.point, code, set[k], to);
                 out.push(Neighbour::Move { head, key });
             }
@@ -572,17 +440,20 @@ impl LazyGraph<'_> {
         out
     }
 
-    /// The node sets a hub's arcs lead to: its hold plus one more cell.
-    fn hub_members(&self, id: &Id) -> Vec<Vec<u16>> {
+    /// The node sets a hub's arcs lead to, its hold plus one more cell: that
+    /// cell and the set's code, in cell order.
+    fn hub_members(&self, id: &Id) -> Vec<(u16, u64)> {
         let c = self.cells.len();
         let others = id.cells(self.fingers, c);
+        let mut member = Vec::with_capacity(others.len() + 1);
         (0..c as u16)
             .filter(|cell| !others.contains(cell))
             .map(|cell| {
-                let mut member = others.clone();
+                member.clear();
+                member.extend_from_slice(&others);
                 let at = member.partition_point(|&x| x < cell);
                 member.insert(at, cell);
-                member
+                (cell, cells_code(&member, c))
             })
             .collect()
     }
@@ -592,15 +463,15 @@ impl LazyGraph<'_> {
     /// finger-motion tests and the holds of their hubs. Results are kept
     /// until [`Self::arcs_of`] takes them, so preparing nodes ahead of their
     /// expansion changes only when the work is done, never its outcome.
-    fn prepare(&mut self, ids: &[Id], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+    pub(crate) fn prepare(&mut self, ids: &[Id], settled: &dyn Fn(u32) -> bool) -> Result<()> {
         let (n, c) = (self.fingers, self.cells.len());
         let mut wanted: Vec<SetKey> = Vec::new();
         let mut lists = Vec::with_capacity(ids.len());
         for id in ids {
             let set = id.cells(n, c);
             if id.is_hub() {
-                for member in self.hub_members(id) {
-                    wanted.push((id.state, id.point, graph::cells_code(&member, c)));
+                for (_, code) in self.hub_members(id) {
+                    wanted.push((id.state, id.point, code));
                 }
                 lists.push(Vec::new());
                 continue;
@@ -610,7 +481,7 @@ impl LazyGraph<'_> {
                 match nb {
                     Neighbour::Displace { to, .. } => wanted.push((id.state, *to, id.cells)),
                     Neighbour::Move { head, .. } => {
-                        wanted.push((id.state, id.point, graph::cells_code(head, c)))
+                        wanted.push((id.state, id.point, cells_code(head, c)))
                     }
                     Neighbour::Transition { state, to } => wanted.push((*state, *to, id.cells)),
                     Neighbour::Lift { .. } => {}
@@ -618,7 +489,9 @@ impl LazyGraph<'_> {
             }
             lists.push(list);
         }
-        self.evaluate(wanted)?;
+        if !self.complete {
+            self.evaluate(wanted)?;
+        }
 
         let mut tests: Vec<ArcKey> = Vec::new();
         let mut moves: Vec<MoveKey> = Vec::new();
@@ -632,7 +505,8 @@ impl LazyGraph<'_> {
                             && self.usable_key(&(id.state, *to, id.cells)).is_some()
                             && !self.settled_id(&target, settled)
                         {
-                            tests.push(*key);
+                            let (s, lower, axis, code, forward) = *key;
+                            tests.push((s, lower, axis, code, forward || self.both_ways));
                         }
                     }
                     Neighbour::Move { head, key } => {
@@ -678,8 +552,8 @@ impl LazyGraph<'_> {
             self.solver,
             self.states,
         );
-        let (sets, values) = (&self.sets, &self.values);
-        let tested: Vec<graph::ArcTest> = tests
+        let (sets, values, both_ways) = (&self.sets, &self.values, self.both_ways);
+        let tested: Vec<checker::ArcTest> = tests
             .par_iter()
             .map(|&(s, lower, axis, code, forward)| {
                 let state = &states[s as usize];
@@ -698,19 +572,19 @@ impl LazyGraph<'_> {
                     forces_a: forces(lower),
                     forces_b: forces(upper as u32),
                 };
-                graph::test_arc_between(
+                checker::test_arc_between(
                     world,
                     state,
-                    settings,
+                    &settings,
                     cells,
                     &ends,
                     axis,
-                    Some(forward),
+                    (!both_ways).then_some(forward),
                     solver,
                 )
             })
             .collect();
-        let moved: Vec<graph::FingerMoveTest> = moves
+        let moved: Vec<checker::FingerMoveTest> = moves
             .par_iter()
             .map(|&(s, p, code, from, to)| {
                 let set = Id::decode(code, n, c);
@@ -718,9 +592,9 @@ impl LazyGraph<'_> {
                     .iter()
                     .position(|&x| x == from)
                     .expect("the moving finger");
-                graph::test_finger_move(
+                checker::test_finger_move(
                     world,
-                    settings,
+                    &settings,
                     cells,
                     &poses[s as usize][p as usize],
                     &set,
@@ -734,12 +608,18 @@ impl LazyGraph<'_> {
             .par_iter()
             .map(|&(s, p, code)| {
                 let others = Id::decode(code, n - 1, c);
-                graph::hold_margin(world, &poses[s as usize][p as usize], &others, solver)
+                checker::hold_margin(world, &poses[s as usize][p as usize], &others, solver)
             })
             .collect();
         self.counts.arc_lps += tested.iter().map(|t| t.lp_solves).sum::<u64>();
         self.counts.arc_lps += moved.iter().map(|t| t.lp_solves).sum::<u64>();
         self.counts.hold_lps += holds.len() as u64;
+        if both_ways {
+            for (&(s, lower, axis, code, _), test) in tests.iter().zip(&tested) {
+                self.tests
+                    .insert((s, lower, axis, code, false), test.clone());
+            }
+        }
         self.tests.extend(tests.into_iter().zip(tested));
         self.moves.extend(moves.into_iter().zip(moved));
         // The free space about the object once per lattice point, then each
@@ -756,7 +636,7 @@ impl LazyGraph<'_> {
         let curves = &self.curves;
         let spaces: Vec<travel::Travel> = points
             .par_iter()
-            .map(|&(s, p)| graph::pose_travel(world, curves, &poses[s as usize][p as usize]))
+            .map(|&(s, p)| checker::pose_travel(world, curves, &poses[s as usize][p as usize]))
             .collect();
         for (k, space) in points.into_iter().zip(spaces) {
             self.counts.arcs.travel_searches += u64::from(space.searched());
@@ -770,7 +650,7 @@ impl LazyGraph<'_> {
                 (d > d_min).then(|| {
                     let others = Id::decode(code, n - 1, c);
                     let sample = &poses[s as usize][p as usize];
-                    graph::hold_travel(world, curves, &at_points[&(s, p)], sample, &others)
+                    checker::hold_travel(world, curves, &at_points[&(s, p)], sample, &others)
                         .labels()
                         .to_vec()
                 })
@@ -787,25 +667,24 @@ impl LazyGraph<'_> {
 
     /// The arcs out of `id` into nodes not `settled`, from what
     /// [`Self::prepare`] evaluated; the node's tests are dropped once used.
-    fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
+    pub(crate) fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
         let (n, c) = (self.fingers, self.cells.len());
         let half = self.settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
         let d_min = self.settings.d_min;
         let mut succ = Vec::new();
         if id.is_hub() {
             let parts = self.parts[&(id.state, id.point, id.cells)].clone();
-            let others = id.cells(n, c);
             let mut refused = 0;
-            for member in self.hub_members(id) {
-                let to = Id::node(id.state, id.point, &member, c);
-                if self.usable_key(&(id.state, id.point, to.cells)).is_none() {
+            for (cell, code) in self.hub_members(id) {
+                let to = Id {
+                    hub: 0,
+                    cells: code,
+                    part: 0,
+                    ..*id
+                };
+                if self.usable_key(&(id.state, id.point, code)).is_none() {
                     continue;
                 }
-                let cell = member
-                    .iter()
-                    .copied()
-                    .find(|x| !others.contains(x))
-                    .expect("a member holds one cell more than its hub");
                 if parts[cell as usize] != id.part {
                     refused += u64::from(parts[cell as usize] != travel::UNREACHABLE);
                     continue;
@@ -866,7 +745,7 @@ impl LazyGraph<'_> {
                         continue;
                     }
                     let to = self.handle(target);
-                    let kind = motion.arc_kind();
+                    let kind = ArcKind::from(motion);
                     match kind {
                         ArcKind::FingerSlide => self.counts.arcs.finger_slide += 1,
                         _ => self.counts.arcs.finger_roll += 1,
@@ -918,7 +797,7 @@ impl LazyGraph<'_> {
     }
 }
 
-impl Expand for LazyGraph<'_> {
+impl Expand for Graph<'_> {
     fn len(&self) -> usize {
         self.ids.len()
     }

@@ -1,0 +1,124 @@
+//! What planning a scene may take, from its lattice alone: sizes and bytes
+//! checked against `planner.max_candidates` and `planner.max_memory` before
+//! anything is allocated.
+
+use super::GraphMode;
+use crate::error::{Error, Result, SceneError};
+use crate::lattice::{self, LatticeSize};
+use crate::mfg;
+use crate::scene::Scene;
+
+/// What planning a scene may take, from its lattice alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// The lattice's sizes.
+    pub size: LatticeSize,
+    /// An upper bound on the bytes held while sampling the nodes.
+    pub sampling_bytes: u64,
+    /// An upper bound on the bytes the graph and the search add per valid node.
+    pub graph_bytes_per_node: u64,
+}
+
+impl Budget {
+    /// An upper bound on the peak bytes of planning in the eager mode if
+    /// every finger set were a usable node; `None` when it overflows.
+    pub fn worst_case_bytes(&self) -> Option<u64> {
+        self.size
+            .max_sets?
+            .checked_mul(self.graph_bytes_per_node)?
+            .checked_add(self.sampling_bytes)
+    }
+}
+
+/// Sizes the scene's lattice arithmetically and checks it against the node
+/// budget (`planner.max_candidates`) and the memory budget
+/// (`planner.max_memory`) before anything is allocated. The graph's share is
+/// checked again by [`plan`] once the valid nodes are known.
+pub fn budget(scene: &Scene) -> Result<Budget> {
+    budget_for(scene, GraphMode::Eager)
+}
+
+/// [`budget`] for planning in `mode`. The lazy graph samples only the
+/// lattice points' geometry up front, so only that (an exact figure) is
+/// checked before planning; its search then measures what it holds and stops
+/// at `planner.max_memory` with the figure.
+pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
+    let world = scene.world();
+    let planner = scene.planner();
+    let size = LatticeSize::of(world, scene.states());
+    let over = |field: &str, reason: String| -> Error {
+        let e = SceneError::new(field, reason);
+        match scene.file() {
+            Some(f) => e.in_file(f),
+            None => e,
+        }
+        .into()
+    };
+    let candidates = match size.candidates {
+        Some(c) if c <= planner.max_candidates => c,
+        c => {
+            return Err(over(
+                "planner.max_candidates",
+                format!(
+                    "the lattice has {} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
+                    c.map_or("more than 2^64".to_string(), |c| c.to_string()),
+                    planner.max_candidates
+                ),
+            ));
+        }
+    };
+    // Node arrays index lattice points as u32 and finger cells as u16.
+    if size.largest_state > u64::from(u32::MAX) {
+        return Err(over(
+            "state",
+            format!(
+                "a state has {} lattice points, more than the {} the planner can index",
+                size.largest_state,
+                u32::MAX
+            ),
+        ));
+    }
+    let (needed, what) = match mode {
+        GraphMode::Eager => (size.sampling_bytes(), "sampling the"),
+        GraphMode::Lazy => (
+            size.lazy_bytes(),
+            "the lattice points' geometry and the finger sets at the start and goal of the",
+        ),
+    };
+    let Some(sampling_bytes) = needed.filter(|&b| b <= planner.max_memory) else {
+        return Err(over(
+            "planner.max_memory",
+            format!(
+                "{what} {candidates} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+                needed.map_or("more than 2^64 bytes".to_string(), bytes),
+                bytes(planner.max_memory)
+            ),
+        ));
+    };
+    Ok(Budget {
+        size,
+        sampling_bytes,
+        graph_bytes_per_node: mfg::memory::bytes_per_node(
+            world.fingers().count(),
+            mfg::pose_index::transition_partners(world, scene.states()),
+            world.fingers().slides() || world.fingers().rolls(),
+            size.cells,
+        ),
+    })
+}
+
+pub use crate::lattice::bytes;
+
+/// Bytes held by every lattice point's sample.
+pub(super) fn poses_bytes(poses: &[Vec<lattice::PoseSample>]) -> u64 {
+    use std::mem::size_of;
+    poses
+        .iter()
+        .flatten()
+        .map(|p| {
+            (size_of::<lattice::PoseSample>()
+                + p.fingers.capacity() * size_of::<Option<crate::contact::PlacedFinger>>()
+                + p.contacts.capacity() * size_of::<crate::stability::Contact>()) as u64
+        })
+        .sum()
+}

@@ -1,0 +1,488 @@
+//! One attempt of the pipeline, in either graph mode: the lattice points'
+//! geometry, the graph ([`Graph`]; every node and arc first in the eager
+//! mode, [`EagerGraph`]), the start and goal nodes, the search and the
+//! report of the path found, or why none was.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::budget::{budget_for, poses_bytes};
+use super::diagnose::{endpoint_reason, no_path_reason, reached_poses, travel_note};
+use super::report::report;
+use super::{GraphMode, PlanSettings};
+use crate::contact::FingerPoint;
+use crate::error::{Result, SceneError};
+use crate::lattice::{self, LatticeSize, PoseSample};
+use crate::math::Real;
+use crate::mfg::{self, EagerGraph, Expand, Graph, GraphSettings, Id, PoseIndex};
+use crate::plan::{
+    ArcStats, Memory, Optimality, Plan, PlanStatus, StateStats, Stats, Summary, TransitionStats,
+};
+use crate::progress::Progress;
+use crate::scene::{PlannerSettings, Scene, SearchMode};
+use crate::search::{self, GoalBound, Order, PathCost, SearchCounts, SearchOptions, SearchOutcome};
+use crate::stability::{CountingSolver, Solver};
+
+/// Plans `scene` over its own states (no widening), and adds what the plan
+/// reports whichever the mode: the search mode, the certificate over the
+/// scene's box, the solver's figures and the total time.
+pub(super) fn plan_states(
+    scene: &Scene,
+    settings: &PlanSettings,
+    progress: &dyn Progress,
+    threads: usize,
+    deadline: Option<Instant>,
+) -> Result<Plan> {
+    let total = Instant::now();
+    let budget = budget_for(scene, settings.graph)?;
+    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
+    let solver = &CountingSolver::new(settings.solver);
+    let mut plan = attempt(scene, settings, &cells, solver, progress, deadline)?;
+    plan.stats.search = match scene.planner().search {
+        SearchMode::Optimal => "optimal",
+        SearchMode::Bounded { .. } => "bounded",
+    }
+    .to_string();
+    if crate::certify::has_box(scene) && plan.status == PlanStatus::Found {
+        let cert = crate::certify::certify(scene, &plan, &settings.solver);
+        for (step, r) in plan.steps.iter_mut().zip(cert.steps) {
+            step.robust = Some(r);
+        }
+    }
+    plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
+    plan.stats.fallbacks = solver.fallbacks();
+    plan.stats.threads = threads;
+    plan.stats.solver = *solver.solver();
+    plan.stats
+        .seconds
+        .insert("total".to_string(), total.elapsed().as_secs_f64());
+    Ok(plan)
+}
+
+/// What the graph needs of the planner's settings.
+fn graph_settings(p: &PlannerSettings) -> GraphSettings {
+    GraphSettings {
+        d_min: p.d_min,
+        regrasp_cost: p.regrasp_cost,
+        arc_samples: p.arc_samples,
+        max_memory: p.max_memory,
+    }
+}
+
+/// Per lattice point (state, point) of `nodes`: the valid nodes there and
+/// those with d > d_min.
+fn counts_at(nodes: &[(Id, Real)], d_min: Real) -> BTreeMap<(usize, usize), (usize, usize)> {
+    let mut at: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
+    for (id, d) in nodes {
+        let e = at
+            .entry((id.state as usize, id.point as usize))
+            .or_default();
+        e.0 += 1;
+        e.1 += usize::from(*d > d_min);
+    }
+    at
+}
+
+/// The pipeline of one attempt in the scene's graph mode. The two modes
+/// share every step but the order of evaluation: the eager mode evaluates
+/// every finger set and then every usable node's arcs before the search,
+/// and checks the graph's share of `planner.max_memory` in between.
+fn attempt(
+    scene: &Scene,
+    settings: &PlanSettings,
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+    progress: &dyn Progress,
+    deadline: Option<Instant>,
+) -> Result<Plan> {
+    let mut seconds = BTreeMap::new();
+    let world = scene.world();
+    let states = scene.states();
+    let planner = scene.planner();
+    let d_min = planner.d_min;
+    let eager = settings.graph == GraphMode::Eager;
+
+    let t = Instant::now();
+    let poses = lattice::sample_poses(world, states, cells)?;
+    let index = PoseIndex::new(&poses, scene.length_scale());
+    seconds.insert("poses".to_string(), t.elapsed().as_secs_f64());
+
+    let mut graph = Graph::new(
+        world,
+        states,
+        graph_settings(planner),
+        cells,
+        &poses,
+        &index,
+        solver,
+        progress,
+    );
+    let mut estimate = 0;
+    let mut usable = 0;
+    if eager {
+        let t = Instant::now();
+        let nodes = EagerGraph::sample(&mut graph)?;
+        seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
+        usable = nodes.len();
+        estimate = eager_estimate(scene, &graph, &index, &poses, &nodes)?;
+    }
+
+    let t = Instant::now();
+    if !eager {
+        let size = LatticeSize::of(world, states);
+        progress.start("search", size.max_sets.unwrap_or(u64::MAX));
+    }
+    let start_nodes = graph.nodes_at(&index.at(scene.start()))?;
+    let starts: Vec<u32> = start_nodes
+        .iter()
+        .filter(|(_, d)| *d > d_min)
+        .map(|(id, _)| *id)
+        .collect::<Vec<Id>>()
+        .into_iter()
+        .map(|id| graph.handle(id))
+        .collect();
+    let mut counts = SearchCounts::default();
+    let mut arc_bytes = 0;
+    let mut plan = if starts.is_empty() {
+        let at = counts_at(&start_nodes, d_min);
+        let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
+        no_plan(
+            scene,
+            PlanStatus::InvalidStart,
+            endpoint_reason(scene, cells, &poses, &at, solver, scene.start(), "start"),
+        )
+    } else {
+        let goal_points = index.at(scene.goal());
+        let goal_nodes = graph.nodes_at(&goal_points)?;
+        let goal_sets: Vec<Vec<u16>> = goal_nodes
+            .iter()
+            .filter(|(_, d)| *d > d_min)
+            .map(|(id, _)| id.cells(world.fingers().count(), cells.len()))
+            .collect();
+        if goal_sets.is_empty() {
+            let at = counts_at(&goal_nodes, d_min);
+            let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
+            no_plan(
+                scene,
+                PlanStatus::InvalidGoal,
+                endpoint_reason(scene, cells, &poses, &at, solver, scene.goal(), "goal"),
+            )
+        } else {
+            graph.set_goal(&goal_points);
+            let result = if eager {
+                let t = Instant::now();
+                let mut frozen = EagerGraph::build(&mut graph, usable)?;
+                seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
+                arc_bytes = frozen.heap_bytes();
+                run_search(
+                    scene,
+                    &mut frozen,
+                    &starts,
+                    &poses,
+                    cells,
+                    &goal_sets,
+                    deadline,
+                    settings.uninformed,
+                )
+            } else {
+                run_search(
+                    scene,
+                    &mut graph,
+                    &starts,
+                    &poses,
+                    cells,
+                    &goal_sets,
+                    deadline,
+                    settings.uninformed,
+                )
+            };
+            progress.finish();
+            let outcome;
+            (outcome, counts) = result?;
+            seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            // A state the search never entered may have no node at all: its
+            // lattice is evaluated in full, for the reason.
+            let valid = graph.counts.valid.clone();
+            let empty_state = |s: usize| -> Option<lattice::Outcomes> {
+                if valid[s] > 0 {
+                    return None;
+                }
+                let per_point: Vec<lattice::Outcomes> = poses[s]
+                    .par_iter()
+                    .map(|sample| lattice::pose_outcomes(world, sample, cells, solver))
+                    .collect();
+                let mut all = lattice::Outcomes::default();
+                for o in &per_point {
+                    all.add(o);
+                }
+                (all.stable == 0).then_some(all)
+            };
+            let plan = outcome_plan(
+                scene,
+                cells,
+                &poses,
+                outcome,
+                goal_sets.len(),
+                &empty_state,
+                solver.solver(),
+            );
+            seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
+            plan
+        }
+    };
+    progress.finish();
+    seconds
+        .entry("search".to_string())
+        .or_insert_with(|| t.elapsed().as_secs_f64());
+    let c = &graph.counts;
+    let placements = (cells.len() as u64).saturating_pow(world.fingers().count() as u32);
+    let nodes = graph.heap_bytes() + poses_bytes(&poses);
+    let held = nodes + arc_bytes + counts.bytes;
+    let valid_nodes: u64 = c.valid.iter().sum();
+    let optimality = plan.stats.optimality.take();
+    plan.stats = Stats {
+        optimality,
+        valid_nodes,
+        usable_nodes: c.usable,
+        states: states
+            .iter()
+            .zip(&c.valid)
+            .enumerate()
+            .map(|(i, (s, &v))| StateStats {
+                name: s.name().to_string(),
+                candidates: (s.lattice_size() as u64).saturating_mul(placements),
+                valid_nodes: v,
+                travel_refused: c.travel_refused.get(&(i as u16)).copied().unwrap_or(0),
+            })
+            .collect(),
+        arcs: c.arcs,
+        transitions: transition_stats(scene, &c.transitions),
+        lp_solves: c.node_lps + c.arc_lps + c.hold_lps,
+        graph: settings.graph.as_str().to_string(),
+        nodes_evaluated: c.sets,
+        nodes_expanded: counts.expanded,
+        memory: Memory {
+            nodes,
+            arcs: arc_bytes,
+            graph: counts.bytes,
+            bytes_per_valid_node: held as Real / valid_nodes.max(1) as Real,
+            bytes_per_evaluated_node: held as Real / c.sets.max(1) as Real,
+            estimate,
+        },
+        seconds,
+        ..empty_stats()
+    };
+    Ok(plan)
+}
+
+/// The eager graph's bytes once its nodes are sampled, and what its arcs
+/// and search could add ([`mfg::memory::bytes_per_node`] with each usable
+/// node's own transition partners), checked against `planner.max_memory`
+/// before any arc is evaluated.
+fn eager_estimate(
+    scene: &Scene,
+    graph: &Graph,
+    index: &PoseIndex,
+    poses: &[Vec<PoseSample>],
+    usable: &[u32],
+) -> Result<u64> {
+    let f = scene.world().fingers();
+    let moves = f.slides() || f.rolls();
+    let cells = graph.cell_count() as u64;
+    let sampled = graph.heap_bytes() + poses_bytes(poses);
+    let arcs = usable
+        .iter()
+        .map(|&h| {
+            let id = graph.id(h);
+            let partners = index.partners(id.state, id.point).count();
+            mfg::memory::bytes_per_node(f.count(), partners, moves, cells)
+        })
+        .fold(0u64, u64::saturating_add);
+    let estimate = sampled.saturating_add(arcs);
+    let limit = scene.planner().max_memory;
+    if estimate > limit {
+        return Err(SceneError::new(
+            "planner.max_memory",
+            format!(
+                "the {} usable nodes take {} and their graph could take up to {} more, over the budget of {}; coarsen the lattice, raise the budget, or plan lazily",
+                usable.len(),
+                lattice::bytes(sampled),
+                lattice::bytes(arcs),
+                lattice::bytes(limit)
+            ),
+        )
+        .into());
+    }
+    Ok(estimate)
+}
+
+/// The outcome of the search as a plan: the report of a found path, or why
+/// no path was found.
+#[allow(clippy::too_many_arguments)]
+fn outcome_plan(
+    scene: &Scene,
+    cells: &[FingerPoint],
+    poses: &[Vec<lattice::PoseSample>],
+    outcome: SearchOutcome,
+    goals: usize,
+    empty_state: &dyn Fn(usize) -> Option<lattice::Outcomes>,
+    solver: &Solver,
+) -> Plan {
+    let lexicographic = scene.planner().regrasp_cost.is_none();
+    let regrasps = |bound: &PathCost| lexicographic.then(|| bound.hub_arcs.div_ceil(2));
+    match outcome {
+        SearchOutcome::Found {
+            cost,
+            lower_bound,
+            path,
+            arcs: path_arcs,
+        } => {
+            let mut plan = report(scene, cells, &path, &path_arcs, cost.sum, solver);
+            let gap = if cost.sum > 0.0 {
+                ((cost.sum - lower_bound.sum) / cost.sum).max(0.0)
+            } else {
+                0.0
+            };
+            plan.stats.optimality = Some(Optimality {
+                lower_bound: lower_bound.sum,
+                regrasps: regrasps(&lower_bound),
+                gap: Some(gap),
+            });
+            plan
+        }
+        SearchOutcome::TimedOut {
+            lower_bound,
+            reached,
+        } => {
+            let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
+            let limit = scene.planner().time_limit.unwrap_or_default();
+            let regrasps_note = regrasps(&lower_bound)
+                .map(|r| format!("at least {r} regrasps, then "))
+                .unwrap_or_default();
+            let mut plan = Plan {
+                reached: reached_poses(scene, poses, &reached),
+                ..no_plan(
+                    scene,
+                    PlanStatus::TimedOut,
+                    format!(
+                        "planner.time_limit = {limit} s passed after {} nodes settled; any plan costs {regrasps_note}at least {:.6}",
+                        reached.len(),
+                        lower_bound.sum
+                    ),
+                )
+            };
+            plan.stats.optimality = Some(Optimality {
+                lower_bound: lower_bound.sum,
+                regrasps: regrasps(&lower_bound),
+                gap: None,
+            });
+            plan
+        }
+        SearchOutcome::NoPath { reached } => {
+            let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
+            Plan {
+                reached: reached_poses(scene, poses, &reached),
+                ..no_plan(scene, PlanStatus::NoPath, {
+                    let reason = no_path_reason(scene, &reached, goals, empty_state);
+                    match travel_note(scene, cells, poses, &reached) {
+                        Some(note) => format!("{reason}; {note}"),
+                        None => reason,
+                    }
+                })
+            }
+        }
+    }
+}
+
+/// The search of one attempt over either graph: the A* bound towards the
+/// goal's usable finger sets `goal_sets`, the scene's order, the deadline.
+#[allow(clippy::too_many_arguments)]
+fn run_search(
+    scene: &Scene,
+    graph: &mut dyn Expand,
+    starts: &[u32],
+    poses: &[Vec<lattice::PoseSample>],
+    cells: &[FingerPoint],
+    goal_sets: &[Vec<u16>],
+    deadline: Option<Instant>,
+    uninformed: bool,
+) -> Result<(SearchOutcome, SearchCounts)> {
+    let planner = scene.planner();
+    let bound = GoalBound::new(
+        scene.world(),
+        poses,
+        cells,
+        scene.goal(),
+        goal_sets,
+        planner.d_min,
+        planner.regrasp_cost,
+    );
+    let at = |id: &Id| bound.at(id);
+    let options = SearchOptions {
+        lexicographic: planner.regrasp_cost.is_none(),
+        bound: (!uninformed).then_some(&at as &dyn Fn(&Id) -> PathCost),
+        order: match planner.search {
+            SearchMode::Optimal => Order::Exact,
+            SearchMode::Bounded { w } => Order::Bounded { w },
+        },
+        deadline,
+        ..SearchOptions::default()
+    };
+    search::search(graph, starts, &options)
+}
+
+fn transition_stats(scene: &Scene, pairs: &BTreeMap<(u16, u16), u64>) -> Vec<TransitionStats> {
+    let states = scene.states();
+    pairs
+        .iter()
+        .map(|(&(from, to), &count)| TransitionStats {
+            from: states[from as usize].name().to_string(),
+            to: states[to as usize].name().to_string(),
+            count,
+        })
+        .collect()
+}
+
+pub(super) fn empty_stats() -> Stats {
+    Stats {
+        candidates: 0,
+        valid_nodes: 0,
+        usable_nodes: 0,
+        states: Vec::new(),
+        arcs: ArcStats::default(),
+        transitions: Vec::new(),
+        lp_solves: 0,
+        graph: String::new(),
+        nodes_evaluated: 0,
+        nodes_expanded: 0,
+        search: String::new(),
+        optimality: None,
+        memory: Memory::default(),
+        fallbacks: 0,
+        threads: 0,
+        solver: Solver::default(),
+        seconds: BTreeMap::new(),
+    }
+}
+
+pub(super) fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
+    Plan {
+        scene: scene.spec().clone(),
+        status,
+        reason: Some(reason),
+        summary: Summary {
+            regrasps: 0,
+            finger_slides: 0,
+            finger_rolls: 0,
+            steps: 0,
+            cost: None,
+        },
+        stats: empty_stats(),
+        steps: Vec::new(),
+        reached: None,
+        contact_states: None,
+    }
+}

@@ -1,0 +1,145 @@
+//! For generated states: the attempts over the k shortest paths of the
+//! contact-state graph (the paper's step 1), k doubling, and at last every
+//! state, until a plan is found; an attempt whose states were all tried
+//! already is skipped.
+
+use std::time::Instant;
+
+use super::PlanSettings;
+use super::budget::budget;
+use super::diagnose::untouched_reason;
+use super::pipeline::{no_plan, plan_states};
+use crate::error::Result;
+use crate::plan::{ContactAttempt, ContactStates, Plan, PlanStatus};
+use crate::progress::Progress;
+use crate::scene::Scene;
+use crate::states::MAX_CONTACT_PATHS;
+
+/// Plans `scene` on the current thread pool: over its own states, or by
+/// widening where they are generated.
+pub(super) fn plan_in_pool(
+    scene: &Scene,
+    settings: &PlanSettings,
+    progress: &dyn Progress,
+    threads: usize,
+) -> Result<Plan> {
+    let deadline = scene
+        .planner()
+        .time_limit
+        .map(|t| Instant::now() + std::time::Duration::from_secs_f64(t));
+    let Some(graph) = scene.contact_graph() else {
+        return plan_states(scene, settings, progress, threads, deadline);
+    };
+    // Generated states: elaborate the states on the k shortest paths of the
+    // contact-state graph, doubling k (and at last taking every state) until
+    // a plan is found.
+    let total = Instant::now();
+    for (list, pose, which, status) in [
+        (
+            &graph.start,
+            scene.start(),
+            "start",
+            PlanStatus::InvalidStart,
+        ),
+        (&graph.goal, scene.goal(), "goal", PlanStatus::InvalidGoal),
+    ] {
+        if list.is_empty() {
+            let mut plan = no_plan(scene, status, untouched_reason(scene, pose, which));
+            plan.contact_states = Some(ContactStates::new(scene, &[], &[], 0, Vec::new()));
+            return Ok(plan);
+        }
+    }
+    let all = scene.states().len();
+    let mut k = scene.planner().generation.contact_paths;
+    let mut attempts = Vec::new();
+    let mut last_count = None;
+    let mut last_keep: Option<Vec<usize>> = None;
+    // After a first attempt on the paths alone, every state that holds the
+    // start or the goal takes part: the paths may pass through only some of
+    // them, and the start may be stable only in another.
+    let mut ends = false;
+    loop {
+        // Tied paths come along only where the lattice, the start's and the
+        // goal's states included, stays in budget.
+        let mut ties = true;
+        let (mut keep, mut paths, exhausted) = loop {
+            let (mut keep, paths, exhausted) = graph.elaborated_with(k, ties);
+            if ends {
+                keep.extend(graph.start.iter().chain(&graph.goal));
+                keep.sort_unstable();
+                keep.dedup();
+            }
+            // The eager bound, in both modes, so that both elaborate the
+            // same states.
+            if ties && budget(&scene.with_states(&keep)).is_err() {
+                ties = false;
+                continue;
+            }
+            break (keep, paths, exhausted);
+        };
+        if exhausted && ends && last_count == Some(keep.len()) {
+            // No path of the state graph is left untried: take every state.
+            keep = (0..all).collect();
+            paths = graph.paths(k);
+        }
+        if ends && k >= MAX_CONTACT_PATHS && keep.len() < all {
+            // Paths past the bound would mostly revisit the states already
+            // taken (loopless paths grow exponentially, states do not):
+            // take every state instead of enumerating more.
+            keep = (0..all).collect();
+        }
+        if last_keep.as_ref() == Some(&keep) {
+            // The wider k brought no new state: the same lattice would give
+            // the same plan again.
+            k = k.saturating_mul(2).min(MAX_CONTACT_PATHS);
+            continue;
+        }
+        let sub = scene.with_states(&keep);
+        let mut plan = if keep.is_empty() {
+            no_plan(
+                scene,
+                PlanStatus::NoPath,
+                "no path of the contact-state graph joins a state of the start pose to one of the goal pose".into(),
+            )
+        } else {
+            plan_states(&sub, settings, progress, threads, deadline)?
+        };
+        attempts.push(ContactAttempt {
+            k,
+            states: keep.len(),
+            status: plan.status,
+        });
+        let done =
+            matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) || keep.len() == all;
+        if done {
+            if !matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) {
+                let tried: Vec<String> = attempts
+                    .iter()
+                    .map(|a| format!("k = {}: {} states", a.k, a.states))
+                    .collect();
+                plan.reason = Some(format!(
+                    "{} (contact-state graph: elaborated up to all {all} states; {})",
+                    plan.reason.unwrap_or_default(),
+                    tried.join(", ")
+                ));
+            }
+            plan.contact_states = Some(ContactStates::new(scene, &keep, &paths, k, attempts));
+            plan.stats
+                .seconds
+                .insert("total".to_string(), total.elapsed().as_secs_f64());
+            return Ok(plan);
+        }
+        if ends
+            || graph
+                .start
+                .iter()
+                .chain(&graph.goal)
+                .all(|s| keep.contains(s))
+        {
+            k = k.saturating_mul(2).min(MAX_CONTACT_PATHS);
+        }
+        ends = true;
+        last_count = Some(keep.len());
+        last_keep = Some(keep);
+    }
+}
