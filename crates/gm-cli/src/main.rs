@@ -11,6 +11,7 @@ use gm_core::contact::Axis;
 use gm_core::math::Real;
 use gm_core::progress::Progress;
 use gm_core::render::{self, RenderSettings};
+use gm_core::report::{CheckReport, PlanReport, StatesReport, process_peak_bytes};
 use gm_core::stability::Solver;
 use gm_core::{Error, GraphMode, PlanSettings, PlanStatus, Scene};
 
@@ -350,155 +351,39 @@ impl Failure {
 
 fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, Failure> {
     let scene = args.load()?;
-    let world = scene.world();
-    let (object, fingers) = (world.object(), world.fingers());
-    let size = gm_core::lattice::LatticeSize::of(world, scene.states());
-    let placements = size.cells.saturating_pow(fingers.count() as u32);
-    outln!(out, "{}: ok", args.scene.display());
-    outln!(
-        out,
-        "object: {} vertices, perimeter {}, weight {}; {} finger(s) of radius {}, {} boundary cells",
-        object.vertices().len(),
-        number(object.perimeter()),
-        number(object.weight()),
-        fingers.count(),
-        number(fingers.radius()),
-        size.cells
-    );
-    let mut total = 0u64;
-    for st in scene.states() {
-        let describe = |axis: Axis| {
-            use gm_core::contact::Coordinate::*;
-            match st.coordinate(axis) {
-                Range(r) => format!(
-                    "{} {} values from {} to {}",
-                    axis.name(),
-                    r.count,
-                    number(r.from),
-                    number(r.value(r.count - 1))
-                ),
-                Sampled { from, to, step } => format!(
-                    "{} {} values from {} to {} (grid step {}, with the states' meeting points)",
-                    axis.name(),
-                    st.lattice_values(axis),
-                    number(*from),
-                    number(*to),
-                    number(*step)
-                ),
-                Fixed(v) => format!("{} fixed at {}", axis.name(), number(*v)),
-                Determined(v) => {
-                    format!("{} = {} (fixed by the contacts)", axis.name(), number(*v))
-                }
-                Unused => format!("{} determined by the contacts", axis.name()),
-            }
-        };
-        let candidates = (st.lattice_size() as u64).saturating_mul(placements);
-        total = total.saturating_add(candidates);
-        outln!(
-            out,
-            "state {}: {} DOF of the contact state, {} sampled on the lattice ({}; {}), {} lattice points x {} finger placements = {} candidates",
-            st.name(),
-            st.degrees_of_freedom(),
-            st.axes().len(),
-            describe(Axis::Theta),
-            describe(Axis::Slide),
-            st.lattice_size(),
-            placements,
-            candidates
-        );
-    }
-    outln!(out, "total: {total} candidates");
-    // Generated states: planning elaborates the states on the k shortest
-    // paths of the contact-state graph first, so the budget applies to them.
-    let first = scene.contact_graph().map(|graph| {
-        let k = scene.planner().generation.contact_paths;
-        let (keep, _, _) = graph.elaborated(k);
-        let sub = scene.with_states(&keep);
-        let names: Vec<&str> = sub.states().iter().map(|s| s.name()).collect();
-        let candidates = gm_core::lattice::LatticeSize::of(sub.world(), sub.states())
-            .candidates
-            .unwrap_or(u64::MAX);
-        outln!(
-            out,
-            "contact states: {} generated from the geometry; planning elaborates first the {} on the {k} shortest paths of the contact-state graph ({candidates} candidates): {}",
-            scene.states().len(),
-            keep.len(),
-            names.join(", ")
-        );
-        (sub, candidates)
-    });
-    let (budget_scene, total) = match &first {
-        Some((sub, candidates)) => (sub, *candidates),
-        None => (&scene, total),
-    };
-    let max_candidates = scene.planner().max_candidates;
-    if total > max_candidates {
-        outln!(
-            out,
-            "warning: the lattice has {total} candidates, more than planner.max_candidates = {max_candidates}: `gm plan` will refuse it"
-        );
-    }
-    let states = scene.states();
-    for m in gm_core::graph::near_misses(scene.world(), states) {
-        let [ax, ay, at] = m.pose_a.to_array();
-        let [bx, by, bt] = m.pose_b.to_array();
-        outln!(
-            out,
-            "warning: states `{}` and `{}` nearly meet but share no configuration: [{ax}, {ay}, {at}] and [{bx}, {by}, {bt}] are {:.3e} apart, over the matching tolerance {:.3e}; align their lattices (more decimals) for a transition there",
-            states[m.a].name(),
-            states[m.b].name(),
-            m.distance,
-            gm_core::graph::POSE_TOLERANCE * scene.length_scale()
-        );
-    }
+    let (mut report, refused) = CheckReport::partial(&scene, &args.scene.display().to_string());
     if let Some(path) = svg {
         let settings = titled(&args.scene);
+        let total = report.planned_candidates;
         let mut notes = vec![format!(
             "{} states · {total} candidates · start and goal dashed, each state's outline at the ends of its coordinate ranges",
             scene.states().len()
         )];
-        if total > max_candidates {
+        if report.over_candidates() {
             notes.push(format!(
-                "over the budget planner.max_candidates = {max_candidates}: `gm plan` will refuse it"
+                "over the budget planner.max_candidates = {}: `gm plan` will refuse it",
+                report.max_candidates
             ));
         }
         let svg = render::scene_svg(scene.spec(), &range_ends(&scene), notes, &settings);
-        write_file(path, &svg)?;
-        outln!(out, "wrote {}", path.display());
-    }
-    // A lattice over max_candidates was warned of above; over the memory
-    // budget, what is above is printed and the error follows.
-    if total <= max_candidates {
-        let budget = gm_core::planner::budget(budget_scene)?;
-        let mib = gm_core::planner::bytes;
-        outln!(
-            out,
-            "memory: at most {} to sample the nodes; the graph adds at most {} bytes per valid node ({} if every candidate were valid); budget {}",
-            mib(budget.sampling_bytes),
-            budget.graph_bytes_per_node,
-            budget
-                .worst_case_bytes()
-                .map_or("more than 2^64 bytes".to_string(), mib),
-            mib(scene.planner().max_memory)
-        );
-    }
-    // As `gm plan` does: a start or goal in no generated state exits 3 or 4.
-    if let Some(graph) = scene.contact_graph() {
-        for (list, pose, which, code) in [
-            (&graph.start, scene.start(), "start", exit::INVALID_START),
-            (&graph.goal, scene.goal(), "goal", exit::INVALID_GOAL),
-        ] {
-            if list.is_empty() {
-                outln!(
-                    out,
-                    "invalid {which}: {}",
-                    gm_core::planner::untouched_reason(&scene, pose, which)
-                );
-                return Ok(code);
-            }
+        if let Err(e) = write_file(path, &svg) {
+            // What was found before the file is printed, as it comes.
+            report.memory = None;
+            report.invalid = None;
+            out.push_str(&report.to_string());
+            return Err(e);
         }
+        report.wrote.push(path.display().to_string());
     }
-    Ok(exit::OK)
+    out.push_str(&report.to_string());
+    if let Some(e) = refused {
+        return Err(e.into());
+    }
+    Ok(match report.invalid.as_ref().map(|i| i.endpoint.as_str()) {
+        Some("start") => exit::INVALID_START,
+        Some(_) => exit::INVALID_GOAL,
+        None => exit::OK,
+    })
 }
 
 /// Render settings titled by the name of the file drawn from.
@@ -545,30 +430,11 @@ fn range_ends(scene: &Scene) -> Vec<render::Extra> {
     out
 }
 
-/// A coordinate's span in words: `theta -90 to 0` or `slide 2`.
-fn span_text(name: &str, [lo, hi]: [Real; 2]) -> String {
-    if lo == hi {
-        format!("{name} {}", number(lo))
-    } else {
-        format!("{name} {} to {}", number(lo), number(hi))
-    }
-}
-
-/// A number for text output: at most 6 decimals, no trailing zeros; in
-/// exponent form (shortest round trip) from 1e9 in magnitude.
-fn number(v: Real) -> String {
-    if !v.is_finite() || v.abs() >= 1e9 {
-        return format!("{v:e}");
-    }
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
-
 fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
     let scene = args.scene.load()?;
     let file = args.scene.scene.display();
-    let Some(report) = gm_core::plan::ContactStates::of(&scene) else {
+    let mut report = StatesReport::of(&scene, &file.to_string());
+    let Some(graph) = report.graph() else {
         if args.svg.is_some() {
             return Err(Error::argument(
                 "--svg",
@@ -580,153 +446,30 @@ fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
         }
         if args.json {
             outln!(out, "null");
-            return Ok(());
-        }
-        outln!(
-            out,
-            "{file}: the states are written by hand ({} [[state]] table{}), so there is no contact-state graph: `gm plan` elaborates every state",
-            scene.states().len(),
-            if scene.states().len() == 1 { "" } else { "s" }
-        );
-        for st in scene.states() {
-            let contacts: Vec<String> = (0..st.contacts().len())
-                .map(|c| st.contact_label(scene.world(), c))
-                .collect();
-            let coords: Vec<String> = [Axis::Theta, Axis::Slide]
-                .into_iter()
-                .filter_map(|a| {
-                    let (lo, hi) = st.coordinate(a).span()?;
-                    Some(span_text(a.name(), [lo, hi]))
-                })
-                .collect();
-            outln!(
-                out,
-                "state {}: {} DOF; {}; {}; {}",
-                st.name(),
-                st.degrees_of_freedom(),
-                contacts.join(", "),
-                coords.join(", "),
-                points_text(st.lattice_size())
-            );
+        } else {
+            out.push_str(&report.to_string());
         }
         return Ok(());
     };
     if let Some(path) = &args.svg {
         let settings = titled(&args.scene.scene);
-        write_file(path, &render::states_svg(&scene, &report, &settings))?;
+        write_file(path, &render::states_svg(&scene, graph, &settings))?;
     }
     if args.json {
         outln!(
             out,
             "{}",
-            serde_json::to_string(&report).expect("reports serialise")
+            serde_json::to_string(graph).expect("reports serialise")
         );
         return Ok(());
     }
-    let count = |d: usize| report.states.iter().filter(|s| s.dof == d).count();
-    let elaborated: Vec<&str> = report
-        .states
-        .iter()
-        .filter(|s| s.elaborated)
-        .map(|s| s.name.as_str())
-        .collect();
-    outln!(
-        out,
-        "{file}: {} contact states generated ({} with 2 DOF, {} with 1 DOF, {} with 0 DOF), {} edges",
-        report.states.len(),
-        count(2),
-        count(1),
-        count(0),
-        report.edges.len()
-    );
-    let pose = |p: &gm_core::math::Pose| {
-        let [x, y, t] = p.to_array();
-        format!("[{}, {}, {}]", number(x), number(y), number(t))
-    };
-    outln!(
-        out,
-        "start {}: {}",
-        pose(scene.start()),
-        list_or_none(&report.start)
-    );
-    outln!(
-        out,
-        "goal {}: {}",
-        pose(scene.goal()),
-        list_or_none(&report.goal)
-    );
-    outln!(
-        out,
-        "paths: the {} shortest by rough cost (planner.contact_paths = {}; {} found)",
-        report.k,
-        report.k,
-        report.paths.len()
-    );
-    for (i, p) in report.paths.iter().enumerate() {
-        outln!(
-            out,
-            "  {}. {}  (cost {})",
-            i + 1,
-            p.states.join(" > "),
-            number(p.cost)
-        );
+    if let (Some(path), StatesReport::Generated { wrote, .. }) = (&args.svg, &mut report) {
+        wrote.push(path.display().to_string());
     }
-    outln!(
-        out,
-        "elaborated: {} of {} states: {}",
-        elaborated.len(),
-        report.states.len(),
-        if elaborated.is_empty() {
-            "none".to_string()
-        } else {
-            elaborated.join(", ")
-        }
-    );
-    outln!(out, "states (* elaborated):");
-    for st in &report.states {
-        let coords: Vec<String> = ["theta", "slide"]
-            .into_iter()
-            .filter_map(|k| Some(span_text(k, *st.coordinates.get(k)?)))
-            .collect();
-        outln!(
-            out,
-            "{} {}: {} DOF; {}; {}; {}",
-            if st.elaborated { "*" } else { " " },
-            st.name,
-            st.dof,
-            st.contacts.join(", "),
-            coords.join(", "),
-            points_text(st.lattice_points)
-        );
-    }
-    outln!(out, "edges (rough cost, shared lattice points):");
-    for e in &report.edges {
-        outln!(
-            out,
-            "  {} -- {}: cost {}, {} shared",
-            e.a,
-            e.b,
-            number(e.cost),
-            e.shared
-        );
-    }
-    if let Some(path) = &args.svg {
-        outln!(out, "wrote {}", path.display());
-    }
+    out.push_str(&report.to_string());
     Ok(())
 }
 
-fn points_text(n: usize) -> String {
-    format!("{n} lattice point{}", if n == 1 { "" } else { "s" })
-}
-
-fn list_or_none(names: &[String]) -> String {
-    if names.is_empty() {
-        "no state holds it".to_string()
-    } else {
-        names.join(", ")
-    }
-}
 
 fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.scene.load()?;
@@ -863,146 +606,13 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         let settings = titled(&args.scene.scene);
         write_file(path, &render::svg(&plan, &settings))?;
     }
-    let st = &plan.stats;
-    outln!(out, "status: {}", plan.status.as_str());
-    if let Some(reason) = &plan.reason {
-        outln!(out, "reason: {reason}");
-    }
-    if plan.status == PlanStatus::Found {
-        let moves = if plan.summary.finger_slides + plan.summary.finger_rolls > 0 {
-            format!(
-                ", {} finger slides, {} finger rolls",
-                plan.summary.finger_slides, plan.summary.finger_rolls
-            )
-        } else {
-            String::new()
-        };
-        outln!(
-            out,
-            "plan: {} regrasps{moves}, {} steps, cost {:.6}",
-            plan.summary.regrasps,
-            plan.summary.steps,
-            plan.summary.cost.unwrap_or(Real::NAN)
-        );
-    }
-    for s in &st.states {
-        outln!(
-            out,
-            "state {}: {} valid nodes of {} candidates",
-            s.name,
-            s.valid_nodes,
-            s.candidates
-        );
-    }
-    outln!(
-        out,
-        "nodes: {} valid of {} candidates ({} with d > d_min)",
-        st.valid_nodes,
-        st.candidates,
-        st.usable_nodes
-    );
-    let finger_arcs = if st.arcs.finger_slide + st.arcs.finger_roll > 0 {
-        format!(
-            ", {} finger slide, {} finger roll",
-            st.arcs.finger_slide, st.arcs.finger_roll
-        )
-    } else {
-        String::new()
-    };
-    outln!(
-        out,
-        "arcs: {} displace, {} regrasp ({} groups), {} transition{finger_arcs}",
-        st.arcs.displace,
-        st.arcs.regrasp,
-        st.arcs.regrasp_groups,
-        st.arcs.transition
-    );
-    if st.arcs.travel_refused + st.arcs.travel_searches > 0 {
-        let per_state: Vec<String> = st
-            .states
-            .iter()
-            .filter(|s| s.travel_refused > 0)
-            .map(|s| format!("{} {}", s.name, s.travel_refused))
-            .collect();
-        outln!(
-            out,
-            "finger travel: {} regrasps refused ({}), {} lattice points needed the exact search",
-            st.arcs.travel_refused,
-            if per_state.is_empty() {
-                "none".to_string()
-            } else {
-                per_state.join(", ")
-            },
-            st.arcs.travel_searches
-        );
-    }
-    if !st.transitions.is_empty() {
-        let pairs: Vec<String> = st
-            .transitions
-            .iter()
-            .map(|t| format!("{} -> {} {}", t.from, t.to, t.count))
-            .collect();
-        outln!(out, "transitions: {}", pairs.join(", "));
-    }
-    let secs: Vec<String> = st
-        .seconds
-        .iter()
-        .map(|(k, v)| format!("{k} {v:.3}"))
+    let mut report = PlanReport::of(&plan, process_peak_bytes());
+    report.wrote = [&args.out, &args.svg]
+        .into_iter()
+        .flatten()
+        .map(|p| p.display().to_string())
         .collect();
-    outln!(
-        out,
-        "LP solves: {} ({} solver, {} fallbacks, {} threads)",
-        st.lp_solves,
-        st.solver.as_str(),
-        st.fallbacks,
-        st.threads
-    );
-    let optimality = match &st.optimality {
-        Some(o) => match o.gap {
-            Some(0.0) => "; proved least cost".to_string(),
-            Some(gap) => format!(
-                "; cost within {:.3} % of the least (lower bound {:.6})",
-                100.0 * gap,
-                o.lower_bound
-            ),
-            None => format!("; lower bound on any plan's cost {:.6}", o.lower_bound),
-        },
-        None => String::new(),
-    };
-    outln!(
-        out,
-        "search: {} ({} graph), {} nodes evaluated, {} expanded{optimality}",
-        st.search,
-        st.graph,
-        st.nodes_evaluated,
-        st.nodes_expanded
-    );
-    outln!(out, "seconds: {}", secs.join(", "));
-    let estimate = if st.memory.estimate > 0 {
-        format!(
-            "; estimated at most {}",
-            gm_core::planner::bytes(st.memory.estimate)
-        )
-    } else {
-        String::new()
-    };
-    outln!(
-        out,
-        "memory: {:.1} MiB in nodes and arcs ({:.0} bytes per valid node, {:.0} per evaluated node{estimate}){}",
-        (st.memory.nodes + st.memory.arcs + st.memory.graph) as f64 / (1 << 20) as f64,
-        st.memory.bytes_per_valid_node,
-        st.memory.bytes_per_evaluated_node,
-        peak_memory().map_or(String::new(), |kib| format!(
-            "; process peak {:.1} MiB",
-            kib as f64 / 1024.0
-        ))
-    );
-    if let Some(cs) = &plan.contact_states {
-        outln!(out, "{}", contact_states_summary(cs));
-    }
-    for path in [&args.out, &args.svg].into_iter().flatten() {
-        outln!(out, "wrote {}", path.display());
-    }
+    out.push_str(&report.to_string());
     Ok(match plan.status {
         PlanStatus::Found => exit::OK,
         PlanStatus::InvalidStart => exit::INVALID_START,
@@ -1010,29 +620,6 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         PlanStatus::NoPath => exit::NO_PATH,
         PlanStatus::TimedOut => exit::TIMED_OUT,
     })
-}
-
-/// One line on a plan's contact-state graph: how many states were
-/// elaborated, the k and the paths of the last attempt, and every attempt.
-fn contact_states_summary(cs: &gm_core::plan::ContactStates) -> String {
-    let elaborated = cs.states.iter().filter(|s| s.elaborated).count();
-    let paths: Vec<String> = cs.paths.iter().map(|p| p.states.join(" > ")).collect();
-    let attempts: Vec<String> = cs
-        .attempts
-        .iter()
-        .map(|a| format!("k = {}: {} states, {}", a.k, a.states, a.status.as_str()))
-        .collect();
-    format!(
-        "contact states: {elaborated} of {} elaborated (k = {}; paths: {}); attempts: {}",
-        cs.states.len(),
-        cs.k,
-        if paths.is_empty() {
-            "none".to_string()
-        } else {
-            paths.join(" | ")
-        },
-        attempts.join(", ")
-    )
 }
 
 /// Writes an output file; failing is not the input's fault.
@@ -1157,13 +744,6 @@ fn certify(args: &CertifyArgs, out: &mut String) -> Result<u8, Failure> {
     } else {
         exit::NOT_CERTIFIED
     })
-}
-
-/// The process's peak resident memory in KiB, where the system reports it (Linux).
-fn peak_memory() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn main() -> ExitCode {

@@ -55,6 +55,7 @@ pub mod planner;
 pub mod polygon;
 pub mod progress;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod search;
 pub mod stability;

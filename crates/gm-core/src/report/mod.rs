@@ -1,0 +1,71 @@
+//! What `gm check`, `gm states` and `gm plan` print, as data first and text
+//! second, so that every front end shows the same.
+//!
+//! Each command has a typed report that serialises with serde:
+//! [`CheckReport`] (a scene validated and sized), [`StatesReport`] (its
+//! contact states before planning) and [`PlanReport`] (a plan's outcome and
+//! statistics). Their `Display` is the text the command prints, line for
+//! line; numbers in it go through [`number`].
+
+mod check;
+mod plan;
+mod states;
+
+pub use check::{
+    AxisReport, CheckMemory, CheckReport, CheckState, Elaboration, FingerSummary, InvalidEndpoint,
+    NearMissReport, ObjectSummary,
+};
+pub use plan::{ContactStatesSummary, PlanReport, process_peak_bytes};
+pub use states::{HandState, StatesReport};
+
+use crate::math::Real;
+
+/// A number for text output: at most 6 decimals, no trailing zeros, no `-0`;
+/// in exponent form (shortest round trip) from 1e9 in magnitude and for
+/// infinities and NaN.
+pub fn number(v: Real) -> String {
+    if !v.is_finite() || v.abs() >= 1e9 {
+        return format!("{v:e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+/// A coordinate's span in words: `theta -90 to 0` or `slide 2`.
+fn span_text(name: &str, [lo, hi]: [Real; 2]) -> String {
+    if lo == hi {
+        format!("{name} {}", number(lo))
+    } else {
+        format!("{name} {} to {}", number(lo), number(hi))
+    }
+}
+
+/// `1 lattice point`, `31 lattice points`.
+fn points_text(n: usize) -> String {
+    format!("{n} lattice point{}", if n == 1 { "" } else { "s" })
+}
+
+/// The names joined by commas, or that none holds the pose.
+fn list_or_none(names: &[String]) -> String {
+    if names.is_empty() {
+        "no state holds it".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(number(0.5), "0.5");
+        assert_eq!(number(2.0), "2");
+        assert_eq!(number(-0.0000000000058116853330137774), "0");
+        assert_eq!(number(14.4775123456), "14.477512");
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(number(Real::NAN), "NaN");
+    }
+}
