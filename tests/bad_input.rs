@@ -705,6 +705,47 @@ fn control_characters_in_names_are_refused_and_escaped_where_printed() {
 }
 
 #[test]
+fn a_nul_byte_or_control_character_is_named_with_its_key() {
+    // A NUL after a number used to read "invalid float, expected nothing".
+    let r = edit(TUMBLING, "weight = 1.0", "weight = 1.0\0");
+    let Err(Error::Scene(e)) = &r else {
+        panic!("{r:?}")
+    };
+    assert_eq!(e.location, Some((6, 13)), "{e}");
+    expect(r, "object.weight", "a NUL byte (U+0000)");
+    // Inside a string, a comment or a table name, and other control characters.
+    expect(
+        edit(TUMBLING, "name = \"floor\"", "name = \"flo\0or\""),
+        "environment[0].name",
+        "a NUL byte",
+    );
+    expect(
+        edit(TUMBLING, "# counter-clockwise", "# counter\0clockwise"),
+        "object.vertices",
+        "a NUL byte",
+    );
+    expect(
+        edit(TUMBLING, "d_min = 0.05", "d_min = 0.05\u{1}"),
+        "planner.d_min",
+        "a control character (U+0001)",
+    );
+    // Tabs and CRLF line ends stay valid.
+    let crlf = TUMBLING.replace('\n', "\r\n").replacen("d_min =", "d_min =\t", 1);
+    Scene::from_toml_str(&crlf).unwrap();
+    // The file is named, and an override value is checked too.
+    let path = temp_path("nul.toml");
+    std::fs::write(&path, TUMBLING.replace("count = 2", "count = 2\0")).unwrap();
+    let e = Scene::from_toml_file(&path).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("{}:", path.display())) && e.contains(": fingers.count: a NUL byte"),
+        "{e}"
+    );
+    let scene = Scene::from_toml_str(TUMBLING).unwrap();
+    let r = scene.with_overrides(&[("object.weight".to_string(), "1\0".to_string())]);
+    expect(r, "object.weight", "a NUL byte");
+}
+
+#[test]
 fn an_override_error_names_its_key() {
     let over = |k: &str, v: &str| vec![(k.to_string(), v.to_string())];
     let r = Scene::from_toml_str_with(TUMBLING, None, &over("fingers.count", "\"two\""));

@@ -1130,3 +1130,66 @@ fn check_exits_3_or_4_when_an_endpoint_touches_nothing() {
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("weight 1e300"), "{out}");
 }
+
+/// The figures of a `gm plan` output line after `label` (`nodes: 1786 valid`).
+fn figure_after(out: &str, label: &str) -> f64 {
+    let at = out.find(label).unwrap_or_else(|| panic!("no {label:?} in {out}")) + label.len();
+    out[at..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .next()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {label:?} in {out}"))
+}
+
+#[test]
+fn the_memory_line_per_node_times_the_nodes_is_its_whole() {
+    for graph in ["eager", "lazy"] {
+        let out_file = temp(&format!("memory-{graph}.json"));
+        let (code, out, err) = gm(&[
+            "plan",
+            "examples/tumbling.toml",
+            "--graph",
+            graph,
+            "--quiet",
+            "--out",
+            &out_file,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let plan: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
+        let stats = &plan["stats"];
+        let m = &stats["memory"];
+        let whole = ["nodes", "arcs", "graph"]
+            .iter()
+            .map(|k| m[k].as_u64().unwrap())
+            .sum::<u64>() as f64;
+        // In the JSON: each figure per node times its count is the whole
+        // (with the eager graph it used to be per finger set but counted
+        // against every labelling, twice the whole with two fingers).
+        let valid = stats["valid_nodes"].as_f64().unwrap();
+        let evaluated = stats["nodes_evaluated"].as_f64().unwrap();
+        let per_valid = m["bytes_per_valid_node"].as_f64().unwrap();
+        let per_evaluated = m["bytes_per_evaluated_node"].as_f64().unwrap();
+        assert!(whole > 0.0, "{m}");
+        assert!((per_valid * valid - whole).abs() <= 1e-9 * whole, "{graph}: {m}");
+        assert!(
+            (per_evaluated * evaluated - whole).abs() <= 1e-9 * whole,
+            "{graph}: {m}"
+        );
+        // The printed line agrees with the JSON and with itself, up to its
+        // rounding (0.05 MiB, half a byte per node).
+        let mib = (1u64 << 20) as f64;
+        let printed = figure_after(&out, "memory: ");
+        assert!((printed - whole / mib).abs() <= 0.05 + 1e-9, "{out}");
+        assert_eq!(figure_after(&out, "nodes: "), valid, "{out}");
+        let per = figure_after(&out, "nodes and arcs (");
+        assert!(
+            (per * valid / mib - printed).abs() <= 0.05 + 0.5 * valid / mib,
+            "{graph}: {per} bytes x {valid} valid nodes is not the {printed} MiB printed: {out}"
+        );
+        // Eager: the structures stay under the estimate printed beside them.
+        if graph == "eager" {
+            assert!(whole <= m["estimate"].as_f64().unwrap(), "{m}");
+        }
+    }
+}

@@ -345,17 +345,24 @@ pub struct Optimality {
     pub gap: Option<Real>,
 }
 
-/// Bytes held by the planner's data structures (from their sizes and
-/// capacities, so independent of the allocator).
+/// Bytes held by the planner's data structures when planning ends (from
+/// their sizes and capacities, so independent of the allocator). Their
+/// whole is `nodes + arcs + graph`; the figures per node divide that whole
+/// by the counts of [`Stats`], so each times its count gives the whole.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
-    /// The valid nodes: state, lattice point, finger cells, d, finger forces, lookup key.
+    /// Every lattice point's sample and the finger sets: with the eager
+    /// graph the valid nodes (state, lattice point, finger cells, d, finger
+    /// forces, lookup key); with the lazy one every set evaluated, with its
+    /// arc tests, holds, travel spaces and identities.
     pub nodes: u64,
-    /// The arc list built before the search.
+    /// The regrasp hubs built before the search (eager; 0 when lazy).
     pub arcs: u64,
-    /// The compressed graph the search runs on (rows, columns, costs).
+    /// The search: with the eager graph the compressed graph it runs on
+    /// (rows, columns, costs) and its state; with the lazy one its state
+    /// (entries, queue, settled nodes).
     pub graph: u64,
-    /// (nodes + arcs + graph) / valid nodes.
+    /// (nodes + arcs + graph) / `valid_nodes` (every labelling counted).
     pub bytes_per_valid_node: Real,
     /// (nodes + arcs + graph) / evaluated finger sets (`nodes_evaluated`).
     #[serde(default)]

@@ -608,10 +608,15 @@ fn plan_eager(
     seconds
         .entry("search".to_string())
         .or_insert_with(|| t.elapsed().as_secs_f64());
-    let evaluated = stats.nodes_evaluated;
     stats.memory = Memory {
         estimate,
-        ..memory(&sampling, arcs.hubs.capacity(), search_bytes, evaluated)
+        ..memory(
+            &sampling,
+            arcs.hubs.capacity(),
+            search_bytes,
+            stats.valid_nodes,
+            stats.nodes_evaluated,
+        )
     };
     stats.seconds = seconds;
     stats.optimality = plan.stats.optimality.take();
@@ -922,18 +927,19 @@ fn poses_bytes(poses: &[Vec<lattice::PoseSample>]) -> u64 {
         .sum()
 }
 
-/// What the nodes, the regrasp hubs, and the search's adjacency list and
-/// state hold.
-fn memory(sampling: &Sampling, hubs: usize, graph: u64, evaluated: u64) -> Memory {
-    let nodes = sampling.nodes.heap_bytes();
+/// What the lattice points' samples and the nodes, the regrasp hubs, and
+/// the search's adjacency list and state hold; per node as `Stats` counts
+/// them (`valid` labelled nodes, `evaluated` finger sets), so that a figure
+/// per node times its count gives the total.
+fn memory(sampling: &Sampling, hubs: usize, graph: u64, valid: u64, evaluated: u64) -> Memory {
+    let nodes = sampled_bytes(sampling);
     let arc_list = (hubs * std::mem::size_of::<graph::Hub>()) as u64;
-    let valid = sampling.nodes.len().max(1) as Real;
     let total = (nodes + arc_list + graph) as Real;
     Memory {
         nodes,
         arcs: arc_list,
         graph,
-        bytes_per_valid_node: total / valid,
+        bytes_per_valid_node: total / valid.max(1) as Real,
         bytes_per_evaluated_node: total / evaluated.max(1) as Real,
         estimate: 0,
     }

@@ -10,6 +10,9 @@ use crate::error::SceneError;
 /// `state.1.slide` or by name as `state.pivot.slide`; values in TOML syntax)
 /// in order.
 pub fn parse_spec(text: &str, overrides: &[(String, String)]) -> Result<SceneSpec, SceneError> {
+    if let Some(e) = control_character(text) {
+        return Err(e);
+    }
     if overrides.is_empty() {
         return toml::from_str(text).map_err(|e| toml_error(text, &e));
     }
@@ -64,6 +67,20 @@ fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(),
                 "`{}` holds a line break ({}): one --set sets one key to one value",
                 value.escape_debug(),
                 c.escape_debug()
+            ),
+        ));
+    }
+    if let Some(c) = value.chars().find(|&c| c.is_control() && c != '\t') {
+        return Err(SceneError::new(
+            key,
+            format!(
+                "`{}` holds {}: a value is TOML text, which allows no control character",
+                value.escape_debug(),
+                if c == '\0' {
+                    "a NUL byte (U+0000)".to_string()
+                } else {
+                    format!("a control character (U+{:04X})", u32::from(c))
+                }
             ),
         ));
     }
@@ -169,44 +186,78 @@ fn set_path(node: &mut toml::Value, path: &[&str], value: toml::Value) -> bool {
     }
 }
 
+/// A control character other than tab and line breaks, which TOML allows
+/// nowhere (not in strings or comments either): named as such, at its line
+/// and column and in its table and key, where the parser would report what
+/// it expected instead (a NUL after a number reads "invalid float").
+fn control_character(text: &str) -> Option<SceneError> {
+    let (start, c) = text
+        .char_indices()
+        .find(|&(_, c)| (c <= '\u{1f}' || c == '\u{7f}') && !matches!(c, '\t' | '\n' | '\r'))?;
+    let what = if c == '\0' {
+        "a NUL byte (U+0000)".to_string()
+    } else {
+        format!("a control character (U+{:04X})", u32::from(c))
+    };
+    let mut err = SceneError::new(
+        field_at(text, start),
+        format!(
+            "{what}: a scene file is text, and TOML allows no control character but tab and line breaks; remove it"
+        ),
+    );
+    err.location = Some(location(text, start));
+    Some(err)
+}
+
+/// Line and column (1-based, in characters) of byte `start` of `text`.
+fn location(text: &str, start: usize) -> (usize, usize) {
+    let before = &text[..start.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// The dotted field at byte `start` of `text`: the enclosing table (e.g.
+/// `fingers` or the third `[[state]]` as `state[2]`) and, when `start` is in
+/// a value, the key on its line.
+fn field_at(text: &str, start: usize) -> String {
+    let start = start.min(text.len());
+    let mut table = String::new();
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+    for l in text[..line_end].lines() {
+        let l = l.trim();
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let n = counts.entry(name.trim().to_string()).or_default();
+            table = format!("{}[{}]", name.trim(), *n);
+            *n += 1;
+        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            table = name.trim().to_string();
+        }
+    }
+    let mut path = vec![table];
+    let line = text[..start].rsplit('\n').next().unwrap_or("");
+    if let Some((key, _)) = line.rsplit_once('=') {
+        let key = key.trim().rsplit([',', '{']).next().unwrap_or("").trim();
+        if !key.is_empty() && !key.starts_with('[') {
+            path.push(key.to_string());
+        }
+    }
+    path.retain(|p| !p.is_empty());
+    path.join(".")
+}
+
 /// Turns a TOML error into a [`SceneError`] with line, column and the table it is in.
 fn toml_error(text: &str, e: &toml::de::Error) -> SceneError {
     let mut err = SceneError::new("", suggest_key(e.message().trim()));
+    let mut path: Vec<String> = Vec::new();
     if let Some(span) = e.span() {
-        let before = &text[..span.start.min(text.len())];
-        let line = before.matches('\n').count() + 1;
-        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        err.location = Some((line, col));
-        // Name the enclosing table, e.g. `[fingers]` or the third `[[state]]`.
-        let mut table = String::new();
-        let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-        let start = span.start.min(text.len());
-        let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
-        for l in text[..line_end].lines() {
-            let l = l.trim();
-            if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-                let n = counts.entry(name.trim().to_string()).or_default();
-                table = format!("{}[{}]", name.trim(), *n);
-                *n += 1;
-            } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
-                table = name.trim().to_string();
-            }
-        }
-        err.field = table;
+        err.location = Some(location(text, span.start));
+        // Name the key on the line the error points at (when it points at a
+        // value).
+        path.push(field_at(text, span.start));
     }
-    // Name the key on the line the error points at (when it points at a
-    // value), and for "missing field `x`" the field itself.
-    let mut path: Vec<String> = vec![err.field.clone()];
-    if let Some(span) = e.span() {
-        let start = span.start.min(text.len());
-        let line = text[..start].rsplit('\n').next().unwrap_or("");
-        if let Some((key, _)) = line.rsplit_once('=') {
-            let key = key.trim().rsplit([',', '{']).next().unwrap_or("").trim();
-            if !key.is_empty() && !key.starts_with('[') {
-                path.push(key.to_string());
-            }
-        }
-    }
+    // For "missing field `x`", the field itself.
     if let Some(name) = e
         .message()
         .strip_prefix("missing field `")
