@@ -730,7 +730,9 @@ fn a_nul_byte_or_control_character_is_named_with_its_key() {
         "a control character (U+0001)",
     );
     // Tabs and CRLF line ends stay valid.
-    let crlf = TUMBLING.replace('\n', "\r\n").replacen("d_min =", "d_min =\t", 1);
+    let crlf = TUMBLING
+        .replace('\n', "\r\n")
+        .replacen("d_min =", "d_min =\t", 1);
     Scene::from_toml_str(&crlf).unwrap();
     // The file is named, and an override value is checked too.
     let path = temp_path("nul.toml");

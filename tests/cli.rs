@@ -1133,7 +1133,10 @@ fn check_exits_3_or_4_when_an_endpoint_touches_nothing() {
 
 /// The figures of a `gm plan` output line after `label` (`nodes: 1786 valid`).
 fn figure_after(out: &str, label: &str) -> f64 {
-    let at = out.find(label).unwrap_or_else(|| panic!("no {label:?} in {out}")) + label.len();
+    let at = out
+        .find(label)
+        .unwrap_or_else(|| panic!("no {label:?} in {out}"))
+        + label.len();
     out[at..]
         .split(|c: char| !(c.is_ascii_digit() || c == '.'))
         .next()
@@ -1171,7 +1174,10 @@ fn the_memory_line_per_node_times_the_nodes_is_its_whole() {
         let per_valid = m["bytes_per_valid_node"].as_f64().unwrap();
         let per_evaluated = m["bytes_per_evaluated_node"].as_f64().unwrap();
         assert!(whole > 0.0, "{m}");
-        assert!((per_valid * valid - whole).abs() <= 1e-9 * whole, "{graph}: {m}");
+        assert!(
+            (per_valid * valid - whole).abs() <= 1e-9 * whole,
+            "{graph}: {m}"
+        );
         assert!(
             (per_evaluated * evaluated - whole).abs() <= 1e-9 * whole,
             "{graph}: {m}"

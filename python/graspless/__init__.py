@@ -8,7 +8,11 @@ Kijimoto, Aiyama and Arai, ICRA 2001). The API mirrors the ``gm`` command:
   ``Scene.from_str``, ``Scene.from_dict``; ``scene.to_dict()``).
 - :func:`stability` is ``gm stability``: the margin d and contact forces of
   one configuration, as a :class:`Stability`.
-- :func:`plan` is ``gm plan``: a :class:`Plan` from the start to the goal pose.
+- :func:`check` is ``gm check``: the scene's lattice, budgets and warnings as
+  a :class:`Check`, whose ``str()`` is the text ``gm check`` prints.
+- :func:`plan` is ``gm plan``: a :class:`Plan` from the start to the goal pose
+  (``plan.report()`` is what ``gm plan`` prints; in Jupyter a plan shows as
+  its animated page and a scene as its picture).
 - :func:`sweep` plans one scene under many override sets, on a local process
   pool or any ``concurrent.futures`` executor (a dask.distributed cluster's
   among them).
@@ -25,6 +29,7 @@ Ctrl-C during :func:`plan` raises ``KeyboardInterrupt``.
 
 from ._graspless import (
     ArgumentError,
+    Check,
     Contacts,
     GrasplessError,
     InternalError,
@@ -34,6 +39,7 @@ from ._graspless import (
     SceneError,
     Stability,
     __version__,
+    check,
     plan,
     stability,
 )
@@ -42,6 +48,7 @@ from .sweep import sweep
 
 __all__ = [
     "ArgumentError",
+    "Check",
     "Contacts",
     "GrasplessError",
     "InternalError",
@@ -52,6 +59,7 @@ __all__ = [
     "Simulation",
     "Stability",
     "__version__",
+    "check",
     "plan",
     "simulate",
     "stability",

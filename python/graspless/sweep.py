@@ -19,13 +19,17 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
-from typing import Any, List, Mapping, Optional, Sequence
+from typing import Any, List, Literal, Mapping, Optional, Sequence
 
 from ._graspless import Plan, Scene, plan
 
+# The names `plan()` takes (as in the stub).
+_Solver = Literal["dense", "clarabel"]
+_Graph = Literal["lazy", "eager"]
+
 
 def _plan_one(
-    scene: Scene, threads: Optional[int], solver: Optional[str], graph: Optional[str]
+    scene: Scene, threads: Optional[int], solver: Optional[_Solver], graph: Optional[_Graph]
 ) -> Plan:
     return plan(scene, threads=threads, solver=solver, graph=graph)
 
@@ -36,8 +40,8 @@ def sweep(
     executor: Optional[concurrent.futures.Executor] = None,
     *,
     threads: Optional[int] = 1,
-    solver: Optional[str] = None,
-    graph: Optional[str] = None,
+    solver: Optional[_Solver] = None,
+    graph: Optional[_Graph] = None,
 ) -> List[Plan]:
     """Plans ``scene`` under each override set of ``overrides`` and returns the
     plans in order.
@@ -65,8 +69,8 @@ def _run(
     executor: concurrent.futures.Executor,
     scenes: List[Scene],
     threads: Optional[int],
-    solver: Optional[str],
-    graph: Optional[str],
+    solver: Optional[_Solver],
+    graph: Optional[_Graph],
 ) -> List[Plan]:
     futures = [executor.submit(_plan_one, s, threads, solver, graph) for s in scenes]
     return [f.result() for f in futures]

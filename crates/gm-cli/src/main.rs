@@ -7,7 +7,6 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gm_core::assess::{Query, assess_query};
-use gm_core::contact::Axis;
 use gm_core::math::Real;
 use gm_core::progress::Progress;
 use gm_core::render::{self, RenderSettings};
@@ -353,19 +352,7 @@ fn check(args: &SceneArgs, svg: Option<&Path>, out: &mut String) -> Result<u8, F
     let scene = args.load()?;
     let (mut report, refused) = CheckReport::partial(&scene, &args.scene.display().to_string());
     if let Some(path) = svg {
-        let settings = titled(&args.scene);
-        let total = report.planned_candidates;
-        let mut notes = vec![format!(
-            "{} states · {total} candidates · start and goal dashed, each state's outline at the ends of its coordinate ranges",
-            scene.states().len()
-        )];
-        if report.over_candidates() {
-            notes.push(format!(
-                "over the budget planner.max_candidates = {}: `gm plan` will refuse it",
-                report.max_candidates
-            ));
-        }
-        let svg = render::scene_svg(scene.spec(), &range_ends(&scene), notes, &settings);
+        let svg = report.scene_svg(&scene, &titled(&args.scene));
         if let Err(e) = write_file(path, &svg) {
             // What was found before the file is printed, as it comes.
             report.memory = None;
@@ -392,42 +379,6 @@ fn titled(file: &Path) -> RenderSettings {
         title: file.file_name().map(|n| n.to_string_lossy().into()),
         ..Default::default()
     }
-}
-
-/// Each state's object pose at the ends of its coordinate ranges (every
-/// combination of first and last lattice value), labelled with the values.
-fn range_ends(scene: &Scene) -> Vec<render::Extra> {
-    use gm_core::contact::{Coordinate, Coords};
-    let mut out = Vec::new();
-    for st in scene.states() {
-        let ends = |c: &Coordinate| -> Vec<Option<Real>> {
-            match c.span() {
-                Some((lo, hi)) if c.is_sampled() => vec![Some(lo), Some(hi)],
-                Some((v, _)) => vec![Some(v)],
-                None => vec![None],
-            }
-        };
-        for theta in ends(st.coordinate(Axis::Theta)) {
-            for slide in ends(st.coordinate(Axis::Slide)) {
-                let Some(theta) = theta else { continue };
-                let coords = Coords { theta, slide };
-                let Some(pose) = st.pose(scene.world().object(), &coords) else {
-                    continue;
-                };
-                let mut label = vec![st.name().to_string()];
-                for axis in st.axes() {
-                    label.push(format!("{} {}", axis.name(), coords.get(axis)));
-                }
-                out.push(render::Extra {
-                    name: label.join(" "),
-                    state: st.name().to_string(),
-                    pose: pose.to_array(),
-                    emphasis: false,
-                });
-            }
-        }
-    }
-    out
 }
 
 fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
@@ -469,7 +420,6 @@ fn states(args: &StatesArgs, out: &mut String) -> Result<(), Failure> {
     out.push_str(&report.to_string());
     Ok(())
 }
-
 
 fn stability(args: &StabilityArgs, out: &mut String) -> Result<(), Error> {
     let scene = args.scene.load()?;

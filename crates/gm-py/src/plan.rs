@@ -518,6 +518,30 @@ impl Plan {
             .call((figure, ax), Some(&kwargs))
     }
 
+    /// What `gm plan` prints about the plan, as text: the status and reason,
+    /// the plan's regrasps, steps and cost, the nodes, arcs, LP solves,
+    /// search, seconds and memory of its statistics, and its contact-state
+    /// graph (the process's peak memory is left out: it is the Python
+    /// process's).
+    fn report(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || {
+            Ok(gm_core::report::PlanReport::of(&self.inner, None).to_string())
+        })
+    }
+
+    /// Jupyter's picture of the plan: `to_svg()`, the SVG filmstrip.
+    fn _repr_svg_(&self, py: Python<'_>) -> PyResult<String> {
+        self.to_svg(py, None)
+    }
+
+    /// Jupyter's rich display of the plan: the animated HTML page that
+    /// `gm render --html` writes (self-contained; play, pause and a step
+    /// slider).
+    fn _repr_html_(&self, py: Python<'_>) -> PyResult<String> {
+        let settings = gm_core::render::RenderSettings::default();
+        guard(py, || Ok(gm_core::render::html(&self.inner, &settings)))
+    }
+
     /// Equal contents, timings (`stats["seconds"]`) aside.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other

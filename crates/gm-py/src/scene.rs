@@ -64,6 +64,13 @@ pub fn to_json_value<T: serde::Serialize>(value: &T) -> Result<serde_json::Value
     serde_json::to_value(value).map_err(|e| Error::argument("value", e.to_string()))
 }
 
+impl Scene {
+    /// The scene's file as `gm` names it in reports, or `scene`.
+    pub fn name(&self) -> String {
+        self.inner.file().unwrap_or("scene").to_string()
+    }
+}
+
 #[pymethods]
 impl Scene {
     /// Reads and validates a scene file (TOML).
@@ -156,6 +163,25 @@ impl Scene {
     #[getter]
     fn file(&self) -> Option<String> {
         self.inner.file().map(str::to_string)
+    }
+
+    /// Jupyter's picture of the scene, as `gm check --svg` draws it: the
+    /// environment, the start and goal poses (dashed) and each state's
+    /// object outline at the ends of its coordinate ranges.
+    fn _repr_svg_(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || {
+            // A lattice over the memory budget is still drawn.
+            let (report, _) = gm_core::report::CheckReport::partial(&self.inner, &self.name());
+            let settings = gm_core::render::RenderSettings {
+                title: self.inner.file().map(|f| {
+                    std::path::Path::new(f)
+                        .file_name()
+                        .map_or(f.to_string(), |n| n.to_string_lossy().into())
+                }),
+                ..Default::default()
+            };
+            Ok(report.scene_svg(&self.inner, &settings))
+        })
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {

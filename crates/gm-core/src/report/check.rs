@@ -7,10 +7,11 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::number;
-use crate::contact::{Axis, Coordinate};
+use crate::contact::{Axis, Coordinate, Coords};
 use crate::error::{Error, Result};
 use crate::lattice::{LatticeSize, bytes};
 use crate::math::Real;
+use crate::render::{Extra, RenderSettings};
 use crate::scene::Scene;
 
 /// What `gm check` reports about a scene.
@@ -330,12 +331,71 @@ impl CheckReport {
     }
 }
 
+impl CheckReport {
+    /// The scene drawn as `gm check --svg` draws it: the environment, the
+    /// start and goal poses (dashed), each state's object outline at the ends
+    /// of its coordinate ranges, and the lattice's size in the legend.
+    pub fn scene_svg(&self, scene: &Scene, settings: &RenderSettings) -> String {
+        let mut notes = vec![format!(
+            "{} states · {} candidates · start and goal dashed, each state's outline at the ends of its coordinate ranges",
+            scene.states().len(),
+            self.planned_candidates
+        )];
+        if self.over_candidates() {
+            notes.push(format!(
+                "over the budget planner.max_candidates = {}: `gm plan` will refuse it",
+                self.max_candidates
+            ));
+        }
+        crate::render::scene_svg(scene.spec(), &range_ends(scene), notes, settings)
+    }
+}
+
+/// Each state's object pose at the ends of its coordinate ranges (every
+/// combination of first and last lattice value), labelled with the values.
+fn range_ends(scene: &Scene) -> Vec<Extra> {
+    let mut out = Vec::new();
+    for st in scene.states() {
+        let ends = |c: &Coordinate| -> Vec<Option<Real>> {
+            match c.span() {
+                Some((lo, hi)) if c.is_sampled() => vec![Some(lo), Some(hi)],
+                Some((v, _)) => vec![Some(v)],
+                None => vec![None],
+            }
+        };
+        for theta in ends(st.coordinate(Axis::Theta)) {
+            for slide in ends(st.coordinate(Axis::Slide)) {
+                let Some(theta) = theta else { continue };
+                let coords = Coords { theta, slide };
+                let Some(pose) = st.pose(scene.world().object(), &coords) else {
+                    continue;
+                };
+                let mut label = vec![st.name().to_string()];
+                for axis in st.axes() {
+                    label.push(format!("{} {}", axis.name(), coords.get(axis)));
+                }
+                out.push(Extra {
+                    name: label.join(" "),
+                    state: st.name().to_string(),
+                    pose: pose.to_array(),
+                    emphasis: false,
+                });
+            }
+        }
+    }
+    out
+}
+
 impl AxisReport {
     /// The coordinate in words, as `gm check` prints it.
     fn text(&self, name: &str) -> String {
         match self {
             AxisReport::Range { count, from, to } => {
-                format!("{name} {count} values from {} to {}", number(*from), number(*to))
+                format!(
+                    "{name} {count} values from {} to {}",
+                    number(*from),
+                    number(*to)
+                )
             }
             AxisReport::Sampled {
                 values,

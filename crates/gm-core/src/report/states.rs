@@ -158,9 +158,8 @@ impl fmt::Display for StatesReport {
                     count(0),
                     graph.edges.len()
                 )?;
-                let pose = |[x, y, t]: [Real; 3]| {
-                    format!("[{}, {}, {}]", number(x), number(y), number(t))
-                };
+                let pose =
+                    |[x, y, t]: [Real; 3]| format!("[{}, {}, {}]", number(x), number(y), number(t));
                 writeln!(f, "start {}: {}", pose(*start), list_or_none(&graph.start))?;
                 writeln!(f, "goal {}: {}", pose(*goal), list_or_none(&graph.goal))?;
                 writeln!(
