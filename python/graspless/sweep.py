@@ -23,13 +23,12 @@ from typing import Any, List, Literal, Mapping, Optional, Sequence
 
 from ._graspless import Plan, Scene, plan
 
-# The names `plan()` takes (as in the stub).
-_Solver = Literal["dense", "clarabel"]
-_Graph = Literal["lazy", "eager"]
-
 
 def _plan_one(
-    scene: Scene, threads: Optional[int], solver: Optional[_Solver], graph: Optional[_Graph]
+    scene: Scene,
+    threads: Optional[int],
+    solver: Optional[Literal["dense", "clarabel"]],
+    graph: Optional[Literal["lazy", "eager"]],
 ) -> Plan:
     return plan(scene, threads=threads, solver=solver, graph=graph)
 
@@ -40,8 +39,8 @@ def sweep(
     executor: Optional[concurrent.futures.Executor] = None,
     *,
     threads: Optional[int] = 1,
-    solver: Optional[_Solver] = None,
-    graph: Optional[_Graph] = None,
+    solver: Optional[Literal["dense", "clarabel"]] = None,
+    graph: Optional[Literal["lazy", "eager"]] = None,
 ) -> List[Plan]:
     """Plans ``scene`` under each override set of ``overrides`` and returns the
     plans in order.
@@ -69,8 +68,8 @@ def _run(
     executor: concurrent.futures.Executor,
     scenes: List[Scene],
     threads: Optional[int],
-    solver: Optional[_Solver],
-    graph: Optional[_Graph],
+    solver: Optional[Literal["dense", "clarabel"]],
+    graph: Optional[Literal["lazy", "eager"]],
 ) -> List[Plan]:
     futures = [executor.submit(_plan_one, s, threads, solver, graph) for s in scenes]
     return [f.result() for f in futures]
