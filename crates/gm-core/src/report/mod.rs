@@ -68,4 +68,32 @@ mod tests {
         assert_eq!(number(1e308), "1e308");
         assert_eq!(number(Real::NAN), "NaN");
     }
+
+    const TUMBLING: &str = include_str!("../../../../examples/tumbling.toml");
+
+    #[test]
+    fn reports_round_trip_through_json_and_keep_their_text() {
+        let scene = crate::Scene::from_toml_str(TUMBLING).unwrap();
+        let check = CheckReport::of(&scene, "tumbling.toml").unwrap();
+        let json = serde_json::to_string(&check).unwrap();
+        let back: CheckReport = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, check);
+        assert_eq!(back.to_string(), check.to_string());
+        assert!(check.to_string().starts_with("tumbling.toml: ok\n"));
+        // Every line ends in a newline, none is empty.
+        let text = check.to_string();
+        assert!(text.ends_with('\n') && !text.contains("\n\n"), "{text}");
+        let states = StatesReport::of(&scene, "tumbling.toml");
+        assert!(states.graph().is_none());
+        let back: StatesReport =
+            serde_json::from_str(&serde_json::to_string(&states).unwrap()).unwrap();
+        assert_eq!(back.to_string(), states.to_string());
+        // Over the memory budget: the partial report and the error.
+        let tight = scene
+            .with_overrides(&[("planner.max_memory".into(), "1000".into())])
+            .unwrap();
+        let (partial, error) = CheckReport::partial(&tight, "t");
+        assert!(partial.memory.is_none() && error.is_some());
+        assert!(CheckReport::of(&tight, "t").is_err());
+    }
 }
