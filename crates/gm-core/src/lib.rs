@@ -35,7 +35,9 @@
 //! file) as an SVG filmstrip or an animated HTML page, from figure data
 //! ([`render::Figure`]) that it also exports for other plotting tools;
 //! [`trajectory`] samples a plan in time for a robot: the object's pose,
-//! each finger's disk centre and force, and collision-free regrasp paths.
+//! each finger's disk centre and force, and collision-free regrasp paths;
+//! [`report`] holds what `gm check`, `gm states` and `gm plan` print, as
+//! data and as their text.
 //!
 //! [`math`] fixes the scalar, vector and pose types; [`polygon`] checks
 //! simple polygons and splits them into convex pieces; [`error`] the errors.
