@@ -104,6 +104,7 @@ def main():
                               "--fingers", "10.5,9", "--velocity", "1e155,0,0"]),
         ("theta_step = 90", ["check", "examples/generated-tumbling.toml", "--set", "planner.theta_step=90"]),
         ("scene given as a plan", ["render", "examples/tumbling.toml", "--svg", os.devnull]),
+        ("a NUL byte after a number", ["check", edited("nul", "weight = 1.0", "weight = 1.0\0")]),
     ]
     for name, change in lies.items():
         cases.append((f"plan: {name}", ["export", lie(good, name.replace(" ", "-"), change), "--csv", os.devnull]))
