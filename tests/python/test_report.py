@@ -139,3 +139,16 @@ def test_scene_displays_as_gm_check_draws_it(gm, tmp_path):
     assert ET.fromstring(bare._repr_svg_()).tag.endswith("svg")
     over = scene.with_overrides({"planner.max_memory": 1000})
     assert ET.fromstring(over._repr_svg_()).tag.endswith("svg")
+
+
+@pytest.mark.parametrize("name", ["tumbling", "book", "generated-tumbling"])
+def test_states_report_is_what_gm_states_prints(gm, name):
+    scene = graspless.Scene.from_toml(str(example(name)))
+    run = gm("states", str(example(name)))
+    assert run.returncode == 0, run.stderr
+    assert scene.states_report() == run.stdout
+    graph = scene.contact_states()
+    if graph is None:
+        assert "written by hand" in run.stdout
+    else:
+        assert f"{len(graph['states'])} contact states generated" in run.stdout

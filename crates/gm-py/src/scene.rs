@@ -153,6 +153,15 @@ impl Scene {
         json_to_py(py, &value).map(Some)
     }
 
+    /// What `gm states` prints, as text: the generated contact states, their
+    /// edges, the start's and goal's states and the k shortest paths, or the
+    /// states written by hand (`contact_states()` is the same as data).
+    fn states_report(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || {
+            Ok(gm_core::report::StatesReport::of(&self.inner, &self.name()).to_string())
+        })
+    }
+
     /// The number of fingers N.
     #[getter]
     fn finger_count(&self) -> usize {
