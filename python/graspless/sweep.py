@@ -19,13 +19,16 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
-from typing import Any, List, Mapping, Optional, Sequence
+from typing import Any, List, Literal, Mapping, Optional, Sequence
 
 from ._graspless import Plan, Scene, plan
 
 
 def _plan_one(
-    scene: Scene, threads: Optional[int], solver: Optional[str], graph: Optional[str]
+    scene: Scene,
+    threads: Optional[int],
+    solver: Optional[Literal["dense", "clarabel"]],
+    graph: Optional[Literal["lazy", "eager"]],
 ) -> Plan:
     return plan(scene, threads=threads, solver=solver, graph=graph)
 
@@ -36,8 +39,8 @@ def sweep(
     executor: Optional[concurrent.futures.Executor] = None,
     *,
     threads: Optional[int] = 1,
-    solver: Optional[str] = None,
-    graph: Optional[str] = None,
+    solver: Optional[Literal["dense", "clarabel"]] = None,
+    graph: Optional[Literal["lazy", "eager"]] = None,
 ) -> List[Plan]:
     """Plans ``scene`` under each override set of ``overrides`` and returns the
     plans in order.
@@ -65,8 +68,8 @@ def _run(
     executor: concurrent.futures.Executor,
     scenes: List[Scene],
     threads: Optional[int],
-    solver: Optional[str],
-    graph: Optional[str],
+    solver: Optional[Literal["dense", "clarabel"]],
+    graph: Optional[Literal["lazy", "eager"]],
 ) -> List[Plan]:
     futures = [executor.submit(_plan_one, s, threads, solver, graph) for s in scenes]
     return [f.result() for f in futures]
