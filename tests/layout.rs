@@ -1,5 +1,7 @@
-//! The layout of gm-core: the modules' `use crate::` graph has no cycle, and
-//! the stability LP depends on `math` alone.
+//! The layout of gm-core: the README's Layout lists every module of the
+//! tree, one line each, with the top-level modules in layer order; each
+//! top-level module's `use crate::` imports name only modules above it (so
+//! the graph has no cycle), and the stability LP depends on `math` alone.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -66,10 +68,98 @@ fn module_graph() -> Graph {
                     .collect(),
                 None => vec![identifier(rest)],
             };
-            deps.extend(names.into_iter().filter(|n| !n.is_empty() && *n != module));
+            deps.extend(
+                names
+                    .into_iter()
+                    .map(|n| reexported(&n).map_or(n, str::to_string))
+                    .filter(|n| !n.is_empty() && *n != module),
+            );
         }
     }
     graph
+}
+
+/// The module of a name that `lib.rs` re-exports at the crate root.
+fn reexported(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "Error" | "Result" | "SceneError" => "error",
+        "Plan" | "PlanStatus" => "plan",
+        "GraphMode" | "PlanSettings" | "Planner" => "planner",
+        "Scene" => "scene",
+        "World" => "world",
+        _ => return None,
+    })
+}
+
+/// The layers of gm-core, lowest first: the README's order.
+const LAYERS: &[&str] = &[
+    "math",
+    "error",
+    "input",
+    "progress",
+    "polygon",
+    "stability",
+    "world",
+    "contact",
+    "states",
+    "scene",
+    "assess",
+    "lattice",
+    "mfg",
+    "search",
+    "plan",
+    "certify",
+    "planner",
+    "trajectory",
+    "render",
+    "report",
+];
+
+/// The README's Layout block for gm-core: each listed path (`mfg/graph.rs`)
+/// in order, rebuilt from the indentation (two spaces per level).
+fn readme_layout() -> Vec<String> {
+    let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md");
+    let text = std::fs::read_to_string(readme).unwrap();
+    let block = text
+        .split("## Layout")
+        .nth(1)
+        .expect("a Layout section")
+        .split("```text")
+        .nth(1)
+        .expect("a text block")
+        .split("```")
+        .next()
+        .unwrap();
+    let mut out = Vec::new();
+    let mut dirs: Vec<String> = Vec::new();
+    let mut inside = false;
+    for line in block.lines() {
+        if line.starts_with("crates/gm-core/src/") {
+            inside = true;
+            continue;
+        }
+        if !inside {
+            continue;
+        }
+        let indent = line.len() - line.trim_start().len();
+        if indent == 0 {
+            break;
+        }
+        let Some(name) = line.split_whitespace().next() else {
+            continue;
+        };
+        // Continuation lines of a description are indented past the names.
+        if indent > 2 + 2 * dirs.len() || !(name.ends_with(".rs") || name.ends_with('/')) {
+            continue;
+        }
+        dirs.truncate(indent / 2 - 1);
+        let path = format!("{}{name}", dirs.concat());
+        if name.ends_with('/') {
+            dirs.push(name.to_string());
+        }
+        out.push(path);
+    }
+    out
 }
 
 /// A cycle of `graph`, if it has one, as the modules along it.
@@ -107,19 +197,81 @@ fn find_cycle(graph: &Graph) -> Option<Vec<String>> {
 #[test]
 fn the_module_graph_has_no_cycle() {
     let graph = module_graph();
-    for m in [
-        "stability",
-        "world",
-        "contact",
-        "scene",
-        "lattice",
-        "graph",
-        "search",
-        "plan",
-    ] {
-        assert!(graph.contains_key(m), "module {m} not found: {graph:?}");
-    }
     assert_eq!(find_cycle(&graph), None, "{graph:?}");
+}
+
+#[test]
+fn every_module_imports_only_modules_of_lower_layers() {
+    let graph = module_graph();
+    let layers: BTreeSet<&str> = LAYERS.iter().copied().collect();
+    for m in graph.keys() {
+        assert!(
+            layers.contains(m.as_str()),
+            "module `{m}` is in no layer: add it to LAYERS and to the README's Layout"
+        );
+    }
+    for (k, m) in LAYERS.iter().enumerate() {
+        let deps = graph
+            .get(*m)
+            .unwrap_or_else(|| panic!("layer `{m}` has no module"));
+        for d in deps {
+            let at = LAYERS.iter().position(|l| l == d);
+            assert!(
+                at.is_some_and(|j| j < k),
+                "`{m}` imports `{d}`, which is not below it in the layers {LAYERS:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_readme_layout_lists_every_module_in_layer_order() {
+    let listed = readme_layout();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut tree: BTreeSet<String> = files
+        .iter()
+        .map(|f| {
+            f.strip_prefix(&src)
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .replace(std::path::MAIN_SEPARATOR, "/")
+        })
+        .collect();
+    let listed_files: BTreeSet<String> = listed
+        .iter()
+        .filter(|p| p.ends_with(".rs"))
+        .cloned()
+        .collect();
+    for f in &tree {
+        assert!(
+            listed_files.contains(f),
+            "`{f}` is not in the README's Layout"
+        );
+    }
+    for f in &listed_files {
+        assert!(
+            tree.contains(f),
+            "the README's Layout lists `{f}`, which is not in the tree"
+        );
+    }
+    tree.clear();
+    // The top-level modules, in the README's order, are the layers.
+    let top: Vec<String> = listed
+        .iter()
+        .filter(|p| p.matches('/').count() == usize::from(p.ends_with('/')) && *p != "lib.rs")
+        .map(|p| p.trim_end_matches('/').trim_end_matches(".rs").to_string())
+        .collect();
+    assert_eq!(top, LAYERS, "the README's Layout order is not the layers'");
+    // And no listed path twice.
+    let unique: BTreeSet<&String> = listed.iter().collect();
+    assert_eq!(
+        unique.len(),
+        listed.len(),
+        "a path is listed twice: {listed:?}"
+    );
 }
 
 #[test]
