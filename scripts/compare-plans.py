@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Plans every example with two builds of `gm` and compares the plan files.
 
-    python3 scripts/compare-plans.py OLD_GM NEW_GM [--graph lazy,eager] [--threads 2]
+    python3 scripts/compare-plans.py OLD_GM NEW_GM [--graph lazy,eager] [--threads 2] [--skip a,b]
 
 Every `examples/*.toml` and `examples/tasks/*.toml` is planned by both
 binaries in each graph mode; the plan files are compared as JSON, byte for
@@ -72,11 +72,15 @@ def main():
     p.add_argument("new")
     p.add_argument("--graph", default="lazy,eager")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--skip", default="", help="comma-separated scene names (no .toml) to leave out")
     a = p.parse_args()
     same = True
     with tempfile.TemporaryDirectory() as tmp:
         print(f"{'scene':44s} {'graph':6s} result")
+        skip = {x for x in a.skip.split(",") if x}
         for scene in scenes():
+            if os.path.basename(scene)[:-5] in skip:
+                continue
             for graph in a.graph.split(","):
                 name = scene.replace(os.sep, "_")
                 old = strip(plan(a.old, scene, graph, a.threads, os.path.join(tmp, f"old-{name}.json")))

@@ -919,6 +919,10 @@ fn neighbours(
 /// drawing it must not overflow, and sums of costs stay exact enough.
 pub const MAX_PLAN_COORDINATE: Real = 1e15;
 
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -944,8 +948,4 @@ mod tests {
             assert_eq!(serde_json::to_value(k).unwrap(), k.as_str());
         }
     }
-}
-
-fn is_zero(n: &u64) -> bool {
-    *n == 0
 }

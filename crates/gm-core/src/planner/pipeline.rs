@@ -16,7 +16,7 @@ use crate::contact::FingerPoint;
 use crate::error::{Result, SceneError};
 use crate::lattice::{self, LatticeSize, PoseSample};
 use crate::math::Real;
-use crate::mfg::{self, EagerGraph, Expand, Graph, GraphSettings, Id, PoseIndex};
+use crate::mfg::{self, Counts, EagerGraph, Expand, Graph, GraphSettings, Id, PoseIndex};
 use crate::plan::{
     ArcStats, Memory, Optimality, Plan, PlanStatus, StateStats, Stats, Summary, TransitionStats,
 };
@@ -98,10 +98,7 @@ fn attempt(
     deadline: Option<Instant>,
 ) -> Result<Plan> {
     let mut seconds = BTreeMap::new();
-    let world = scene.world();
-    let states = scene.states();
-    let planner = scene.planner();
-    let d_min = planner.d_min;
+    let (world, states) = (scene.world(), scene.states());
     let eager = settings.graph == GraphMode::Eager;
 
     let t = Instant::now();
@@ -112,70 +109,35 @@ fn attempt(
     let mut graph = Graph::new(
         world,
         states,
-        graph_settings(planner),
+        graph_settings(scene.planner()),
         cells,
         &poses,
         &index,
         solver,
         progress,
     );
-    let mut estimate = 0;
+    let mut used = Used::default();
     let mut usable = 0;
     if eager {
         let t = Instant::now();
         let nodes = EagerGraph::sample(&mut graph)?;
         seconds.insert("nodes".to_string(), t.elapsed().as_secs_f64());
         usable = nodes.len();
-        estimate = eager_estimate(scene, &graph, &index, &poses, &nodes)?;
-    }
-
-    let t = Instant::now();
-    if !eager {
+        used.estimate = eager_estimate(scene, &graph, &index, &poses, &nodes)?;
+    } else {
         let size = LatticeSize::of(world, states);
         progress.start("search", size.max_sets.unwrap_or(u64::MAX));
     }
-    let start_nodes = graph.nodes_at(&index.at(scene.start()))?;
-    let starts: Vec<u32> = start_nodes
-        .iter()
-        .filter(|(_, d)| *d > d_min)
-        .map(|(id, _)| *id)
-        .collect::<Vec<Id>>()
-        .into_iter()
-        .map(|id| graph.handle(id))
-        .collect();
-    let mut counts = SearchCounts::default();
-    let mut arc_bytes = 0;
-    let mut plan = if starts.is_empty() {
-        let at = counts_at(&start_nodes, d_min);
-        let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
-        no_plan(
-            scene,
-            PlanStatus::InvalidStart,
-            endpoint_reason(scene, cells, &poses, &at, solver, scene.start(), "start"),
-        )
-    } else {
-        let goal_points = index.at(scene.goal());
-        let goal_nodes = graph.nodes_at(&goal_points)?;
-        let goal_sets: Vec<Vec<u16>> = goal_nodes
-            .iter()
-            .filter(|(_, d)| *d > d_min)
-            .map(|(id, _)| id.cells(world.fingers().count(), cells.len()))
-            .collect();
-        if goal_sets.is_empty() {
-            let at = counts_at(&goal_nodes, d_min);
-            let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
-            no_plan(
-                scene,
-                PlanStatus::InvalidGoal,
-                endpoint_reason(scene, cells, &poses, &at, solver, scene.goal(), "goal"),
-            )
-        } else {
-            graph.set_goal(&goal_points);
+
+    let mut t = Instant::now();
+    let mut plan = match endpoints(scene, &mut graph, &index, &poses, cells, solver)? {
+        Err(plan) => plan,
+        Ok((starts, goal_sets)) => {
             let result = if eager {
-                let t = Instant::now();
                 let mut frozen = EagerGraph::build(&mut graph, usable)?;
                 seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
-                arc_bytes = frozen.heap_bytes();
+                t = Instant::now();
+                used.arcs = frozen.heap_bytes();
                 run_search(
                     scene,
                     &mut frozen,
@@ -200,33 +162,17 @@ fn attempt(
             };
             progress.finish();
             let outcome;
-            (outcome, counts) = result?;
+            (outcome, used.search) = result?;
             seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
             let t = Instant::now();
-            // A state the search never entered may have no node at all: its
-            // lattice is evaluated in full, for the reason.
-            let valid = graph.counts.valid.clone();
-            let empty_state = |s: usize| -> Option<lattice::Outcomes> {
-                if valid[s] > 0 {
-                    return None;
-                }
-                let per_point: Vec<lattice::Outcomes> = poses[s]
-                    .par_iter()
-                    .map(|sample| lattice::pose_outcomes(world, sample, cells, solver))
-                    .collect();
-                let mut all = lattice::Outcomes::default();
-                for o in &per_point {
-                    all.add(o);
-                }
-                (all.stable == 0).then_some(all)
-            };
+            let valid = &graph.counts.valid;
             let plan = outcome_plan(
                 scene,
                 cells,
                 &poses,
                 outcome,
                 goal_sets.len(),
-                &empty_state,
+                &|s| empty_state(scene, &poses[s], cells, solver, valid[s]),
                 solver.solver(),
             );
             seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
@@ -237,17 +183,111 @@ fn attempt(
     seconds
         .entry("search".to_string())
         .or_insert_with(|| t.elapsed().as_secs_f64());
-    let c = &graph.counts;
-    let placements = (cells.len() as u64).saturating_pow(world.fingers().count() as u32);
-    let nodes = graph.heap_bytes() + poses_bytes(&poses);
-    let held = nodes + arc_bytes + counts.bytes;
-    let valid_nodes: u64 = c.valid.iter().sum();
+    used.nodes = graph.heap_bytes() + poses_bytes(&poses);
     let optimality = plan.stats.optimality.take();
     plan.stats = Stats {
         optimality,
+        seconds,
+        ..graph_stats(scene, settings.graph, &graph.counts, cells.len(), &used)
+    };
+    Ok(plan)
+}
+
+/// What an attempt held and did beside the graph's counts.
+#[derive(Default)]
+struct Used {
+    /// Bytes of the lattice points' samples and the evaluated sets.
+    nodes: u64,
+    /// Bytes of the eager graph's adjacency list.
+    arcs: u64,
+    /// The eager mode's estimate before its arcs (0 when lazy).
+    estimate: u64,
+    /// The search's counts.
+    search: SearchCounts,
+}
+
+/// The start's usable nodes as handles and the goal's usable finger sets.
+type Ends = (Vec<u32>, Vec<Vec<u16>>);
+
+/// The start's usable nodes as handles and the goal's usable finger sets,
+/// or the plan that says why the start or the goal has none. Marks the
+/// goal's lattice points in `graph`.
+fn endpoints(
+    scene: &Scene,
+    graph: &mut Graph,
+    index: &PoseIndex,
+    poses: &[Vec<PoseSample>],
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+) -> Result<std::result::Result<Ends, Plan>> {
+    let d_min = scene.planner().d_min;
+    let n = scene.world().fingers().count();
+    let mut usable = Vec::new();
+    for (which, pose, status) in [
+        ("start", scene.start(), PlanStatus::InvalidStart),
+        ("goal", scene.goal(), PlanStatus::InvalidGoal),
+    ] {
+        let points = index.at(pose);
+        let nodes = graph.nodes_at(&points)?;
+        let ids: Vec<Id> = nodes
+            .iter()
+            .filter(|(_, d)| *d > d_min)
+            .map(|(id, _)| *id)
+            .collect();
+        if ids.is_empty() {
+            let at = counts_at(&nodes, d_min);
+            let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
+            let reason = endpoint_reason(scene, cells, poses, &at, solver, pose, which);
+            return Ok(Err(no_plan(scene, status, reason)));
+        }
+        if which == "goal" {
+            graph.set_goal(&points);
+        }
+        usable.push(ids);
+    }
+    let starts = usable[0].iter().map(|&id| graph.handle(id)).collect();
+    let goal_sets = usable[1]
+        .iter()
+        .map(|id| id.cells(n, graph.cell_count()))
+        .collect();
+    Ok(Ok((starts, goal_sets)))
+}
+
+/// What became of every finger set of a state the search never entered
+/// where it has no valid node (`valid` of them were found): its lattice
+/// (`poses`) evaluated in full, for the reason; `None` where it has one.
+fn empty_state(
+    scene: &Scene,
+    poses: &[PoseSample],
+    cells: &[FingerPoint],
+    solver: &CountingSolver,
+    valid: u64,
+) -> Option<lattice::Outcomes> {
+    if valid > 0 {
+        return None;
+    }
+    let per_point: Vec<lattice::Outcomes> = poses
+        .par_iter()
+        .map(|sample| lattice::pose_outcomes(scene.world(), sample, cells, solver))
+        .collect();
+    let mut all = lattice::Outcomes::default();
+    for o in &per_point {
+        all.add(o);
+    }
+    (all.stable == 0).then_some(all)
+}
+
+/// The plan's statistics from what the graph evaluated (`c`), as the
+/// paper's graph of labelled fingers counts nodes, and what it held.
+fn graph_stats(scene: &Scene, mode: GraphMode, c: &Counts, cells: usize, used: &Used) -> Stats {
+    let placements = (cells as u64).saturating_pow(scene.world().fingers().count() as u32);
+    let held = used.nodes + used.arcs + used.search.bytes;
+    let valid_nodes: u64 = c.valid.iter().sum();
+    Stats {
         valid_nodes,
         usable_nodes: c.usable,
-        states: states
+        states: scene
+            .states()
             .iter()
             .zip(&c.valid)
             .enumerate()
@@ -261,21 +301,19 @@ fn attempt(
         arcs: c.arcs,
         transitions: transition_stats(scene, &c.transitions),
         lp_solves: c.node_lps + c.arc_lps + c.hold_lps,
-        graph: settings.graph.as_str().to_string(),
+        graph: mode.as_str().to_string(),
         nodes_evaluated: c.sets,
-        nodes_expanded: counts.expanded,
+        nodes_expanded: used.search.expanded,
         memory: Memory {
-            nodes,
-            arcs: arc_bytes,
-            graph: counts.bytes,
+            nodes: used.nodes,
+            arcs: used.arcs,
+            graph: used.search.bytes,
             bytes_per_valid_node: held as Real / valid_nodes.max(1) as Real,
             bytes_per_evaluated_node: held as Real / c.sets.max(1) as Real,
-            estimate,
+            estimate: used.estimate,
         },
-        seconds,
         ..empty_stats()
-    };
-    Ok(plan)
+    }
 }
 
 /// The eager graph's bytes once its nodes are sampled, and what its arcs
