@@ -42,8 +42,8 @@ fn same_in_both_modes(scene: &Scene) -> (Plan, Plan) {
         eager.summary.cost.map(f64::to_bits),
         lazy.summary.cost.map(f64::to_bits)
     );
-    assert_eq!(eager.stats.graph, "eager");
-    assert_eq!(lazy.stats.graph, "lazy");
+    assert_eq!(eager.stats.graph, Some(GraphMode::Eager));
+    assert_eq!(lazy.stats.graph, Some(GraphMode::Lazy));
     // One thread gives the same plan, and every regrasp of it exports.
     assert_eq!(outcome(&plan(scene, GraphMode::Lazy, 1)), outcome(&lazy));
     export::check_export(scene, &lazy, 3);

@@ -297,9 +297,10 @@ pub struct Stats {
     /// Stability LPs solved.
     pub lp_solves: u64,
     /// How the graph was evaluated: `eager` (every node and arc before the
-    /// search) or `lazy` (as the search reaches them).
-    #[serde(default)]
-    pub graph: String,
+    /// search) or `lazy` (as the search reaches them); none where no graph
+    /// was evaluated (an empty name in the file).
+    #[serde(default, with = "crate::mfg::mode_name")]
+    pub graph: Option<GraphMode>,
     /// Candidates evaluated (geometry, then an LP where it holds), each
     /// finger set once for all its labellings: every finger set when eager.
     #[serde(default)]
@@ -403,6 +404,7 @@ pub struct TransitionStats {
 }
 
 pub use crate::mfg::ArcStats;
+use crate::mfg::GraphMode;
 
 /// What a step does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

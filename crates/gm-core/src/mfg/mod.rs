@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::Axis;
 use crate::contact::finger::FingerMotion;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::math::Real;
 
 pub use eager::EagerGraph;
@@ -92,6 +92,67 @@ impl From<FingerMotion> for ArcKind {
         match motion {
             FingerMotion::Roll => ArcKind::FingerRoll,
             FingerMotion::Slide => ArcKind::FingerSlide,
+        }
+    }
+}
+
+/// How the manipulation-feasibility graph is evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GraphMode {
+    /// Every node and arc of every state before the search.
+    Eager,
+    /// Each node when the search first needs it, its arcs when it is expanded
+    /// (the default: faster on every shipped example).
+    #[default]
+    Lazy,
+}
+
+impl GraphMode {
+    /// The mode's name, as `--graph` and `graph=` take it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            GraphMode::Eager => "eager",
+            GraphMode::Lazy => "lazy",
+        }
+    }
+
+    /// The mode named `name`, or an argument error naming `field`.
+    pub fn parse(name: &str, field: &str) -> Result<Self> {
+        match name {
+            "eager" => Ok(GraphMode::Eager),
+            "lazy" => Ok(GraphMode::Lazy),
+            other => Err(Error::argument(
+                field,
+                format!(
+                    "'{}' is not a graph mode: use \"lazy\" or \"eager\"",
+                    other.escape_debug()
+                ),
+            )),
+        }
+    }
+}
+
+/// Serde for a plan's optional graph mode: the mode's name, or an empty
+/// string where no graph was evaluated.
+pub mod mode_name {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    use super::GraphMode;
+
+    /// Writes the mode's name, or `""`.
+    pub fn serialize<S: Serializer>(mode: &Option<GraphMode>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(mode.map_or("", |m| m.as_str()))
+    }
+
+    /// Reads a mode's name, or `""` as none.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<GraphMode>, D::Error> {
+        let name = String::deserialize(d)?;
+        match name.as_str() {
+            "" => Ok(None),
+            other => GraphMode::parse(other, "stats.graph")
+                .map(Some)
+                .map_err(serde::de::Error::custom),
         }
     }
 }

@@ -17,6 +17,7 @@ mod pipeline;
 mod report;
 mod widening;
 
+pub use crate::mfg::GraphMode;
 pub use budget::{Budget, budget, budget_for, bytes};
 pub use diagnose::untouched_reason;
 
@@ -56,42 +57,6 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         .build()
         .map_err(|e| Error::argument("threads", e.to_string()))?;
     pool.install(|| widening::plan_in_pool(scene, settings, progress, pool.current_num_threads()))
-}
-
-/// How the manipulation-feasibility graph is evaluated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum GraphMode {
-    /// Every node and arc of every state before the search.
-    Eager,
-    /// Each node when the search first needs it, its arcs when it is expanded
-    /// (the default: faster on every shipped example).
-    #[default]
-    Lazy,
-}
-
-impl GraphMode {
-    /// The mode's name, as `--graph` and `graph=` take it.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            GraphMode::Eager => "eager",
-            GraphMode::Lazy => "lazy",
-        }
-    }
-
-    /// The mode named `name`, or an argument error naming `field`.
-    pub fn parse(name: &str, field: &str) -> Result<Self> {
-        match name {
-            "eager" => Ok(GraphMode::Eager),
-            "lazy" => Ok(GraphMode::Lazy),
-            other => Err(Error::argument(
-                field,
-                format!(
-                    "'{}' is not a graph mode: use \"lazy\" or \"eager\"",
-                    other.escape_debug()
-                ),
-            )),
-        }
-    }
 }
 
 /// The planner for the common case: a scene and its settings.

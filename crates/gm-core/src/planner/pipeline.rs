@@ -301,7 +301,7 @@ fn graph_stats(scene: &Scene, mode: GraphMode, c: &Counts, cells: usize, used: &
         arcs: c.arcs,
         transitions: transition_stats(scene, &c.transitions),
         lp_solves: c.node_lps + c.arc_lps + c.hold_lps,
-        graph: mode.as_str().to_string(),
+        graph: Some(mode),
         nodes_evaluated: c.sets,
         nodes_expanded: used.search.expanded,
         memory: Memory {
@@ -493,7 +493,7 @@ pub(super) fn empty_stats() -> Stats {
         arcs: ArcStats::default(),
         transitions: Vec::new(),
         lp_solves: 0,
-        graph: String::new(),
+        graph: None,
         nodes_evaluated: 0,
         nodes_expanded: 0,
         search: String::new(),

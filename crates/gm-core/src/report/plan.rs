@@ -180,7 +180,10 @@ impl fmt::Display for PlanReport {
         writeln!(
             f,
             "search: {} ({} graph), {} nodes evaluated, {} expanded{optimality}",
-            st.search, st.graph, st.nodes_evaluated, st.nodes_expanded
+            st.search,
+            st.graph.map_or("", |g| g.as_str()),
+            st.nodes_evaluated,
+            st.nodes_expanded
         )?;
         let secs: Vec<String> = st
             .seconds
