@@ -459,13 +459,8 @@ fn a_tiny_finger_spacing_is_refused_before_any_cell_is_placed() {
             "more than the 65536 the planner can index",
         );
     }
-    // The lattice itself refuses a spacing that slipped past validation.
-    let scene = Scene::from_toml_str(TUMBLING).unwrap();
-    let r = gm_core::lattice::finger_cells(scene.world().object(), 1e-9);
-    assert!(
-        matches!(r, Err(Error::Scene(ref e)) if e.field == "fingers.spacing"),
-        "{r:?}"
-    );
+    // The lattice itself refuses a spacing that slipped past validation:
+    // `lattice::tests::a_spacing_past_validation_is_refused`.
 }
 
 #[test]

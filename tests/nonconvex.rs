@@ -314,7 +314,7 @@ fn a_finger_disk_that_cuts_into_the_object_near_a_reflex_corner_is_refused() {
     // pose (the bracket standing), of the cells on the two inner edges just
     // the four nearest the corner have no finger.
     let world = scene.world();
-    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let state = &scene.states()[0];
     let sample = (0..state.lattice_size())
         .map(|i| gm_core::lattice::sample_pose(world, state, i, &cells))
@@ -334,7 +334,7 @@ fn a_finger_disk_that_cuts_into_the_object_near_a_reflex_corner_is_refused() {
 fn no_finger_rolls_over_a_reflex_vertex() {
     let scene = Scene::from_spec(example("l-bracket")).unwrap();
     let world = scene.world();
-    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let last_on = |edge: usize| cells.iter().rposition(|c| c.edge == edge).unwrap() as u16;
     let r = world.fingers().radius();
     // Over vertex 1 (convex, from edge 0 to edge 1) a disk rolls; over

@@ -181,7 +181,7 @@ fn check_finger_move(
         assert_eq!(a[f] == b[f], f != j, "step {k}: finger {f}");
     }
     let world = scene.world();
-    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = gm_core::lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let cell = |u: Real| cells.iter().position(|c| (c.u - u).abs() < 1e-9).unwrap();
     let (from, to) = (cell(a[j]), cell(b[j]));
     let c = cells.len();

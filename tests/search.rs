@@ -36,7 +36,7 @@ fn plan(scene: &Scene, mode: GraphMode, uninformed: bool) -> Plan {
 fn check_consistency(scene: &Scene) -> usize {
     let world = scene.world();
     let planner = scene.planner();
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let solver = CountingSolver::new(Solver::Dense);
     let silent = gm_core::progress::Silent;
     let sampling = lattice::sample_nodes(world, scene.states(), &cells, &solver, &silent).unwrap();

@@ -1063,7 +1063,8 @@ pub struct FingerPathPoint {
 /// [`adjacent_cell`]), object frame: both ends and `samples` interior points
 /// evenly spaced along the disk centre's path, with the points where it
 /// reaches and leaves a vertex it rolls over. `None` unless the cells are
-/// adjacent, or when the vertex between them is reflex.
+/// adjacent on the boundary (no edge fingers may not touch between them),
+/// or when the vertex between them is reflex.
 pub fn finger_path(
     object: &crate::world::Object,
     cells: &[FingerPoint],
@@ -1078,6 +1079,11 @@ pub fn finger_path(
         return None;
     }
     let (a, b) = (&cells[from as usize], &cells[to as usize]);
+    if !crate::contact::neighbouring_cells(object, a, b, forward) {
+        // Cells next to each other in a lattice that leaves edges out
+        // (`fingers.edges`) but not on the boundary.
+        return None;
+    }
     let sign = if forward { 1.0 } else { -1.0 };
     let m = samples;
     let mut out = Vec::with_capacity(m + 4);

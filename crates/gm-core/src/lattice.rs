@@ -12,15 +12,27 @@ use crate::error::{Error, Result, SceneError};
 use crate::math::{Pose, Real};
 use crate::progress::Progress;
 use crate::stability::{Contact, CountingSolver, StabilityStatus};
-use crate::world::{MAX_FINGER_CELLS, Object, World};
+use crate::world::{Fingers, MAX_FINGER_CELLS, Object, World};
 
-/// The finger lattice: each edge split into `round(length / spacing)` equal
-/// cells (at least one), a finger at each cell centre, so never on a vertex.
-/// Cells are in counter-clockwise order from vertex 0. Counted before they
+/// The finger lattice: each edge fingers may touch ([`Fingers::edges`]) split
+/// into `round(length / spacing)` equal cells (at least one), a finger at each
+/// cell centre, so never on a vertex. Cells are in counter-clockwise order
+/// from vertex 0; an edge fingers may not touch has none. Counted before they
 /// are placed: more than [`MAX_FINGER_CELLS`] is an error, not an allocation.
-pub fn finger_cells(object: &Object, spacing: Real) -> Result<Vec<FingerPoint>> {
-    let count = object
-        .finger_cell_count(spacing)
+pub fn finger_cells(object: &Object, fingers: &Fingers) -> Result<Vec<FingerPoint>> {
+    cells_on(object, fingers.spacing, |j| fingers.touches_edge(j))
+}
+
+fn cells_on(
+    object: &Object,
+    spacing: Real,
+    touches: impl Fn(usize) -> bool,
+) -> Result<Vec<FingerPoint>> {
+    let count = (0..object.edge_count())
+        .filter(|&j| touches(j))
+        .try_fold(0u64, |total, j| {
+            total.checked_add(object.edge_cell_count(j, spacing)?)
+        })
         .filter(|&c| c <= MAX_FINGER_CELLS)
         .ok_or_else(|| {
             SceneError::new(
@@ -30,7 +42,7 @@ pub fn finger_cells(object: &Object, spacing: Real) -> Result<Vec<FingerPoint>> 
         })?;
     let mut cells = Vec::new();
     reserve(&mut cells, count, "finger cells")?;
-    for edge in 0..object.edge_count() {
+    for edge in (0..object.edge_count()).filter(|&j| touches(j)) {
         let length = object.edge_length(edge);
         let n = object
             .edge_cell_count(edge, spacing)
@@ -96,8 +108,8 @@ impl LatticeSize {
     pub fn of(world: &World, states: &[ContactState]) -> Self {
         let n = world.fingers.count;
         let cells = world
-            .object
-            .finger_cell_count(world.fingers.spacing)
+            .fingers
+            .cell_count(&world.object)
             .unwrap_or(u64::MAX);
         let placements = cells.checked_pow(n as u32);
         let falling = (0..n as u64).try_fold(1u64, |p, k| p.checked_mul(cells.saturating_sub(k)));
@@ -661,4 +673,106 @@ pub fn evaluate_set(
         .map(|f| f.length())
         .collect();
     Some((d, forces))
+}
+
+/// Why the finger set `set` (cells, increasing) given by `field`
+/// (`start.fingers` or `goal.fingers`) is no usable node at any of the
+/// lattice points `points` (state, point) of the pose: per state, the
+/// geometry fault or the margin d against d_min. For a `no_path` reason.
+#[allow(clippy::too_many_arguments)]
+pub fn placement_reason(
+    world: &World,
+    states: &[ContactState],
+    poses: &[Vec<PoseSample>],
+    points: &[(u16, u32)],
+    cells: &[FingerPoint],
+    set: &[u16],
+    field: &str,
+    d_min: Real,
+    solver: &CountingSolver,
+) -> String {
+    let us: Vec<String> = set
+        .iter()
+        .map(|&c| format!("{:.6}", cells[c as usize].u))
+        .collect();
+    let mut why = Vec::new();
+    for &(s, p) in points {
+        let sample = &poses[s as usize][p as usize];
+        let Ok(pose) = &sample.pose else {
+            continue;
+        };
+        let name = states[s as usize].name();
+        let mut out = Outcomes::default();
+        let chosen: Vec<usize> = set.iter().map(|&c| c as usize).collect();
+        let fault = chosen.iter().enumerate().find_map(|(k, &c)| {
+            if sample.fingers[c].is_none() {
+                let placed = cells[c].placed(pose, world.fingers.radius);
+                return contact::check_finger(world, pose, k, &placed).err();
+            }
+            let f = sample.fingers[c].as_ref()?;
+            chosen[..k].iter().enumerate().find_map(|(l, &o)| {
+                let g = sample.fingers[o].as_ref()?;
+                contact::check_finger_pair(world, (l, g), (k, f)).err()
+            })
+        });
+        why.push(match fault {
+            Some(fault) => format!("in state `{name}` {}", fault.describe(world)),
+            None => match evaluate_set(world, sample, pose, &chosen, solver, &mut out) {
+                Some((d, _)) if d > d_min => return String::new(),
+                Some((d, _)) => format!("in state `{name}` d = {d:.6}, not above d_min = {d_min}"),
+                None => format!(
+                    "in state `{name}` the fingers cannot hold the object (best d = {})",
+                    out.best_d.map_or("none".to_string(), |d| format!("{d:.6}"))
+                ),
+            },
+        });
+    }
+    format!(
+        "the fingers {field} = [{}] (finger cells' centres) do not hold the object stably at that pose: {}",
+        us.join(", "),
+        if why.is_empty() {
+            "no state holds the pose".to_string()
+        } else {
+            why.join("; ")
+        }
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    fn tumbling(extra: &str) -> Scene {
+        let text = include_str!("../../../examples/tumbling.toml")
+            .replace("[fingers]", &format!("[fingers]\n{extra}"));
+        Scene::from_toml_str(&text).unwrap()
+    }
+
+    #[test]
+    fn a_spacing_past_validation_is_refused() {
+        let scene = tumbling("");
+        let r = cells_on(scene.world().object(), 1e-9, |_| true);
+        assert!(
+            matches!(r, Err(Error::Scene(ref e)) if e.field == "fingers.spacing"),
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn cells_lie_only_on_the_edges_fingers_may_touch() {
+        let all = tumbling("");
+        let some = tumbling("edges = [0, 2]");
+        let world = some.world();
+        let every = finger_cells(all.world().object(), all.world().fingers()).unwrap();
+        let cells = finger_cells(world.object(), world.fingers()).unwrap();
+        // The same cells as the full lattice's on those edges, in order.
+        let kept: Vec<&FingerPoint> = every.iter().filter(|c| c.edge % 2 == 0).collect();
+        assert_eq!(cells.iter().collect::<Vec<_>>(), kept);
+        assert!(cells.iter().any(|c| c.edge == 2) && cells.iter().any(|c| c.edge == 0));
+        assert_eq!(
+            world.fingers().cell_count(world.object()),
+            Some(cells.len() as u64)
+        );
+    }
 }

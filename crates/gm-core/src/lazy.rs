@@ -297,6 +297,8 @@ pub struct LazyGraph<'a> {
     handles: HashMap<Id, u32, Fx>,
     /// Lattice points (state, point) at the goal pose.
     goal_points: HashSet<(u16, u32), Fx>,
+    /// The goal's finger cells ([`graph::cells_code`]), when they are given.
+    goal_cells: Option<u64>,
     /// What was done.
     pub counts: LazyCounts,
 }
@@ -336,6 +338,7 @@ impl<'a> LazyGraph<'a> {
             ids: Vec::new(),
             handles: HashMap::default(),
             goal_points: HashSet::default(),
+            goal_cells: None,
             counts: LazyCounts {
                 valid: vec![0; states.len()],
                 ..Default::default()
@@ -348,9 +351,11 @@ impl<'a> LazyGraph<'a> {
         self.cells.len()
     }
 
-    /// Marks the lattice points `points` as the goal's.
-    pub fn set_goal(&mut self, points: &[(u16, u32)]) {
+    /// Marks the lattice points `points` as the goal's, with the finger
+    /// cells `cells` (increasing) only when given (`goal.fingers`).
+    pub fn set_goal(&mut self, points: &[(u16, u32)], cells: Option<&[u16]>) {
         self.goal_points = points.iter().copied().collect();
+        self.goal_cells = cells.map(|c| graph::cells_code(c, self.cells.len()));
     }
 
     /// Evaluates every finger set at `points` and returns the nodes there
@@ -929,7 +934,9 @@ impl Expand for LazyGraph<'_> {
 
     fn is_goal(&self, n: u32) -> bool {
         let id = self.ids[n as usize];
-        id.hub == 0 && self.goal_points.contains(&(id.state, id.point))
+        id.hub == 0
+            && self.goal_points.contains(&(id.state, id.point))
+            && self.goal_cells.is_none_or(|c| id.cells == c)
     }
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {

@@ -254,7 +254,7 @@ fn plan_states(
 ) -> Result<Plan> {
     let total = Instant::now();
     let budget = budget_for(scene, settings.graph)?;
-    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
+    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers())?;
     let solver = &CountingSolver::new(settings.solver);
     let mut plan = match settings.graph {
         GraphMode::Eager => plan_eager(
@@ -534,6 +534,22 @@ fn plan_eager(
     let index = graph::PoseIndex::new(&sampling.poses, scene.length_scale());
     let starts = search::endpoint_nodes(&sampling, &index.at(scene.start()), d_min);
     let goals = search::endpoint_nodes(&sampling, &index.at(scene.goal()), d_min);
+    // `start.fingers`, `goal.fingers`: only nodes with those cells.
+    let holding = |list: &[u32], set: Option<&[u16]>| -> Vec<u32> {
+        let at = |&&i: &&u32| set.is_none_or(|s| nodes.cells_of(i as usize) == s);
+        list.iter().filter(at).copied().collect()
+    };
+    let (held_starts, held_goals) = (
+        holding(&starts, scene.start_fingers()),
+        holding(&goals, scene.goal_fingers()),
+    );
+    let unheld = |pose: &Pose, set: &[u16], field: &str| {
+        let points = index.at(pose);
+        let reason = lattice::placement_reason(
+            world, states, &sampling.poses, &points, cells, set, field, d_min, solver,
+        );
+        no_plan(scene, PlanStatus::NoPath, reason)
+    };
     let at = |s: usize, p: usize| {
         let range = nodes.state_start[s]..nodes.state_start[s + 1];
         let here: Vec<usize> = range.filter(|&i| nodes.pose[i] as usize == p).collect();
@@ -569,7 +585,12 @@ fn plan_eager(
                 "goal",
             ),
         )
+    } else if held_starts.is_empty() {
+        unheld(scene.start(), scene.start_fingers().unwrap_or_default(), "start.fingers")
+    } else if held_goals.is_empty() {
+        unheld(scene.goal(), scene.goal_fingers().unwrap_or_default(), "goal.fingers")
     } else {
+        let (starts, goals) = (held_starts, held_goals);
         let goal_sets: Vec<Vec<u16>> = goals
             .iter()
             .map(|&g| nodes.cells_of(g as usize).to_vec())
@@ -658,9 +679,12 @@ fn plan_lazy(
     );
     let start_points = index.at(scene.start());
     let start_nodes = lazy.nodes_at(&start_points)?;
+    let n = world.fingers().count();
+    // `start.fingers`, `goal.fingers`: only nodes with those cells.
+    let holds = |id: &Id, set: Option<&[u16]>| set.is_none_or(|s| id.cells(n, cells.len()) == s);
     let starts: Vec<u32> = start_nodes
         .iter()
-        .filter(|(_, d)| *d > d_min)
+        .filter(|(id, d)| *d > d_min && holds(id, scene.start_fingers()))
         .map(|(id, _)| *id)
         .collect::<Vec<Id>>()
         .into_iter()
@@ -679,7 +703,17 @@ fn plan_lazy(
     };
     let mut nodes_expanded = 0;
     let mut search_bytes = 0;
-    let mut plan = if starts.is_empty() {
+    let unheld = |pose: &Pose, set: &[u16], field: &str| {
+        let points = index.at(pose);
+        let reason = lattice::placement_reason(
+            world, states, &poses, &points, cells, set, field, d_min, solver,
+        );
+        no_plan(scene, PlanStatus::NoPath, reason)
+    };
+    let usable_start = start_nodes.iter().any(|(_, d)| *d > d_min);
+    let mut plan = if usable_start && starts.is_empty() {
+        unheld(scene.start(), scene.start_fingers().unwrap_or_default(), "start.fingers")
+    } else if starts.is_empty() {
         let at = counts_of(&start_nodes);
         let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
         no_plan(
@@ -690,8 +724,14 @@ fn plan_lazy(
     } else {
         let goal_points = index.at(scene.goal());
         let goal_nodes = lazy.nodes_at(&goal_points)?;
-        let goals = goal_nodes.iter().filter(|(_, d)| *d > d_min).count();
-        if goals == 0 {
+        let usable_goal = goal_nodes.iter().any(|(_, d)| *d > d_min);
+        let goals = goal_nodes
+            .iter()
+            .filter(|(id, d)| *d > d_min && holds(id, scene.goal_fingers()))
+            .count();
+        if usable_goal && goals == 0 {
+            unheld(scene.goal(), scene.goal_fingers().unwrap_or_default(), "goal.fingers")
+        } else if goals == 0 {
             let at = counts_of(&goal_nodes);
             let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
             no_plan(
@@ -700,10 +740,10 @@ fn plan_lazy(
                 endpoint_reason(scene, cells, &poses, &at, solver, scene.goal(), "goal"),
             )
         } else {
-            lazy.set_goal(&goal_points);
+            lazy.set_goal(&goal_points, scene.goal_fingers());
             let goal_sets: Vec<Vec<u16>> = goal_nodes
                 .iter()
-                .filter(|(_, d)| *d > d_min)
+                .filter(|(id, d)| *d > d_min && holds(id, scene.goal_fingers()))
                 .map(|(id, _)| id.cells(world.fingers().count(), cells.len()))
                 .collect();
             let result = run_search(

@@ -139,7 +139,7 @@ pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
     let scene = Scene::from_spec(plan.scene.clone())?;
     let solver = plan.stats.solver;
     let world = scene.world();
-    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers())?;
     let curves = TravelCurves::of_world(world, &cells);
     let mut out = Vec::with_capacity(1 + samples * plan.steps.len().saturating_sub(1));
     let mut notes = Vec::new();
@@ -288,7 +288,7 @@ fn finger_move_path(
     interior: usize,
 ) -> Result<Vec<crate::graph::FingerPathPoint>> {
     let world = scene.world();
-    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers())?;
     let cell = |u: Real| nearest_cell(&cells, world.object().perimeter(), u);
     let (a, b) = (
         cell(prev.stability.fingers[j].u),

@@ -236,6 +236,9 @@ pub struct Fingers {
     pub(crate) fmax: Real,
     pub(crate) slide: bool,
     pub(crate) roll: bool,
+    /// The object edges fingers may touch (`fingers.edges`), increasing;
+    /// `None`: every edge.
+    pub(crate) edges: Option<Vec<usize>>,
 }
 
 impl Fingers {
@@ -279,6 +282,27 @@ impl Fingers {
     /// Lattice spacing along the boundary.
     pub fn spacing(&self) -> Real {
         self.spacing
+    }
+
+    /// The object edges fingers may touch, increasing (`fingers.edges`);
+    /// `None` when every edge may be touched.
+    pub fn edges(&self) -> Option<&[usize]> {
+        self.edges.as_deref()
+    }
+
+    /// Whether a finger may touch object edge `j`.
+    pub fn touches_edge(&self, j: usize) -> bool {
+        self.edges.as_ref().is_none_or(|e| e.binary_search(&j).is_ok())
+    }
+
+    /// Finger cells on the edges fingers may touch, counted without placing
+    /// them; `None` when the count overflows.
+    pub fn cell_count(&self, object: &Object) -> Option<u64> {
+        (0..object.edge_count())
+            .filter(|&j| self.touches_edge(j))
+            .try_fold(0u64, |total, j| {
+                total.checked_add(object.edge_cell_count(j, self.spacing)?)
+            })
     }
 
     /// How far a regrasping finger lifts off the boundary

@@ -68,6 +68,22 @@ impl FingerPoint {
     }
 }
 
+/// Whether finger cell `b` follows `a` on the boundary (counter-clockwise
+/// when `forward`, else clockwise) with no boundary between them left out
+/// of the lattice: the next cell of the same edge, or the first cell of the
+/// next edge. `a` and `b` are next to each other in their lattice, which
+/// holds every cell of each edge it touches, in order.
+pub fn neighbouring_cells(object: &Object, a: &FingerPoint, b: &FingerPoint, forward: bool) -> bool {
+    let n = object.edge_count();
+    let (first, second) = if forward { (a, b) } else { (b, a) };
+    if first.edge == second.edge {
+        // Not the wrap from an edge's last cell to its first.
+        first.u < second.u
+    } else {
+        second.edge == (first.edge + 1) % n
+    }
+}
+
 /// A finger in the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlacedFinger {

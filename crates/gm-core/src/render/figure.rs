@@ -950,7 +950,7 @@ fn finger_move_figure(
 ) -> Option<FingerMoveFigure> {
     let world = scene.world();
     let object = world.object();
-    let cells = crate::lattice::finger_cells(object, world.fingers().spacing()).ok()?;
+    let cells = crate::lattice::finger_cells(object, world.fingers()).ok()?;
     let cell = |u: Real| {
         cells
             .iter()

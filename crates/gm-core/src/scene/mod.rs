@@ -75,6 +75,8 @@ pub struct Scene {
     contact_graph: Option<ContactGraph>,
     start: Pose,
     goal: Pose,
+    start_fingers: Option<Vec<u16>>,
+    goal_fingers: Option<Vec<u16>>,
 }
 
 impl Scene {
@@ -196,6 +198,18 @@ impl Scene {
     /// Goal pose of the object.
     pub fn goal(&self) -> &Pose {
         &self.goal
+    }
+
+    /// The finger cells (increasing) the plan must start with
+    /// (`start.fingers`), if given.
+    pub fn start_fingers(&self) -> Option<&[u16]> {
+        self.start_fingers.as_deref()
+    }
+
+    /// The finger cells (increasing) the plan must end with
+    /// (`goal.fingers`), if given.
+    pub fn goal_fingers(&self) -> Option<&[u16]> {
+        self.goal_fingers.as_deref()
     }
 
     /// Finds a state by name.

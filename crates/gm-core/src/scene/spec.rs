@@ -293,6 +293,10 @@ pub struct FingersSpec {
     /// fingers fixed on the object: every change of place is a regrasp.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub motion: Vec<String>,
+    /// The object edges fingers may touch (edge j runs from vertex j to
+    /// j + 1), each once; omitted, every edge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edges: Option<Vec<usize>>,
 }
 
 fn default_gap() -> String {
@@ -470,6 +474,11 @@ pub struct PoseSpec {
     /// `[x, y, theta]`: the object frame's origin, world frame; θ in degrees.
     #[serde(deserialize_with = "strict::array")]
     pub pose: [Real; 3],
+    /// Where the fingers must be at this pose: one arc length per finger
+    /// (from vertex 0, counter-clockwise, modulo the perimeter), each
+    /// snapped to the finger cell it lies in; omitted, anywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fingers: Option<Vec<Real>>,
 }
 
 /// Fixed-length arrays read strictly: serde's own `[T; N]` stops after N

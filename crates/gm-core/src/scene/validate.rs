@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use super::spec::{
     CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_SUBOPTIMALITY, DEFAULT_THETA_STEP, ElementSpec,
-    FORMAT_VERSION, ObjectSpec, PlannerSpec, PoseSpec, RegionSpec, SceneSpec, StateSpec, Uncertain,
+    FORMAT_VERSION, FingersSpec, ObjectSpec, PlannerSpec, PoseSpec, RegionSpec, SceneSpec, StateSpec, Uncertain,
     WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene, SearchMode};
@@ -117,6 +117,8 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             }
         }
     }
+    let start_fingers = endpoint_fingers("start.fingers", spec.start.fingers.as_deref(), &world)?;
+    let goal_fingers = endpoint_fingers("goal.fingers", spec.goal.fingers.as_deref(), &world)?;
     if spec.state.is_empty() {
         sample_turn("planner.theta_step", generation.theta_step, p.arc_samples)?;
         generation_cost(&world)?;
@@ -131,6 +133,8 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             contact_graph: Some(graph),
             start,
             goal,
+            start_fingers,
+            goal_fingers,
         });
     }
     let mut names = BTreeSet::new();
@@ -163,6 +167,8 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         contact_graph: None,
         start,
         goal,
+        start_fingers,
+        goal_fingers,
     })
 }
 
@@ -1374,6 +1380,7 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
             ),
         ));
     }
+    let edges = finger_edges(f, object)?;
     // Finger cells are indexed by u16 in the node arrays; counted without
     // placing them, so a tiny spacing allocates nothing.
     let cells = object.finger_cell_count(f.spacing);
@@ -1444,7 +1451,137 @@ fn build_fingers(spec: &SceneSpec, object: &Object) -> Result<Fingers, SceneErro
         clearance: f.clearance.unwrap_or(DEFAULT_CLEARANCE * f.radius),
         mu: spec.friction.fingers.nominal(),
         fmax: spec.limits.finger_normal_force,
+        edges,
     })
+}
+
+/// `fingers.edges`: indices of object edges, each once, at least one;
+/// increasing. `None` when the key is omitted.
+fn finger_edges(f: &FingersSpec, object: &Object) -> Result<Option<Vec<usize>>, SceneError> {
+    let Some(list) = &f.edges else {
+        return Ok(None);
+    };
+    let n = object.edge_count();
+    if list.is_empty() {
+        return Err(SceneError::new(
+            "fingers.edges",
+            "lists no edge: give at least one object edge, or omit the key to let fingers touch every edge",
+        ));
+    }
+    for (k, &j) in list.iter().enumerate() {
+        if j >= n {
+            return Err(SceneError::new(
+                format!("fingers.edges[{k}]"),
+                format!(
+                    "the object has no edge {j}: its {n} edges are 0 to {} (edge j runs from vertex j to j + 1)",
+                    n - 1
+                ),
+            ));
+        }
+        if let Some(first) = list[..k].iter().position(|&e| e == j) {
+            return Err(SceneError::new(
+                format!("fingers.edges[{k}]"),
+                format!("edge {j} is listed twice (also as fingers.edges[{first}]); list each edge once"),
+            ));
+        }
+    }
+    let mut edges = list.clone();
+    edges.sort_unstable();
+    let cells: u64 = edges
+        .iter()
+        .map(|&j| object.edge_cell_count(j, f.spacing).unwrap_or(u64::MAX))
+        .fold(0, u64::saturating_add);
+    if cells < f.count as u64 {
+        return Err(SceneError::new(
+            "fingers.edges",
+            format!(
+                "edges {edges:?} hold {cells} finger cells at spacing {}, fewer than the {} fingers",
+                f.spacing, f.count
+            ),
+        ));
+    }
+    Ok(Some(edges))
+}
+
+/// `start.fingers` or `goal.fingers` as finger cells in increasing order:
+/// each arc length (modulo the perimeter) snapped to the centre of the
+/// finger cell it lies in, at most half a cell away; one per finger, on
+/// edges fingers may touch, not on a vertex, no two in one cell.
+fn endpoint_fingers(
+    field: &str,
+    list: Option<&[Real]>,
+    world: &World,
+) -> Result<Option<Vec<u16>>> {
+    let Some(list) = list else {
+        return Ok(None);
+    };
+    let (object, fingers) = (&world.object, &world.fingers);
+    if list.len() != fingers.count {
+        return Err(SceneError::new(
+            field,
+            format!(
+                "{} finger positions, but fingers.count is {}: give one arc length per finger",
+                list.len(),
+                fingers.count
+            ),
+        )
+        .into());
+    }
+    let cells = crate::lattice::finger_cells(object, fingers)?;
+    let perimeter = object.perimeter();
+    let mut out: Vec<u16> = Vec::with_capacity(list.len());
+    for (k, &u) in list.iter().enumerate() {
+        let at = format!("{field}[{k}]");
+        finite(&at, u)?;
+        if u.abs() > 1e6 * perimeter {
+            return Err(SceneError::new(
+                at,
+                format!("{u} is more than 1e6 perimeters ({perimeter}) from vertex 0"),
+            )
+            .into());
+        }
+        let Some(p) = crate::contact::FingerPoint::at(object, u) else {
+            return Err(SceneError::new(
+                at,
+                format!("u = {u} is on a vertex of the object, where a finger has no normal"),
+            )
+            .into());
+        };
+        if !fingers.touches_edge(p.edge) {
+            return Err(SceneError::new(
+                at,
+                format!(
+                    "u = {u} is on object edge {}, which fingers.edges = {:?} leaves out",
+                    p.edge,
+                    fingers.edges().unwrap_or_default()
+                ),
+            )
+            .into());
+        }
+        // Cells split their edge equally: the nearest centre on the edge is
+        // the cell `u` lies in.
+        let cell = (0..cells.len())
+            .filter(|&c| cells[c].edge == p.edge)
+            .min_by(|&a, &b| {
+                (cells[a].u - p.u)
+                    .abs()
+                    .total_cmp(&(cells[b].u - p.u).abs())
+            })
+            .expect("an edge fingers may touch has a cell") as u16;
+        if let Some(j) = out.iter().position(|&c| c == cell) {
+            return Err(SceneError::new(
+                at,
+                format!(
+                    "u = {u} lies in the same finger cell (centre u = {}) as {field}[{j}]: fingers need distinct cells, at least fingers.spacing = {} apart",
+                    cells[cell as usize].u, fingers.spacing
+                ),
+            )
+            .into());
+        }
+        out.push(cell);
+    }
+    out.sort_unstable();
+    Ok(Some(out))
 }
 
 fn build_pose(field: &str, spec: &PoseSpec) -> Result<Pose, SceneError> {
