@@ -776,7 +776,22 @@ impl Plan {
             }
             let [x, y, t] = a.pose;
             let [fx, fy, ft] = fresh.pose;
-            if !(near(x, fx, size, 1e-9) && near(y, fy, size, 1e-9) && near(t, ft, 1.0, 1e-9)) {
+            // θ is carried continuously along the plan ([`carry_theta`]):
+            // the lattice θ up to whole turns, and the first step the start
+            // as written.
+            let whole = 360.0 * ((t - ft) / 360.0).round();
+            let turned = if first {
+                whole != 0.0 && !near(t, scene.start().theta_deg, 1.0, 1e-9)
+            } else {
+                let t0 = self.steps[i - 1].stability.pose[2];
+                (t - t0).abs() >= 180.0
+            };
+            if turned {
+                return Err(format!(
+                    "{at}.pose: θ = {t} does not carry on from the previous step (or, first, from the start as written): θ turns by less than 180° per step"
+                ));
+            }
+            if !(near(x, fx, size, 1e-9) && near(y, fy, size, 1e-9) && near(t - whole, ft, 1.0, 1e-9)) {
                 return Err(format!(
                     "{at}.pose: [{x}, {y}, {t}], but state `{}` at {:?} has the pose [{fx}, {fy}, {ft}]",
                     st.name(),
@@ -787,6 +802,15 @@ impl Plan {
                 return Err(format!(
                     "{at}.centroid: not the centroid at the step's pose"
                 ));
+            }
+            for (k, f) in a.fingers.iter().enumerate() {
+                let edge = crate::contact::FingerPoint::at(object, f.u).map(|p| p.edge);
+                if let Some(edge) = edge.filter(|&e| !scene.world().fingers().touches_edge(e)) {
+                    return Err(format!(
+                        "{at}.fingers[{k}]: u = {} is on object edge {edge}, which the scene's fingers.edges leaves out",
+                        f.u
+                    ));
+                }
             }
             for (k, (f, g)) in a.fingers.iter().zip(&fresh.fingers).enumerate() {
                 if !(near(f.u, g.u, size, 1e-12)
@@ -934,6 +958,34 @@ fn neighbours(
         };
         same && v > lo && v < hi
     })
+}
+
+/// The signed turn from orientation `a` to `b` (degrees) in (-180, 180].
+pub fn turn_between(a: Real, b: Real) -> Real {
+    180.0 - (180.0 - (b - a)).rem_euclid(360.0)
+}
+
+/// Carries θ continuously along a plan's steps: the first step's θ is the
+/// start orientation as written (`start`, degrees; the step's lattice θ is
+/// the same orientation), and each step's θ is the previous step's plus
+/// the turn between their lattice orientations, in (-180°, 180°] (one
+/// lattice step of a displacement, none for a transition or finger move).
+/// Coordinates (`coords`) keep the state's lattice values.
+pub fn carry_theta(steps: &mut [Step], start: Real) {
+    let Some(first) = steps.first() else {
+        return;
+    };
+    let mut lattice = first.stability.pose[2];
+    let mut carried = lattice + 360.0 * ((start - lattice) / 360.0).round();
+    for step in steps.iter_mut() {
+        let here = step.stability.pose[2];
+        carried += turn_between(lattice, here);
+        lattice = here;
+        // Whole turns only: the lattice value itself where they agree.
+        let whole = 360.0 * ((carried - here) / 360.0).round();
+        carried = here + whole;
+        step.stability.pose[2] = carried;
+    }
 }
 
 /// The largest coordinate, force, margin or cost a plan file may hold:

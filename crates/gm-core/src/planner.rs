@@ -354,6 +354,7 @@ fn outcome_plan(
             arcs: path_arcs,
         } => {
             let mut plan = report(scene, cells, &path, &path_arcs, cost.sum, solver);
+            crate::plan::carry_theta(&mut plan.steps, scene.start().theta_deg);
             let gap = if cost.sum > 0.0 {
                 ((cost.sum - lower_bound.sum) / cost.sum).max(0.0)
             } else {

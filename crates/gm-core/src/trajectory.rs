@@ -486,12 +486,15 @@ fn displaced(
             }
         })
         .collect();
+    // θ as the plan carries it: the step's lattice θ up to whole turns.
+    let mut at = pose.to_array();
+    at[2] += step.stability.pose[2] - b.theta;
     Ok(Sample {
         phase,
         kind: step.kind,
         s,
         t: phase as Real - 1.0 + s,
-        pose: pose.to_array(),
+        pose: at,
         fingers,
         path_found: true,
     })
