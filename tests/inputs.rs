@@ -6,8 +6,8 @@
 mod export;
 
 use gm_core::contact::FingerPoint;
-use gm_core::planner::GraphMode;
 use gm_core::plan::{Plan, PlanStatus, StepKind};
+use gm_core::planner::GraphMode;
 use gm_core::{Error, Planner, Scene};
 
 const TUMBLING: &str = include_str!("../examples/tumbling.toml");
@@ -17,8 +17,16 @@ const TUMBLING: &str = include_str!("../examples/tumbling.toml");
 fn tumbling(fingers: &str, start: &str, goal: &str) -> Result<Scene, Error> {
     let text = TUMBLING
         .replacen("[fingers]", &format!("[fingers]\n{fingers}"), 1)
-        .replacen("pose = [0.0, 1.0, 0.0]", &format!("pose = [0.0, 1.0, 0.0]\n{start}"), 1)
-        .replacen("pose = [3.0, 2.0, -90.0]", &format!("pose = [3.0, 2.0, -90.0]\n{goal}"), 1);
+        .replacen(
+            "pose = [0.0, 1.0, 0.0]",
+            &format!("pose = [0.0, 1.0, 0.0]\n{start}"),
+            1,
+        )
+        .replacen(
+            "pose = [3.0, 2.0, -90.0]",
+            &format!("pose = [3.0, 2.0, -90.0]\n{goal}"),
+            1,
+        );
     Scene::from_toml_str_with(&text, Some("tumbling.toml".into()), &[])
 }
 
@@ -27,7 +35,12 @@ fn plan(scene: &Scene, mode: GraphMode) -> Plan {
 }
 
 fn us(plan: &Plan, step: usize) -> Vec<f64> {
-    plan.steps[step].stability.fingers.iter().map(|f| f.u).collect()
+    plan.steps[step]
+        .stability
+        .fingers
+        .iter()
+        .map(|f| f.u)
+        .collect()
 }
 
 fn edge_of(scene: &Scene, u: f64) -> usize {
@@ -41,10 +54,11 @@ fn fingers_touch_only_the_listed_edges() {
     // The free plan holds the box on the left edge (3): leaving it out
     // changes the plan, and a restriction can never make it cheaper.
     assert!(
-        free_plan
-            .steps
+        free_plan.steps.iter().any(|s| s
+            .stability
+            .fingers
             .iter()
-            .any(|s| s.stability.fingers.iter().any(|f| edge_of(&free, f.u) == 3))
+            .any(|f| edge_of(&free, f.u) == 3))
     );
     let top = tumbling("edges = [2, 0]", "", "").unwrap();
     assert_eq!(top.world().fingers().edges(), Some(&[0, 2][..]));
@@ -92,9 +106,8 @@ fn cells_next_in_a_lattice_with_gaps_are_not_neighbours() {
         let world = scene.world();
         let cells = gm_core::lattice::finger_cells(world.object(), world.fingers()).unwrap();
         let c = cells.len() as u16;
-        let path_of = |a: u16, b: u16| {
-            gm_core::graph::finger_path(world.object(), &cells, a, b, 1.0, 3)
-        };
+        let path_of =
+            |a: u16, b: u16| gm_core::graph::finger_path(world.object(), &cells, a, b, 1.0, 3);
         assert!(path_of(path.0, path.1).is_some(), "{edges}: {path:?}");
         assert!(path_of(path.1, path.0).is_some());
         let (a, b) = gone;
@@ -135,14 +148,20 @@ fn a_placement_that_does_not_hold_is_no_path_naming_the_key() {
         let p = plan(&scene, mode);
         assert_eq!(p.status, PlanStatus::NoPath);
         let reason = p.reason.unwrap();
-        assert!(reason.contains("start.fingers = [9.500000, 11.300000]"), "{reason}");
+        assert!(
+            reason.contains("start.fingers = [9.500000, 11.300000]"),
+            "{reason}"
+        );
         assert!(reason.contains("finger 1 penetrates `floor`"), "{reason}");
         // At the goal: 7.3 on the top edge, 11.5 on the left, too far apart.
         let scene = tumbling("", "", "fingers = [7.3, 11.5]").unwrap();
         let p = plan(&scene, mode);
         assert_eq!(p.status, PlanStatus::NoPath);
         let reason = p.reason.unwrap();
-        assert!(reason.contains("goal.fingers = [7.300000, 11.500000]"), "{reason}");
+        assert!(
+            reason.contains("goal.fingers = [7.300000, 11.500000]"),
+            "{reason}"
+        );
         assert!(reason.contains("more than max_gap = 2"), "{reason}");
     }
 }
@@ -153,21 +172,69 @@ fn bad_finger_keys_are_errors_naming_file_and_key() {
         ("edges = []", "", "", "fingers.edges", "lists no edge"),
         ("edges = [0, 4]", "", "", "fingers.edges[1]", "no edge 4"),
         ("edges = [2, 2]", "", "", "fingers.edges[1]", "listed twice"),
-        ("edges = [1]\ncount = 2\nspacing = 2.0", "", "", "fingers.edges", "fewer than the 2 fingers"),
-        ("", "fingers = [7.0]", "", "start.fingers", "1 finger positions, but fingers.count is 2"),
+        (
+            "edges = [1]\ncount = 2\nspacing = 2.0",
+            "",
+            "",
+            "fingers.edges",
+            "fewer than the 2 fingers",
+        ),
+        (
+            "",
+            "fingers = [7.0]",
+            "",
+            "start.fingers",
+            "1 finger positions, but fingers.count is 2",
+        ),
         ("", "fingers = [7.0, nan]", "", "start.fingers[1]", "finite"),
-        ("", "", "fingers = [4.0, 7.0]", "goal.fingers[0]", "on a vertex"),
-        ("edges = [2]", "fingers = [7.0, 11.0]", "", "start.fingers[1]", "edge 3, which fingers.edges = [2] leaves out"),
-        ("", "fingers = [7.01, 7.09]", "", "start.fingers[1]", "same finger cell"),
-        ("", "fingers = [7.0, 1e300]", "", "start.fingers[1]", "1e6 perimeters"),
+        (
+            "",
+            "",
+            "fingers = [4.0, 7.0]",
+            "goal.fingers[0]",
+            "on a vertex",
+        ),
+        (
+            "edges = [2]",
+            "fingers = [7.0, 11.0]",
+            "",
+            "start.fingers[1]",
+            "edge 3, which fingers.edges = [2] leaves out",
+        ),
+        (
+            "",
+            "fingers = [7.01, 7.09]",
+            "",
+            "start.fingers[1]",
+            "same finger cell",
+        ),
+        (
+            "",
+            "fingers = [7.0, 1e300]",
+            "",
+            "start.fingers[1]",
+            "1e6 perimeters",
+        ),
     ];
     for (fingers, start, goal, field, reason) in cases {
         let text = TUMBLING.replacen("count = 2\n", "", usize::from(fingers.contains("count")));
-        let text = text.replacen("spacing = 0.2", "", usize::from(fingers.contains("spacing")));
+        let text = text.replacen(
+            "spacing = 0.2",
+            "",
+            usize::from(fingers.contains("spacing")),
+        );
         let text = text
             .replacen("[fingers]", &format!("[fingers]\n{fingers}"), 1)
-            .replacen("pose = [0.0, 1.0, 0.0]", &format!("pose = [0.0, 1.0, 0.0]\n{start}"), 1)
-            .replacen("pose = [3.0, 2.0, -90.0]", &format!("pose = [3.0, 2.0, -90.0]\n{goal}"), 1);
+            .replacen(
+                "pose = [0.0, 1.0, 0.0]",
+                &format!("pose = [0.0, 1.0, 0.0]\n{start}"),
+                1,
+            )
+            .replacen(
+                "pose = [3.0, 2.0, -90.0]",
+                &format!("pose = [3.0, 2.0, -90.0]\n{goal}"),
+                1,
+            );
         match Scene::from_toml_str_with(&text, Some("tumbling.toml".into()), &[]) {
             Ok(_) => panic!("accepted {fingers:?} {start:?} {goal:?}"),
             Err(Error::Scene(e)) => {
@@ -199,7 +266,11 @@ fn theta_is_carried_from_the_start_as_written() {
     let back = Plan::from_json(&p.to_json()).unwrap();
     assert_eq!(back.steps.len(), p.steps.len());
     let t = gm_core::trajectory::trajectory(&p, 4).unwrap();
-    assert!(t.samples.windows(2).all(|w| (w[1].pose[2] - w[0].pose[2]).abs() <= 3.0 + 1e-9));
+    assert!(
+        t.samples
+            .windows(2)
+            .all(|w| (w[1].pose[2] - w[0].pose[2]).abs() <= 3.0 + 1e-9)
+    );
     assert_eq!(t.samples.last().unwrap().pose[2], 270.0);
     export::check_export(&scene, &p, 4);
     // ...and refuses a step whose θ jumps by a whole turn.

@@ -107,10 +107,7 @@ impl LatticeSize {
     /// Counts the lattice of `states` in `world`.
     pub fn of(world: &World, states: &[ContactState]) -> Self {
         let n = world.fingers.count;
-        let cells = world
-            .fingers
-            .cell_count(&world.object)
-            .unwrap_or(u64::MAX);
+        let cells = world.fingers.cell_count(&world.object).unwrap_or(u64::MAX);
         let placements = cells.checked_pow(n as u32);
         let falling = (0..n as u64).try_fold(1u64, |p, k| p.checked_mul(cells.saturating_sub(k)));
         let factorial: u64 = (1..=n as u64).product();

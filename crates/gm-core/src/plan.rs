@@ -791,7 +791,10 @@ impl Plan {
                     "{at}.pose: θ = {t} does not carry on from the previous step (or, first, from the start as written): θ turns by less than 180° per step"
                 ));
             }
-            if !(near(x, fx, size, 1e-9) && near(y, fy, size, 1e-9) && near(t - whole, ft, 1.0, 1e-9)) {
+            if !(near(x, fx, size, 1e-9)
+                && near(y, fy, size, 1e-9)
+                && near(t - whole, ft, 1.0, 1e-9))
+            {
                 return Err(format!(
                     "{at}.pose: [{x}, {y}, {t}], but state `{}` at {:?} has the pose [{fx}, {fy}, {ft}]",
                     st.name(),

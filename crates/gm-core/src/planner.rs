@@ -547,7 +547,15 @@ fn plan_eager(
     let unheld = |pose: &Pose, set: &[u16], field: &str| {
         let points = index.at(pose);
         let reason = lattice::placement_reason(
-            world, states, &sampling.poses, &points, cells, set, field, d_min, solver,
+            world,
+            states,
+            &sampling.poses,
+            &points,
+            cells,
+            set,
+            field,
+            d_min,
+            solver,
         );
         no_plan(scene, PlanStatus::NoPath, reason)
     };
@@ -587,9 +595,17 @@ fn plan_eager(
             ),
         )
     } else if held_starts.is_empty() {
-        unheld(scene.start(), scene.start_fingers().unwrap_or_default(), "start.fingers")
+        unheld(
+            scene.start(),
+            scene.start_fingers().unwrap_or_default(),
+            "start.fingers",
+        )
     } else if held_goals.is_empty() {
-        unheld(scene.goal(), scene.goal_fingers().unwrap_or_default(), "goal.fingers")
+        unheld(
+            scene.goal(),
+            scene.goal_fingers().unwrap_or_default(),
+            "goal.fingers",
+        )
     } else {
         let (starts, goals) = (held_starts, held_goals);
         let goal_sets: Vec<Vec<u16>> = goals
@@ -713,7 +729,11 @@ fn plan_lazy(
     };
     let usable_start = start_nodes.iter().any(|(_, d)| *d > d_min);
     let mut plan = if usable_start && starts.is_empty() {
-        unheld(scene.start(), scene.start_fingers().unwrap_or_default(), "start.fingers")
+        unheld(
+            scene.start(),
+            scene.start_fingers().unwrap_or_default(),
+            "start.fingers",
+        )
     } else if starts.is_empty() {
         let at = counts_of(&start_nodes);
         let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();
@@ -731,7 +751,11 @@ fn plan_lazy(
             .filter(|(id, d)| *d > d_min && holds(id, scene.goal_fingers()))
             .count();
         if usable_goal && goals == 0 {
-            unheld(scene.goal(), scene.goal_fingers().unwrap_or_default(), "goal.fingers")
+            unheld(
+                scene.goal(),
+                scene.goal_fingers().unwrap_or_default(),
+                "goal.fingers",
+            )
         } else if goals == 0 {
             let at = counts_of(&goal_nodes);
             let at = |s: usize, p: usize| at.get(&(s, p)).copied().unwrap_or_default();

@@ -292,7 +292,9 @@ impl Fingers {
 
     /// Whether a finger may touch object edge `j`.
     pub fn touches_edge(&self, j: usize) -> bool {
-        self.edges.as_ref().is_none_or(|e| e.binary_search(&j).is_ok())
+        self.edges
+            .as_ref()
+            .is_none_or(|e| e.binary_search(&j).is_ok())
     }
 
     /// Finger cells on the edges fingers may touch, counted without placing

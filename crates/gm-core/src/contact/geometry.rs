@@ -73,7 +73,12 @@ impl FingerPoint {
 /// of the lattice: the next cell of the same edge, or the first cell of the
 /// next edge. `a` and `b` are next to each other in their lattice, which
 /// holds every cell of each edge it touches, in order.
-pub fn neighbouring_cells(object: &Object, a: &FingerPoint, b: &FingerPoint, forward: bool) -> bool {
+pub fn neighbouring_cells(
+    object: &Object,
+    a: &FingerPoint,
+    b: &FingerPoint,
+    forward: bool,
+) -> bool {
     let n = object.edge_count();
     let (first, second) = if forward { (a, b) } else { (b, a) };
     if first.edge == second.edge {

@@ -19,7 +19,6 @@ pub mod travel;
 
 pub use geometry::{
     FingerPoint, GEOMETRY_TOLERANCE, GeometryFault, PlacedFinger, check_finger, check_finger_pair,
-    neighbouring_cells,
-    check_geometry, check_object, check_object_within,
+    check_geometry, check_object, check_object_within, neighbouring_cells,
 };
 pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};

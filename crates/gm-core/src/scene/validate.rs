@@ -6,8 +6,8 @@ use std::collections::BTreeSet;
 
 use super::spec::{
     CoordinateSpec, DEFAULT_CONTACT_PATHS, DEFAULT_SUBOPTIMALITY, DEFAULT_THETA_STEP, ElementSpec,
-    FORMAT_VERSION, FingersSpec, ObjectSpec, PlannerSpec, PoseSpec, RegionSpec, SceneSpec, StateSpec, Uncertain,
-    WorkspaceSpec,
+    FORMAT_VERSION, FingersSpec, ObjectSpec, PlannerSpec, PoseSpec, RegionSpec, SceneSpec,
+    StateSpec, Uncertain, WorkspaceSpec,
 };
 use super::{PlannerSettings, Scene, SearchMode};
 use crate::contact::state::{angle_close, face_angle, parallel_thetas};
@@ -1481,7 +1481,9 @@ fn finger_edges(f: &FingersSpec, object: &Object) -> Result<Option<Vec<usize>>, 
         if let Some(first) = list[..k].iter().position(|&e| e == j) {
             return Err(SceneError::new(
                 format!("fingers.edges[{k}]"),
-                format!("edge {j} is listed twice (also as fingers.edges[{first}]); list each edge once"),
+                format!(
+                    "edge {j} is listed twice (also as fingers.edges[{first}]); list each edge once"
+                ),
             ));
         }
     }
@@ -1507,11 +1509,7 @@ fn finger_edges(f: &FingersSpec, object: &Object) -> Result<Option<Vec<usize>>, 
 /// each arc length (modulo the perimeter) snapped to the centre of the
 /// finger cell it lies in, at most half a cell away; one per finger, on
 /// edges fingers may touch, not on a vertex, no two in one cell.
-fn endpoint_fingers(
-    field: &str,
-    list: Option<&[Real]>,
-    world: &World,
-) -> Result<Option<Vec<u16>>> {
+fn endpoint_fingers(field: &str, list: Option<&[Real]>, world: &World) -> Result<Option<Vec<u16>>> {
     let Some(list) = list else {
         return Ok(None);
     };
