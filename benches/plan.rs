@@ -25,7 +25,7 @@ fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);
     let solver = CountingSolver::new(Solver::default());
     let (world, states) = (scene.world(), scene.states());
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let mut group = c.benchmark_group("tumbling");
     group.sample_size(10);
     group.throughput(Throughput::Elements(lattice::candidate_count(
@@ -145,7 +145,7 @@ fn growth(c: &mut Criterion) {
             &[("state.0.theta.step", theta), ("fingers.spacing", spacing)],
         );
         let world = scene.world();
-        let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+        let cells = lattice::finger_cells(world.object(), world.fingers()).unwrap();
         let candidates = lattice::candidate_count(world, scene.states(), cells.len());
         group.throughput(Throughput::Elements(candidates));
         group.bench_with_input(
