@@ -292,3 +292,116 @@ fn a_displacement_step_in_a_plan_file_keeps_its_kind() {
     assert!(p.steps[1..].iter().all(|s| s.kind == StepKind::Displace));
     assert!(p.check().is_ok());
 }
+
+/// The tumbling box with a pebble (a square of half-size `half`) where the
+/// box's top-left vertex passes at θ = `at` degrees, `out` further from the
+/// pivot (vertex 1 at (2, 0)).
+fn with_pebble(at: f64, out: f64, half: f64) -> Scene {
+    let (s, c) = at.to_radians().sin_cos();
+    let (x, y) = (-4.0, 2.0);
+    let k = 1.0 + out / 20f64.sqrt();
+    let (px, py) = (2.0 + k * (c * x - s * y), k * (s * x + c * y));
+    let pebble = format!(
+        "[[environment]]\nname = \"pebble\"\npolygon = [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]\n\n[friction]",
+        px - half,
+        py - half,
+        px + half,
+        py - half,
+        px + half,
+        py + half,
+        px - half,
+        py + half
+    );
+    Scene::from_toml_str(&TUMBLING.replacen("[friction]", &pebble, 1)).unwrap()
+}
+
+#[test]
+fn a_collision_between_the_arc_samples_is_found() {
+    // θ steps of -3° with 3 interior samples check -0.75°, -1.5°, -2.25°:
+    // the pebble at -1.125° lies between them, clear of the box at every
+    // sample, and the box's corner sweeps through it.
+    let scene = with_pebble(-1.125, 0.0, 0.004);
+    let world = scene.world();
+    let state = &scene.states()[0];
+    let q = |theta: f64| gm_core::contact::Coords {
+        theta,
+        slide: Some(2.0),
+    };
+    for k in 0..=4 {
+        let pose = state.pose(world.object(), &q(-0.75 * k as f64)).unwrap();
+        assert!(
+            gm_core::contact::check_object(world, &pose).is_ok(),
+            "sample {k}"
+        );
+    }
+    assert!(gm_core::contact::check_sweep(world, state, &q(0.0), &q(-3.0), &[]).is_err());
+    // Every plan turns the box through that arc: none is left.
+    let p = plan(&scene, GraphMode::Lazy);
+    assert_eq!(p.status, PlanStatus::NoPath, "{:?}", p.summary);
+    assert_eq!(plan(&scene, GraphMode::Eager).status, PlanStatus::NoPath);
+    // 0.01 further out than the corner's circle the box misses it.
+    let clear = with_pebble(-1.125, 0.01, 0.004);
+    let world = clear.world();
+    let state = &clear.states()[0];
+    assert!(gm_core::contact::check_sweep(world, state, &q(0.0), &q(-3.0), &[]).is_ok());
+    // Out of the finger disks' reach too (6.3 from the pivot), the plan is
+    // the plain tumbling plan.
+    let far = with_pebble(-1.125, 2.5, 0.004);
+    let free = plan(&tumbling("", "", "").unwrap(), GraphMode::Lazy);
+    assert_eq!(plan(&far, GraphMode::Lazy).summary.cost, free.summary.cost);
+}
+
+#[test]
+fn the_sweep_bounds_hold_along_every_arc_of_the_examples() {
+    // sup |x'| and sup |x''| of the object's origin along each lattice arc,
+    // against finite differences of the poses themselves (an independent
+    // reading of the same motion), on states with one and two contacts and
+    // with corner contacts.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/");
+    let mut arcs = 0;
+    for name in [
+        "tumbling",
+        "step",
+        "l-bracket",
+        "tasks/box-into-corner",
+        "tasks/crate-onto-step",
+    ] {
+        let scene = Scene::from_toml_file(format!("{dir}{name}.toml")).unwrap();
+        let object = scene.world().object();
+        for state in scene.states() {
+            let points = state.lattice().points();
+            for a in points {
+                for b in points {
+                    let turn = b.theta - a.theta;
+                    let slid = b.slide.zip(a.slide).map_or(0.0, |(x, y)| x - y);
+                    let one_step = (turn > 0.0 && turn <= 5.0 && slid == 0.0)
+                        || (turn == 0.0 && slid > 0.0 && slid <= 0.5);
+                    if !one_step {
+                        continue;
+                    }
+                    let (speed, accel) = state.segment_bounds(object, a, b).unwrap();
+                    arcs += 1;
+                    let x = |s: f64| state.pose(object, &a.lerp(b, s)).unwrap().position;
+                    let n = 32;
+                    let dt = 1.0 / n as f64;
+                    for k in 1..n {
+                        let s = k as f64 * dt;
+                        let v = (x(s + dt) - x(s - dt)).length() / (2.0 * dt);
+                        let acc = (x(s + dt) - x(s) * 2.0 + x(s - dt)).length() / (dt * dt);
+                        assert!(
+                            v <= speed * (1.0 + 1e-6) + 1e-9,
+                            "{name} {}: {v} > {speed}",
+                            state.name()
+                        );
+                        assert!(
+                            acc <= accel * (1.0 + 1e-3) + 1e-6,
+                            "{name} {}: {acc} > {accel}",
+                            state.name()
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(arcs > 100, "{arcs}");
+}

@@ -565,6 +565,11 @@ pub fn test_arc_between(
             contacts,
         });
     }
+    // Between the points too: a swept check of the object and its disks.
+    let placed: Vec<FingerPoint> = finger_cells.iter().map(|&c| cells[c as usize]).collect();
+    if contact::check_sweep(world, state, &pa.coords, &pb.coords, &placed).is_err() {
+        return fail(0);
+    }
     let sliding = points
         .iter()
         .any(|p| p.contacts.iter().any(|c| c.mode != Mode::Stick));

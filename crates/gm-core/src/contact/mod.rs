@@ -5,6 +5,7 @@
 //!   pose and velocity along each coordinate, and the LP contacts at a pose.
 //! - [`geometry`]: fingers on the boundary and in the world, and the
 //!   penetration, overlap and gap checks of a configuration.
+//! - [`sweep`]: the continuous check of a displacement arc between its ends.
 //! - [`travel`]: where a lifted finger can travel during a regrasp, for the
 //!   planner's regrasp arcs and the exported paths alike.
 //!
@@ -15,6 +16,7 @@
 
 pub mod geometry;
 pub mod state;
+pub mod sweep;
 pub mod travel;
 
 pub use geometry::{
@@ -22,3 +24,4 @@ pub use geometry::{
     check_geometry, check_object, check_object_within, neighbouring_cells,
 };
 pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};
+pub use sweep::check_sweep;

@@ -647,6 +647,99 @@ impl ContactState {
         })
     }
 
+    /// Bounds on the motion of the object frame's origin x(s) along the
+    /// straight coordinate segment q(s) = a + s (b - a), s in [0, 1], where
+    /// one coordinate changes: sup |dx/ds| and sup |d²x/ds²| (length units),
+    /// or `None` where the contacts stop determining the pose on the way.
+    ///
+    /// A slide keeps θ: the rows' normals stay and their right-hand sides are
+    /// affine in s, so x is affine (the bounds are |x(1) - x(0)| and 0). When
+    /// θ changes, each row a(θ) · x = b(θ) has a normal that is fixed or
+    /// turns with the object, and a b of the form c + p · (cos θ, sin θ). In
+    /// the frame centred at the segment's middle pose, Cramer's rule gives
+    /// x = N(ψ) / D(ψ), ψ = θ - θ_mid in radians, with N a trigonometric
+    /// polynomial of degree at most 2 (a vector) and D of degree at most 1.
+    /// Their coefficients come from five evaluations (an exact discrete
+    /// Fourier transform for these degrees, checked at two more angles). With
+    /// F_k the norm of a degree-k coefficient pair, |f^(j)| ≤ Σ k^j F_k, |N| ≤
+    /// |N(0)| + h N₁ and |D| ≥ |D(0)| - h D₁ over |ψ| ≤ h (half the turn);
+    /// the quotient rule bounds x' and x'' from these.
+    pub fn segment_bounds(&self, object: &Object, a: &Coords, b: &Coords) -> Option<(Real, Real)> {
+        if a.theta == b.theta {
+            let (xa, xb) = (self.pose(object, a)?, self.pose(object, b)?);
+            return Some(((xb.position - xa.position).length(), 0.0));
+        }
+        let turn = (b.theta - a.theta).to_radians();
+        let h = 0.5 * turn.abs();
+        let mid = a.lerp(b, 0.5);
+        let centre = self.pose(object, &mid)?.position;
+        let eval = |psi: Real| -> (Vector, Real) {
+            let q = Coords {
+                theta: mid.theta + psi.to_degrees(),
+                ..mid
+            };
+            let r = Rotation::from_degrees(q.theta);
+            let rows = self.rows(object, &q, &r);
+            let (r0, r1) = self.pose_rows(&rows, &q);
+            let (b0, b1) = (r0.b - r0.a.dot(centre), r1.b - r1.a.dot(centre));
+            let d = r0.a.x * r1.a.y - r0.a.y * r1.a.x;
+            (
+                vector(b0 * r1.a.y - b1 * r0.a.y, r0.a.x * b1 - r1.a.x * b0),
+                d,
+            )
+        };
+        let tau = std::f64::consts::TAU;
+        let at: Vec<(Vector, Real)> = (0..5).map(|j| eval(tau * j as Real / 5.0)).collect();
+        // Coefficients: c0 + Σ_k (a_k cos kψ + b_k sin kψ), k = 1, 2.
+        let fit = |f: &dyn Fn(usize) -> Vector| -> [Vector; 5] {
+            let mut c = [vector(0.0, 0.0); 5];
+            for j in 0..5 {
+                let v = f(j);
+                c[0] += v / 5.0;
+                for k in 1..3 {
+                    let phi = tau * (k * j) as Real / 5.0;
+                    c[2 * k - 1] += v * (0.4 * phi.cos());
+                    c[2 * k] += v * (0.4 * phi.sin());
+                }
+            }
+            c
+        };
+        let n = fit(&|j| at[j].0);
+        let d = fit(&|j| vector(at[j].1, 0.0));
+        let value = |c: &[Vector; 5], psi: Real| {
+            c[0] + c[1] * psi.cos()
+                + c[2] * psi.sin()
+                + c[3] * (2.0 * psi).cos()
+                + c[4] * (2.0 * psi).sin()
+        };
+        let scale = at.iter().map(|(v, _)| v.length()).fold(0.0, Real::max)
+            + at.iter().map(|(_, d)| d.abs()).fold(0.0, Real::max);
+        for psi in [0.7, -h] {
+            let (nv, dv) = eval(psi);
+            let miss = (value(&n, psi) - nv).length() + (value(&d, psi).x - dv).abs();
+            if !(miss <= 1e-9 * scale.max(Real::MIN_POSITIVE)) {
+                return None;
+            }
+        }
+        let norm = |c: &[Vector; 5], k: usize| {
+            (c[2 * k - 1].length_squared() + c[2 * k].length_squared()).sqrt()
+        };
+        let derivative = |c: &[Vector; 5], j: i32| norm(c, 1) + 2f64.powi(j) * norm(c, 2);
+        let (n1, n2) = (derivative(&n, 1), derivative(&n, 2));
+        let (d1, d2) = (derivative(&d, 1), derivative(&d, 2));
+        let n0 = eval(0.0).0.length() + h * n1;
+        let d_at = eval(0.0).1.abs();
+        let (d_lo, d_hi) = (d_at - h * d1, d_at + h * d1);
+        if !(d_lo > 1e-9 * d_at) {
+            return None;
+        }
+        let speed = (n1 * d_hi + n0 * d1) / (d_lo * d_lo);
+        let accel = n2 / d_lo
+            + (2.0 * n1 * d1 + n0 * d2) / (d_lo * d_lo)
+            + 2.0 * n0 * d1 * d1 / (d_lo * d_lo * d_lo);
+        Some((speed * turn.abs(), accel * turn * turn))
+    }
+
     /// The rate of change of the pose along `axis` at `pose` (per degree for θ,
     /// per length unit for slide).
     pub fn twist(&self, object: &Object, q: &Coords, pose: &Pose, axis: Axis) -> Twist {
