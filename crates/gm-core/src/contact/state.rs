@@ -717,7 +717,8 @@ impl ContactState {
         for psi in [0.7, -h] {
             let (nv, dv) = eval(psi);
             let miss = (value(&n, psi) - nv).length() + (value(&d, psi).x - dv).abs();
-            if !(miss <= 1e-9 * scale.max(Real::MIN_POSITIVE)) {
+            // NaN fails too.
+            if miss.is_nan() || miss > 1e-9 * scale.max(Real::MIN_POSITIVE) {
                 return None;
             }
         }
@@ -730,7 +731,7 @@ impl ContactState {
         let n0 = eval(0.0).0.length() + h * n1;
         let d_at = eval(0.0).1.abs();
         let (d_lo, d_hi) = (d_at - h * d1, d_at + h * d1);
-        if !(d_lo > 1e-9 * d_at) {
+        if d_lo.is_nan() || d_lo <= 1e-9 * d_at {
             return None;
         }
         let speed = (n1 * d_hi + n0 * d1) / (d_lo * d_lo);
