@@ -93,13 +93,23 @@ struct Generator {
     base: Vector,
     dir: Vector,
     cell: Option<usize>,
+    /// The edge whose offset line the point lies on at every distance.
+    along: Option<usize>,
 }
 
 impl TravelCurves {
     /// The curves about `object` for fingers of `radius` lifting by
     /// `clearance`, sampled at `cells` (in boundary order, as
     /// [`crate::lattice::finger_cells`] gives them) and about every vertex.
-    pub fn new(object: &Object, cells: &[FingerPoint], radius: Real, clearance: Real) -> Self {
+    /// The touching curve does not run along an edge that `touches` rejects
+    /// (`fingers.edges`): there a finger travels lifted or not at all.
+    pub fn new(
+        object: &Object,
+        cells: &[FingerPoint],
+        radius: Real,
+        clearance: Real,
+        touches: &dyn Fn(usize) -> bool,
+    ) -> Self {
         let n = object.edge_count();
         let mut gens: Vec<Generator> = Vec::new();
         let mut next_cell = 0;
@@ -110,6 +120,7 @@ impl TravelCurves {
                     base: c.point,
                     dir: c.normal,
                     cell: Some(next_cell),
+                    along: Some(i),
                 });
                 next_cell += 1;
             }
@@ -121,6 +132,7 @@ impl TravelCurves {
                     base: v,
                     dir: (na + nb) / (1.0 + na.dot(nb)).max(1e-9),
                     cell: None,
+                    along: None,
                 });
             } else {
                 let a0 = na.y.atan2(na.x);
@@ -131,6 +143,7 @@ impl TravelCurves {
                     base: v,
                     dir: na,
                     cell: None,
+                    along: Some(i),
                 });
                 for p in 0..pieces {
                     let phi = a0 + half * (2 * p + 1) as Real;
@@ -138,12 +151,14 @@ impl TravelCurves {
                         base: v,
                         dir: vector(phi.cos(), phi.sin()) / half.cos(),
                         cell: None,
+                        along: None,
                     });
                 }
                 gens.push(Generator {
                     base: v,
                     dir: nb,
                     cell: None,
+                    along: Some(k),
                 });
             }
         }
@@ -171,6 +186,13 @@ impl TravelCurves {
                         .map(|i| (k + i) % m)
                         .find(|&i| points[l][i].is_some())?;
                     let b = points[l][next]?;
+                    let left_out = match (gens[k].along, gens[next].along) {
+                        (Some(e), Some(f)) => e == f && !touches(e),
+                        _ => false,
+                    };
+                    if l == 0 && left_out {
+                        return None;
+                    }
                     (convex || cast_clear(shape, &id, a, b, levels[l] - tol)).then_some(next)
                 })
                 .collect()
@@ -201,7 +223,9 @@ impl TravelCurves {
     /// The curves of a world's object and fingers on the lattice `cells`.
     pub fn of_world(world: &World, cells: &[FingerPoint]) -> Self {
         let f = world.fingers();
-        Self::new(world.object(), cells, f.radius(), f.clearance())
+        Self::new(world.object(), cells, f.radius(), f.clearance(), &|e| {
+            f.touches_edge(e)
+        })
     }
 
     /// The number of sample points on each curve.
@@ -809,4 +833,52 @@ fn corner_points(out: &mut Vec<Vector>, v: Vector, na: Vector, nb: Vector, d: Re
         out.push(v + vector(phi.cos(), phi.sin()) * reach);
     }
     out.push(v + nb * d);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    #[test]
+    fn the_touching_curve_leaves_out_edges_fingers_may_not_touch() {
+        // The 4 x 2 box: the touching curve (r = 1) runs along y = -2, x = 3,
+        // y = 2 and x = -3 beside edges 0 to 3.
+        let scene =
+            Scene::from_toml_str(include_str!("../../../../examples/tumbling.toml")).unwrap();
+        let object = scene.world().object();
+        // A segment beside an edge: both ends on its offset line and over
+        // the edge itself (not round a vertex).
+        let beside = |p: Vector, q: Vector| -> Option<usize> {
+            let same = |a: Real, b: Real| (a - b).abs() < 1e-9;
+            let over = |a: Real, b: Real, h: Real| a.abs() <= h + 1e-9 && b.abs() <= h + 1e-9;
+            [
+                (0, p.y, q.y, -2.0, over(p.x, q.x, 2.0)),
+                (1, p.x, q.x, 3.0, over(p.y, q.y, 1.0)),
+                (2, p.y, q.y, 2.0, over(p.x, q.x, 2.0)),
+                (3, p.x, q.x, -3.0, over(p.y, q.y, 1.0)),
+            ]
+            .into_iter()
+            .find(|&(_, a, b, at, over)| over && same(a, at) && same(b, at))
+            .map(|(e, ..)| e)
+        };
+        let along = |curves: &TravelCurves| -> Vec<usize> {
+            let mut edges: Vec<usize> = (0..curves.samples())
+                .filter_map(|k| {
+                    let next = curves.segments[0][k]?;
+                    beside(curves.points[0][k]?, curves.points[0][next]?)
+                })
+                .collect();
+            edges.sort_unstable();
+            edges.dedup();
+            edges
+        };
+        let cells = crate::lattice::finger_cells(object, scene.world().fingers()).unwrap();
+        let all = TravelCurves::new(object, &cells, 1.0, 0.5, &|_| true);
+        assert_eq!(along(&all), vec![0, 1, 2, 3]);
+        let top = TravelCurves::new(object, &cells, 1.0, 0.5, &|e| e == 2);
+        assert_eq!(along(&top), vec![2]);
+        // The clear curve is whole.
+        assert!((0..top.samples()).all(|k| top.segments[1][k].is_some()));
+    }
 }
