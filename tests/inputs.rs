@@ -138,6 +138,17 @@ fn a_plan_starts_and_ends_with_the_fingers_given() {
     let eager = plan(&scene, GraphMode::Eager);
     assert_eq!(lazy.summary.cost, eager.summary.cost);
     export::check_export(&scene, &lazy, 3);
+    // A plan file whose scene asks for other fingers is refused.
+    assert!(lazy.check().is_ok());
+    let mut bad = lazy.clone();
+    bad.scene.goal.fingers = Some(vec![7.3, 10.3]);
+    let err = bad.check().unwrap_err();
+    assert!(
+        err.contains(
+            ".fingers: at u = [7.9, 10.3], but the scene's goal.fingers puts them at [7.3, 10.3]"
+        ),
+        "{err}"
+    );
 }
 
 #[test]

@@ -908,6 +908,26 @@ impl Plan {
                 return Err(format!("{at}: {fault} (`{}` step)", step.kind.as_str()));
             }
         }
+        // `start.fingers` and `goal.fingers`: the first and last steps' cells.
+        for (end, (i, key)) in [(0, "start"), (self.steps.len() - 1, "goal")]
+            .into_iter()
+            .enumerate()
+        {
+            if let Some(want) = scene.finger_positions(end) {
+                let mut have: Vec<Real> = self.steps[i]
+                    .stability
+                    .fingers
+                    .iter()
+                    .map(|f| f.u)
+                    .collect();
+                have.sort_by(Real::total_cmp);
+                if !near_all(&have, want, size, 1e-12) {
+                    return Err(format!(
+                        "steps[{i}].fingers: at u = {have:?}, but the scene's {key}.fingers puts them at {want:?}"
+                    ));
+                }
+            }
+        }
         if let Some(cost) = self.summary.cost
             && !near(cost, total, 0.0, 1e-9)
         {

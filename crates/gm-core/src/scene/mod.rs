@@ -77,6 +77,8 @@ pub struct Scene {
     goal: Pose,
     start_fingers: Option<Vec<u16>>,
     goal_fingers: Option<Vec<u16>>,
+    /// The cell centres' arc lengths of `start_fingers` and `goal_fingers`.
+    finger_positions: [Option<Vec<Real>>; 2],
 }
 
 impl Scene {
@@ -210,6 +212,12 @@ impl Scene {
     /// (`goal.fingers`), if given.
     pub fn goal_fingers(&self) -> Option<&[u16]> {
         self.goal_fingers.as_deref()
+    }
+
+    /// The arc lengths of the cells of [`Scene::start_fingers`] (index 0) or
+    /// [`Scene::goal_fingers`] (index 1), increasing.
+    pub fn finger_positions(&self, end: usize) -> Option<&[Real]> {
+        self.finger_positions[end].as_deref()
     }
 
     /// Finds a state by name.

@@ -119,6 +119,13 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
     }
     let start_fingers = endpoint_fingers("start.fingers", spec.start.fingers.as_deref(), &world)?;
     let goal_fingers = endpoint_fingers("goal.fingers", spec.goal.fingers.as_deref(), &world)?;
+    let finger_positions = [&start_fingers, &goal_fingers].map(|set| {
+        set.as_ref().map(|set| {
+            let cells =
+                crate::lattice::finger_cells(&world.object, &world.fingers).expect("placed above");
+            set.iter().map(|&c| cells[c as usize].u).collect()
+        })
+    });
     if spec.state.is_empty() {
         sample_turn("planner.theta_step", generation.theta_step, p.arc_samples)?;
         generation_cost(&world)?;
@@ -135,6 +142,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
             goal,
             start_fingers,
             goal_fingers,
+            finger_positions,
         });
     }
     let mut names = BTreeSet::new();
@@ -169,6 +177,7 @@ pub fn scene(spec: SceneSpec) -> Result<Scene> {
         goal,
         start_fingers,
         goal_fingers,
+        finger_positions,
     })
 }
 
