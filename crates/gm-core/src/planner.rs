@@ -580,6 +580,12 @@ fn plan_eager(
                 "start",
             ),
         )
+    } else if held_starts.is_empty() {
+        unheld(
+            scene.start(),
+            scene.start_fingers().unwrap_or_default(),
+            "start.fingers",
+        )
     } else if goals.is_empty() {
         no_plan(
             scene,
@@ -593,12 +599,6 @@ fn plan_eager(
                 scene.goal(),
                 "goal",
             ),
-        )
-    } else if held_starts.is_empty() {
-        unheld(
-            scene.start(),
-            scene.start_fingers().unwrap_or_default(),
-            "start.fingers",
         )
     } else if held_goals.is_empty() {
         unheld(
