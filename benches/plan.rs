@@ -26,7 +26,7 @@ fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);
     let solver = CountingSolver::new(Solver::default());
     let (world, states, planner) = (scene.world(), scene.states(), scene.planner());
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let poses = lattice::sample_poses(world, states, &cells).unwrap();
     let index = PoseIndex::new(&poses, scene.length_scale());
     let settings = GraphSettings {

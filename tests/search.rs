@@ -34,7 +34,7 @@ fn plan(scene: &Scene, mode: GraphMode, uninformed: bool) -> Plan {
 fn check_consistency(scene: &Scene) -> usize {
     let world = scene.world();
     let planner = scene.planner();
-    let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
+    let cells = lattice::finger_cells(world.object(), world.fingers()).unwrap();
     let solver = CountingSolver::new(Solver::Dense);
     let silent = gm_core::progress::Silent;
     let poses = lattice::sample_poses(world, scene.states(), &cells).unwrap();
@@ -71,7 +71,7 @@ fn check_consistency(scene: &Scene) -> usize {
         .map(|id| id.cells(n, cells.len()))
         .collect();
     let goals: Vec<u32> = goal_nodes.iter().map(|&id| graph.handle(id)).collect();
-    graph.set_goal(&goal_points);
+    graph.set_goal(&goal_points, None);
     let bound = GoalBound::new(
         world,
         &poses,

@@ -139,7 +139,7 @@ pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
     let scene = Scene::from_spec(plan.scene.clone())?;
     let solver = plan.stats.solver;
     let world = scene.world();
-    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers())?;
     let curves = TravelCurves::of_world(world, &cells);
     let mut out = Vec::with_capacity(1 + samples * plan.steps.len().saturating_sub(1));
     let mut notes = Vec::new();
@@ -288,7 +288,7 @@ fn finger_move_path(
     interior: usize,
 ) -> Result<Vec<crate::contact::finger::FingerPathPoint>> {
     let world = scene.world();
-    let cells = crate::lattice::finger_cells(world.object(), world.fingers().spacing())?;
+    let cells = crate::lattice::finger_cells(world.object(), world.fingers())?;
     let cell = |u: Real| nearest_cell(&cells, world.object().perimeter(), u);
     let (a, b) = (
         cell(prev.stability.fingers[j].u),
@@ -490,12 +490,15 @@ fn displaced(
             }
         })
         .collect();
+    // θ as the plan carries it: the step's lattice θ up to whole turns.
+    let mut at = pose.to_array();
+    at[2] += step.stability.pose[2] - b.theta;
     Ok(Sample {
         phase,
         kind: step.kind,
         s,
         t: phase as Real - 1.0 + s,
-        pose: pose.to_array(),
+        pose: at,
         fingers,
         path_found: true,
     })

@@ -7,6 +7,7 @@
 //!   penetration, overlap and gap checks of a configuration.
 //! - [`finger`]: a finger's cells along the boundary, its slides and rolls
 //!   to an adjacent cell and the path its contact point takes.
+//! - [`sweep`]: the continuous check of a displacement arc between its ends.
 //! - [`travel`]: where a lifted finger can travel during a regrasp, for the
 //!   planner's regrasp arcs and the exported paths alike.
 //!
@@ -18,10 +19,12 @@
 pub mod finger;
 pub mod geometry;
 pub mod state;
+pub mod sweep;
 pub mod travel;
 
 pub use geometry::{
     FingerPoint, GEOMETRY_TOLERANCE, GeometryFault, PlacedFinger, check_finger, check_finger_pair,
-    check_geometry, check_object, check_object_within,
+    check_geometry, check_object, check_object_within, neighbouring_cells,
 };
 pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};
+pub use sweep::check_sweep;

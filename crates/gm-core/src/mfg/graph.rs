@@ -140,6 +140,8 @@ pub struct Graph<'a> {
     both_ways: bool,
     /// Whether every finger set at every lattice point is evaluated.
     complete: bool,
+    /// The goal's finger cells ([`cells_code`]), when they are given.
+    goal_cells: Option<u64>,
     /// What was done.
     pub counts: Counts,
 }
@@ -181,6 +183,7 @@ impl<'a> Graph<'a> {
             goal_points: HashSet::default(),
             both_ways: false,
             complete: false,
+            goal_cells: None,
             counts: Counts {
                 valid: vec![0; states.len()],
                 ..Default::default()
@@ -228,9 +231,11 @@ impl<'a> Graph<'a> {
         self.cells.len()
     }
 
-    /// Marks the lattice points `points` as the goal's.
-    pub fn set_goal(&mut self, points: &[(u16, u32)]) {
+    /// Marks the lattice points `points` as the goal's, with the finger
+    /// cells `cells` (increasing) only when given (`goal.fingers`).
+    pub fn set_goal(&mut self, points: &[(u16, u32)], cells: Option<&[u16]>) {
         self.goal_points = points.iter().copied().collect();
+        self.goal_cells = cells.map(|c| cells_code(c, self.cells.len()));
     }
 
     /// Evaluates every finger set at `points` and returns the nodes there
@@ -808,7 +813,9 @@ impl Expand for Graph<'_> {
 
     fn is_goal(&self, n: u32) -> bool {
         let id = self.ids[n as usize];
-        id.hub == 0 && self.goal_points.contains(&(id.state, id.point))
+        id.hub == 0
+            && self.goal_points.contains(&(id.state, id.point))
+            && self.goal_cells.is_none_or(|c| id.cells == c)
     }
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {

@@ -37,7 +37,7 @@ pub(super) fn plan_states(
 ) -> Result<Plan> {
     let total = Instant::now();
     let budget = budget_for(scene, settings.graph)?;
-    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers().spacing())?;
+    let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers())?;
     let solver = &CountingSolver::new(settings.solver);
     let mut plan = attempt(scene, settings, &cells, solver, progress, deadline)?;
     plan.stats.search = match scene.planner().search {
@@ -223,9 +223,19 @@ fn endpoints(
     let d_min = scene.planner().d_min;
     let n = scene.world().fingers().count();
     let mut usable = Vec::new();
-    for (which, pose, status) in [
-        ("start", scene.start(), PlanStatus::InvalidStart),
-        ("goal", scene.goal(), PlanStatus::InvalidGoal),
+    for (which, pose, fingers, status) in [
+        (
+            "start",
+            scene.start(),
+            scene.start_fingers(),
+            PlanStatus::InvalidStart,
+        ),
+        (
+            "goal",
+            scene.goal(),
+            scene.goal_fingers(),
+            PlanStatus::InvalidGoal,
+        ),
     ] {
         let points = index.at(pose);
         let nodes = graph.nodes_at(&points)?;
@@ -240,10 +250,30 @@ fn endpoints(
             let reason = endpoint_reason(scene, cells, poses, &at, solver, pose, which);
             return Ok(Err(no_plan(scene, status, reason)));
         }
-        if which == "goal" {
-            graph.set_goal(&points);
+        // `start.fingers`, `goal.fingers`: only the nodes with those cells.
+        let held: Vec<Id> = ids
+            .into_iter()
+            .filter(|id| fingers.is_none_or(|f| id.cells(n, cells.len()) == f))
+            .collect();
+        if held.is_empty() {
+            let field = format!("{which}.fingers");
+            let reason = lattice::placement_reason(
+                scene.world(),
+                scene.states(),
+                poses,
+                &points,
+                cells,
+                fingers.unwrap_or_default(),
+                &field,
+                d_min,
+                solver,
+            );
+            return Ok(Err(no_plan(scene, PlanStatus::NoPath, reason)));
         }
-        usable.push(ids);
+        if which == "goal" {
+            graph.set_goal(&points, fingers);
+        }
+        usable.push(held);
     }
     let starts = usable[0].iter().map(|&id| graph.handle(id)).collect();
     let goal_sets = usable[1]
@@ -379,6 +409,7 @@ fn outcome_plan(
             arcs: path_arcs,
         } => {
             let mut plan = report(scene, cells, &path, &path_arcs, cost.sum, solver);
+            crate::plan::carry_theta(&mut plan.steps, scene.start().theta_deg);
             let gap = if cost.sum > 0.0 {
                 ((cost.sum - lower_bound.sum) / cost.sum).max(0.0)
             } else {

@@ -75,6 +75,10 @@ pub struct Scene {
     contact_graph: Option<ContactGraph>,
     start: Pose,
     goal: Pose,
+    start_fingers: Option<Vec<u16>>,
+    goal_fingers: Option<Vec<u16>>,
+    /// The cell centres' arc lengths of `start_fingers` and `goal_fingers`.
+    finger_positions: [Option<Vec<Real>>; 2],
 }
 
 impl Scene {
@@ -196,6 +200,24 @@ impl Scene {
     /// Goal pose of the object.
     pub fn goal(&self) -> &Pose {
         &self.goal
+    }
+
+    /// The finger cells (increasing) the plan must start with
+    /// (`start.fingers`), if given.
+    pub fn start_fingers(&self) -> Option<&[u16]> {
+        self.start_fingers.as_deref()
+    }
+
+    /// The finger cells (increasing) the plan must end with
+    /// (`goal.fingers`), if given.
+    pub fn goal_fingers(&self) -> Option<&[u16]> {
+        self.goal_fingers.as_deref()
+    }
+
+    /// The arc lengths of the cells of [`Scene::start_fingers`] (index 0) or
+    /// [`Scene::goal_fingers`] (index 1), increasing.
+    pub fn finger_positions(&self, end: usize) -> Option<&[Real]> {
+        self.finger_positions[end].as_deref()
     }
 
     /// Finds a state by name.
