@@ -5,7 +5,8 @@
 
 use gm_core::assess::{Configuration, configuration};
 use gm_core::certify::certify_plan;
-use gm_core::contact::{Axis, Coords};
+use gm_core::contact::{Axis, Coords, FingerPoint};
+use gm_core::graph;
 use gm_core::math::{Pose, Real, Vector, vector};
 use gm_core::plan::{Plan, StepKind};
 use gm_core::stability::robust::{Bound, Interval, Uncertainty, worst_margin};
@@ -524,4 +525,105 @@ fn bad_intervals_and_regions_name_their_key() {
         assert_eq!(e.field, field, "{key} = {value}: {e}");
         assert!(e.reason.contains(reason), "{key} = {value}: {}", e.reason);
     }
+}
+
+/// d by clarabel at every point of the path along which a plan's finger
+/// slide or roll `i` moves its finger, as the planner's finger-move test
+/// places them ([`gm_core::graph::finger_path_between`]), the moving finger
+/// sliding against its slip or sticking; `None` where the geometry fails.
+fn finger_path_margins(scene: &Scene, plan: &Plan, i: usize) -> Option<Vec<Real>> {
+    let world = scene.world();
+    let object = world.object();
+    let radius = world.fingers().radius();
+    let step = &plan.steps[i];
+    let f = step.finger_moved?;
+    let s = scene.state_index(&step.state).unwrap();
+    let base = scene.states()[s].lattice_coords(0);
+    let coords = Coords {
+        theta: step.coords.get("theta").copied().unwrap_or(base.theta),
+        slide: step.coords.get("slide").copied().or(base.slide),
+    };
+    let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
+    let before = plan.steps[i - 1].stability.fingers[f].u;
+    let conf = configuration(scene, s, &coords, &us, None, &[]).ok()?;
+    let a = FingerPoint::at(object, before)?;
+    let b = FingerPoint::at(object, us[f])?;
+    let forward = (b.u - a.u).rem_euclid(object.perimeter()) < 0.5 * object.perimeter();
+    let path = graph::finger_path_between(
+        object,
+        &a,
+        &b,
+        forward,
+        radius,
+        scene.planner().arc_samples,
+    )?;
+    let mut out = Vec::new();
+    let first = conf.pose.transform_point(path[0].point);
+    let last = conf.pose.transform_point(path[path.len() - 1].point);
+    for p in &path {
+        let point = conf.pose.transform_point(p.point);
+        let normal = -conf.pose.rotation().apply(p.outward);
+        let mut c = conf.contacts.clone();
+        let right = vector(normal.y, -normal.x);
+        c[conf.environment + f] = Contact {
+            point,
+            normal,
+            mode: if step.kind == StepKind::FingerSlide {
+                Mode::Slide {
+                    sigma: right.dot(last - first).signum(),
+                }
+            } else {
+                Mode::Stick
+            },
+            ..c[conf.environment + f]
+        };
+        let com = conf.pose.transform_point(world.object().center_of_mass());
+        out.push(stability_margin(&c, com, world.object().weight(), false).value());
+    }
+    Some(out)
+}
+
+#[test]
+fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
+    // The composite scene at μ_env 0.2 with walking fingers: a roll over a
+    // vertex whose interior is weaker than both its ends (the contact stays
+    // on the vertex while its normal turns).
+    let scene = example(
+        "slide-tumble-slide.toml",
+        &[
+            ("friction.environment", "0.2"),
+            ("fingers.spacing", "0.2"),
+            ("fingers.motion", r#"["slide", "roll"]"#),
+        ],
+    );
+    let p = plan(&scene);
+    let solver = Solver::Dense;
+    let cert = certify_plan(&p, &[], &solver).unwrap();
+    let mut weak = None;
+    for i in 1..p.steps.len() {
+        if !matches!(p.steps[i].kind, StepKind::FingerSlide | StepKind::FingerRoll) {
+            continue;
+        }
+        let m = finger_path_margins(&scene, &p, i).expect("the planner checked the path");
+        let least = m.iter().copied().fold(Real::INFINITY, Real::min);
+        let ends = m[0].min(m[m.len() - 1]);
+        // The certificate's d is the least over the path (and the node).
+        let d = cert.steps[i].d_worst.unwrap();
+        assert!(d <= least + 1e-6, "step {i}: {d} above the path's {least}");
+        assert!(d >= least.min(p.steps[i].stability.d.unwrap()) - 1e-6, "step {i}");
+        if least < ends - 1e-3 && weak.is_none() {
+            weak = Some((i, least, ends));
+        }
+    }
+    // The premise: a move whose interior is weaker than its ends.
+    let (i, least, ends) = weak.expect("a finger move weaker inside than at its ends");
+    // With d_min between the two, the ends hold and the move does not.
+    let d_min = 0.5 * (least + ends);
+    let o = [("planner.d_min".to_string(), format!("{d_min}"))];
+    let cert = certify_plan(&p, &o, &solver).unwrap();
+    assert!(!cert.steps[i].holds, "step {i} holds though its interior fails");
+    assert!(cert.steps[i].d_worst.unwrap() < d_min);
+    let node = p.steps[i].stability.d.unwrap();
+    assert!(node > d_min && ends > d_min, "{node} {ends} {d_min}");
+    assert!(!cert.holds);
 }

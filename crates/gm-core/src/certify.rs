@@ -14,21 +14,23 @@
 //!   ends and `planner.arc_samples` interior points, under the arc's motion
 //!   (environment contacts slide where the motion makes them slide);
 //! - a regrasp: the hold of the other fingers while the moved one is off;
-//! - a finger slide or roll: the end configuration with the moving finger
-//!   sliding against its slip (a slide) or sticking (a roll). The points in
-//!   between that the planner samples along the finger's path are not
-//!   checked again here.
+//! - a finger slide or roll: every point of the finger's path that the
+//!   planner's finger-move test checks (both ends, `planner.arc_samples`
+//!   interior points and where it reaches and leaves a vertex it rolls over:
+//!   [`crate::graph::finger_path_between`], placed and checked for geometry
+//!   by [`crate::graph::place_finger_path`]), the moving finger sliding
+//!   against its slip (a slide) or sticking (a roll), the others sticking.
 
 use serde::{Deserialize, Serialize};
 
 use crate::assess::{Configuration, configuration};
-use crate::contact::{Axis, Coords, FingerPoint};
+use crate::contact::{Axis, Coords, FingerPoint, PlacedFinger};
 use crate::error::Result;
 use crate::math::Real;
 use crate::plan::{Plan, Robust, StepKind};
 use crate::scene::{Scene, Uncertain};
 use crate::stability::robust::{Bound, Corner, Interval, Uncertainty, worst_margin};
-use crate::stability::{Mode, Solver};
+use crate::stability::{Contact, Mode, Solver};
 
 /// A plan's certificate over a box.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -177,6 +179,97 @@ fn configuration_margin(
     (d, r.at, r.bound)
 }
 
+/// The worst margins over `u` at every point of the path along which finger
+/// `f` moves from `before[f]` to `us[f]` (arc lengths; the other fingers at
+/// `us`), as the planner's finger-move test places them; one -∞ when the
+/// configuration or a point's geometry fails.
+#[allow(clippy::too_many_arguments)]
+fn finger_move_margins(
+    scene: &Scene,
+    u: &Uncertainty,
+    solver: &Solver,
+    s: usize,
+    coords: &Coords,
+    before: &[Real],
+    us: &[Real],
+    f: usize,
+    slide: bool,
+) -> Vec<(Real, Corner, Bound)> {
+    let world = scene.world();
+    let object = world.object();
+    let radius = world.fingers().radius();
+    let failed = || {
+        let at = Corner {
+            mu_environment: None,
+            mu_fingers: None,
+            weight: u.weight.lo,
+            center_of_mass: [u.centers[0].x, u.centers[0].y],
+        };
+        vec![(Real::NEG_INFINITY, at, Bound::Exact)]
+    };
+    let Ok(Configuration {
+        pose,
+        contacts,
+        environment,
+        ..
+    }) = configuration(scene, s, coords, us, None, &[])
+    else {
+        return failed();
+    };
+    let (Some(a), Some(b)) = (
+        before.get(f).and_then(|&v| FingerPoint::at(object, v)),
+        FingerPoint::at(object, us[f]),
+    ) else {
+        return failed();
+    };
+    // Adjacent cells: the move goes the short way round.
+    let perimeter = object.perimeter();
+    let forward = (b.u - a.u).rem_euclid(perimeter) < 0.5 * perimeter;
+    let samples = scene.planner().arc_samples;
+    let Some(path) = crate::graph::finger_path_between(object, &a, &b, forward, radius, samples)
+    else {
+        return failed();
+    };
+    let others: Vec<(usize, PlacedFinger)> = us
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != f)
+        .filter_map(|(j, &v)| Some((j, FingerPoint::at(object, v)?.placed(&pose, radius))))
+        .collect();
+    let Some(placed) = crate::graph::place_finger_path(world, &pose, f, &path, &others) else {
+        return failed();
+    };
+    let mode = if slide {
+        let last = placed.len() - 1;
+        Mode::Slide {
+            sigma: crate::graph::slide_sigma(
+                placed[0].inward,
+                placed[0].point,
+                placed[last].point,
+            ),
+        }
+    } else {
+        Mode::Stick
+    };
+    placed
+        .iter()
+        .map(|p| {
+            let mut c = contacts.clone();
+            c[environment + f] = Contact {
+                mode,
+                ..p.contact(world.fingers())
+            };
+            let r = worst_margin(solver, &c, environment, &pose, u, false);
+            let d = if r.bound == Bound::Refused {
+                Real::NEG_INFINITY
+            } else {
+                r.d
+            };
+            (d, r.at, r.bound)
+        })
+        .collect()
+}
+
 /// Checks every step of `plan` (a found plan of `scene`) over the box of
 /// `scene`'s world, as the module docs list; the range of μ_env is left out.
 pub fn certify(scene: &Scene, plan: &Plan, solver: &Solver) -> Certificate {
@@ -252,23 +345,12 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                     ));
                 }
             }
-            (StepKind::FingerSlide, Some((_, _, before))) => {
+            (StepKind::FingerSlide | StepKind::FingerRoll, Some((_, _, before))) => {
                 if let Some(f) = step.finger_moved {
-                    let pose = scene.states()[s].pose(object, &coords);
-                    let radius = world.fingers().radius();
-                    let ends = pose.and_then(|pose| {
-                        let a = FingerPoint::at(object, before[f])?.placed(&pose, radius);
-                        let b = FingerPoint::at(object, us[f])?.placed(&pose, radius);
-                        Some((a, b))
-                    });
-                    if let Some((a, b)) = ends {
-                        let mut modes = vec![Mode::Stick; us.len()];
-                        modes[f] = Mode::Slide {
-                            sigma: crate::graph::slide_sigma(b.inward, a.point, b.point),
-                        };
-                        take(configuration_margin(
-                            scene, u, solver, s, &coords, &us, None, &modes,
-                        ));
+                    let slide = step.kind == StepKind::FingerSlide;
+                    for m in finger_move_margins(scene, u, solver, s, &coords, before, &us, f, slide)
+                    {
+                        take(m);
                     }
                 }
             }

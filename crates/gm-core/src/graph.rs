@@ -1077,7 +1077,28 @@ pub fn finger_path(
     if !forward && adjacent_cell(from, false, c) != to || from == to {
         return None;
     }
-    let (a, b) = (&cells[from as usize], &cells[to as usize]);
+    finger_path_between(
+        object,
+        &cells[from as usize],
+        &cells[to as usize],
+        forward,
+        radius,
+        samples,
+    )
+}
+
+/// [`finger_path`] from the finger point `a` to `b`, forward (increasing
+/// u) or not: the points the finger-move test checks, also for certifying
+/// a plan's finger slides and rolls ([`crate::certify`]). `None` when the
+/// vertex between them is reflex.
+pub fn finger_path_between(
+    object: &crate::world::Object,
+    a: &FingerPoint,
+    b: &FingerPoint,
+    forward: bool,
+    radius: Real,
+    samples: usize,
+) -> Option<Vec<FingerPathPoint>> {
     let sign = if forward { 1.0 } else { -1.0 };
     let m = samples;
     let mut out = Vec::with_capacity(m + 4);
@@ -1177,6 +1198,40 @@ pub fn slide_sigma(inward: Vector, a: Vector, b: Vector) -> Real {
     crate::math::right_of(inward).dot(b - a).signum()
 }
 
+/// The finger labelled `k` placed at each point of `path` (object frame) at
+/// the object's `pose`, or `None` where the geometry fails at one of them:
+/// the disk against the environment and `max_gap`, and against the other
+/// fingers `others` (label, placed). The points [`test_finger_move`]
+/// checks, and [`crate::certify`] with it.
+pub fn place_finger_path(
+    world: &World,
+    pose: &Pose,
+    k: usize,
+    path: &[FingerPathPoint],
+    others: &[(usize, PlacedFinger)],
+) -> Option<Vec<PlacedFinger>> {
+    let rotation = pose.rotation();
+    let mut placed = Vec::with_capacity(path.len());
+    for p in path {
+        let point = pose.transform_point(p.point);
+        let outward = rotation.apply(p.outward);
+        let f = PlacedFinger {
+            point,
+            center: point + outward * world.fingers.radius,
+            inward: -outward,
+        };
+        if contact::check_finger(world, pose, k, &f).is_err()
+            || others
+                .iter()
+                .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())
+        {
+            return None;
+        }
+        placed.push(f);
+    }
+    Some(placed)
+}
+
 /// Tests the arc on which the finger at cell `set[k]` of the finger set
 /// `set` (increasing cells) at lattice point `sample` moves to the adjacent
 /// cell `to`, the object and the other fingers still: shared by both graph
@@ -1239,25 +1294,9 @@ pub fn test_finger_move(
             (l, placed)
         })
         .collect();
-    let rotation = pose.rotation();
-    let mut placed = Vec::with_capacity(path.len());
-    for p in &path {
-        let point = pose.transform_point(p.point);
-        let outward = rotation.apply(p.outward);
-        let f = PlacedFinger {
-            point,
-            center: point + outward * fingers.radius,
-            inward: -outward,
-        };
-        if contact::check_finger(world, pose, k, &f).is_err()
-            || others
-                .iter()
-                .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())
-        {
-            return none;
-        }
-        placed.push(f);
-    }
+    let Some(placed) = place_finger_path(world, pose, k, &path, &others) else {
+        return none;
+    };
     let sigma = slide_sigma(
         placed[0].inward,
         placed[0].point,

@@ -464,8 +464,18 @@ impl CountingSolver {
             );
             return self.margin(&c, point, u.weight.lo, with_forces);
         }
-        let m =
-            robust::worst_margin(&self.solver, contacts, environment, pose, u, with_forces).margin;
+        // A corner without balance fails the configuration whatever the
+        // others give: stop there.
+        let m = robust::worst_margin_until(
+            &self.solver,
+            contacts,
+            environment,
+            pose,
+            u,
+            with_forces,
+            Some(Real::NEG_INFINITY),
+        )
+        .margin;
         if m.fallback {
             self.fallbacks.fetch_add(1, Ordering::Relaxed);
         }

@@ -45,6 +45,28 @@
 //! [`DISK_SIDES`]-gon circumscribed about the disk: a superset, so sound
 //! but slightly conservative (at most 1/cos(π/16) - 1 ≈ 2 % further out).
 //!
+//! # Fact 2b: of the centres, only world x matters; two decide
+//! Balance about the world origin reads Σ f_i = W ŷ and Σ p_i × f_i =
+//! W c_x: gravity -W ŷ at c has moment c × (-W ŷ) = -W c_x, so
+//! only the world x-coordinate of c enters (the LP is solved about c for
+//! scaling, which changes no feasible force). So D at weight W is a
+//! concave function g_W(x) of c_x alone (Fact 2 on the line m = W x). For
+//! the vertices r_k of R with world x-coordinates x_k, x_lo = min x_k and
+//! x_hi = max x_k, write x_k = (1-t) x_lo + t x_hi with t ∈ [0, 1]; then
+//! g_W(x_k) ≥ (1-t) g_W(x_lo) + t g_W(x_hi) ≥ min(g_W(x_lo), g_W(x_hi)).
+//! So the least over the region at each weight (and each value of μ,
+//! for which the same holds) is at the vertex of least or of greatest
+//! world x: two LPs per weight, not |R|, exactly. The other vertices are
+//! solved only where that interpolation bound is within [`TIE_MARGIN`] of
+//! the worst d so far (a near-tie, such as a D flat in c_x): there the
+//! corner whose forces are reported is chosen among the near-equal LP
+//! values as the full enumeration chooses it (the first least in a fixed
+//! order). Skipping a vertex never lowers the least, so the skip is sound
+//! whatever the LPs' rounding; the margin only serves to pick the same
+//! corner. For the piece LP (below) at a fixed weight the bound holds for
+//! every μ of the piece, so pieces at the two extreme centres bound the
+//! least over all of them: the piece LP runs at those two only.
+//!
 //! # Fact 3: one sliding contact, the interval ends decide exactly
 //! Let the contacts of one coefficient μ be sliding contacts whose friction
 //! wrench per unit normal force, w_t = (σ t, (p - o) × σ t), is the same
@@ -100,6 +122,12 @@ pub const MAX_PIECES: usize = 32;
 
 /// The largest balance residual, in weights, of a piece LP's forces.
 pub const PIECE_RESIDUAL: Real = 1e-7;
+
+/// In weights: a centre of mass other than the two extremes of world x is
+/// solved when its interpolation bound (Fact 2b) is within this of the
+/// worst d so far. Far above the LPs' rounding, so that a centre the bound
+/// skips is one whose own LP would not have been the least either.
+pub const TIE_MARGIN: Real = 1e-7;
 
 /// A closed interval `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -164,18 +192,28 @@ impl Uncertainty {
             && self.centers.len() == 1
     }
 
-    /// The corners (W, c) of Fact 2, c in the object frame.
-    fn loads(&self) -> Vec<(Real, Vector)> {
-        let weights: &[Real] = if self.weight.is_point() {
-            &[self.weight.lo]
+    /// The weights of Fact 2's corners: the interval's ends.
+    fn weights(&self) -> Vec<Real> {
+        if self.weight.is_point() {
+            vec![self.weight.lo]
         } else {
-            &[self.weight.lo, self.weight.hi]
-        };
-        weights
-            .iter()
-            .flat_map(|&w| self.centers.iter().map(move |&c| (w, c)))
-            .collect()
+            vec![self.weight.lo, self.weight.hi]
+        }
     }
+}
+
+/// The indices of the first point of least x and the first of greatest x.
+fn extremes(points: &[Vector]) -> (usize, usize) {
+    let (mut left, mut right) = (0, 0);
+    for (k, p) in points.iter().enumerate() {
+        if p.x < points[left].x {
+            left = k;
+        }
+        if p.x > points[right].x {
+            right = k;
+        }
+    }
+    (left, right)
 }
 
 /// The vertices of the regular [`DISK_SIDES`]-gon circumscribed about the
@@ -342,10 +380,17 @@ pub fn worst_margin(
     worst_margin_until(solver, contacts, environment, pose, u, with_forces, None)
 }
 
-/// [`worst_margin`], stopping at the first corner (in a fixed order) whose
-/// d is at most `stop`, if given: the configuration fails there whatever
-/// the others give, and its d is then that corner's, an upper bound of the
-/// least.
+/// [`worst_margin`], stopping at the first corner evaluated whose d is at
+/// most `stop`, if given: the configuration fails there whatever the others
+/// give, and its d is then that corner's, an upper bound of the least. The
+/// planner stops at -∞ (no balance at some corner: nothing is lower).
+///
+/// The corners are evaluated as Fact 2b of the module docs allows: at each
+/// weight and value of μ first the two centres of mass with the least and
+/// the greatest world x, then any other centre only where the
+/// interpolation bound does not clear the worst d so far by
+/// [`TIE_MARGIN`]. The worst corner reported is the first least in the
+/// order weight, centre, μ_env, μ_fingers among those evaluated.
 pub fn worst_margin_until(
     solver: &Solver,
     contacts: &[Contact],
@@ -364,41 +409,112 @@ pub fn worst_margin_until(
         .iter()
         .filter(|k| matches!(k, Kind::Pieces(_)))
         .count();
-    let mut fallback = false;
-    // (d, corner, margin) of the worst corner so far.
-    let mut worst: Option<(Real, Corner, Margin)> = None;
-    let mut lower: Option<(Real, Corner)> = None;
-    let single =
-        pieces == 0 && u.loads().len() * kinds[0].values().len() * kinds[1].values().len() == 1;
-    let stopped = |worst: &Option<(Real, Corner, Margin)>| {
-        stop.is_some_and(|s| worst.as_ref().is_some_and(|(d, ..)| *d <= s))
+    let weights = u.weights();
+    let mus: Vec<(Option<Real>, Option<Real>)> = kinds[0]
+        .values()
+        .into_iter()
+        .flat_map(|e| kinds[1].values().into_iter().map(move |f| (e, f)))
+        .collect();
+    let points: Vec<Vector> = u.centers.iter().map(|&c| pose.transform_point(c)).collect();
+    let (left, right) = extremes(&points);
+    // Solved first, in the table's order.
+    let mut sides = vec![left.min(right), left.max(right)];
+    sides.dedup();
+    let (nk, nm) = (points.len(), mus.len());
+    let single = pieces == 0 && weights.len() * nk * nm == 1;
+    let index = |w: usize, k: usize, j: usize| (w * nk + k) * nm + j;
+    let corner = |w: usize, k: usize, j: usize| Corner {
+        mu_environment: mus[j].0.or(env.first().map(|c| c.mu)),
+        mu_fingers: mus[j].1.or(fingers.first().map(|c| c.mu)),
+        weight: weights[w],
+        center_of_mass: [u.centers[k].x, u.centers[k].y],
     };
-    'loads: for (weight, center) in u.loads() {
-        let point = pose.transform_point(center);
-        for mu_env in kinds[0].values() {
-            for mu_f in kinds[1].values() {
-                let c = with_mu(contacts, environment, mu_env, mu_f);
-                // With one corner and no pieces its LP is the answer: solve
-                // it with the forces at once.
-                let m = solver.margin(&c, point, weight, with_forces && single);
-                fallback |= m.fallback;
-                let corner = Corner {
-                    mu_environment: mu_env.or(env.first().map(|c| c.mu)),
-                    mu_fingers: mu_f.or(fingers.first().map(|c| c.mu)),
-                    weight,
-                    center_of_mass: [center.x, center.y],
-                };
-                if worst.as_ref().is_none_or(|(d, ..)| m.value() < *d) {
-                    worst = Some((m.value(), corner, m));
-                }
-                if stopped(&worst) {
-                    break 'loads;
+    let mut fallback = false;
+    // The corners' margins, in the order weight, centre, μ; `None` where
+    // not evaluated.
+    let mut table: Vec<Option<Margin>> = vec![None; weights.len() * nk * nm];
+    let mut worst = Real::INFINITY;
+    let mut stopped = false;
+    let mut solve = |w: usize, k: usize, j: usize, table: &mut Vec<Option<Margin>>| {
+        let c = with_mu(contacts, environment, mus[j].0, mus[j].1);
+        // With one corner and no pieces its LP is the answer: solve it with
+        // the forces at once.
+        let m = solver.margin(&c, points[k], weights[w], with_forces && single);
+        fallback |= m.fallback;
+        let d = m.value();
+        table[index(w, k, j)] = Some(m);
+        d
+    };
+    // The centres of least and greatest world x decide (Fact 2b).
+    'ends: for w in 0..weights.len() {
+        for &k in &sides {
+            for j in 0..nm {
+                let d = solve(w, k, j, &mut table);
+                worst = worst.min(d);
+                if stop.is_some_and(|s| d <= s) {
+                    stopped = true;
+                    break 'ends;
                 }
             }
         }
-        if pieces == 1 && worst.as_ref().is_some_and(|(d, ..)| *d > u.d_min) {
+    }
+    // Any other centre only where its interpolation bound does not clear
+    // the worst so far: there a near-tie is decided as the LPs decide it.
+    let span = points[right].x - points[left].x;
+    'rest: for w in 0..weights.len() {
+        if stopped {
+            break;
+        }
+        let tie = TIE_MARGIN * weights[w];
+        for k in (0..nk).filter(|k| !sides.contains(k)) {
+            let t = if span > 0.0 {
+                ((points[k].x - points[left].x) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            for j in 0..nm {
+                let value = |k: usize| table[index(w, k, j)].as_ref().map_or(Real::NAN, |m| m.value());
+                let (a, b) = (value(left), value(right));
+                let needed = if a.is_finite() && b.is_finite() {
+                    (1.0 - t) * a + t * b <= worst + tie
+                } else {
+                    true
+                };
+                if needed {
+                    let d = solve(w, k, j, &mut table);
+                    worst = worst.min(d);
+                    if stop.is_some_and(|s| d <= s) {
+                        stopped = true;
+                        break 'rest;
+                    }
+                }
+            }
+        }
+    }
+    // The worst corner: the first least in the order of the table.
+    let mut least: Option<(Real, usize)> = None;
+    // Per weight and centre, the least d of the loads up to it: the piece
+    // LP runs at a load whose corners so far all exceed d_min.
+    let mut lower: Option<(Real, Corner)> = None;
+    for w in 0..weights.len() {
+        for k in 0..nk {
+            for j in 0..nm {
+                if let Some(m) = &table[index(w, k, j)] {
+                    if least.is_none_or(|(d, _)| m.value() < d) {
+                        least = Some((m.value(), index(w, k, j)));
+                    }
+                }
+            }
+            if pieces != 1
+                || stopped
+                || !sides.contains(&k)
+                || least.is_none_or(|(d, _)| d <= u.d_min)
+            {
+                continue;
+            }
             // The piece LP over the one coefficient outside Facts 1 and 3,
-            // at each value of the other that decides (Fact 1 or 3 for fixed μ).
+            // at each value of the other that decides (Fact 1 or 3 for
+            // fixed μ); at the extreme centres only (Fact 2b).
             let (p, other) = if matches!(kinds[0], Kind::Pieces(_)) {
                 (0, 1)
             } else {
@@ -407,6 +523,7 @@ pub fn worst_margin_until(
             let Kind::Pieces(interval) = kinds[p] else {
                 unreachable!("one coefficient takes pieces")
             };
+            let (point, weight, center) = (points[k], weights[w], u.centers[k]);
             for v in kinds[other].values() {
                 let (mu_env, mu_f) = if p == 0 { (None, v) } else { (v, None) };
                 let c = with_mu(contacts, environment, mu_env, mu_f);
@@ -434,7 +551,10 @@ pub fn worst_margin_until(
             }
         }
     }
-    let (corner_d, corner_at, m) = worst.expect("at least one load and one value");
+    let (corner_d, i) = least.expect("at least one corner is evaluated");
+    let (w, k, j) = (i / (nk * nm), (i / nm) % nk, i % nm);
+    let corner_at = corner(w, k, j);
+    let m = table[i].take().expect("the least is evaluated");
     let (bound, d, at) = match lower {
         Some((b, at_b)) if b < corner_d => (Bound::Lower, b, at_b),
         _ if pieces == 2 => (Bound::Refused, corner_d, corner_at),
