@@ -168,6 +168,80 @@ fn weight_and_centre_of_mass_the_vertices_decide() {
 }
 
 #[test]
+fn of_the_centres_only_world_x_matters_and_its_extremes_decide() {
+    // A box on two corners with two fingers, turned by 0.6 rad, and an
+    // irregular region: the premise of Fact 2b (the same d for centres of
+    // equal world x), then the least over the region's vertices by clarabel
+    // against worst_margin, which solves only the extremes of world x.
+    let pose = Pose::from_array([0.3, -0.2, 0.6]);
+    let contacts = [
+        floor(-2.0, Mode::Stick),
+        floor(2.0, Mode::Stick),
+        finger(vector(-2.0, 1.2), vector(1.0, 0.0)),
+        finger(vector(0.5, 2.0), vector(0.0, -1.0)),
+    ];
+    let d_at = |c: Vector, w: Real| reference(&contacts, 2, 0.5, 0.5, c, w);
+    for (a, b) in [(vector(0.2, 0.3), vector(0.2, 1.7)), (vector(-0.6, 0.9), vector(-0.6, 0.1))] {
+        assert!((d_at(a, 1.0) - d_at(b, 1.0)).abs() < 1e-7, "{a:?} {b:?}");
+    }
+    let region: Vec<Vector> = (0..9)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as Real / 9.0;
+            let r = 0.4 + 0.15 * (3.0 * a).cos();
+            vector(0.1 + r * a.cos(), 1.0 + 0.8 * r * a.sin())
+        })
+        .collect();
+    for weight in [Interval::point(1.0), Interval::new(0.6, 2.5)] {
+        let u = Uncertainty {
+            weight,
+            centers: region.clone(),
+            ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
+        };
+        let identity = Pose::from_array([0.0; 3]);
+        let world = turned_contacts(&contacts, &pose);
+        for (c, p) in [(&contacts[..], identity), (&world[..], pose)] {
+            let r = worst_margin(&Solver::Dense, c, 2, &p, &u, false);
+            assert_eq!(r.bound, Bound::Exact);
+            let all = region
+                .iter()
+                .flat_map(|&v| [weight.lo, weight.hi].map(|w| (v, w)))
+                .map(|(v, w)| reference(c, 2, 0.5, 0.5, p.transform_point(v), w))
+                .fold(Real::INFINITY, Real::min);
+            assert!((r.d - all).abs() < 1e-7, "{} against {all}", r.d);
+            // The two vertices of least and greatest world x alone give it
+            // (where d is flat in x another may be reported, at the same d).
+            let by_x = |sign: Real| {
+                region
+                    .iter()
+                    .copied()
+                    .min_by(|a, b| {
+                        (sign * p.transform_point(*a).x).total_cmp(&(sign * p.transform_point(*b).x))
+                    })
+                    .unwrap()
+            };
+            let ends = [by_x(1.0), by_x(-1.0)]
+                .iter()
+                .flat_map(|&v| [weight.lo, weight.hi].map(|w| (v, w)))
+                .map(|(v, w)| reference(c, 2, 0.5, 0.5, p.transform_point(v), w))
+                .fold(Real::INFINITY, Real::min);
+            assert!((ends - all).abs() < 1e-7, "{ends} against {all}");
+        }
+    }
+}
+
+/// `contacts` (object frame) in the world at `pose`.
+fn turned_contacts(contacts: &[Contact], pose: &Pose) -> Vec<Contact> {
+    contacts
+        .iter()
+        .map(|c| Contact {
+            point: pose.transform_point(c.point),
+            normal: pose.rotation().apply(c.normal),
+            ..*c
+        })
+        .collect()
+}
+
+#[test]
 fn one_sliding_contact_the_ends_decide() {
     // A box sliding right on its two floor corners (one friction wrench) and
     // pushed by a finger low on its left face: too little μ and the finger

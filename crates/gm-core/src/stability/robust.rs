@@ -63,9 +63,10 @@
 //! values as the full enumeration chooses it (the first least in a fixed
 //! order). Skipping a vertex never lowers the least, so the skip is sound
 //! whatever the LPs' rounding; the margin only serves to pick the same
-//! corner. For the piece LP (below) at a fixed weight the bound holds for
-//! every μ of the piece, so pieces at the two extreme centres bound the
-//! least over all of them: the piece LP runs at those two only.
+//! corner. Where a coefficient takes the piece LP (below), whose bounds
+//! are not exact values of D, every centre is solved and bounded as
+//! without Fact 2b, so that the bound and its corner stay those of the
+//! full enumeration.
 //!
 //! # Fact 3: one sliding contact, the interval ends decide exactly
 //! Let the contacts of one coefficient μ be sliding contacts whose friction
@@ -389,7 +390,8 @@ pub fn worst_margin(
 /// weight and value of μ first the two centres of mass with the least and
 /// the greatest world x, then any other centre only where the
 /// interpolation bound does not clear the worst d so far by
-/// [`TIE_MARGIN`]. The worst corner reported is the first least in the
+/// [`TIE_MARGIN`] (every centre where a coefficient takes pieces). The
+/// worst corner reported is the first least in the
 /// order weight, centre, μ_env, μ_fingers among those evaluated.
 pub fn worst_margin_until(
     solver: &Solver,
@@ -475,7 +477,7 @@ pub fn worst_margin_until(
             for j in 0..nm {
                 let value = |k: usize| table[index(w, k, j)].as_ref().map_or(Real::NAN, |m| m.value());
                 let (a, b) = (value(left), value(right));
-                let needed = if a.is_finite() && b.is_finite() {
+                let needed = if pieces != 1 && a.is_finite() && b.is_finite() {
                     (1.0 - t) * a + t * b <= worst + tie
                 } else {
                     true
@@ -505,16 +507,12 @@ pub fn worst_margin_until(
                     }
                 }
             }
-            if pieces != 1
-                || stopped
-                || !sides.contains(&k)
-                || least.is_none_or(|(d, _)| d <= u.d_min)
-            {
+            if pieces != 1 || stopped || least.is_none_or(|(d, _)| d <= u.d_min) {
                 continue;
             }
             // The piece LP over the one coefficient outside Facts 1 and 3,
             // at each value of the other that decides (Fact 1 or 3 for
-            // fixed μ); at the extreme centres only (Fact 2b).
+            // fixed μ).
             let (p, other) = if matches!(kinds[0], Kind::Pieces(_)) {
                 (0, 1)
             } else {
