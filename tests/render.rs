@@ -595,3 +595,64 @@ fn non_convex_outlines_are_drawn_as_they_are_not_as_their_hulls() {
         .unwrap();
     assert_eq!(vertices.len(), 8);
 }
+
+/// examples/tumbling.toml planned at `mu_env` (TOML: a number or an interval).
+fn tumbling(mu_env: &str) -> Plan {
+    let scene = Scene::from_toml_file_with(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/tumbling.toml"),
+        &[("friction.environment".to_string(), mu_env.to_string())],
+    )
+    .expect("the example loads");
+    let plan =
+        gm_core::planner::plan(&scene, &PlanSettings::default(), &Silent).expect("planning runs");
+    assert_eq!(plan.status, PlanStatus::Found, "{:?}", plan.reason);
+    plan
+}
+
+#[test]
+fn a_certificate_is_drawn_when_the_plan_has_one_and_only_then() {
+    let settings = RenderSettings::default();
+    // Planned over μ_env [0.4, 0.5]: every step holds over the box.
+    let boxed = tumbling("[0.4, 0.5]");
+    let cert = boxed.summary.certificate.as_ref().expect("a box gives one");
+    assert!(cert.holds && cert.mu_environment_range.is_some());
+    let svg = render::svg(&boxed, &settings);
+    assert!(svg.contains("certificate: holds over μ_env [0.4, 0.5]"), "no headline");
+    let fig = render::figure(&boxed, &settings);
+    let panels = svg.matches("box: holds, worst d ").count();
+    assert!(panels > 0 && panels >= fig.steps.len().min(1));
+    assert!(!svg.contains("box: FAILS"));
+    // Each step's text is its own certificate: the worst d and where.
+    for s in &fig.steps {
+        let r = boxed.steps[s.index].robust.as_ref().unwrap();
+        let [head, at] = s.robust.clone().expect("each step has one");
+        assert!(head.contains(&format!("{:.4}", r.d_worst.unwrap()).trim_end_matches('0').to_string()));
+        assert!(at.contains("μ_env 0.4"), "{at}");
+    }
+    let html = render::html(&boxed, &settings);
+    assert!(html.contains(r#"id="step-robust""#) && html.contains("certificate: holds"));
+    assert!(html.contains(r#""robust":{"#));
+
+    // No box: neither picture says anything of one.
+    let plain = slide_tumble_slide();
+    assert!(plain.summary.certificate.is_none());
+    let svg = render::svg(plain, &settings);
+    assert!(!svg.contains("certificate:") && !svg.contains("box: "));
+    let html = render::html(plain, &settings);
+    assert!(!html.contains(r#"id="step-robust""#) && !html.contains("certificate:"));
+    assert!(!html.contains(r#""robust":"#));
+
+    // The μ 0.5 plan certified over [0.2, 0.5] fails on some steps, drawn
+    // as failing, at the low end.
+    let mut plan = tumbling("0.5");
+    let o = [("friction.environment".to_string(), "[0.2, 0.5]".to_string())];
+    let mut cert = gm_core::certify::certify_plan(&plan, &o, &plan.stats.solver).unwrap();
+    assert!(!cert.holds);
+    for (s, r) in plan.steps.iter_mut().zip(std::mem::take(&mut cert.steps)) {
+        s.robust = Some(r);
+    }
+    plan.summary.certificate = Some(cert);
+    let svg = render::svg(&plan, &RenderSettings { stride: Some(1), ..settings.clone() });
+    assert!(svg.contains("certificate: fails over μ_env [0.2, 0.5]"));
+    assert!(svg.contains("box: FAILS, worst d ") && svg.contains("at μ_env 0.2,"));
+}

@@ -884,6 +884,9 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
             plan.summary.steps,
             plan.summary.cost.unwrap_or(Real::NAN)
         );
+        if let Some(cert) = gm_core::certify::plan_certificate(&plan) {
+            outln!(out, "certificate: {}", cert.summary());
+        }
     }
     for s in &st.states {
         outln!(

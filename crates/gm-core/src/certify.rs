@@ -52,7 +52,9 @@ pub struct Certificate {
     pub weight: [Real; 2],
     /// The centres of mass whose corners decide (object frame).
     pub center_of_mass: Vec<[Real; 2]>,
-    /// Each step's worst margin, in plan order.
+    /// Each step's worst margin, in plan order (empty inside a plan's
+    /// summary, whose steps carry their own: [`plan_certificate`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub steps: Vec<Robust>,
     /// The largest interval `[lo, hi]` of μ_env around its nominal value
     /// over which the whole plan holds (the other parameters as in the box),
@@ -90,7 +92,10 @@ impl Certificate {
                 "s"
             },
         );
-        if let (Some(i), Some(step)) = (self.worst_step, self.worst_step.map(|i| &self.steps[i])) {
+        if let (Some(i), Some(step)) = (
+            self.worst_step,
+            self.worst_step.and_then(|i| self.steps.get(i)),
+        ) {
             let at = &step.at;
             let mut place = Vec::new();
             if let Some(m) = at.mu_environment {
@@ -400,15 +405,27 @@ pub fn certify_plan(
 ) -> Result<Certificate> {
     let base = Scene::from_spec(plan.scene.clone())?;
     let scene = Scene::from_toml_str_with(&base.to_toml_string(), None, overrides)?;
-    let mut cert = certify(&scene, plan, solver);
     let nominal = base.spec().friction.environment.nominal();
+    Ok(certify_with_range(&scene, plan, nominal, solver))
+}
+
+/// [`certify`] and the largest interval of μ_env around `nominal` over
+/// which the whole plan holds, by bisection on the certified test at each
+/// end (the planner's certificate, [`certify_plan`]'s after its overrides).
+pub fn certify_with_range(
+    scene: &Scene,
+    plan: &Plan,
+    nominal: Real,
+    solver: &Solver,
+) -> Certificate {
+    let mut cert = certify(scene, plan, solver);
     let u = scene.world().uncertainty().clone();
     let holds_over = |lo: Real, hi: Real| {
         let b = Uncertainty {
             mu_environment: Some(Interval::new(lo, hi)),
             ..u.clone()
         };
-        certify_box(&scene, plan, &b, solver).holds
+        certify_box(scene, plan, &b, solver).holds
     };
     if holds_over(nominal, nominal) {
         // Low end: holds over [lo, nominal] is monotone in lo.
@@ -444,7 +461,15 @@ pub fn certify_plan(
         cert.mu_environment_range = Some([lo, good_hi]);
         cert.range_capped = capped;
     }
-    Ok(cert)
+    cert
+}
+
+/// The certificate of a plan as its summary and steps hold it (planned over
+/// a box), its steps filled in; `None` without one.
+pub fn plan_certificate(plan: &Plan) -> Option<Certificate> {
+    let mut cert = plan.summary.certificate.clone()?;
+    cert.steps = plan.steps.iter().filter_map(|s| s.robust.clone()).collect();
+    (cert.steps.len() == plan.steps.len()).then_some(cert)
 }
 
 /// `true` when the spec gives any interval or centre-of-mass region.

@@ -276,6 +276,12 @@ pub struct Summary {
     /// when the scene gives X_regr; without it, paths compare as the pair
     /// (`regrasps`, Σ c_disp) and this is Σ c_disp alone. `None` without a plan.
     pub cost: Option<Real>,
+    /// Where the scene gives intervals or a centre-of-mass region: whether
+    /// the plan holds over that box, its worst d and where, and the largest
+    /// interval of μ_env around the nominal over which it holds
+    /// ([`crate::certify`]); the steps' own parts are each step's `robust`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<crate::certify::Certificate>,
 }
 
 /// Statistics of one planning run.

@@ -281,10 +281,12 @@ fn plan_states(
     }
     .to_string();
     if crate::certify::has_box(scene) && plan.status == PlanStatus::Found {
-        let cert = crate::certify::certify(scene, &plan, &settings.solver);
-        for (step, r) in plan.steps.iter_mut().zip(cert.steps) {
+        let nominal = scene.spec().friction.environment.nominal();
+        let mut cert = crate::certify::certify_with_range(scene, &plan, nominal, &settings.solver);
+        for (step, r) in plan.steps.iter_mut().zip(std::mem::take(&mut cert.steps)) {
             step.robust = Some(r);
         }
+        plan.summary.certificate = Some(cert);
     }
     plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
     plan.stats.fallbacks = solver.fallbacks();
@@ -972,6 +974,7 @@ fn no_plan(scene: &Scene, status: PlanStatus, reason: String) -> Plan {
             finger_rolls: 0,
             steps: 0,
             cost: None,
+            certificate: None,
         },
         stats: empty_stats(),
         steps: Vec::new(),
@@ -1095,6 +1098,7 @@ fn report(
             finger_rolls,
             steps: steps.len().saturating_sub(1),
             cost: Some(cost),
+            certificate: None,
         },
         stats: empty_stats(),
         steps,

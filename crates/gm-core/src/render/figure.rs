@@ -232,6 +232,11 @@ pub struct FigureStep {
     /// The move of a finger slide or roll step.
     #[serde(default)]
     pub finger_move: Option<FingerMoveFigure>,
+    /// Where the plan was certified over a box: whether the step holds over
+    /// it and its worst d, e.g. `box: holds, worst d 0.0501`, and where,
+    /// e.g. `at μ_env 0.2, weight 1, c (0, 0)`.
+    #[serde(default)]
+    pub robust: Option<[String; 2]>,
 }
 
 /// A finger sliding or rolling along the object, drawn as its old place
@@ -432,6 +437,7 @@ impl Figure {
             finger_rolls: 0,
             steps: 0,
             cost: None,
+            certificate: None,
         };
         let (status, reason, summary) = match &head {
             Head::Plan {
@@ -670,6 +676,7 @@ impl Figure {
                     forces_shown,
                     regrasp,
                     finger_move,
+                    robust: s.robust.as_ref().map(robust_text),
                 }
             })
             .collect();
@@ -766,6 +773,10 @@ impl Figure {
                 number_text(cost, 3),
             );
             let mut lines = vec![format!("{figures} ({terms})")];
+            if let Some(mut cert) = summary.certificate.clone() {
+                cert.steps = steps.iter().filter_map(|s| s.robust.clone()).collect();
+                lines.extend(wrap(&format!("certificate: {}", cert.summary()), 130));
+            }
             if figure_steps
                 .iter()
                 .any(|s| s.forces_shown == ForcesShown::Motion)
@@ -1066,6 +1077,37 @@ fn drawn_steps(kinds: &[StepKind], stride: usize) -> Vec<usize> {
                 || matches!(kinds[i], StepKind::Regrasp | StepKind::Transition)
         })
         .collect()
+}
+
+/// A step's certificate in two short lines: whether it holds over the box
+/// and its worst d, then where that lies.
+fn robust_text(r: &crate::plan::Robust) -> [String; 2] {
+    let d = r.d_worst.map_or("no equilibrium".to_string(), |d| number_text(d, 4));
+    let mut at = Vec::new();
+    if let Some(m) = r.at.mu_environment {
+        at.push(format!("μ_env {}", number_text(m, 3)));
+    }
+    if let Some(m) = r.at.mu_fingers {
+        at.push(format!("μ_f {}", number_text(m, 3)));
+    }
+    at.push(format!("W {}", number_text(r.at.weight, 3)));
+    at.push(format!(
+        "c ({}, {})",
+        number_text(r.at.center_of_mass[0], 3),
+        number_text(r.at.center_of_mass[1], 3)
+    ));
+    [
+        format!(
+            "box: {}, worst d {d}{}",
+            if r.holds { "holds" } else { "FAILS" },
+            if r.bound == crate::stability::robust::Bound::Exact {
+                String::new()
+            } else {
+                format!(" ({})", r.bound.as_str())
+            }
+        ),
+        format!("at {}", at.join(", ")),
+    ]
 }
 
 /// "every 3rd step, with ...", for captions.

@@ -61,6 +61,15 @@ pub(super) fn page(plan: &Plan, fig: &Figure) -> String {
             ("H", &h),
             ("BACKGROUND", &background),
             ("TRAIL", &trail),
+            // The certificate's row, only for a plan certified over a box.
+            (
+                "ROBUST",
+                if plan.summary.certificate.is_some() {
+                    "<dt>box</dt><dd id=\"step-robust\">-</dd>\n"
+                } else {
+                    ""
+                },
+            ),
             ("DATA", &json),
             ("SCRIPT", include_str!("page.js")),
         ],

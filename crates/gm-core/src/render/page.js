@@ -55,6 +55,24 @@
       ? fmt(moving.d, 4) + " moving (" + fmt(step.d, 4) + " static)"
       : fmt(step.d, 4);
     $("step-cost").textContent = fmt(step.cost, 4);
+    // Planned over a box: whether the step holds over it, its worst d and where.
+    const robust = $("step-robust");
+    if (robust) {
+      const r = step.robust;
+      if (!r) {
+        robust.textContent = "-";
+      } else {
+        const at = [];
+        if (r.at.mu_environment !== null && r.at.mu_environment !== undefined) at.push("\u03bc_env " + fmt(r.at.mu_environment, 3));
+        if (r.at.mu_fingers !== null && r.at.mu_fingers !== undefined) at.push("\u03bc_f " + fmt(r.at.mu_fingers, 3));
+        at.push("W " + fmt(r.at.weight, 3));
+        at.push("c (" + fmt(r.at.center_of_mass[0], 3) + ", " + fmt(r.at.center_of_mass[1], 3) + ")");
+        robust.textContent =
+          (r.holds ? "holds" : "FAILS") + ", worst d " + (r.d_worst === null ? "no equilibrium" : fmt(r.d_worst, 4)) +
+          (r.bound === "exact" ? "" : " (" + r.bound + ")") + " at " + at.join(", ");
+        robust.className = r.holds ? "" : "fails";
+      }
+    }
     $("step-pose").textContent =
       "x " + fmt(step.pose[0], 3) + ", y " + fmt(step.pose[1], 3) + ", \u03b8 " + fmt(step.pose[2], 1) + "\u00b0";
     const body = document.querySelector("#forces tbody");

@@ -22,6 +22,8 @@ macro_rules! put {
     }};
 }
 
+/// A step's certificate that fails over the box.
+const FAILS: &str = "#b3261e";
 /// Height of a panel's caption, pixels.
 const CAPTION: Real = 20.0;
 pub(super) const FONT: &str = "system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif";
@@ -536,6 +538,22 @@ fn panel_layer(out: &mut String, fig: &Figure, view: &View, step: &FigureStep) {
         );
     }
     step_layer(out, fig, view, step);
+    if let Some(lines) = &step.robust {
+        // The step's certificate over the box, at the panel's foot.
+        let colour = if lines[0].contains("holds") {
+            fig.colours.muted.as_str()
+        } else {
+            FAILS
+        };
+        for (k, l) in lines.iter().enumerate() {
+            put!(
+                out,
+                r#"<text x="4" y="{:.1}" class="small robust" style="fill:{colour}">{}</text>"#,
+                view.h - 18.0 + 13.0 * k as Real,
+                escape(l)
+            );
+        }
+    }
     out.push_str("</g>");
 }
 
