@@ -617,7 +617,10 @@ fn a_certificate_is_drawn_when_the_plan_has_one_and_only_then() {
     let cert = boxed.summary.certificate.as_ref().expect("a box gives one");
     assert!(cert.holds && cert.mu_environment_range.is_some());
     let svg = render::svg(&boxed, &settings);
-    assert!(svg.contains("certificate: holds over μ_env [0.4, 0.5]"), "no headline");
+    assert!(
+        svg.contains("certificate: holds over μ_env [0.4, 0.5]"),
+        "no headline"
+    );
     let fig = render::figure(&boxed, &settings);
     let panels = svg.matches("box: holds, worst d ").count();
     assert!(panels > 0 && panels >= fig.steps.len().min(1));
@@ -626,7 +629,13 @@ fn a_certificate_is_drawn_when_the_plan_has_one_and_only_then() {
     for s in &fig.steps {
         let r = boxed.steps[s.index].robust.as_ref().unwrap();
         let [head, at] = s.robust.clone().expect("each step has one");
-        assert!(head.contains(&format!("{:.4}", r.d_worst.unwrap()).trim_end_matches('0').to_string()));
+        assert!(
+            head.contains(
+                &format!("{:.4}", r.d_worst.unwrap())
+                    .trim_end_matches('0')
+                    .to_string()
+            )
+        );
         assert!(at.contains("μ_env 0.4"), "{at}");
     }
     let html = render::html(&boxed, &settings);
@@ -652,7 +661,13 @@ fn a_certificate_is_drawn_when_the_plan_has_one_and_only_then() {
         s.robust = Some(r);
     }
     plan.summary.certificate = Some(cert);
-    let svg = render::svg(&plan, &RenderSettings { stride: Some(1), ..settings.clone() });
+    let svg = render::svg(
+        &plan,
+        &RenderSettings {
+            stride: Some(1),
+            ..settings.clone()
+        },
+    );
     assert!(svg.contains("certificate: fails over μ_env [0.2, 0.5]"));
     assert!(svg.contains("box: FAILS, worst d ") && svg.contains("at μ_env 0.2,"));
 }

@@ -181,7 +181,10 @@ fn of_the_centres_only_world_x_matters_and_its_extremes_decide() {
         finger(vector(0.5, 2.0), vector(0.0, -1.0)),
     ];
     let d_at = |c: Vector, w: Real| reference(&contacts, 2, 0.5, 0.5, c, w);
-    for (a, b) in [(vector(0.2, 0.3), vector(0.2, 1.7)), (vector(-0.6, 0.9), vector(-0.6, 0.1))] {
+    for (a, b) in [
+        (vector(0.2, 0.3), vector(0.2, 1.7)),
+        (vector(-0.6, 0.9), vector(-0.6, 0.1)),
+    ] {
         assert!((d_at(a, 1.0) - d_at(b, 1.0)).abs() < 1e-7, "{a:?} {b:?}");
     }
     let region: Vec<Vector> = (0..9)
@@ -215,7 +218,8 @@ fn of_the_centres_only_world_x_matters_and_its_extremes_decide() {
                     .iter()
                     .copied()
                     .min_by(|a, b| {
-                        (sign * p.transform_point(*a).x).total_cmp(&(sign * p.transform_point(*b).x))
+                        (sign * p.transform_point(*a).x)
+                            .total_cmp(&(sign * p.transform_point(*b).x))
                     })
                     .unwrap()
             };
@@ -623,14 +627,8 @@ fn finger_path_margins(scene: &Scene, plan: &Plan, i: usize) -> Option<Vec<Real>
     let a = FingerPoint::at(object, before)?;
     let b = FingerPoint::at(object, us[f])?;
     let forward = (b.u - a.u).rem_euclid(object.perimeter()) < 0.5 * object.perimeter();
-    let path = graph::finger_path_between(
-        object,
-        &a,
-        &b,
-        forward,
-        radius,
-        scene.planner().arc_samples,
-    )?;
+    let path =
+        graph::finger_path_between(object, &a, &b, forward, radius, scene.planner().arc_samples)?;
     let mut out = Vec::new();
     let first = conf.pose.transform_point(path[0].point);
     let last = conf.pose.transform_point(path[path.len() - 1].point);
@@ -675,7 +673,10 @@ fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
     let cert = certify_plan(&p, &[], &solver).unwrap();
     let mut weak = None;
     for i in 1..p.steps.len() {
-        if !matches!(p.steps[i].kind, StepKind::FingerSlide | StepKind::FingerRoll) {
+        if !matches!(
+            p.steps[i].kind,
+            StepKind::FingerSlide | StepKind::FingerRoll
+        ) {
             continue;
         }
         let m = finger_path_margins(&scene, &p, i).expect("the planner checked the path");
@@ -684,7 +685,10 @@ fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
         // The certificate's d is the least over the path (and the node).
         let d = cert.steps[i].d_worst.unwrap();
         assert!(d <= least + 1e-6, "step {i}: {d} above the path's {least}");
-        assert!(d >= least.min(p.steps[i].stability.d.unwrap()) - 1e-6, "step {i}");
+        assert!(
+            d >= least.min(p.steps[i].stability.d.unwrap()) - 1e-6,
+            "step {i}"
+        );
         if least < ends - 1e-3 && weak.is_none() {
             weak = Some((i, least, ends));
         }
@@ -695,7 +699,10 @@ fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
     let d_min = 0.5 * (least + ends);
     let o = [("planner.d_min".to_string(), format!("{d_min}"))];
     let cert = certify_plan(&p, &o, &solver).unwrap();
-    assert!(!cert.steps[i].holds, "step {i} holds though its interior fails");
+    assert!(
+        !cert.steps[i].holds,
+        "step {i} holds though its interior fails"
+    );
     assert!(cert.steps[i].d_worst.unwrap() < d_min);
     let node = p.steps[i].stability.d.unwrap();
     assert!(node > d_min && ends > d_min, "{node} {ends} {d_min}");

@@ -247,11 +247,7 @@ fn finger_move_margins(
     let mode = if slide {
         let last = placed.len() - 1;
         Mode::Slide {
-            sigma: crate::graph::slide_sigma(
-                placed[0].inward,
-                placed[0].point,
-                placed[last].point,
-            ),
+            sigma: crate::graph::slide_sigma(placed[0].inward, placed[0].point, placed[last].point),
         }
     } else {
         Mode::Stick
@@ -284,12 +280,48 @@ pub fn certify(scene: &Scene, plan: &Plan, solver: &Solver) -> Certificate {
 /// [`certify`] with the box `u`.
 fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> Certificate {
     let world = scene.world();
+    let d_min = scene.planner().d_min;
+    let steps: Vec<Robust> = (0..plan.steps.len())
+        .map(|i| certify_step(scene, plan, i, u, solver))
+        .collect();
+    let worst_step = steps
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            let v = |r: &Robust| r.d_worst.unwrap_or(Real::NEG_INFINITY);
+            v(a.1).total_cmp(&v(b.1))
+        })
+        .map(|(i, _)| i);
+    let range = |i: Option<Interval>, nominal: Real| i.map_or([nominal; 2], |i| [i.lo, i.hi]);
+    Certificate {
+        holds: !steps.is_empty() && steps.iter().all(|s| s.holds),
+        d_min,
+        d_worst: worst_step.and_then(|i| steps[i].d_worst),
+        worst_step,
+        mu_environment: range(u.mu_environment, world.mu_environment()),
+        mu_fingers: range(u.mu_fingers, world.fingers().mu()),
+        weight: [u.weight.lo, u.weight.hi],
+        center_of_mass: u.centers.iter().map(|c| [c.x, c.y]).collect(),
+        steps,
+        mu_environment_range: None,
+        range_capped: false,
+    }
+}
+
+/// Step `i` of `plan` over `u`, as the module docs list.
+fn certify_step(scene: &Scene, plan: &Plan, i: usize, u: &Uncertainty, solver: &Solver) -> Robust {
+    let world = scene.world();
     let object = world.object();
     let d_min = scene.planner().d_min;
     let arc_samples = scene.planner().arc_samples;
-    let mut steps = Vec::with_capacity(plan.steps.len());
-    let mut prev: Option<(usize, Coords, Vec<Real>)> = None;
-    for step in &plan.steps {
+    let step = &plan.steps[i];
+    let prev: Option<(usize, Coords, Vec<Real>)> = i.checked_sub(1).map(|j| {
+        let p = &plan.steps[j];
+        let s = scene.state_index(&p.state).unwrap_or(0);
+        let us = p.stability.fingers.iter().map(|f| f.u).collect();
+        (s, step_coords(scene, s, &p.coords), us)
+    });
+    {
         let s = scene.state_index(&step.state).unwrap_or(0);
         let coords = step_coords(scene, s, &step.coords);
         let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
@@ -353,7 +385,8 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
             (StepKind::FingerSlide | StepKind::FingerRoll, Some((_, _, before))) => {
                 if let Some(f) = step.finger_moved {
                     let slide = step.kind == StepKind::FingerSlide;
-                    for m in finger_move_margins(scene, u, solver, s, &coords, before, &us, f, slide)
+                    for m in
+                        finger_move_margins(scene, u, solver, s, &coords, before, &us, f, slide)
                     {
                         take(m);
                     }
@@ -362,36 +395,47 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
             _ => {}
         }
         let (d, at, bound) = worst;
-        steps.push(Robust {
+        Robust {
             d_worst: d.is_finite().then_some(d),
             at,
             bound,
             holds: d > d_min && bound != Bound::Refused,
-        });
-        prev = Some((s, coords, us));
+        }
     }
-    let worst_step = steps
-        .iter()
-        .enumerate()
-        .min_by(|a, b| {
-            let v = |r: &Robust| r.d_worst.unwrap_or(Real::NEG_INFINITY);
-            v(a.1).total_cmp(&v(b.1))
-        })
-        .map(|(i, _)| i);
-    let range = |i: Option<Interval>, nominal: Real| i.map_or([nominal; 2], |i| [i.lo, i.hi]);
-    Certificate {
-        holds: !steps.is_empty() && steps.iter().all(|s| s.holds),
-        d_min,
-        d_worst: worst_step.and_then(|i| steps[i].d_worst),
-        worst_step,
-        mu_environment: range(u.mu_environment, world.mu_environment()),
-        mu_fingers: range(u.mu_fingers, world.fingers().mu()),
-        weight: [u.weight.lo, u.weight.hi],
-        center_of_mass: u.centers.iter().map(|c| [c.x, c.y]).collect(),
-        steps,
-        mu_environment_range: None,
-        range_capped: false,
+}
+
+/// Whether every step of `plan` holds over `u`, whose μ_env is an
+/// interval, stopping at the first that does not: the step that failed
+/// last (`last`) is tried first, and a step `known` to hold over an
+/// interval of μ_env containing this one is not checked again (a
+/// certificate over a box covers every box inside it).
+fn holds_over_box(
+    scene: &Scene,
+    plan: &Plan,
+    u: &Uncertainty,
+    solver: &Solver,
+    known: &mut [Option<Interval>],
+    last: &mut Option<usize>,
+) -> bool {
+    let Some(mu) = u.mu_environment else {
+        return certify_box(scene, plan, u, solver).holds;
+    };
+    let covered = |k: &Option<Interval>| k.is_some_and(|k| k.lo <= mu.lo && mu.hi <= k.hi);
+    let first = *last;
+    let order = first
+        .into_iter()
+        .chain((0..plan.steps.len()).filter(|&i| Some(i) != first));
+    for i in order {
+        if covered(&known[i]) {
+            continue;
+        }
+        if !certify_step(scene, plan, i, u, solver).holds {
+            *last = Some(i);
+            return false;
+        }
+        known[i] = Some(mu);
     }
+    !plan.steps.is_empty()
 }
 
 /// [`certify`] of `plan` against its own scene with `overrides` set (as
@@ -420,12 +464,14 @@ pub fn certify_with_range(
 ) -> Certificate {
     let mut cert = certify(scene, plan, solver);
     let u = scene.world().uncertainty().clone();
-    let holds_over = |lo: Real, hi: Real| {
+    let mut known = vec![None; plan.steps.len()];
+    let mut last = None;
+    let mut holds_over = |lo: Real, hi: Real| {
         let b = Uncertainty {
             mu_environment: Some(Interval::new(lo, hi)),
             ..u.clone()
         };
-        certify_box(scene, plan, &b, solver).holds
+        holds_over_box(scene, plan, &b, solver, &mut known, &mut last)
     };
     if holds_over(nominal, nominal) {
         // Low end: holds over [lo, nominal] is monotone in lo.

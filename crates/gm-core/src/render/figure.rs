@@ -1082,7 +1082,9 @@ fn drawn_steps(kinds: &[StepKind], stride: usize) -> Vec<usize> {
 /// A step's certificate in two short lines: whether it holds over the box
 /// and its worst d, then where that lies.
 fn robust_text(r: &crate::plan::Robust) -> [String; 2] {
-    let d = r.d_worst.map_or("no equilibrium".to_string(), |d| number_text(d, 4));
+    let d = r
+        .d_worst
+        .map_or("no equilibrium".to_string(), |d| number_text(d, 4));
     let mut at = Vec::new();
     if let Some(m) = r.at.mu_environment {
         at.push(format!("μ_env {}", number_text(m, 3)));

@@ -475,7 +475,11 @@ pub fn worst_margin_until(
                 0.0
             };
             for j in 0..nm {
-                let value = |k: usize| table[index(w, k, j)].as_ref().map_or(Real::NAN, |m| m.value());
+                let value = |k: usize| {
+                    table[index(w, k, j)]
+                        .as_ref()
+                        .map_or(Real::NAN, |m| m.value())
+                };
                 let (a, b) = (value(left), value(right));
                 let needed = if pieces != 1 && a.is_finite() && b.is_finite() {
                     (1.0 - t) * a + t * b <= worst + tie
