@@ -505,10 +505,10 @@ pub fn worst_margin_until(
     for w in 0..weights.len() {
         for k in 0..nk {
             for j in 0..nm {
-                if let Some(m) = &table[index(w, k, j)] {
-                    if least.is_none_or(|(d, _)| m.value() < d) {
-                        least = Some((m.value(), index(w, k, j)));
-                    }
+                if let Some(m) = &table[index(w, k, j)]
+                    && least.is_none_or(|(d, _)| m.value() < d)
+                {
+                    least = Some((m.value(), index(w, k, j)));
                 }
             }
             if pieces != 1 || stopped || least.is_none_or(|(d, _)| d <= u.d_min) {
