@@ -5,8 +5,8 @@ For each example: `gm plan` at the scene's own values and at
 friction.environment = 0.8 mu, then with friction.environment =
 [0.8 mu, mu] (against planning at 0.8 mu, whose plan a box whose low end
 decides must match), with that and object.weight = [0.9 W, 1.1 W] (against
-the same), and with a centre-of-mass region of radius 2 % of the object's
-size (against the scene's own values). Prints the median total seconds of
+the same), with the weight interval alone and with a centre-of-mass region
+of radius 2 % of the object's size (both against the scene's own values). Prints the median total seconds of
 `repeats` runs of each, the ratio and the regrasps found (`-`: no plan or
 a scene error).
 
@@ -40,7 +40,7 @@ def run(scene, sets):
 
 
 def main():
-    print(f"{'example':34} {'nominal':>10} {'at 0.8 mu':>10} {'mu box':>16} {'mu+W box':>16} {'CoM region':>16}")
+    print(f"{'example':34} {'nominal':>10} {'at 0.8 mu':>10} {'mu box':>16} {'mu+W box':>16} {'W box':>16} {'CoM region':>16}")
     for scene in sorted((ROOT / "examples").glob("*.toml")):
         spec = tomllib.loads(scene.read_text())
         mu = spec["friction"]["environment"]
@@ -49,17 +49,19 @@ def main():
         ys = [v[1] for v in spec["object"]["vertices"]]
         size = max(max(xs) - min(xs), max(ys) - min(ys))
         box = ("friction.environment", f"[{0.8 * mu:.4f}, {mu}]")
+        weights = ("object.weight", f"[{0.9 * w:.4f}, {1.1 * w:.4f}]")
         cases = [
             [],
             [("friction.environment", f"{0.8 * mu:.4f}")],
             [box],
-            [box, ("object.weight", f"[{0.9 * w:.4f}, {1.1 * w:.4f}]")],
+            [box, weights],
+            [weights],
             [("object.center_of_mass_region", f"{0.02 * size:.4f}")],
         ]
         results = [run(scene, c) for c in cases]
         own, low = results[0][0], results[1][0]
         cells = [f"{own:6.3f} r{results[0][1]:>2}", f"{low:6.3f} r{results[1][1]:>2}"]
-        for (t, r), base in zip(results[2:], [low, low, own]):
+        for (t, r), base in zip(results[2:], [low, low, own, own]):
             cells.append(f"{t:7.3f} {t / base:4.1f}x r{r:>2}")
         print(f"{scene.name:34} " + " ".join(f"{c:>10}" for c in cells[:2]) + " " + " ".join(f"{c:>16}" for c in cells[2:]))
 
