@@ -537,6 +537,40 @@ fn sliding_plans_hold_by_sampling() {
 }
 
 #[test]
+fn a_region_across_a_notch_is_outside_the_object() {
+    // The tumbling box with a narrow slot cut down from its top at
+    // x in [0.3, 0.4], to y = -0.5. The region, a band across the slot, has
+    // every vertex and edge midpoint inside the box and no corner of the
+    // box inside it, yet it is not inside: the slot's sides cross it.
+    let path = format!(
+        "{}/../../examples/tumbling.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let notched = "[[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.4, 1.0], [0.4, -0.5], [0.3, -0.5], [0.3, 1.0], [-2.0, 1.0]]";
+    let set = |region: &str| {
+        vec![
+            ("object.vertices".to_string(), notched.to_string()),
+            ("object.center_of_mass_region".to_string(), region.to_string()),
+        ]
+    };
+    let across = "[[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]]";
+    let err = Scene::from_toml_file_with(&path, &set(across)).expect_err("across the slot");
+    let Error::Scene(e) = err else {
+        panic!("{err}")
+    };
+    assert_eq!(e.field, "object.center_of_mass_region");
+    assert!(e.reason.contains("passes through the region"), "{}", e.reason);
+    // Below the slot the same band is inside, and so is one touching the
+    // slot's bottom from below.
+    for inside in [
+        "[[-1.0, -0.9], [1.0, -0.9], [1.0, -0.7], [-1.0, -0.7]]",
+        "[[-1.0, -0.7], [1.0, -0.7], [1.0, -0.5], [-1.0, -0.5]]",
+    ] {
+        Scene::from_toml_file_with(&path, &set(inside)).expect(inside);
+    }
+}
+
+#[test]
 fn bad_intervals_and_regions_name_their_key() {
     let cases = [
         (

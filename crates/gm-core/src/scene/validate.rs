@@ -1079,8 +1079,11 @@ fn center_of_mass_region(
             v
         }
     };
-    // Inside: every vertex and edge midpoint inside the object, and no object
-    // vertex (a reflex corner reaching in) strictly inside the region.
+    // Inside, exactly: a convex region R lies in the (closed) object P when
+    // one interior point of R is in P and no edge of P meets R's interior:
+    // then int R, connected and disjoint from P's boundary, lies in int P,
+    // so R lies in P. The vertex and midpoint tests and the corner test come
+    // first only for their clearer messages; the edge test decides.
     let n = region.len();
     for i in 0..n {
         for p in [region[i], 0.5 * (region[i] + region[(i + 1) % n])] {
@@ -1113,7 +1116,55 @@ fn center_of_mass_region(
             ),
         ));
     }
+    let m = object.vertices.len();
+    if let Some(k) = (0..m).find(|&k| {
+        meets_interior(
+            &region,
+            object.vertices[k],
+            object.vertices[(k + 1) % m],
+            tol,
+        )
+    }) {
+        let (a, b) = (object.vertices[k], object.vertices[(k + 1) % m]);
+        return Err(SceneError::new(
+            field,
+            format!(
+                "the object's edge from [{}, {}] to [{}, {}] passes through the region",
+                a.x, a.y, b.x, b.y
+            ),
+        ));
+    }
+    if !inside(crate::polygon::centroid(&region)) {
+        return Err(SceneError::new(field, "the region lies outside the object"));
+    }
     Ok((center, region))
+}
+
+/// Whether the segment from `p` to `q` meets the interior of the convex
+/// counter-clockwise polygon `region`, shrunk by `tol` (touching its
+/// boundary does not count): the segment clipped to each edge's open inner
+/// half-plane (Cyrus-Beck) keeps a piece. Written here because parry's
+/// intersection tests take closed shapes, where touching counts.
+fn meets_interior(region: &[Vector], p: Vector, q: Vector, tol: Real) -> bool {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let n = region.len();
+    for i in 0..n {
+        let (a, b) = (region[i], region[(i + 1) % n]);
+        let len = (b - a).length();
+        // Signed distance inside the edge, less tol, at the segment's ends.
+        let g0 = crate::math::cross(b - a, p - a) / len - tol;
+        let g1 = crate::math::cross(b - a, q - a) / len - tol;
+        match (g0 > 0.0, g1 > 0.0) {
+            (false, false) => return false,
+            (true, true) => {}
+            (true, false) => hi = Real::min(hi, g0 / (g0 - g1)),
+            (false, true) => lo = Real::max(lo, g0 / (g0 - g1)),
+        }
+        if lo >= hi {
+            return false;
+        }
+    }
+    lo < hi
 }
 
 fn points(field: &str, raw: &[[Real; 2]]) -> Result<Vec<Vector>, SceneError> {
