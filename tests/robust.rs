@@ -550,7 +550,10 @@ fn a_region_across_a_notch_is_outside_the_object() {
     let set = |region: &str| {
         vec![
             ("object.vertices".to_string(), notched.to_string()),
-            ("object.center_of_mass_region".to_string(), region.to_string()),
+            (
+                "object.center_of_mass_region".to_string(),
+                region.to_string(),
+            ),
         ]
     };
     let across = "[[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]]";
@@ -559,7 +562,11 @@ fn a_region_across_a_notch_is_outside_the_object() {
         panic!("{err}")
     };
     assert_eq!(e.field, "object.center_of_mass_region");
-    assert!(e.reason.contains("passes through the region"), "{}", e.reason);
+    assert!(
+        e.reason.contains("passes through the region"),
+        "{}",
+        e.reason
+    );
     // Below the slot the same band is inside, and so is one touching the
     // slot's bottom from below.
     for inside in [
