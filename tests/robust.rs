@@ -5,7 +5,8 @@
 
 use gm_core::assess::{Configuration, configuration};
 use gm_core::certify::certify_plan;
-use gm_core::contact::{Axis, Coords};
+use gm_core::contact::finger;
+use gm_core::contact::{Axis, Coords, FingerPoint};
 use gm_core::math::{Pose, Real, Vector, vector};
 use gm_core::plan::{Plan, StepKind};
 use gm_core::stability::robust::{Bound, Interval, Uncertainty, worst_margin};
@@ -164,6 +165,84 @@ fn weight_and_centre_of_mass_the_vertices_decide() {
     // region matters.
     let nominal = reference(&contacts, 2, 0.5, 0.5, vector(0.0, 1.0), 1.0);
     assert!(nominal > r.d + 1e-3);
+}
+
+#[test]
+fn of_the_centres_only_world_x_matters_and_its_extremes_decide() {
+    // A box on two corners with two fingers, turned by 0.6 rad, and an
+    // irregular region: the premise of Fact 2b (the same d for centres of
+    // equal world x), then the least over the region's vertices by clarabel
+    // against worst_margin, which solves only the extremes of world x.
+    let pose = Pose::from_array([0.3, -0.2, 0.6]);
+    let contacts = [
+        floor(-2.0, Mode::Stick),
+        floor(2.0, Mode::Stick),
+        finger(vector(-2.0, 1.2), vector(1.0, 0.0)),
+        finger(vector(0.5, 2.0), vector(0.0, -1.0)),
+    ];
+    let d_at = |c: Vector, w: Real| reference(&contacts, 2, 0.5, 0.5, c, w);
+    for (a, b) in [
+        (vector(0.2, 0.3), vector(0.2, 1.7)),
+        (vector(-0.6, 0.9), vector(-0.6, 0.1)),
+    ] {
+        assert!((d_at(a, 1.0) - d_at(b, 1.0)).abs() < 1e-7, "{a:?} {b:?}");
+    }
+    let region: Vec<Vector> = (0..9)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as Real / 9.0;
+            let r = 0.4 + 0.15 * (3.0 * a).cos();
+            vector(0.1 + r * a.cos(), 1.0 + 0.8 * r * a.sin())
+        })
+        .collect();
+    for weight in [Interval::point(1.0), Interval::new(0.6, 2.5)] {
+        let u = Uncertainty {
+            weight,
+            centers: region.clone(),
+            ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
+        };
+        let identity = Pose::from_array([0.0; 3]);
+        let world = turned_contacts(&contacts, &pose);
+        for (c, p) in [(&contacts[..], identity), (&world[..], pose)] {
+            let r = worst_margin(&Solver::Dense, c, 2, &p, &u, false);
+            assert_eq!(r.bound, Bound::Exact);
+            let all = region
+                .iter()
+                .flat_map(|&v| [weight.lo, weight.hi].map(|w| (v, w)))
+                .map(|(v, w)| reference(c, 2, 0.5, 0.5, p.transform_point(v), w))
+                .fold(Real::INFINITY, Real::min);
+            assert!((r.d - all).abs() < 1e-7, "{} against {all}", r.d);
+            // The two vertices of least and greatest world x alone give it
+            // (where d is flat in x another may be reported, at the same d).
+            let by_x = |sign: Real| {
+                region
+                    .iter()
+                    .copied()
+                    .min_by(|a, b| {
+                        (sign * p.transform_point(*a).x)
+                            .total_cmp(&(sign * p.transform_point(*b).x))
+                    })
+                    .unwrap()
+            };
+            let ends = [by_x(1.0), by_x(-1.0)]
+                .iter()
+                .flat_map(|&v| [weight.lo, weight.hi].map(|w| (v, w)))
+                .map(|(v, w)| reference(c, 2, 0.5, 0.5, p.transform_point(v), w))
+                .fold(Real::INFINITY, Real::min);
+            assert!((ends - all).abs() < 1e-7, "{ends} against {all}");
+        }
+    }
+}
+
+/// `contacts` (object frame) in the world at `pose`.
+fn turned_contacts(contacts: &[Contact], pose: &Pose) -> Vec<Contact> {
+    contacts
+        .iter()
+        .map(|c| Contact {
+            point: pose.transform_point(c.point),
+            normal: pose.rotation().apply(c.normal),
+            ..*c
+        })
+        .collect()
 }
 
 #[test]
@@ -458,6 +537,47 @@ fn sliding_plans_hold_by_sampling() {
 }
 
 #[test]
+fn a_region_across_a_notch_is_outside_the_object() {
+    // The tumbling box with a narrow slot cut down from its top at
+    // x in [0.3, 0.4], to y = -0.5. The region, a band across the slot, has
+    // every vertex and edge midpoint inside the box and no corner of the
+    // box inside it, yet it is not inside: the slot's sides cross it.
+    let path = format!(
+        "{}/../../examples/tumbling.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let notched = "[[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.4, 1.0], [0.4, -0.5], [0.3, -0.5], [0.3, 1.0], [-2.0, 1.0]]";
+    let set = |region: &str| {
+        vec![
+            ("object.vertices".to_string(), notched.to_string()),
+            (
+                "object.center_of_mass_region".to_string(),
+                region.to_string(),
+            ),
+        ]
+    };
+    let across = "[[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]]";
+    let err = Scene::from_toml_file_with(&path, &set(across)).expect_err("across the slot");
+    let Error::Scene(e) = err else {
+        panic!("{err}")
+    };
+    assert_eq!(e.field, "object.center_of_mass_region");
+    assert!(
+        e.reason.contains("passes through the region"),
+        "{}",
+        e.reason
+    );
+    // Below the slot the same band is inside, and so is one touching the
+    // slot's bottom from below.
+    for inside in [
+        "[[-1.0, -0.9], [1.0, -0.9], [1.0, -0.7], [-1.0, -0.7]]",
+        "[[-1.0, -0.7], [1.0, -0.7], [1.0, -0.5], [-1.0, -0.5]]",
+    ] {
+        Scene::from_toml_file_with(&path, &set(inside)).expect(inside);
+    }
+}
+
+#[test]
 fn bad_intervals_and_regions_name_their_key() {
     let cases = [
         (
@@ -524,4 +644,108 @@ fn bad_intervals_and_regions_name_their_key() {
         assert_eq!(e.field, field, "{key} = {value}: {e}");
         assert!(e.reason.contains(reason), "{key} = {value}: {}", e.reason);
     }
+}
+
+/// d by clarabel at every point of the path along which a plan's finger
+/// slide or roll `i` moves its finger, as the planner's finger-move test
+/// places them ([`gm_core::contact::finger::finger_path_between`]), the moving finger
+/// sliding against its slip or sticking; `None` where the geometry fails.
+fn finger_path_margins(scene: &Scene, plan: &Plan, i: usize) -> Option<Vec<Real>> {
+    let world = scene.world();
+    let object = world.object();
+    let radius = world.fingers().radius();
+    let step = &plan.steps[i];
+    let f = step.finger_moved?;
+    let s = scene.state_index(&step.state).unwrap();
+    let base = scene.states()[s].lattice_coords(0);
+    let coords = Coords {
+        theta: step.coords.get("theta").copied().unwrap_or(base.theta),
+        slide: step.coords.get("slide").copied().or(base.slide),
+    };
+    let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
+    let before = plan.steps[i - 1].stability.fingers[f].u;
+    let conf = configuration(scene, s, &coords, &us, None, &[]).ok()?;
+    let a = FingerPoint::at(object, before)?;
+    let b = FingerPoint::at(object, us[f])?;
+    let forward = (b.u - a.u).rem_euclid(object.perimeter()) < 0.5 * object.perimeter();
+    let path =
+        finger::finger_path_between(object, &a, &b, forward, radius, scene.planner().arc_samples)?;
+    let mut out = Vec::new();
+    let first = conf.pose.transform_point(path[0].point);
+    let last = conf.pose.transform_point(path[path.len() - 1].point);
+    for p in &path {
+        let point = conf.pose.transform_point(p.point);
+        let normal = -conf.pose.rotation().apply(p.outward);
+        let mut c = conf.contacts.clone();
+        let right = vector(normal.y, -normal.x);
+        c[conf.environment + f] = Contact {
+            point,
+            normal,
+            mode: if step.kind == StepKind::FingerSlide {
+                Mode::Slide {
+                    sigma: right.dot(last - first).signum(),
+                }
+            } else {
+                Mode::Stick
+            },
+            ..c[conf.environment + f]
+        };
+        let com = conf.pose.transform_point(world.object().center_of_mass());
+        out.push(stability_margin(&c, com, world.object().weight(), false).value());
+    }
+    Some(out)
+}
+
+#[test]
+fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
+    // The composite scene at μ_env 0.2 with walking fingers: a roll over a
+    // vertex whose interior is weaker than both its ends (the contact stays
+    // on the vertex while its normal turns).
+    let scene = example(
+        "slide-tumble-slide.toml",
+        &[
+            ("friction.environment", "0.2"),
+            ("fingers.spacing", "0.2"),
+            ("fingers.motion", r#"["slide", "roll"]"#),
+        ],
+    );
+    let p = plan(&scene);
+    let solver = Solver::Dense;
+    let cert = certify_plan(&p, &[], &solver).unwrap();
+    let mut weak = None;
+    for i in 1..p.steps.len() {
+        if !matches!(
+            p.steps[i].kind,
+            StepKind::FingerSlide | StepKind::FingerRoll
+        ) {
+            continue;
+        }
+        let m = finger_path_margins(&scene, &p, i).expect("the planner checked the path");
+        let least = m.iter().copied().fold(Real::INFINITY, Real::min);
+        let ends = m[0].min(m[m.len() - 1]);
+        // The certificate's d is the least over the path (and the node).
+        let d = cert.steps[i].d_worst.unwrap();
+        assert!(d <= least + 1e-6, "step {i}: {d} above the path's {least}");
+        assert!(
+            d >= least.min(p.steps[i].stability.d.unwrap()) - 1e-6,
+            "step {i}"
+        );
+        if least < ends - 1e-3 && weak.is_none() {
+            weak = Some((i, least, ends));
+        }
+    }
+    // The premise: a move whose interior is weaker than its ends.
+    let (i, least, ends) = weak.expect("a finger move weaker inside than at its ends");
+    // With d_min between the two, the ends hold and the move does not.
+    let d_min = 0.5 * (least + ends);
+    let o = [("planner.d_min".to_string(), format!("{d_min}"))];
+    let cert = certify_plan(&p, &o, &solver).unwrap();
+    assert!(
+        !cert.steps[i].holds,
+        "step {i} holds though its interior fails"
+    );
+    assert!(cert.steps[i].d_worst.unwrap() < d_min);
+    let node = p.steps[i].stability.d.unwrap();
+    assert!(node > d_min && ends > d_min, "{node} {ends} {d_min}");
+    assert!(!cert.holds);
 }

@@ -14,119 +14,23 @@
 //!   ends and `planner.arc_samples` interior points, under the arc's motion
 //!   (environment contacts slide where the motion makes them slide);
 //! - a regrasp: the hold of the other fingers while the moved one is off;
-//! - a finger slide or roll: the end configuration with the moving finger
-//!   sliding against its slip (a slide) or sticking (a roll). The points in
-//!   between that the planner samples along the finger's path are not
-//!   checked again here.
-
-use serde::{Deserialize, Serialize};
+//! - a finger slide or roll: every point of the finger's path that the
+//!   planner's finger-move test checks (both ends, `planner.arc_samples`
+//!   interior points and where it reaches and leaves a vertex it rolls over:
+//!   [`crate::contact::finger::finger_path_between`], placed and checked for geometry
+//!   by [`crate::mfg::checker::place_finger_path`]), the moving finger sliding
+//!   against its slip (a slide) or sticking (a roll), the others sticking.
 
 use crate::assess::{Configuration, configuration};
-use crate::contact::{Axis, Coords, FingerPoint};
+use crate::contact::{Axis, Coords, FingerPoint, PlacedFinger};
 use crate::error::Result;
 use crate::math::Real;
 use crate::plan::{Plan, Robust, StepKind};
 use crate::scene::{Scene, Uncertain};
 use crate::stability::robust::{Bound, Corner, Interval, Uncertainty, worst_margin};
-use crate::stability::{Mode, Solver};
+use crate::stability::{Contact, Mode, Solver};
 
-/// A plan's certificate over a box.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Certificate {
-    /// Whether every step holds over the whole box.
-    pub holds: bool,
-    /// d_min of the scene.
-    pub d_min: Real,
-    /// The least d over all steps and the box.
-    pub d_worst: Option<Real>,
-    /// The step where it lies.
-    pub worst_step: Option<usize>,
-    /// The box: μ_env, μ_fingers and the weight as `[lo, hi]`, and the
-    /// centre-of-mass corners (object frame).
-    pub mu_environment: [Real; 2],
-    /// μ_fingers, `[lo, hi]`.
-    pub mu_fingers: [Real; 2],
-    /// The weight, `[lo, hi]`.
-    pub weight: [Real; 2],
-    /// The centres of mass whose corners decide (object frame).
-    pub center_of_mass: Vec<[Real; 2]>,
-    /// Each step's worst margin, in plan order.
-    pub steps: Vec<Robust>,
-    /// The largest interval `[lo, hi]` of μ_env around its nominal value
-    /// over which the whole plan holds (the other parameters as in the box),
-    /// to [`RANGE_TOLERANCE`]; `None` when it fails at the nominal itself.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mu_environment_range: Option<[Real; 2]>,
-    /// Whether that range's high end is only the search's cap
-    /// ([`RANGE_CAP`]): the plan may hold further.
-    #[serde(default)]
-    pub range_capped: bool,
-}
-
-/// Bisection stops when the bracket is this narrow (absolute, in μ).
-pub const RANGE_TOLERANCE: Real = 1e-3;
-
-/// The high end of μ_env searched: the larger of this and twice the nominal.
-pub const RANGE_CAP: Real = 2.0;
-
-impl Certificate {
-    /// One line: holds or not, the worst d and where, the μ_env range.
-    pub fn summary(&self) -> String {
-        let mut s = format!(
-            "{} over μ_env [{}, {}], μ_fingers [{}, {}], weight [{}, {}], {} centre{} of mass",
-            if self.holds { "holds" } else { "fails" },
-            self.mu_environment[0],
-            self.mu_environment[1],
-            self.mu_fingers[0],
-            self.mu_fingers[1],
-            self.weight[0],
-            self.weight[1],
-            self.center_of_mass.len(),
-            if self.center_of_mass.len() == 1 {
-                ""
-            } else {
-                "s"
-            },
-        );
-        if let (Some(i), Some(step)) = (self.worst_step, self.worst_step.map(|i| &self.steps[i])) {
-            let at = &step.at;
-            let mut place = Vec::new();
-            if let Some(m) = at.mu_environment {
-                place.push(format!("μ_env {m:.4}"));
-            }
-            if let Some(m) = at.mu_fingers {
-                place.push(format!("μ_fingers {m:.4}"));
-            }
-            place.push(format!("weight {}", at.weight));
-            place.push(format!(
-                "centre of mass [{:.4}, {:.4}]",
-                at.center_of_mass[0], at.center_of_mass[1]
-            ));
-            let d = self
-                .d_worst
-                .map_or("no equilibrium".to_string(), |d| format!("{d:.6}"));
-            s += &format!(
-                "; worst d {d} (d_min {}) at step {i} ({}), {}",
-                self.d_min,
-                place.join(", "),
-                step.bound.as_str()
-            );
-        }
-        match self.mu_environment_range {
-            Some([lo, hi]) => {
-                s += &format!(
-                    "; the plan holds for μ_env in [{lo:.3}, {hi:.3}{}]",
-                    if self.range_capped { "+" } else { "" }
-                );
-                if lo > 0.0 {
-                    s += &format!(" and fails below {lo:.3}");
-                }
-            }
-            None => s += "; the plan fails at the nominal μ_env",
-        }
-        s
-    }
-}
+pub use crate::plan::{Certificate, RANGE_CAP, RANGE_TOLERANCE};
 
 /// The coordinates of a plan step in its state.
 fn step_coords(
@@ -177,6 +81,99 @@ fn configuration_margin(
     (d, r.at, r.bound)
 }
 
+/// The worst margins over `u` at every point of the path along which finger
+/// `f` moves from `before[f]` to `us[f]` (arc lengths; the other fingers at
+/// `us`), as the planner's finger-move test places them; one -∞ when the
+/// configuration or a point's geometry fails.
+#[allow(clippy::too_many_arguments)]
+fn finger_move_margins(
+    scene: &Scene,
+    u: &Uncertainty,
+    solver: &Solver,
+    s: usize,
+    coords: &Coords,
+    before: &[Real],
+    us: &[Real],
+    f: usize,
+    slide: bool,
+) -> Vec<(Real, Corner, Bound)> {
+    let world = scene.world();
+    let object = world.object();
+    let radius = world.fingers().radius();
+    let failed = || {
+        let at = Corner {
+            mu_environment: None,
+            mu_fingers: None,
+            weight: u.weight.lo,
+            center_of_mass: [u.centers[0].x, u.centers[0].y],
+        };
+        vec![(Real::NEG_INFINITY, at, Bound::Exact)]
+    };
+    let Ok(Configuration {
+        pose,
+        contacts,
+        environment,
+        ..
+    }) = configuration(scene, s, coords, us, None, &[])
+    else {
+        return failed();
+    };
+    let (Some(a), Some(b)) = (
+        before.get(f).and_then(|&v| FingerPoint::at(object, v)),
+        FingerPoint::at(object, us[f]),
+    ) else {
+        return failed();
+    };
+    // Adjacent cells: the move goes the short way round.
+    let perimeter = object.perimeter();
+    let forward = (b.u - a.u).rem_euclid(perimeter) < 0.5 * perimeter;
+    let samples = scene.planner().arc_samples;
+    let Some(path) =
+        crate::contact::finger::finger_path_between(object, &a, &b, forward, radius, samples)
+    else {
+        return failed();
+    };
+    let others: Vec<(usize, PlacedFinger)> = us
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != f)
+        .filter_map(|(j, &v)| Some((j, FingerPoint::at(object, v)?.placed(&pose, radius))))
+        .collect();
+    let Some(placed) = crate::mfg::checker::place_finger_path(world, &pose, f, &path, &others)
+    else {
+        return failed();
+    };
+    let mode = if slide {
+        let last = placed.len() - 1;
+        Mode::Slide {
+            sigma: crate::contact::finger::slide_sigma(
+                placed[0].inward,
+                placed[0].point,
+                placed[last].point,
+            ),
+        }
+    } else {
+        Mode::Stick
+    };
+    placed
+        .iter()
+        .map(|p| {
+            let mut c = contacts.clone();
+            c[environment + f] = Contact {
+                mode,
+                ..p.contact(world.fingers())
+            };
+            let r = worst_margin(solver, &c, environment, &pose, u, false);
+            let d = if r.bound == Bound::Refused {
+                Real::NEG_INFINITY
+            } else {
+                r.d
+            };
+            (d, r.at, r.bound)
+        })
+        .collect()
+}
+
 /// Checks every step of `plan` (a found plan of `scene`) over the box of
 /// `scene`'s world, as the module docs list; the range of μ_env is left out.
 pub fn certify(scene: &Scene, plan: &Plan, solver: &Solver) -> Certificate {
@@ -186,12 +183,48 @@ pub fn certify(scene: &Scene, plan: &Plan, solver: &Solver) -> Certificate {
 /// [`certify`] with the box `u`.
 fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> Certificate {
     let world = scene.world();
+    let d_min = scene.planner().d_min;
+    let steps: Vec<Robust> = (0..plan.steps.len())
+        .map(|i| certify_step(scene, plan, i, u, solver))
+        .collect();
+    let worst_step = steps
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            let v = |r: &Robust| r.d_worst.unwrap_or(Real::NEG_INFINITY);
+            v(a.1).total_cmp(&v(b.1))
+        })
+        .map(|(i, _)| i);
+    let range = |i: Option<Interval>, nominal: Real| i.map_or([nominal; 2], |i| [i.lo, i.hi]);
+    Certificate {
+        holds: !steps.is_empty() && steps.iter().all(|s| s.holds),
+        d_min,
+        d_worst: worst_step.and_then(|i| steps[i].d_worst),
+        worst_step,
+        mu_environment: range(u.mu_environment, world.mu_environment()),
+        mu_fingers: range(u.mu_fingers, world.fingers().mu()),
+        weight: [u.weight.lo, u.weight.hi],
+        center_of_mass: u.centers.iter().map(|c| [c.x, c.y]).collect(),
+        steps,
+        mu_environment_range: None,
+        range_capped: false,
+    }
+}
+
+/// Step `i` of `plan` over `u`, as the module docs list.
+fn certify_step(scene: &Scene, plan: &Plan, i: usize, u: &Uncertainty, solver: &Solver) -> Robust {
+    let world = scene.world();
     let object = world.object();
     let d_min = scene.planner().d_min;
     let arc_samples = scene.planner().arc_samples;
-    let mut steps = Vec::with_capacity(plan.steps.len());
-    let mut prev: Option<(usize, Coords, Vec<Real>)> = None;
-    for step in &plan.steps {
+    let step = &plan.steps[i];
+    let prev: Option<(usize, Coords, Vec<Real>)> = i.checked_sub(1).map(|j| {
+        let p = &plan.steps[j];
+        let s = scene.state_index(&p.state).unwrap_or(0);
+        let us = p.stability.fingers.iter().map(|f| f.u).collect();
+        (s, step_coords(scene, s, &p.coords), us)
+    });
+    {
         let s = scene.state_index(&step.state).unwrap_or(0);
         let coords = step_coords(scene, s, &step.coords);
         let us: Vec<Real> = step.stability.fingers.iter().map(|f| f.u).collect();
@@ -252,59 +285,60 @@ fn certify_box(scene: &Scene, plan: &Plan, u: &Uncertainty, solver: &Solver) -> 
                     ));
                 }
             }
-            (StepKind::FingerSlide, Some((_, _, before))) => {
+            (StepKind::FingerSlide | StepKind::FingerRoll, Some((_, _, before))) => {
                 if let Some(f) = step.finger_moved {
-                    let pose = scene.states()[s].pose(object, &coords);
-                    let radius = world.fingers().radius();
-                    let ends = pose.and_then(|pose| {
-                        let a = FingerPoint::at(object, before[f])?.placed(&pose, radius);
-                        let b = FingerPoint::at(object, us[f])?.placed(&pose, radius);
-                        Some((a, b))
-                    });
-                    if let Some((a, b)) = ends {
-                        let mut modes = vec![Mode::Stick; us.len()];
-                        modes[f] = Mode::Slide {
-                            sigma: crate::contact::finger::slide_sigma(b.inward, a.point, b.point),
-                        };
-                        take(configuration_margin(
-                            scene, u, solver, s, &coords, &us, None, &modes,
-                        ));
+                    let slide = step.kind == StepKind::FingerSlide;
+                    for m in
+                        finger_move_margins(scene, u, solver, s, &coords, before, &us, f, slide)
+                    {
+                        take(m);
                     }
                 }
             }
             _ => {}
         }
         let (d, at, bound) = worst;
-        steps.push(Robust {
+        Robust {
             d_worst: d.is_finite().then_some(d),
             at,
             bound,
             holds: d > d_min && bound != Bound::Refused,
-        });
-        prev = Some((s, coords, us));
+        }
     }
-    let worst_step = steps
-        .iter()
-        .enumerate()
-        .min_by(|a, b| {
-            let v = |r: &Robust| r.d_worst.unwrap_or(Real::NEG_INFINITY);
-            v(a.1).total_cmp(&v(b.1))
-        })
-        .map(|(i, _)| i);
-    let range = |i: Option<Interval>, nominal: Real| i.map_or([nominal; 2], |i| [i.lo, i.hi]);
-    Certificate {
-        holds: !steps.is_empty() && steps.iter().all(|s| s.holds),
-        d_min,
-        d_worst: worst_step.and_then(|i| steps[i].d_worst),
-        worst_step,
-        mu_environment: range(u.mu_environment, world.mu_environment()),
-        mu_fingers: range(u.mu_fingers, world.fingers().mu()),
-        weight: [u.weight.lo, u.weight.hi],
-        center_of_mass: u.centers.iter().map(|c| [c.x, c.y]).collect(),
-        steps,
-        mu_environment_range: None,
-        range_capped: false,
+}
+
+/// Whether every step of `plan` holds over `u`, whose μ_env is an
+/// interval, stopping at the first that does not: the step that failed
+/// last (`last`) is tried first, and a step `known` to hold over an
+/// interval of μ_env containing this one is not checked again (a
+/// certificate over a box covers every box inside it).
+fn holds_over_box(
+    scene: &Scene,
+    plan: &Plan,
+    u: &Uncertainty,
+    solver: &Solver,
+    known: &mut [Option<Interval>],
+    last: &mut Option<usize>,
+) -> bool {
+    let Some(mu) = u.mu_environment else {
+        return certify_box(scene, plan, u, solver).holds;
+    };
+    let covered = |k: &Option<Interval>| k.is_some_and(|k| k.lo <= mu.lo && mu.hi <= k.hi);
+    let first = *last;
+    let order = first
+        .into_iter()
+        .chain((0..plan.steps.len()).filter(|&i| Some(i) != first));
+    for i in order {
+        if covered(&known[i]) {
+            continue;
+        }
+        if !certify_step(scene, plan, i, u, solver).holds {
+            *last = Some(i);
+            return false;
+        }
+        known[i] = Some(mu);
     }
+    !plan.steps.is_empty()
 }
 
 /// [`certify`] of `plan` against its own scene with `overrides` set (as
@@ -318,15 +352,29 @@ pub fn certify_plan(
 ) -> Result<Certificate> {
     let base = Scene::from_spec(plan.scene.clone())?;
     let scene = Scene::from_toml_str_with(&base.to_toml_string(), None, overrides)?;
-    let mut cert = certify(&scene, plan, solver);
     let nominal = base.spec().friction.environment.nominal();
+    Ok(certify_with_range(&scene, plan, nominal, solver))
+}
+
+/// [`certify`] and the largest interval of μ_env around `nominal` over
+/// which the whole plan holds, by bisection on the certified test at each
+/// end (the planner's certificate, [`certify_plan`]'s after its overrides).
+pub fn certify_with_range(
+    scene: &Scene,
+    plan: &Plan,
+    nominal: Real,
+    solver: &Solver,
+) -> Certificate {
+    let mut cert = certify(scene, plan, solver);
     let u = scene.world().uncertainty().clone();
-    let holds_over = |lo: Real, hi: Real| {
+    let mut known = vec![None; plan.steps.len()];
+    let mut last = None;
+    let mut holds_over = |lo: Real, hi: Real| {
         let b = Uncertainty {
             mu_environment: Some(Interval::new(lo, hi)),
             ..u.clone()
         };
-        certify_box(&scene, plan, &b, solver).holds
+        holds_over_box(scene, plan, &b, solver, &mut known, &mut last)
     };
     if holds_over(nominal, nominal) {
         // Low end: holds over [lo, nominal] is monotone in lo.
@@ -362,7 +410,15 @@ pub fn certify_plan(
         cert.mu_environment_range = Some([lo, good_hi]);
         cert.range_capped = capped;
     }
-    Ok(cert)
+    cert
+}
+
+/// The certificate of a plan as its summary and steps hold it (planned over
+/// a box), its steps filled in; `None` without one.
+pub fn plan_certificate(plan: &Plan) -> Option<Certificate> {
+    let mut cert = plan.summary.certificate.clone()?;
+    cert.steps = plan.steps.iter().filter_map(|s| s.robust.clone()).collect();
+    (cert.steps.len() == plan.steps.len()).then_some(cert)
 }
 
 /// `true` when the spec gives any interval or centre-of-mass region.

@@ -276,6 +276,12 @@ pub struct Summary {
     /// when the scene gives X_regr; without it, paths compare as the pair
     /// (`regrasps`, Σ c_disp) and this is Σ c_disp alone. `None` without a plan.
     pub cost: Option<Real>,
+    /// Where the scene gives intervals or a centre-of-mass region: whether
+    /// the plan holds over that box, its worst d and where, and the largest
+    /// interval of μ_env around the nominal over which it holds
+    /// ([`crate::certify`]); the steps' own parts are each step's `robust`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
 }
 
 /// Statistics of one planning run.
@@ -995,6 +1001,109 @@ pub fn carry_theta(steps: &mut [Step], start: Real) {
 /// The largest coordinate, force, margin or cost a plan file may hold:
 /// drawing it must not overflow, and sums of costs stay exact enough.
 pub const MAX_PLAN_COORDINATE: Real = 1e15;
+
+/// A plan's certificate over a box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Certificate {
+    /// Whether every step holds over the whole box.
+    pub holds: bool,
+    /// d_min of the scene.
+    pub d_min: Real,
+    /// The least d over all steps and the box.
+    pub d_worst: Option<Real>,
+    /// The step where it lies.
+    pub worst_step: Option<usize>,
+    /// The box: μ_env, μ_fingers and the weight as `[lo, hi]`, and the
+    /// centre-of-mass corners (object frame).
+    pub mu_environment: [Real; 2],
+    /// μ_fingers, `[lo, hi]`.
+    pub mu_fingers: [Real; 2],
+    /// The weight, `[lo, hi]`.
+    pub weight: [Real; 2],
+    /// The centres of mass whose corners decide (object frame).
+    pub center_of_mass: Vec<[Real; 2]>,
+    /// Each step's worst margin, in plan order (empty inside a plan's
+    /// summary, whose steps carry their own: [`crate::certify::plan_certificate`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub steps: Vec<Robust>,
+    /// The largest interval `[lo, hi]` of μ_env around its nominal value
+    /// over which the whole plan holds (the other parameters as in the box),
+    /// to [`RANGE_TOLERANCE`]; `None` when it fails at the nominal itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_environment_range: Option<[Real; 2]>,
+    /// Whether that range's high end is only the search's cap
+    /// ([`RANGE_CAP`]): the plan may hold further.
+    #[serde(default)]
+    pub range_capped: bool,
+}
+
+/// Bisection stops when the bracket is this narrow (absolute, in μ).
+pub const RANGE_TOLERANCE: Real = 1e-3;
+
+/// The high end of μ_env searched: the larger of this and twice the nominal.
+pub const RANGE_CAP: Real = 2.0;
+
+impl Certificate {
+    /// One line: holds or not, the worst d and where, the μ_env range.
+    pub fn summary(&self) -> String {
+        let mut s = format!(
+            "{} over μ_env [{}, {}], μ_fingers [{}, {}], weight [{}, {}], {} centre{} of mass",
+            if self.holds { "holds" } else { "fails" },
+            self.mu_environment[0],
+            self.mu_environment[1],
+            self.mu_fingers[0],
+            self.mu_fingers[1],
+            self.weight[0],
+            self.weight[1],
+            self.center_of_mass.len(),
+            if self.center_of_mass.len() == 1 {
+                ""
+            } else {
+                "s"
+            },
+        );
+        if let (Some(i), Some(step)) = (
+            self.worst_step,
+            self.worst_step.and_then(|i| self.steps.get(i)),
+        ) {
+            let at = &step.at;
+            let mut place = Vec::new();
+            if let Some(m) = at.mu_environment {
+                place.push(format!("μ_env {m:.4}"));
+            }
+            if let Some(m) = at.mu_fingers {
+                place.push(format!("μ_fingers {m:.4}"));
+            }
+            place.push(format!("weight {}", at.weight));
+            place.push(format!(
+                "centre of mass [{:.4}, {:.4}]",
+                at.center_of_mass[0], at.center_of_mass[1]
+            ));
+            let d = self
+                .d_worst
+                .map_or("no equilibrium".to_string(), |d| format!("{d:.6}"));
+            s += &format!(
+                "; worst d {d} (d_min {}) at step {i} ({}), {}",
+                self.d_min,
+                place.join(", "),
+                step.bound.as_str()
+            );
+        }
+        match self.mu_environment_range {
+            Some([lo, hi]) => {
+                s += &format!(
+                    "; the plan holds for μ_env in [{lo:.3}, {hi:.3}{}]",
+                    if self.range_capped { "+" } else { "" }
+                );
+                if lo > 0.0 {
+                    s += &format!(" and fails below {lo:.3}");
+                }
+            }
+            None => s += "; the plan fails at the nominal μ_env",
+        }
+        s
+    }
+}
 
 fn is_zero(n: &u64) -> bool {
     *n == 0

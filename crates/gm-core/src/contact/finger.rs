@@ -66,6 +66,21 @@ pub fn finger_path(
         // (`fingers.edges`) but not on the boundary.
         return None;
     }
+    finger_path_between(object, a, b, forward, radius, samples)
+}
+
+/// [`finger_path`] from the finger point `a` to `b`, forward (increasing
+/// u) or not: the points the finger-move test checks, also for certifying
+/// a plan's finger slides and rolls ([`crate::certify`]). `None` when the
+/// vertex between them is reflex.
+pub fn finger_path_between(
+    object: &crate::world::Object,
+    a: &FingerPoint,
+    b: &FingerPoint,
+    forward: bool,
+    radius: Real,
+    samples: usize,
+) -> Option<Vec<FingerPathPoint>> {
     let sign = if forward { 1.0 } else { -1.0 };
     let m = samples;
     let mut out = Vec::with_capacity(m + 4);

@@ -2,7 +2,7 @@
 //! a displacement between lattice neighbours, a finger's slide or roll, a
 //! regrasp group's hold and the free space its lifted finger travels in.
 
-use crate::contact::finger::{FingerMotion, finger_path, slide_sigma};
+use crate::contact::finger::{FingerMotion, FingerPathPoint, finger_path, slide_sigma};
 use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, travel};
 use crate::lattice::PoseSample;
 use crate::math::{Pose, Real};
@@ -191,6 +191,40 @@ pub struct FingerMoveTest {
     pub lp_solves: u64,
 }
 
+/// The finger labelled `k` placed at each point of `path` (object frame) at
+/// the object's `pose`, or `None` where the geometry fails at one of them:
+/// the disk against the environment and `max_gap`, and against the other
+/// fingers `others` (label, placed). The points [`test_finger_move`]
+/// checks, and [`crate::certify`] with it.
+pub fn place_finger_path(
+    world: &World,
+    pose: &Pose,
+    k: usize,
+    path: &[FingerPathPoint],
+    others: &[(usize, PlacedFinger)],
+) -> Option<Vec<PlacedFinger>> {
+    let rotation = pose.rotation();
+    let mut placed = Vec::with_capacity(path.len());
+    for p in path {
+        let point = pose.transform_point(p.point);
+        let outward = rotation.apply(p.outward);
+        let f = PlacedFinger {
+            point,
+            center: point + outward * world.fingers.radius,
+            inward: -outward,
+        };
+        if contact::check_finger(world, pose, k, &f).is_err()
+            || others
+                .iter()
+                .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())
+        {
+            return None;
+        }
+        placed.push(f);
+    }
+    Some(placed)
+}
+
 /// Tests the arc on which the finger at cell `set[k]` of the finger set
 /// `set` (increasing cells) at lattice point `sample` moves to the adjacent
 /// cell `to`, the object and the other fingers still: shared by both graph
@@ -253,25 +287,9 @@ pub fn test_finger_move(
             (l, placed)
         })
         .collect();
-    let rotation = pose.rotation();
-    let mut placed = Vec::with_capacity(path.len());
-    for p in &path {
-        let point = pose.transform_point(p.point);
-        let outward = rotation.apply(p.outward);
-        let f = PlacedFinger {
-            point,
-            center: point + outward * fingers.radius,
-            inward: -outward,
-        };
-        if contact::check_finger(world, pose, k, &f).is_err()
-            || others
-                .iter()
-                .any(|(l, g)| contact::check_finger_pair(world, (*l, g), (k, &f)).is_err())
-        {
-            return none;
-        }
-        placed.push(f);
-    }
+    let Some(placed) = place_finger_path(world, pose, k, &path, &others) else {
+        return none;
+    };
     let sigma = slide_sigma(
         placed[0].inward,
         placed[0].point,

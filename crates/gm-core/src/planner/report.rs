@@ -128,6 +128,7 @@ pub(super) fn report(
             finger_rolls,
             steps: steps.len().saturating_sub(1),
             cost: Some(cost),
+            certificate: None,
         },
         stats: empty_stats(),
         steps,

@@ -104,6 +104,9 @@ impl fmt::Display for PlanReport {
                 s.steps,
                 s.cost.unwrap_or(Real::NAN)
             )?;
+            if let Some(cert) = &s.certificate {
+                writeln!(f, "certificate: {}", cert.summary())?;
+            }
         }
         for s in &st.states {
             writeln!(
