@@ -13,14 +13,10 @@ use gm_core::progress::Silent;
 use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{GraphMode, Planner, Scene};
 
-fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let overrides: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    Scene::from_toml_file_with(path, &overrides).expect("the examples are valid")
-}
+#[path = "../tests/common/examples.rs"]
+mod examples;
+
+use examples::example;
 
 fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);

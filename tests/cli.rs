@@ -2,17 +2,75 @@
 
 use std::process::Command;
 
-fn gm(args: &[&str]) -> (i32, String, String) {
+#[path = "common/scene.rs"]
+mod scene_toml;
+
+use scene_toml::SceneToml;
+
+/// What a run of `gm` gave: its arguments, exit code, stdout and stderr.
+struct Run {
+    args: Vec<String>,
+    code: i32,
+    out: String,
+    err: String,
+}
+
+impl Run {
+    fn new(args: &[&str], out: std::process::Output) -> Run {
+        Run {
+            args: args.iter().map(|a| a.to_string()).collect(),
+            code: out.status.code().unwrap_or(-1),
+            out: String::from_utf8_lossy(&out.stdout).into_owned(),
+            err: String::from_utf8_lossy(&out.stderr).into_owned(),
+        }
+    }
+
+    /// Fails, showing the run, unless `gm` exited with `code`.
+    #[track_caller]
+    fn expect_exit(self, code: i32) -> Run {
+        assert_eq!(
+            self.code, code,
+            "gm {:?}\nstdout: {}\nstderr: {}",
+            self.args, self.out, self.err
+        );
+        self
+    }
+
+    /// Fails, showing stderr, unless it holds every one of `parts`.
+    #[track_caller]
+    fn stderr_contains(self, parts: &[&str]) -> Run {
+        for part in parts {
+            assert!(self.err.contains(part), "`{part}` not in: {}", self.err);
+        }
+        self
+    }
+
+    /// Fails, showing stdout, unless it holds every one of `parts`.
+    #[track_caller]
+    fn stdout_contains(self, parts: &[&str]) -> Run {
+        for part in parts {
+            assert!(self.out.contains(part), "`{part}` not in: {}", self.out);
+        }
+        self
+    }
+
+    fn stdout(&self) -> &str {
+        &self.out
+    }
+
+    fn stderr(&self) -> &str {
+        &self.err
+    }
+}
+
+/// Runs `gm` with `args` from the workspace root.
+fn gm(args: &[&str]) -> Run {
     let out = Command::new(env!("CARGO_BIN_EXE_gm"))
         .args(args)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .output()
         .expect("gm runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    Run::new(args, out)
 }
 
 fn temp(name: &str) -> String {
@@ -23,8 +81,7 @@ fn temp(name: &str) -> String {
 
 #[test]
 fn check_prints_each_state() {
-    let (code, out, _) = gm(&["check", "examples/slide-tumble-slide.toml"]);
-    assert_eq!(code, 0);
+    let Run { out, .. } = gm(&["check", "examples/slide-tumble-slide.toml"]).expect_exit(0);
     // The pivot state: θ and slide are the contact state's two freedoms; only
     // θ is sampled (slide is held at 2).
     assert!(
@@ -37,31 +94,28 @@ fn check_prints_each_state() {
     assert!(out.contains("total: 190800 candidates"), "{out}");
     assert!(!out.contains("warning"), "{out}");
     // The two freedoms, both sampled.
-    let (code, out, err) = gm(&[
+    gm(&[
         "check",
         "examples/tumbling.toml",
         "--set",
         "state.pivot.slide={ from = 1.0, to = 2.0, step = 0.5 }",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        out.contains("state pivot: 2 DOF of the contact state, 2 sampled on the lattice"),
-        "{out}"
-    );
+    ])
+    .expect_exit(0)
+    .stdout_contains(&["state pivot: 2 DOF of the contact state, 2 sampled on the lattice"]);
 }
 
 #[test]
 fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
     let svg = temp("check.svg");
-    let (code, out, err) = gm(&[
+    let Run { out, .. } = gm(&[
         "check",
         "examples/slide-tumble-slide.toml",
         "--svg",
         &svg,
         "--set",
         "planner.max_candidates=190799",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    ])
+    .expect_exit(0);
     assert!(
         out.contains(
             "warning: the lattice has 190800 candidates, more than planner.max_candidates = 190799"
@@ -89,24 +143,24 @@ fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
     }
     assert!(text.contains("gm plan` will refuse it"));
     // The budget itself is not over it.
-    let (code, out, _) = gm(&[
+    let Run { out, .. } = gm(&[
         "check",
         "examples/slide-tumble-slide.toml",
         "--set",
         "planner.max_candidates=190800",
-    ]);
-    assert_eq!(code, 0);
+    ])
+    .expect_exit(0);
     assert!(!out.contains("warning"), "{out}");
     // `gm plan` refuses what `gm check` warned of.
-    let (code, _, err) = gm(&[
+    gm(&[
         "plan",
         "examples/slide-tumble-slide.toml",
         "--set",
         "planner.max_candidates=190799",
         "-q",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("planner.max_candidates"), "{err}");
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["planner.max_candidates"]);
 }
 
 #[test]
@@ -114,7 +168,7 @@ fn the_summary_counts_transitions_per_pair_of_states() {
     let out_file = temp("transitions.json");
     // The eager graph holds every transition arc; the lazy one counts those
     // the search relaxed.
-    let (code, out, err) = gm(&[
+    let Run { out, .. } = gm(&[
         "plan",
         "examples/slide-tumble-slide.toml",
         "--graph",
@@ -122,8 +176,8 @@ fn the_summary_counts_transitions_per_pair_of_states() {
         "--out",
         &out_file,
         "-q",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    ])
+    .expect_exit(0);
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
     let pairs = plan["stats"]["transitions"].as_array().unwrap();
@@ -169,24 +223,17 @@ fn a_velocity_that_breaks_or_penetrates_a_contact_is_refused() {
         ])
     };
     // Straight down drives the pivot corner into the floor.
-    let (code, _, err) = query("0,-1,0");
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("--velocity")
-            && err.contains("contact 0 (object vertex 1 on `floor`)")
-            && err.contains("into its environment edge"),
-        "{err}"
-    );
+    query("0,-1,0").expect_exit(2).stderr_contains(&[
+        "--velocity",
+        "contact 0 (object vertex 1 on `floor`)",
+        "into its environment edge",
+    ]);
     // Straight up lifts it off.
-    let (code, _, err) = query("0,1,0");
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("contact 0 (object vertex 1 on `floor`)") && err.contains("would break"),
-        "{err}"
-    );
+    query("0,1,0")
+        .expect_exit(2)
+        .stderr_contains(&["contact 0 (object vertex 1 on `floor`)", "would break"]);
     // Turning about the origin at θ = -30° moves the corner off the floor line.
-    let (code, _, err) = query("0,0,1");
-    assert_eq!(code, 2, "{err}");
+    query("0,0,1").expect_exit(2);
     // Sliding along the floor, or turning about the corner, keeps the contact:
     // v = ω × (o - c) with the corner c at (2, 0) and the origin o at
     // c - R(-30°) (2, -1) = (0.767949, 1.866025) gives
@@ -197,16 +244,15 @@ fn a_velocity_that_breaks_or_penetrates_a_contact_is_refused() {
             .unwrap()
             .to_string()
     };
-    let (code, out, err) = query("1,0,0");
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = query("1,0,0").expect_exit(0);
     assert!(floor(&out).contains("slide"), "{out}");
     let w = 1f64.to_radians();
-    let (code, out, err) = query(&format!(
+    let Run { out, .. } = query(&format!(
         "{},{},1",
         -1.8660254037844386 * w,
         -1.2320508075688772 * w
-    ));
-    assert_eq!(code, 0, "{err}");
+    ))
+    .expect_exit(0);
     assert!(floor(&out).contains("stick"), "{out}");
 }
 
@@ -215,7 +261,7 @@ fn stability_takes_any_value_of_a_fixed_coordinate() {
     // The pivot state holds slide at 2; a query may put the corner elsewhere,
     // which moves the object by the difference.
     let at = |coords: &str| {
-        let (code, out, err) = gm(&[
+        let Run { out, .. } = gm(&[
             "stability",
             "examples/tumbling.toml",
             "--state",
@@ -225,8 +271,8 @@ fn stability_takes_any_value_of_a_fixed_coordinate() {
             "--fingers",
             "7.5,10.5",
             "--json",
-        ]);
-        assert_eq!(code, 0, "{err}");
+        ])
+        .expect_exit(0);
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         (v["pose"][0].as_f64().unwrap(), v["d"].as_f64().unwrap())
     };
@@ -238,7 +284,7 @@ fn stability_takes_any_value_of_a_fixed_coordinate() {
     // On a flat floor the statics do not depend on where the corner is.
     assert!((d2 - d1).abs() < 1e-9, "{d2} {d1}");
     // A coordinate the contacts fix is still refused.
-    let (code, _, err) = gm(&[
+    gm(&[
         "stability",
         "examples/slide-tumble-slide.toml",
         "--state",
@@ -247,29 +293,26 @@ fn stability_takes_any_value_of_a_fixed_coordinate() {
         "theta=3,slide=-4",
         "--fingers",
         "7.5",
-    ]);
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("the contacts fix `theta` at 0: omit it"),
-        "{err}"
-    );
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["the contacts fix `theta` at 0: omit it"]);
 }
 
 #[test]
 fn overrides_address_a_state_by_name_or_index() {
     let check = |set: &str| gm(&["check", "examples/slide-tumble-slide.toml", "--set", set]);
-    let (code, by_name, err) = check("state.pivot.theta={ from = 0.0, to = -90.0, step = -9.0 }");
-    assert_eq!(code, 0, "{err}");
-    let (code, by_index, err) = check("state.1.theta={ from = 0.0, to = -90.0, step = -9.0 }");
-    assert_eq!(code, 0, "{err}");
+    let Run { out: by_name, .. } =
+        check("state.pivot.theta={ from = 0.0, to = -90.0, step = -9.0 }").expect_exit(0);
+    let Run { out: by_index, .. } =
+        check("state.1.theta={ from = 0.0, to = -90.0, step = -9.0 }").expect_exit(0);
     assert_eq!(by_name, by_index);
     assert!(
         by_name.contains("theta 11 values from 0 to -90"),
         "{by_name}"
     );
-    let (code, _, err) = check("state.tipping.slide=1");
-    assert_eq!(code, 2);
-    assert!(err.contains("state.tipping.slide"), "{err}");
+    check("state.tipping.slide=1")
+        .expect_exit(2)
+        .stderr_contains(&["state.tipping.slide"]);
 }
 
 #[test]
@@ -280,19 +323,17 @@ fn a_bad_scene_exits_2_naming_file_and_field() {
         include_str!("../examples/tumbling.toml").replace("radius = 1.0", "radius = -1.0"),
     )
     .unwrap();
-    let (code, _, err) = gm(&["check", &path]);
-    assert_eq!(code, 2);
+    let Run { err, .. } = gm(&["check", &path]).expect_exit(2);
     assert!(
         err.contains(&path) && err.contains("fingers.radius: must be positive"),
         "{err}"
     );
-    let (code, _, err) = gm(&["plan", "examples/nothere.toml"]);
-    assert_eq!(code, 2, "{err}");
+    gm(&["plan", "examples/nothere.toml"]).expect_exit(2);
 }
 
 #[test]
 fn stability_json_has_every_field() {
-    let (code, out, err) = gm(&[
+    let Run { out, .. } = gm(&[
         "stability",
         "examples/tumbling.toml",
         "--state",
@@ -302,8 +343,8 @@ fn stability_json_has_every_field() {
         "--fingers",
         "10.5,9",
         "--json",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    ])
+    .expect_exit(0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "stable");
     assert!(v["d"].as_f64().unwrap() > 0.0);
@@ -314,7 +355,7 @@ fn stability_json_has_every_field() {
     }
     assert_eq!(v["fingers"][0]["u"], 10.5);
     // Bad arguments are bad input.
-    let (code, _, err) = gm(&[
+    gm(&[
         "stability",
         "examples/tumbling.toml",
         "--state",
@@ -323,26 +364,26 @@ fn stability_json_has_every_field() {
         "phi=1",
         "--fingers",
         "1,2",
-    ]);
-    assert_eq!(code, 2);
-    assert!(err.contains("unknown coordinate `phi`"), "{err}");
-    let (code, _, err) = gm(&[
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["unknown coordinate `phi`"]);
+    gm(&[
         "stability",
         "examples/tumbling.toml",
         "--state",
         "flat",
         "--fingers",
         "1",
-    ]);
-    assert_eq!(code, 2);
-    assert!(err.contains("no state named `flat`"), "{err}");
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["no state named `flat`"]);
 }
 
 #[test]
 fn plan_exit_codes_tell_the_outcomes_apart() {
     let out = temp("plan.json");
-    let (code, stdout, err) = gm(&["plan", "examples/tumbling.toml", "--out", &out, "--quiet"]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out: stdout, .. } =
+        gm(&["plan", "examples/tumbling.toml", "--out", &out, "--quiet"]).expect_exit(0);
     assert!(stdout.contains("status: found"));
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
@@ -362,21 +403,18 @@ fn plan_exit_codes_tell_the_outcomes_apart() {
         for set in sets {
             args.extend(["--set", set]);
         }
-        let (code, stdout, err) = gm(&args);
-        assert_eq!(code, code_expected, "{sets:?}: {err}");
-        assert!(stdout.contains(&format!("status: {status}")), "{stdout}");
-        assert!(stdout.contains("reason: "), "{stdout}");
+        gm(&args)
+            .expect_exit(code_expected)
+            .stdout_contains(&[&format!("status: {status}"), "reason: "]);
     }
 }
 
 #[test]
 fn render_draws_a_saved_plan_and_rejects_a_bad_one() {
     let plan = temp("render-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]).expect_exit(0);
     let (svg, html) = (temp("plan.svg"), temp("plan.html"));
-    let (code, _, err) = gm(&["render", &plan, "--svg", &svg, "--html", &html]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["render", &plan, "--svg", &svg, "--html", &html]).expect_exit(0);
     assert!(
         std::fs::read_to_string(&svg).unwrap().starts_with("<svg")
             || std::fs::read_to_string(&svg).unwrap().starts_with("<?xml")
@@ -384,43 +422,35 @@ fn render_draws_a_saved_plan_and_rejects_a_bad_one() {
     assert!(std::fs::read_to_string(&html).unwrap().contains("<html"));
     let junk = temp("junk.json");
     std::fs::write(&junk, "{\"status\": 3}").unwrap();
-    let (code, _, err) = gm(&["render", &junk, "--svg", &svg]);
-    assert_eq!(code, 2, "{err}");
+    gm(&["render", &junk, "--svg", &svg]).expect_exit(2);
 }
 
 #[test]
 fn failing_to_write_an_output_file_exits_1() {
     let missing = "/nonexistent-dir/x.json";
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", missing, "-q"]);
-    assert_eq!(code, 1, "{err}");
+    let Run { err, .. } =
+        gm(&["plan", "examples/tumbling.toml", "--out", missing, "-q"]).expect_exit(1);
     assert!(err.contains(missing), "{err}");
     let plan = temp("write-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]).expect_exit(0);
     for flag in ["--svg", "--html", "--figure"] {
-        let (code, _, err) = gm(&["render", &plan, flag, missing]);
-        assert_eq!(code, 1, "{flag}: {err}");
+        gm(&["render", &plan, flag, missing]).expect_exit(1);
     }
     // A missing input is still bad input.
-    let (code, _, err) = gm(&["render", "/nonexistent-dir/plan.json", "--svg", missing]);
-    assert_eq!(code, 2, "{err}");
-    let (code, out, _) = gm(&["--help"]);
-    assert_eq!(code, 0);
-    assert!(
-        out.contains("1 failure (e.g. an output file could not be written)"),
-        "{out}"
-    );
+    gm(&["render", "/nonexistent-dir/plan.json", "--svg", missing]).expect_exit(2);
+    gm(&["--help"])
+        .expect_exit(0)
+        .stdout_contains(&["1 failure (e.g. an output file could not be written)"]);
 }
 
 #[test]
 fn render_writes_the_figure_data() {
     let plan = temp("figure-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]).expect_exit(0);
     let figure = temp("figure.json");
-    let (code, out, err) = gm(&["render", &plan, "--figure", &figure, "--stride", "4"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(out.contains("wrote"), "{out}");
+    gm(&["render", &plan, "--figure", &figure, "--stride", "4"])
+        .expect_exit(0)
+        .stdout_contains(&["wrote"]);
     let fig: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&figure).unwrap()).unwrap();
     let plan: serde_json::Value =
@@ -441,16 +471,15 @@ fn render_writes_the_figure_data() {
     for key in ["lo", "hi"] {
         assert_eq!(fig["bounds"][key].as_array().unwrap().len(), 2);
     }
-    let (code, _, err) = gm(&["render", "--help"]);
-    assert_eq!(code, 0, "{err}");
-    let (code, _, err) = gm(&["render", &temp("figure-plan.json")]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--figure"), "{err}");
+    gm(&["render", "--help"]).expect_exit(0);
+    gm(&["render", &temp("figure-plan.json")])
+        .expect_exit(2)
+        .stderr_contains(&["--figure"]);
 }
 
 /// Runs `gm` and fails if it has not finished in a minute (then kills it): a
 /// guard against blocking forever, not a measure of speed.
-fn gm_guarded(args: &[&str]) -> (i32, String, String) {
+fn gm_guarded(args: &[&str]) -> Run {
     let mut child = Command::new(env!("CARGO_BIN_EXE_gm"))
         .args(args)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -460,12 +489,7 @@ fn gm_guarded(args: &[&str]) -> (i32, String, String) {
         .expect("gm runs");
     for _ in 0..600 {
         if child.try_wait().unwrap().is_some() {
-            let out = child.wait_with_output().unwrap();
-            return (
-                out.status.code().unwrap_or(-1),
-                String::from_utf8_lossy(&out.stdout).into_owned(),
-                String::from_utf8_lossy(&out.stderr).into_owned(),
-            );
+            return Run::new(args, child.wait_with_output().unwrap());
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
@@ -478,35 +502,28 @@ fn a_tiny_spacing_or_a_huge_lattice_is_refused_with_exit_2() {
     for spacing in ["1e-9", "1e-7"] {
         let set = format!("fingers.spacing={spacing}");
         for cmd in ["check", "plan"] {
-            let (code, _, err) = gm_guarded(&[cmd, "examples/tumbling.toml", "--set", &set]);
-            assert_eq!(code, 2, "{err}");
-            assert!(
-                err.contains("examples/tumbling.toml: fingers.spacing:")
-                    && err.contains("more than the 65536 the planner can index"),
-                "{err}"
-            );
+            gm_guarded(&[cmd, "examples/tumbling.toml", "--set", &set])
+                .expect_exit(2)
+                .stderr_contains(&[
+                    "examples/tumbling.toml: fingers.spacing:",
+                    "more than the 65536 the planner can index",
+                ]);
         }
     }
-    let (code, out, err) = gm_guarded(&[
+    gm_guarded(&[
         "check",
         "examples/tumbling.toml",
         "--set",
         "fingers.spacing=0.001",
         "--set",
         "planner.max_candidates=1000000000000",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(out.contains("total: 4464000000 candidates"), "{out}");
-    assert!(
-        err.contains("planner.max_memory: sampling the 4464000000 candidates"),
-        "{err}"
-    );
-    let (code, out, err) = gm(&["check", "examples/tumbling.toml"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        out.contains("memory: at most ") && out.contains("budget 4.0 GiB"),
-        "{out}"
-    );
+    ])
+    .expect_exit(2)
+    .stdout_contains(&["total: 4464000000 candidates"])
+    .stderr_contains(&["planner.max_memory: sampling the 4464000000 candidates"]);
+    gm(&["check", "examples/tumbling.toml"])
+        .expect_exit(0)
+        .stdout_contains(&["memory: at most ", "budget 4.0 GiB"]);
 }
 
 #[cfg(unix)]
@@ -521,25 +538,22 @@ fn special_files_are_refused_at_once() {
             .unwrap()
             .success()
     );
-    let (code, _, err) = gm_guarded(&["check", &fifo]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("is a FIFO (named pipe), not a regular file"),
-        "{err}"
-    );
+    gm_guarded(&["check", &fifo])
+        .expect_exit(2)
+        .stderr_contains(&["is a FIFO (named pipe), not a regular file"]);
     let svg = temp("fifo.svg");
-    let (code, _, err) = gm_guarded(&["render", &fifo, "--svg", &svg]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("FIFO"), "{err}");
+    gm_guarded(&["render", &fifo, "--svg", &svg])
+        .expect_exit(2)
+        .stderr_contains(&["FIFO"]);
     std::fs::remove_file(&fifo).unwrap();
-    let (code, _, err) = gm_guarded(&["plan", "/dev/zero"]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("/dev/zero: is a character device"), "{err}");
+    gm_guarded(&["plan", "/dev/zero"])
+        .expect_exit(2)
+        .stderr_contains(&["/dev/zero: is a character device"]);
 }
 
 #[test]
 fn duplicate_coordinates_and_override_errors_are_named() {
-    let (code, _, err) = gm(&[
+    gm(&[
         "stability",
         "examples/tumbling.toml",
         "--state",
@@ -548,42 +562,39 @@ fn duplicate_coordinates_and_override_errors_are_named() {
         "theta=-30,theta=-60",
         "--fingers",
         "10.5,9",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--coords: `theta` is given twice"), "{err}");
-    let (code, _, err) = gm(&[
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["--coords: `theta` is given twice"]);
+    gm(&[
         "check",
         "examples/tumbling.toml",
         "--set",
         "fingers.count=\"two\"",
+    ])
+    .expect_exit(2)
+    .stderr_contains(&[
+        "examples/tumbling.toml: fingers.count: invalid type",
+        "(set by --set fingers.count=\"two\")",
     ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("examples/tumbling.toml: fingers.count: invalid type")
-            && err.contains("(set by --set fingers.count=\"two\")"),
-        "{err}"
-    );
     // A name with an escape sequence is escaped in the message.
-    let (code, _, err) = gm(&[
+    let Run { err, .. } = gm(&[
         "stability",
         "examples/tumbling.toml",
         "--state",
         "\u{1b}[2J",
         "--fingers",
         "10.5,9",
-    ]);
-    assert_eq!(code, 2, "{err}");
+    ])
+    .expect_exit(2);
     assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
 }
 
 #[test]
 fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
     let plan = temp("checked-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--out", &plan, "-q"]).expect_exit(0);
     let svg = temp("checked.svg");
-    let (code, _, err) = gm(&["render", &plan, "--svg", &svg]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["render", &plan, "--svg", &svg]).expect_exit(0);
     let drawn = std::fs::read_to_string(&svg).unwrap();
     assert!(
         !drawn.contains("NaN") && !drawn.contains("inf"),
@@ -610,8 +621,7 @@ fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
         let path = temp("spoilt-plan.json");
         std::fs::write(&path, bad.to_string()).unwrap();
         let _ = std::fs::remove_file(&svg);
-        let (code, _, err) = gm(&["render", &path, "--svg", &svg]);
-        assert_eq!(code, 2, "{err}");
+        let Run { err, .. } = gm(&["render", &path, "--svg", &svg]).expect_exit(2);
         assert!(err.contains(reason), "`{err}` lacks `{reason}`");
         assert!(!std::path::Path::new(&svg).exists(), "drew a refused plan");
     }
@@ -620,11 +630,9 @@ fn render_refuses_an_inconsistent_plan_and_never_writes_nan() {
 #[test]
 fn export_writes_the_trajectory_and_refuses_bad_requests() {
     let plan = temp("export-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]).expect_exit(0);
     let csv = temp("export.csv");
-    let (code, out, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "4"]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&["export", &plan, "--csv", &csv, "--samples", "4"]).expect_exit(0);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert!(
@@ -642,12 +650,12 @@ fn export_writes_the_trajectory_and_refuses_bad_requests() {
         "{out}"
     );
     // --samples 0 is refused.
-    let (code, _, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "0"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("--samples: must be at least 1"), "{err}");
+    gm(&["export", &plan, "--csv", &csv, "--samples", "0"])
+        .expect_exit(2)
+        .stderr_contains(&["--samples: must be at least 1"]);
     // A plan that was not found has no trajectory.
     let none = temp("export-none.json");
-    let (code, _, _) = gm(&[
+    gm(&[
         "plan",
         "examples/tumbling.toml",
         "--quiet",
@@ -657,64 +665,23 @@ fn export_writes_the_trajectory_and_refuses_bad_requests() {
         "fingers.spacing=0.25",
         "--out",
         &none,
-    ]);
-    assert_eq!(code, 5);
-    let (code, _, err) = gm(&["export", &none, "--csv", &csv]);
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("export-none.json") && err.contains("`no_path`"),
-        "{err}"
-    );
+    ])
+    .expect_exit(5);
+    gm(&["export", &none, "--csv", &csv])
+        .expect_exit(2)
+        .stderr_contains(&["export-none.json", "`no_path`"]);
 }
 
-/// A scene without `[[state]]` tables, whose states are generated: a box on a
-/// floor, in a corner with a wall at x = 5; it lies at the start and stands
-/// in the corner at the goal.
-const CORNER: &str = r#"
-[object]
-vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]
-weight = 1.0
-[[environment]]
-name = "floor"
-half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
-[[environment]]
-name = "wall"
-half_plane = { point = [5.0, 0.0], normal = [-1.0, 0.0] }
-[workspace]
-min = [-0.5, -1.0]
-max = [6.0, 6.0]
-[friction]
-environment = 0.5
-fingers = 0.5
-[limits]
-environment_normal_force = 10.0
-finger_normal_force = 10.0
-[fingers]
-count = 2
-radius = 1.0
-max_gap = 2.0
-spacing = 0.2
-[planner]
-d_min = 0.05
-regrasp_cost = 1e7
-arc_samples = 3
-slide_step = 0.5
-[start]
-pose = [2.0, 1.0, 0.0]
-[goal]
-pose = [4.0, 2.0, -90.0]
-"#;
-
-/// The corner scene in a file of its own for test `tag` (tests run at once).
+/// `SceneToml::corner()`, whose states are generated, in a file of its own
+/// for test `tag` (tests run at once).
 fn corner_scene(tag: &str) -> String {
     let path = temp(&format!("corner-{tag}.toml"));
-    std::fs::write(&path, CORNER).unwrap();
+    std::fs::write(&path, SceneToml::corner().toml()).unwrap();
     path
 }
 
 fn states_json(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = gm(&[&["states"], args, &["--json"]].concat());
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&[&["states"], args, &["--json"]].concat()).expect_exit(0);
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
@@ -795,8 +762,7 @@ fn states_json_is_the_graph_the_planner_elaborates() {
 
     // `gm plan` reports the same graph, with its attempts.
     let out_file = temp("corner-plan.json");
-    let (code, out, err) = gm(&["plan", &scene, "--out", &out_file, "-q"]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&["plan", &scene, "--out", &out_file, "-q"]).expect_exit(0);
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
     let planned = &plan["contact_states"];
@@ -824,16 +790,15 @@ fn states_json_is_the_graph_the_planner_elaborates() {
         "{line}"
     );
     // A scene with hand-written states has no such line.
-    let (_, out, _) = gm(&["plan", "examples/tumbling.toml", "-q"]);
-    assert!(!out.contains("contact states"), "{out}");
+    let run = gm(&["plan", "examples/tumbling.toml", "-q"]);
+    assert!(!run.stdout().contains("contact states"), "{}", run.stdout());
 }
 
 #[test]
 fn states_prints_each_state_edge_and_path() {
     let scene = corner_scene("text");
     let report = states_json(&[&scene]);
-    let (code, out, err) = gm(&["states", &scene]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&["states", &scene]).expect_exit(0);
     let n = report["states"].as_array().unwrap().len();
     let e = report["edges"].as_array().unwrap().len();
     assert!(
@@ -882,8 +847,7 @@ fn states_svg_draws_every_state() {
     let scene = corner_scene("svg");
     let report = states_json(&[&scene]);
     let svg = temp("corner-states.svg");
-    let (code, out, err) = gm(&["states", &scene, "--svg", &svg]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&["states", &scene, "--svg", &svg]).expect_exit(0);
     assert!(out.contains(&format!("wrote {svg}")), "{out}");
     let text = std::fs::read_to_string(&svg).unwrap();
     let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
@@ -956,8 +920,7 @@ fn states_svg_draws_every_state() {
 
 #[test]
 fn states_of_hand_written_states_says_so() {
-    let (code, out, err) = gm(&["states", "examples/slide-tumble-slide.toml"]);
-    assert_eq!(code, 0, "{err}");
+    let Run { out, .. } = gm(&["states", "examples/slide-tumble-slide.toml"]).expect_exit(0);
     assert!(
         out.starts_with("examples/slide-tumble-slide.toml: the states are written by hand (3 [[state]] tables), so there is no contact-state graph"),
         "{out}"
@@ -967,23 +930,20 @@ fn states_of_hand_written_states_says_so() {
         "{out}"
     );
     assert!(out.contains("state lying: 1 DOF; "), "{out}");
-    let (code, out, _) = gm(&["states", "examples/tumbling.toml", "--json"]);
-    assert_eq!((code, out.trim()), (0, "null"));
+    let run = gm(&["states", "examples/tumbling.toml", "--json"]).expect_exit(0);
+    assert_eq!(run.stdout().trim(), "null");
     let svg = temp("hand-written-states.svg");
-    let (code, _, err) = gm(&["states", "examples/tumbling.toml", "--svg", &svg]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("--svg: the states of examples/tumbling.toml are written by hand"),
-        "{err}"
-    );
+    gm(&["states", "examples/tumbling.toml", "--svg", &svg])
+        .expect_exit(2)
+        .stderr_contains(&["--svg: the states of examples/tumbling.toml are written by hand"]);
     assert!(!std::path::Path::new(&svg).exists());
 }
 
 #[test]
 fn states_refuses_bad_files_and_overrides_naming_the_field() {
-    let (code, _, err) = gm(&["states", "examples/no-such-scene.toml"]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("examples/no-such-scene.toml"), "{err}");
+    gm(&["states", "examples/no-such-scene.toml"])
+        .expect_exit(2)
+        .stderr_contains(&["examples/no-such-scene.toml"]);
     let scene = corner_scene("bad");
     for (set, field) in [
         ("planner.contact_paths=0", "planner.contact_paths"),
@@ -993,44 +953,39 @@ fn states_refuses_bad_files_and_overrides_naming_the_field() {
             "planner: unknown key `slide_stp` (did you mean `slide_step`?)",
         ),
     ] {
-        let (code, out, err) = gm(&["states", &scene, "--set", set]);
-        assert_eq!(code, 2, "{set}: {err}");
+        let Run { out, err, .. } = gm(&["states", &scene, "--set", set]).expect_exit(2);
         assert!(out.is_empty(), "{out}");
         assert!(err.contains(field) && err.contains(&scene), "{set}: {err}");
     }
-    let (code, _, err) = gm(&["states", &scene, "--set", "planner.contact_paths"]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("--set: `planner.contact_paths` is not KEY=VALUE"),
-        "{err}"
-    );
+    gm(&["states", &scene, "--set", "planner.contact_paths"])
+        .expect_exit(2)
+        .stderr_contains(&["--set: `planner.contact_paths` is not KEY=VALUE"]);
 }
 
 #[test]
 fn check_names_hand_written_states_whose_lattices_nearly_meet() {
     // The pivot's slide mistyped as 2.00003: lying's end pose and the pivot's
     // first pose miss each other by 3e-5, over the matching tolerance.
-    let (code, out, err) = gm(&[
+    gm(&[
         "check",
         "examples/slide-tumble-slide.toml",
         "--set",
         "state.pivot.slide=2.00003",
+    ])
+    .expect_exit(0)
+    .stdout_contains(&[
+        "warning: states `lying` and `pivot` nearly meet",
+        "3.000e-5 apart",
     ]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        out.contains("warning: states `lying` and `pivot` nearly meet")
-            && out.contains("3.000e-5 apart"),
-        "{out}"
-    );
     // Aligned, no warning; and 1e-7 off is within the tolerance, a match.
     for ok in ["2.0", "2.0000001"] {
-        let (code, out, _) = gm(&[
+        let Run { out, .. } = gm(&[
             "check",
             "examples/slide-tumble-slide.toml",
             "--set",
             &format!("state.pivot.slide={ok}"),
-        ]);
-        assert_eq!(code, 0);
+        ])
+        .expect_exit(0);
         assert!(!out.contains("nearly meet"), "{ok}: {out}");
     }
 }
@@ -1048,8 +1003,7 @@ fn every_generated_example_checks_with_lattices_that_meet() {
         "t-shape",
         "u-channel",
     ] {
-        let (code, out, err) = gm(&["check", &format!("examples/{name}.toml")]);
-        assert_eq!(code, 0, "{name}: {err}");
+        let Run { out, .. } = gm(&["check", &format!("examples/{name}.toml")]).expect_exit(0);
         assert!(out.contains("@"), "{name}: generated state names: {out}");
         assert!(!out.contains("nearly meet"), "{name}: {out}");
     }
@@ -1070,28 +1024,23 @@ fn check_explains_a_hand_written_state_on_a_reflex_vertex() {
         ),
     )
     .unwrap();
-    let (code, _, err) = gm(&["check", &path]);
-    assert_ne!(code, 0);
-    assert!(
-        err.contains("state[0].contacts[0].vertex")
-            && err.contains("object vertex 3 is reflex")
-            && err.contains("edge 2 or 3"),
-        "{err}"
-    );
+    let run = gm(&["check", &path]);
+    assert_ne!(run.code, 0, "{}", run.stdout());
+    run.stderr_contains(&[
+        "state[0].contacts[0].vertex",
+        "object vertex 3 is reflex",
+        "edge 2 or 3",
+    ]);
 }
 
 #[test]
 fn export_refuses_too_many_cells_and_a_plan_that_lies_exits_2() {
     let plan = temp("cells-plan.json");
-    let (code, _, err) = gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]);
-    assert_eq!(code, 0, "{err}");
+    gm(&["plan", "examples/tumbling.toml", "--quiet", "--out", &plan]).expect_exit(0);
     let csv = temp("cells.csv");
-    let (code, _, err) = gm(&["export", &plan, "--csv", &csv, "--samples", "100000"]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("--samples: 100000 per step") && err.contains("cells a trajectory may hold"),
-        "{err}"
-    );
+    gm(&["export", &plan, "--csv", &csv, "--samples", "100000"])
+        .expect_exit(2)
+        .stderr_contains(&["--samples: 100000 per step", "cells a trajectory may hold"]);
     // The pose of step 5 pushed 0.5 into the floor.
     let mut json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
@@ -1103,32 +1052,31 @@ fn export_refuses_too_many_cells_and_a_plan_that_lies_exits_2() {
         &["export", &lie, "--csv", &csv][..],
         &["render", &lie, "--svg", &temp("lie.svg")][..],
     ] {
-        let (code, _, err) = gm(args);
-        assert_eq!(code, 2, "{err}");
-        assert!(err.contains("cells-lie.json: steps[5].pose: "), "{err}");
+        gm(args)
+            .expect_exit(2)
+            .stderr_contains(&["cells-lie.json: steps[5].pose: "]);
     }
 }
 
 #[test]
 fn check_exits_3_or_4_when_an_endpoint_touches_nothing() {
     let scene = "examples/generated-tumbling.toml";
-    let (code, out, _) = gm(&["check", scene, "--set", "start.pose=[0.0, 3.0, 0.0]"]);
-    assert_eq!(code, 3, "{out}");
-    assert!(out.contains("invalid start: "), "{out}");
-    let (code, out, _) = gm(&["check", scene, "--set", "goal.pose=[3.0, 2.5, -90.0]"]);
-    assert_eq!(code, 4, "{out}");
-    assert!(out.contains("invalid goal: "), "{out}");
-    let (code, _, _) = gm(&["check", scene]);
-    assert_eq!(code, 0);
+    gm(&["check", scene, "--set", "start.pose=[0.0, 3.0, 0.0]"])
+        .expect_exit(3)
+        .stdout_contains(&["invalid start: "]);
+    gm(&["check", scene, "--set", "goal.pose=[3.0, 2.5, -90.0]"])
+        .expect_exit(4)
+        .stdout_contains(&["invalid goal: "]);
+    gm(&["check", scene]).expect_exit(0);
     // Numbers at a sensible precision: no 300-digit decimals.
-    let (code, out, _) = gm(&[
+    gm(&[
         "check",
         "examples/tumbling.toml",
         "--set",
         "object.weight=1e300",
-    ]);
-    assert_eq!(code, 0, "{out}");
-    assert!(out.contains("weight 1e300"), "{out}");
+    ])
+    .expect_exit(0)
+    .stdout_contains(&["weight 1e300"]);
 }
 
 /// The figures of a `gm plan` output line after `label` (`nodes: 1786 valid`).
@@ -1148,7 +1096,7 @@ fn figure_after(out: &str, label: &str) -> f64 {
 fn the_memory_line_per_node_times_the_nodes_is_its_whole() {
     for graph in ["eager", "lazy"] {
         let out_file = temp(&format!("memory-{graph}.json"));
-        let (code, out, err) = gm(&[
+        let Run { out, .. } = gm(&[
             "plan",
             "examples/tumbling.toml",
             "--graph",
@@ -1156,8 +1104,8 @@ fn the_memory_line_per_node_times_the_nodes_is_its_whole() {
             "--quiet",
             "--out",
             &out_file,
-        ]);
-        assert_eq!(code, 0, "{err}");
+        ])
+        .expect_exit(0);
         let plan: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
         let stats = &plan["stats"];

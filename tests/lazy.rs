@@ -2,6 +2,8 @@
 //! cost, status and reason (and the same reached set where there is no path),
 //! on every example, on the paper's failing cases, and on random small scenes.
 
+#[path = "common/examples.rs"]
+mod examples;
 #[path = "common/export.rs"]
 mod export;
 
@@ -10,12 +12,8 @@ use gm_core::{GraphMode, Planner, Scene};
 use proptest::prelude::*;
 
 fn example(name: &str, overrides: &[(&str, String)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let overrides: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
-        .collect();
-    Scene::from_toml_file_with(path, &overrides).unwrap()
+    let overrides: Vec<(&str, &str)> = overrides.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    examples::example(name, &overrides)
 }
 
 fn plan(scene: &Scene, mode: GraphMode, threads: usize) -> Plan {

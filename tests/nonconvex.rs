@@ -7,14 +7,16 @@ use gm_core::Scene;
 use gm_core::contact::{FingerPoint, GeometryFault, check_geometry};
 use gm_core::math::{Pose, Real, Vector, cross, vector};
 use gm_core::polygon::{check_simple, convex_pieces, is_reflex, signed_area};
-use gm_core::scene::SceneSpec;
 use gm_core::states::boundary::boundary;
 use gm_core::world::ElementShape;
 
-fn example(name: &str) -> SceneSpec {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+#[path = "common/examples.rs"]
+mod examples;
+#[path = "common/scene.rs"]
+mod scene_toml;
+
+use examples::{example_spec as example, example_text};
+use scene_toml::SceneToml;
 
 fn pts(p: &[(Real, Real)]) -> Vec<Vector> {
     p.iter().map(|&(x, y)| vector(x, y)).collect()
@@ -360,11 +362,7 @@ fn no_finger_rolls_over_a_reflex_vertex() {
 }
 
 fn with_state(example_name: &str, state: &str) -> gm_core::error::Result<Scene> {
-    let path = format!(
-        "{}/../../examples/{example_name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(path).unwrap();
+    let text = example_text(example_name);
     Scene::from_toml_str(&format!("{text}\n{state}"))
 }
 
@@ -403,41 +401,31 @@ fn hand_written_states_on_reflex_vertices_are_refused_with_the_reason() {
 }
 
 /// The U-channel upside down on a floor, both feet down.
-const CAP: &str = r#"
-version = 1
-[object]
-vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]
-weight = 1.0
-[[environment]]
-name = "floor"
-half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
-[workspace]
-min = [0.0, -0.5]
-max = [9.0, 4.0]
-[friction]
-environment = 0.5
-fingers = 0.5
-[limits]
-environment_normal_force = 10.0
-finger_normal_force = 10.0
-[fingers]
-count = 2
-radius = 0.3
-max_gap = 1.0
-spacing = 0.2
-[planner]
-d_min = 0.05
-arc_samples = 3
-slide_step = 0.5
-[start]
-pose = [2.0, 1.2, 180.0]
-[goal]
-pose = [5.0, 1.2, 180.0]
-"#;
+fn cap() -> SceneToml {
+    SceneToml::box_on_floor()
+        .vertices(&U)
+        .workspace([0.0, -0.5], [9.0, 4.0])
+        .fingers(2, 0.3, 1.0, 0.2)
+        .planner("slide_step", "0.5")
+        .start([2.0, 1.2, 180.0])
+        .goal([5.0, 1.2, 180.0])
+}
+
+/// The U-channel: 2 wide, 1.2 high, its channel 1.2 wide and 0.8 deep.
+const U: [[Real; 2]; 8] = [
+    [-1.0, 0.0],
+    [1.0, 0.0],
+    [1.0, 1.2],
+    [0.6, 1.2],
+    [0.6, 0.4],
+    [-0.6, 0.4],
+    [-0.6, 1.2],
+    [-1.0, 1.2],
+];
 
 #[test]
 fn an_upside_down_u_slides_on_both_feet_in_one_state() {
-    let scene = Scene::from_toml_str(CAP).unwrap();
+    let scene = Scene::from_toml_str(&cap().toml()).unwrap();
     let names: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
     // Both feet flush: one state with both faces; the vertex pairs it
     // covers (v2+v6, v2+v7, v3+v6, v3+v7 on the floor) are not kept.
@@ -483,15 +471,16 @@ fn an_upside_down_u_slides_on_both_feet_in_one_state() {
 
 #[test]
 fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
-    let feet = "[[state]]\nname = \"feet\"\ncontacts = [{ edge = 2, on = \"floor\" }, { edge = 6, on = \"floor\" }]\nslide = { from = 1.0, to = 3.0, step = 0.5 }\n";
-    let scene = Scene::from_toml_str(&format!("{CAP}\n{feet}")).unwrap();
+    let feet = "name = \"feet\"\ncontacts = [{ edge = 2, on = \"floor\" }, { edge = 6, on = \"floor\" }]\nslide = { from = 1.0, to = 3.0, step = 0.5 }\n";
+    let scene = Scene::from_toml_str(&cap().state(feet).toml()).unwrap();
     let st = &scene.states()[0];
     assert_eq!(st.degrees_of_freedom(), 1);
     // Without `slide` the position along the floor is not given.
-    let err = Scene::from_toml_str(&format!(
-        "{CAP}\n{}",
-        feet.replace("slide = { from = 1.0, to = 3.0, step = 0.5 }\n", "")
-    ))
+    let err = Scene::from_toml_str(
+        &cap()
+            .state(&feet.replace("slide = { from = 1.0, to = 3.0, step = 0.5 }\n", ""))
+            .toml(),
+    )
     .unwrap_err()
     .to_string();
     assert!(
@@ -500,13 +489,14 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
     );
     // A face and a vertex on a line parallel to it but not on it: edge 2
     // (a foot) and vertex 4 (inside the channel, 0.8 above the feet).
-    let err = Scene::from_toml_str(&format!(
-        "{CAP}\n{}",
-        feet.replace(
-            "{ edge = 6, on = \"floor\" }",
-            "{ vertex = 0, on = \"floor\" }"
-        )
-    ))
+    let err = Scene::from_toml_str(
+        &cap()
+            .state(&feet.replace(
+                "{ edge = 6, on = \"floor\" }",
+                "{ vertex = 0, on = \"floor\" }",
+            ))
+            .toml(),
+    )
     .unwrap_err()
     .to_string();
     assert!(
@@ -516,13 +506,14 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
         "{err}"
     );
     // A face's own end listed again would count twice.
-    let err = Scene::from_toml_str(&format!(
-        "{CAP}\n{}",
-        feet.replace(
-            "{ edge = 6, on = \"floor\" }",
-            "{ vertex = 3, on = \"floor\" }"
-        )
-    ))
+    let err = Scene::from_toml_str(
+        &cap()
+            .state(&feet.replace(
+                "{ edge = 6, on = \"floor\" }",
+                "{ vertex = 3, on = \"floor\" }",
+            ))
+            .toml(),
+    )
     .unwrap_err()
     .to_string();
     assert!(
@@ -531,16 +522,26 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
     );
     // A corner first: its slide must stay on its object edge. A channel
     // upright under a ledge that touches its top edge 6 (2 long), on the floor.
-    let hook = CAP
-        .replace("vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
-            "vertices = [[-1.0, 0.0], [-0.6, 0.0], [-0.6, 0.8], [0.6, 0.8], [0.6, 0.0], [1.0, 0.0], [1.0, 1.2], [-1.0, 1.2]]")
-        .replace("[workspace]", "[[environment]]\nname = \"hook\"\npolygon = [[-5.0, 1.2], [3.0, 1.2], [3.0, 3.0], [-5.0, 3.0]]\n[workspace]")
-        .replace("pose = [2.0, 1.2, 180.0]", "pose = [2.0, 0.0, 0.0]")
-        .replace("pose = [5.0, 1.2, 180.0]", "pose = [2.5, 0.0, 0.0]");
+    let hook = cap()
+        .vertices(&[
+            [-1.0, 0.0],
+            [-0.6, 0.0],
+            [-0.6, 0.8],
+            [0.6, 0.8],
+            [0.6, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.2],
+            [-1.0, 1.2],
+        ])
+        .polygon("hook", &[[-5.0, 1.2], [3.0, 1.2], [3.0, 3.0], [-5.0, 3.0]])
+        .start([2.0, 0.0, 0.0])
+        .goal([2.5, 0.0, 0.0]);
     let under = |slide: &str| {
-        format!(
-            "{hook}\n[[state]]\nname = \"under\"\ncontacts = [{{ env_vertex = \"hook.1\", on_edge = 6 }}, {{ edge = 0, on = \"floor\" }}]\nslide = {slide}\n"
-        )
+        hook.clone()
+            .state(&format!(
+                "name = \"under\"\ncontacts = [{{ env_vertex = \"hook.1\", on_edge = 6 }}, {{ edge = 0, on = \"floor\" }}]\nslide = {slide}\n"
+            ))
+            .toml()
     };
     let err = Scene::from_toml_str(&under("{ from = 0.0, to = 9.0, step = 0.5 }"))
         .unwrap_err()
@@ -589,29 +590,42 @@ fn the_finger_fit_bound_counts_notches_whose_trim_fits_and_not_slits() {
     // 5.854r. Eight fingers need 16r: at r = 1 that is 16, over 15.854 (but
     // under the convex bound 10 + 2πr = 16.28); at r = 0.98, 15.68 of 15.74
     // fit.
-    let l = "vertices = [[0.0, 0.0], [2.5, 0.0], [2.5, 0.4], [0.4, 0.4], [0.4, 2.5], [0.0, 2.5]]";
-    let text = |r: &str| {
-        CAP.replace("radius = 0.3", &format!("radius = {r}"))
-            .replace("count = 2", "count = 8")
-            .replace(
-                "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
-                l,
-            )
-            .replace("pose = [2.0, 1.2, 180.0]", "pose = [3.0, 0.0, 0.0]")
-            .replace("pose = [5.0, 1.2, 180.0]", "pose = [5.0, 0.0, 0.0]")
+    let l = [
+        [0.0, 0.0],
+        [2.5, 0.0],
+        [2.5, 0.4],
+        [0.4, 0.4],
+        [0.4, 2.5],
+        [0.0, 2.5],
+    ];
+    let text = |r: Real| {
+        cap()
+            .fingers(8, r, 1.0, 0.2)
+            .vertices(&l)
+            .start([3.0, 0.0, 0.0])
+            .goal([5.0, 0.0, 0.0])
+            .toml()
     };
-    let err = Scene::from_toml_str(&text("1.0")).unwrap_err().to_string();
+    let err = Scene::from_toml_str(&text(1.0)).unwrap_err().to_string();
     assert!(
         err.contains("fingers.radius") && err.contains("cannot fit"),
         "{err}"
     );
     assert!(err.contains("15.85"), "{err}");
-    Scene::from_toml_str(&text("0.98")).unwrap();
+    Scene::from_toml_str(&text(0.98)).unwrap();
     // A slit 0.02 wide and 0.3 deep in a 2 x 1 box: its reflex turns are
     // nearly half-turns whose trim cannot fit, so they shorten nothing.
-    let slit = CAP.replace(
-        "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.6, 1.2], [0.6, 0.4], [-0.6, 0.4], [-0.6, 1.2], [-1.0, 1.2]]",
-        "vertices = [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.01, 1.0], [0.01, 0.7], [-0.01, 0.7], [-0.01, 1.0], [-1.0, 1.0]]",
-    );
+    let slit = cap()
+        .vertices(&[
+            [-1.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.01, 1.0],
+            [0.01, 0.7],
+            [-0.01, 0.7],
+            [-0.01, 1.0],
+            [-1.0, 1.0],
+        ])
+        .toml();
     Scene::from_toml_str(&slit).unwrap();
 }

@@ -1,8 +1,12 @@
 //! End-to-end planning of the shipped examples and of small scenes whose
 //! outcome is known by hand, checking every invariant of a plan.
 
+#[path = "common/examples.rs"]
+mod examples;
 #[path = "common/export.rs"]
 mod export;
+#[path = "common/scene.rs"]
+mod scene_toml;
 
 use gm_core::assess::{ContactMode, assess};
 use gm_core::math::{Real, vector};
@@ -11,15 +15,25 @@ use gm_core::scene::SceneSpec;
 use gm_core::stability::{Solver, StabilityStatus};
 use gm_core::{Planner, Scene};
 
-fn example(name: &str) -> SceneSpec {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use examples::example_spec as example;
+use scene_toml::SceneToml;
 
 fn plan(spec: SceneSpec, threads: usize) -> (Scene, Plan) {
     let scene = Scene::from_spec(spec).unwrap();
     let plan = Planner::new(&scene).threads(threads).plan().unwrap();
     (scene, plan)
+}
+
+/// The index of `step`'s state and its coordinates there.
+fn step_coords(scene: &Scene, step: &gm_core::plan::Step) -> (usize, gm_core::contact::Coords) {
+    let si = scene.state_index(&step.state).unwrap();
+    let coords = scene.states()[si]
+        .coords_from(
+            step.coords.get("theta").copied(),
+            step.coords.get("slide").copied(),
+        )
+        .unwrap();
+    (si, coords)
 }
 
 fn close(a: &[Real], b: &[Real]) -> bool {
@@ -200,13 +214,7 @@ fn check_finger_move(
     );
     // d > d_min at the tail under the step's modes (the head's is the
     // step's motion, checked by check_finger_move_motion).
-    let si = scene.state_index(&step.state).unwrap();
-    let coords = scene.states()[si]
-        .coords_from(
-            step.coords.get("theta").copied(),
-            step.coords.get("slide").copied(),
-        )
-        .unwrap();
+    let (si, coords) = step_coords(scene, step);
     let mut modes = vec![Mode::Stick; a.len()];
     if step.kind == StepKind::FingerSlide {
         let (p, q) = (
@@ -485,13 +493,7 @@ fn check_plan(scene: &Scene, plan: &Plan) {
                 }
                 let mut others = a.clone();
                 others.remove(j);
-                let si = scene.state_index(&step.state).unwrap();
-                let coords = scene.states()[si]
-                    .coords_from(
-                        step.coords.get("theta").copied(),
-                        step.coords.get("slide").copied(),
-                    )
-                    .unwrap();
+                let (si, coords) = step_coords(scene, step);
                 let hold = assess(scene, si, &coords, &others, None, &Solver::default());
                 assert!(
                     hold.d.unwrap() > d_min,
@@ -1051,38 +1053,21 @@ fn without_finger_motion_the_plans_are_unchanged() {
 #[test]
 fn a_sliding_finger_lies_on_the_cone_edge_against_its_slip_with_the_margin_by_hand() {
     use gm_core::stability::Mode;
-    let text = r#"
-[object]
-vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]
-weight = 1.0
-[[environment]]
-name = "floor"
-half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
-[friction]
-environment = 1.0
-fingers = 0.5
-[limits]
-environment_normal_force = 10.0
-finger_normal_force = 10.0
-[fingers]
-count = 1
-radius = 0.5
-max_gap = 2.0
-spacing = 0.5
-motion = ["slide"]
-[planner]
-d_min = 0.05
-arc_samples = 3
-[[state]]
-name = "lying"
+    let text = SceneToml::box_on_floor()
+        .vertices(&[[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]])
+        .friction(1.0, 0.5)
+        .fingers(1, 0.5, 2.0, 0.5)
+        .motion(&["slide"])
+        .state(
+            r#"name = "lying"
 contacts = [{ edge = 0, on = "floor" }]
 slide = { from = -2.0, to = 2.0, step = 1.0 }
-[start]
-pose = [0.0, 1.0, 0.0]
-[goal]
-pose = [1.0, 1.0, 0.0]
-"#;
-    let scene = Scene::from_toml_str(text).unwrap();
+"#,
+        )
+        .start([0.0, 1.0, 0.0])
+        .goal([1.0, 1.0, 0.0])
+        .toml();
+    let scene = Scene::from_toml_str(&text).unwrap();
     let coords = scene.states()[0].coords_from(None, Some(-2.0)).unwrap();
     // u = 8 is the top edge's middle, (0, 2) in the world; the finger moves
     // towards +x, against the edge's direction, so σ = -1.

@@ -9,6 +9,16 @@ use gm_core::progress::Silent;
 use gm_core::render::{self, Figure, LegendEntry, RenderSettings, ShapeKind};
 use gm_core::{Plan, PlanSettings, PlanStatus, Scene};
 
+/// The colours of state `name` in `figure`'s legend.
+fn state_colour<'a>(figure: &'a Figure, name: &str) -> &'a render::StateColour {
+    figure
+        .colours
+        .states
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no colour for state {name}"))
+}
+
 /// examples/slide-tumble-slide.toml on a coarse lattice at μ_env = 0.5:
 /// found, one regrasp, two transitions, in a second or two.
 fn slide_tumble_slide() -> &'static Plan {
@@ -173,12 +183,7 @@ fn a_failed_plan_draws_the_poses_the_start_reached_and_the_furthest() {
     assert!((v1[1] - (y + 2.0 * s - c)).abs() < 1e-9);
     // Every outline is in its state's colour and inside the bounds.
     for o in &figure.outlines {
-        let colour = figure
-            .colours
-            .states
-            .iter()
-            .find(|s| s.name == o.state)
-            .unwrap();
+        let colour = state_colour(&figure, &o.state);
         assert_eq!(o.stroke, colour.stroke);
         for p in &o.outline {
             assert!(p[0] >= figure.bounds.lo[0] && p[0] <= figure.bounds.hi[0]);
@@ -371,12 +376,7 @@ fn figure_decides_steps_bounds_colours_and_geometry() {
     // One colour per state, used by the steps in that state.
     assert_eq!(figure.colours.states.len(), plan.scene.state.len());
     for step in &figure.steps {
-        let state = figure
-            .colours
-            .states
-            .iter()
-            .find(|c| c.name == step.state)
-            .unwrap();
+        let state = state_colour(&figure, &step.state);
         assert_eq!(step.colour.stroke, state.stroke);
         assert_eq!(step.colour.fill, state.fill);
     }

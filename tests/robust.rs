@@ -14,13 +14,22 @@ use gm_core::{Error, Planner, Scene};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"));
-    let o: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    Scene::from_toml_file_with(path, &o).expect("the example is valid")
+#[path = "common/examples.rs"]
+mod examples;
+
+use examples::{example, example_path};
+
+/// The worst margin, by the dense solver, over `u` of the box at the
+/// origin held by `contacts`, its first two on the environment.
+fn worst_on_box(contacts: &[Contact], u: &Uncertainty) -> gm_core::stability::robust::RobustMargin {
+    worst_margin(
+        &Solver::Dense,
+        contacts,
+        2,
+        &Pose::from_array([0.0; 3]),
+        u,
+        false,
+    )
 }
 
 fn plan(scene: &Scene) -> Plan {
@@ -94,14 +103,7 @@ fn sticking_only_the_low_end_decides() {
         finger(vector(-2.0, 1.0), vector(1.0, 0.0)),
     ];
     let interval = Interval::new(0.05, 1.5);
-    let r = worst_margin(
-        &Solver::Dense,
-        &contacts,
-        2,
-        &Pose::from_array([0.0; 3]),
-        &mu_box(interval),
-        false,
-    );
+    let r = worst_on_box(&contacts, &mu_box(interval));
     assert_eq!(r.bound, Bound::Exact);
     assert_eq!(r.at.mu_environment, Some(0.05));
     let sampled = sampled_min(interval, 200, |mu| {
@@ -134,14 +136,7 @@ fn weight_and_centre_of_mass_the_vertices_decide() {
         centers: region.clone(),
         ..Uncertainty::nominal(1.0, vector(0.0, 1.0), 0.0)
     };
-    let r = worst_margin(
-        &Solver::Dense,
-        &contacts,
-        2,
-        &Pose::from_array([0.0; 3]),
-        &u,
-        false,
-    );
+    let r = worst_on_box(&contacts, &u);
     assert_eq!(r.bound, Bound::Exact);
     // Dense sampling of the box: 200 weights, 60 points inside the region.
     let mut rng = StdRng::seed_from_u64(7);
@@ -181,14 +176,7 @@ fn one_sliding_contact_the_ends_decide() {
         },
     ];
     let interval = Interval::new(0.1, 1.2);
-    let r = worst_margin(
-        &Solver::Dense,
-        &contacts,
-        2,
-        &Pose::from_array([0.0; 3]),
-        &mu_box(interval),
-        false,
-    );
+    let r = worst_on_box(&contacts, &mu_box(interval));
     assert_eq!(r.bound, Bound::Exact);
     let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
     let sampled = sampled_min(interval, 400, d);
@@ -216,14 +204,7 @@ fn sliding_and_sticking_sharing_mu_get_a_proved_lower_bound() {
         d_min: 0.01,
         ..mu_box(interval)
     };
-    let r = worst_margin(
-        &Solver::Dense,
-        &contacts,
-        2,
-        &Pose::from_array([0.0; 3]),
-        &u,
-        false,
-    );
+    let r = worst_on_box(&contacts, &u);
     assert_eq!(r.bound, Bound::Lower);
     let sampled = sampled_min(interval, 300, |mu| {
         reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0)
@@ -364,9 +345,9 @@ fn check_by_sampling(scene: &Scene, plan: &Plan) {
 
 #[test]
 fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
-    let boxed = example("tumbling.toml", &[("friction.environment", "[0.2, 0.5]")]);
-    let low = example("tumbling.toml", &[("friction.environment", "0.2")]);
-    let high = example("tumbling.toml", &[("friction.environment", "0.5")]);
+    let boxed = example("tumbling", &[("friction.environment", "[0.2, 0.5]")]);
+    let low = example("tumbling", &[("friction.environment", "0.2")]);
+    let high = example("tumbling", &[("friction.environment", "0.5")]);
     let (pb, pl, ph) = (plan(&boxed), plan(&low), plan(&high));
     assert_eq!(ph.summary.regrasps, 0);
     assert_eq!(pl.summary.regrasps, 2);
@@ -391,10 +372,7 @@ fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
     // Just above the named μ it holds and just below it fails, each by the
     // clarabel LPs of every checked configuration.
     let at = |mu: Real| {
-        let s = example(
-            "tumbling.toml",
-            &[("friction.environment", &mu.to_string())],
-        );
+        let s = example("tumbling", &[("friction.environment", &mu.to_string())]);
         checked(&s, &ph).iter().all(|cfg| {
             reference(
                 &cfg.contacts,
@@ -418,11 +396,8 @@ fn tumbling_over_a_friction_interval_takes_the_regrasps_the_low_end_needs() {
 fn a_centre_of_mass_region_plans_more_conservatively() {
     // At μ_env 0.2 the tumbling plan's regrasps leave little margin.
     let mu = ("friction.environment", "0.2");
-    let scene = example(
-        "tumbling.toml",
-        &[mu, ("object.center_of_mass_region", "0.05")],
-    );
-    let centroid = example("tumbling.toml", &[mu]);
+    let scene = example("tumbling", &[mu, ("object.center_of_mass_region", "0.05")]);
+    let centroid = example("tumbling", &[mu]);
     let (pr, pc) = (plan(&scene), plan(&centroid));
     check_by_sampling(&scene, &pr);
     // Other finger places: the region's plan is not the centroid's.
@@ -447,7 +422,7 @@ fn a_centre_of_mass_region_plans_more_conservatively() {
 fn sliding_plans_hold_by_sampling() {
     // The box slides on two corners (Fact 3), tumbles (Fact 1) and slides.
     let scene = example(
-        "slide-tumble-slide.toml",
+        "slide-tumble-slide",
         &[
             ("friction.environment", "[0.4, 0.5]"),
             ("object.weight", "[0.8, 1.2]"),
@@ -512,12 +487,11 @@ fn bad_intervals_and_regions_name_their_key() {
         ),
     ];
     for (key, value, field, reason) in cases {
-        let path = format!(
-            "{}/../../examples/tumbling.toml",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let err = Scene::from_toml_file_with(path, &[(key.to_string(), value.to_string())])
-            .expect_err(value);
+        let err = Scene::from_toml_file_with(
+            example_path("tumbling"),
+            &[(key.to_string(), value.to_string())],
+        )
+        .expect_err(value);
         let Error::Scene(e) = err else {
             panic!("{key} = {value}: {err}")
         };

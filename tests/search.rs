@@ -11,14 +11,10 @@ use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{GraphMode, PlanStatus, Planner, Scene};
 use proptest::prelude::*;
 
-fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let overrides: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    Scene::from_toml_file_with(path, &overrides).unwrap()
-}
+#[path = "common/examples.rs"]
+mod examples;
+
+use examples::{example, example_text};
 
 fn plan(scene: &Scene, mode: GraphMode, uninformed: bool) -> Plan {
     Planner::new(scene)
@@ -149,9 +145,7 @@ fn the_bound_is_consistent_on_every_arc() {
 
 /// `name` with its `planner.regrasp_cost` removed (the lexicographic cost).
 fn lexicographic(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(path).unwrap();
-    let text: String = text
+    let text: String = example_text(name)
         .lines()
         .filter(|l| !l.trim_start().starts_with("regrasp_cost"))
         .map(|l| format!("{l}\n"))

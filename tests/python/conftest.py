@@ -27,6 +27,51 @@ def example(name: str) -> Path:
     return EXAMPLES / f"{name}.toml"
 
 
+def toml_value(v) -> str:
+    """One TOML value: a number, string, bool, array or inline table."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    return repr(v)
+
+
+def toml_text(scene: dict) -> str:
+    """A scene as TOML text: each key a table, a list of dicts an array of tables."""
+    lines = []
+    for table, body in scene.items():
+        rows, header = (body, f"[[{table}]]") if isinstance(body, list) else ([body], f"[{table}]")
+        for row in rows:
+            lines.append(header)
+            lines += [f"{k} = {toml_value(v)}" for k, v in row.items()]
+    return "\n".join(lines) + "\n"
+
+
+def corner_scene() -> dict:
+    """A 4 x 2 box on a floor in a corner with a wall at x = 5, without
+    [[state]] tables: its contact states are generated. It lies at the start
+    and stands in the corner at the goal. The same scene as the Rust tests'
+    `SceneToml::corner()` (tests/common/scene.rs)."""
+    return {
+        "object": {"vertices": [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]], "weight": 1.0},
+        "environment": [
+            {"name": "floor", "half_plane": {"point": [0.0, 0.0], "normal": [0.0, 1.0]}},
+            {"name": "wall", "half_plane": {"point": [5.0, 0.0], "normal": [-1.0, 0.0]}},
+        ],
+        "workspace": {"min": [-0.5, -1.0], "max": [6.0, 6.0]},
+        "friction": {"environment": 0.5, "fingers": 0.5},
+        "limits": {"environment_normal_force": 10.0, "finger_normal_force": 10.0},
+        "fingers": {"count": 2, "radius": 1.0, "max_gap": 2.0, "spacing": 0.2},
+        "planner": {"d_min": 0.05, "regrasp_cost": 1e7, "arc_samples": 3, "slide_step": 0.5},
+        "start": {"pose": [2.0, 1.0, 0.0]},
+        "goal": {"pose": [4.0, 2.0, -90.0]},
+    }
+
+
 def gm_binary():
     """The `gm` binary: $GM, else one built in the repository's target folder, else on PATH."""
     if os.environ.get("GM"):

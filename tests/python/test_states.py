@@ -5,45 +5,10 @@ import pickle
 
 import graspless
 
-from conftest import example
+from conftest import corner_scene, example, toml_text
 
-# A box on a floor in a corner with a wall at x = 5, without [[state]] tables:
-# its contact states are generated. It lies at the start and stands in the
-# corner at the goal.
-CORNER = """
-[object]
-vertices = [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]
-weight = 1.0
-[[environment]]
-name = "floor"
-half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
-[[environment]]
-name = "wall"
-half_plane = { point = [5.0, 0.0], normal = [-1.0, 0.0] }
-[workspace]
-min = [-0.5, -1.0]
-max = [6.0, 6.0]
-[friction]
-environment = 0.5
-fingers = 0.5
-[limits]
-environment_normal_force = 10.0
-finger_normal_force = 10.0
-[fingers]
-count = 2
-radius = 1.0
-max_gap = 2.0
-spacing = 0.2
-[planner]
-d_min = 0.05
-regrasp_cost = 1e7
-arc_samples = 3
-slide_step = 0.5
-[start]
-pose = [2.0, 1.0, 0.0]
-[goal]
-pose = [4.0, 2.0, -90.0]
-"""
+# The corner scene (conftest.corner_scene), its states generated.
+CORNER = toml_text(corner_scene())
 
 
 def test_scene_contact_states_is_gm_states_json(gm, tmp_path):
