@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use gm_core::lattice;
-use gm_core::mfg::{EagerGraph, Graph, GraphSettings, PoseIndex};
+use gm_core::mfg::{EagerGraph, Graph, PoseIndex};
 use gm_core::progress::Silent;
 use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{GraphMode, Planner, Scene};
@@ -16,21 +16,16 @@ use gm_core::{GraphMode, Planner, Scene};
 #[path = "../tests/common/examples.rs"]
 mod examples;
 
-use examples::example;
+use examples::{example, graph_settings};
 
 fn nodes_and_arcs(c: &mut Criterion) {
     let scene = example("tumbling", &[]);
     let solver = CountingSolver::new(Solver::default());
-    let (world, states, planner) = (scene.world(), scene.states(), scene.planner());
+    let (world, states) = (scene.world(), scene.states());
     let cells = lattice::finger_cells(world.object(), world.fingers().spacing()).unwrap();
     let poses = lattice::sample_poses(world, states, &cells).unwrap();
     let index = PoseIndex::new(&poses, scene.length_scale());
-    let settings = GraphSettings {
-        d_min: planner.d_min,
-        regrasp_cost: planner.regrasp_cost,
-        arc_samples: planner.arc_samples,
-        max_memory: planner.max_memory,
-    };
+    let settings = graph_settings(&scene);
     let graph = || {
         Graph::new(
             world, states, settings, &cells, &poses, &index, &solver, &Silent,

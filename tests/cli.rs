@@ -57,10 +57,6 @@ impl Run {
     fn stdout(&self) -> &str {
         &self.out
     }
-
-    fn stderr(&self) -> &str {
-        &self.err
-    }
 }
 
 /// Runs `gm` with `args` from the workspace root.

@@ -4,41 +4,26 @@
 
 use gm_core::Scene;
 use gm_core::math::Real;
-use gm_core::scene::SceneSpec;
 use gm_core::states::boundary::boundary;
 
-fn example(name: &str) -> SceneSpec {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+#[path = "common/examples.rs"]
+mod examples;
+#[path = "common/scene.rs"]
+mod scene_toml;
+
+use examples::example_spec as example;
+use scene_toml::SceneToml;
 
 fn scene(text: &str) -> gm_core::error::Result<Scene> {
     Scene::from_toml_str(text)
 }
 
-const BOX: &str = r#"
-version = 1
-[object]
-vertices = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
-weight = 1.0
-[[environment]]
-name = "floor"
-half_plane = { point = [0.0, 0.0], normal = [0.0, 1.0] }
-[friction]
-environment = 0.5
-fingers = 0.5
-[limits]
-environment_normal_force = 10.0
-finger_normal_force = 10.0
-[fingers]
-count = 2
-radius = 0.5
-max_gap = 1.0
-spacing = 0.5
-[planner]
-d_min = 0.05
-arc_samples = 3
-"#;
+/// A 2 x 2 box on a floor, lying at [0, 1, 0], standing at [2, 1, -90].
+fn box_scene() -> SceneToml {
+    SceneToml::box_on_floor()
+        .start([0.0, 1.0, 0.0])
+        .goal([2.0, 1.0, -90.0])
+}
 
 #[test]
 fn a_step_on_a_floor_splits_the_floor_and_hides_its_own_bottom() {
@@ -73,9 +58,7 @@ fn a_floor_and_a_wall_meet_in_a_corner_that_is_no_pivot() {
 
 #[test]
 fn the_states_of_a_box_on_a_floor_are_its_faces_and_vertices() {
-    let text = format!(
-        "{BOX}\n[workspace]\nmin = [-4.0, -1.0]\nmax = [4.0, 4.0]\n[start]\npose = [0.0, 1.0, 0.0]\n[goal]\npose = [2.0, 1.0, -90.0]\n"
-    );
+    let text = box_scene().workspace([-4.0, -1.0], [4.0, 4.0]).toml();
     let scene = scene(&text).unwrap();
     let mut names: Vec<&str> = scene.states().iter().map(|s| s.name()).collect();
     names.sort_unstable();
@@ -170,26 +153,21 @@ fn a_face_state_and_its_pivot_share_lattice_points_exactly_where_the_face_lies_f
 
 #[test]
 fn an_unbounded_state_needs_a_workspace_and_the_workspace_must_hold_start_and_goal() {
-    let poses = "[start]\npose = [0.0, 1.0, 0.0]\n[goal]\npose = [2.0, 1.0, -90.0]\n";
-    let e = scene(&format!("{BOX}\n{poses}")).unwrap_err().to_string();
+    let e = scene(&box_scene().toml()).unwrap_err().to_string();
     assert!(e.contains("workspace") && e.contains("without end"), "{e}");
-    let e = scene(&format!(
-        "{BOX}\n[workspace]\nmin = [-4.0, -1.0]\nmax = [1.5, 4.0]\n{poses}"
-    ))
-    .unwrap_err()
-    .to_string();
+    let e = scene(&box_scene().workspace([-4.0, -1.0], [1.5, 4.0]).toml())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("workspace") && e.contains("goal pose"), "{e}");
-    let e = scene(&format!(
-        "{BOX}\n[workspace]\nmin = [4.0, -1.0]\nmax = [1.5, 4.0]\n{poses}"
-    ))
-    .unwrap_err()
-    .to_string();
+    let e = scene(&box_scene().workspace([4.0, -1.0], [1.5, 4.0]).toml())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("workspace.max"), "{e}");
     // A lattice too fine is refused before it is built.
-    let text = format!(
-        "{}\nslide_step = 1e-5\n[workspace]\nmin = [-400.0, -1.0]\nmax = [400.0, 4.0]\n{poses}",
-        BOX.trim_end()
-    );
+    let text = box_scene()
+        .planner("slide_step", "1e-5")
+        .workspace([-400.0, -1.0], [400.0, 4.0])
+        .toml();
     let e = scene(&text).unwrap_err().to_string();
     assert!(
         e.contains("planner.slide_step") && e.contains("lattice"),
@@ -201,10 +179,10 @@ fn an_unbounded_state_needs_a_workspace_and_the_workspace_must_hold_start_and_go
         ("slide_step", "-1.0"),
         ("contact_paths", "0"),
     ] {
-        let text = format!(
-            "{}\n{key} = {value}\n[workspace]\nmin = [-4.0, -1.0]\nmax = [4.0, 4.0]\n{poses}",
-            BOX.trim_end()
-        );
+        let text = box_scene()
+            .planner(key, value)
+            .workspace([-4.0, -1.0], [4.0, 4.0])
+            .toml();
         let e = scene(&text).unwrap_err().to_string();
         assert!(
             e.contains(&format!("planner.{key}")),
@@ -217,22 +195,17 @@ fn an_unbounded_state_needs_a_workspace_and_the_workspace_must_hold_start_and_go
 fn a_hand_written_state_on_two_parallel_edges_fixes_theta_and_slides() {
     // Vertex 0 on the floor, vertex 1 on a ledge 1 higher: the box tilts by
     // asin(1/2) = 30° (or 150°) and may slide along both.
-    let text = format!(
-        r#"{BOX}
-[[environment]]
-name = "ledge"
-polygon = [[0.0, -1.0], [6.0, -1.0], [6.0, 1.0], [0.0, 1.0]]
-[[state]]
-name = "tilted"
-contacts = [{{ vertex = 0, on = "floor" }}, {{ vertex = 1, on = "ledge.2" }}]
+    let text = SceneToml::box_on_floor()
+        .polygon("ledge", &[[0.0, -1.0], [6.0, -1.0], [6.0, 1.0], [0.0, 1.0]])
+        .state(
+            r#"name = "tilted"
+contacts = [{ vertex = 0, on = "floor" }, { vertex = 1, on = "ledge.2" }]
 theta = 30.0
-slide = {{ from = -1.5, to = -1.0, step = 0.25 }}
-[start]
-pose = [-0.6339745962155614, 1.3660254037844386, 30.0]
-[goal]
-pose = [-0.6339745962155614, 1.3660254037844386, 30.0]
-"#
-    );
+slide = { from = -1.5, to = -1.0, step = 0.25 }
+"#,
+        )
+        .at([-0.6339745962155614, 1.3660254037844386, 30.0])
+        .toml();
     // Without theta the message gives both solutions; with slide missing, it
     // asks for the slide.
     let without = text.replace("theta = 30.0\n", "");

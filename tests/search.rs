@@ -4,7 +4,7 @@
 //! factor, and the time limit stops with a bound that holds.
 
 use gm_core::lattice;
-use gm_core::mfg::{ArcKind, EagerGraph, Expand, Graph, GraphSettings, PoseIndex};
+use gm_core::mfg::{ArcKind, EagerGraph, Expand, Graph, PoseIndex};
 use gm_core::plan::Plan;
 use gm_core::search::{GoalBound, PathCost};
 use gm_core::stability::{CountingSolver, Solver};
@@ -14,7 +14,7 @@ use proptest::prelude::*;
 #[path = "common/examples.rs"]
 mod examples;
 
-use examples::{example, example_text};
+use examples::{example, example_text, graph_settings};
 
 fn plan(scene: &Scene, mode: GraphMode, uninformed: bool) -> Plan {
     Planner::new(scene)
@@ -35,12 +35,7 @@ fn check_consistency(scene: &Scene) -> usize {
     let silent = gm_core::progress::Silent;
     let poses = lattice::sample_poses(world, scene.states(), &cells).unwrap();
     let index = PoseIndex::new(&poses, scene.length_scale());
-    let settings = GraphSettings {
-        d_min: planner.d_min,
-        regrasp_cost: planner.regrasp_cost,
-        arc_samples: planner.arc_samples,
-        max_memory: planner.max_memory,
-    };
+    let settings = graph_settings(scene);
     let mut graph = Graph::new(
         world,
         scene.states(),
