@@ -475,30 +475,23 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
     let scene = Scene::from_toml_str(&cap().state(feet).toml()).unwrap();
     let st = &scene.states()[0];
     assert_eq!(st.degrees_of_freedom(), 1);
+    let refused = |state: String| {
+        Scene::from_toml_str(&cap().state(&state).toml())
+            .unwrap_err()
+            .to_string()
+    };
     // Without `slide` the position along the floor is not given.
-    let err = Scene::from_toml_str(
-        &cap()
-            .state(&feet.replace("slide = { from = 1.0, to = 3.0, step = 0.5 }\n", ""))
-            .toml(),
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refused(feet.replace("slide = { from = 1.0, to = 3.0, step = 0.5 }\n", ""));
     assert!(
         err.contains("state[0].slide") && err.contains("parallel lines"),
         "{err}"
     );
     // A face and a vertex on a line parallel to it but not on it: edge 2
     // (a foot) and vertex 4 (inside the channel, 0.8 above the feet).
-    let err = Scene::from_toml_str(
-        &cap()
-            .state(&feet.replace(
-                "{ edge = 6, on = \"floor\" }",
-                "{ vertex = 0, on = \"floor\" }",
-            ))
-            .toml(),
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refused(feet.replace(
+        "{ edge = 6, on = \"floor\" }",
+        "{ vertex = 0, on = \"floor\" }",
+    ));
     assert!(
         err.contains("state[0].contacts[1]")
             && err.contains("1.200000 away")
@@ -506,16 +499,10 @@ fn hand_written_faces_on_one_line_slide_and_apart_ones_are_refused() {
         "{err}"
     );
     // A face's own end listed again would count twice.
-    let err = Scene::from_toml_str(
-        &cap()
-            .state(&feet.replace(
-                "{ edge = 6, on = \"floor\" }",
-                "{ vertex = 3, on = \"floor\" }",
-            ))
-            .toml(),
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refused(feet.replace(
+        "{ edge = 6, on = \"floor\" }",
+        "{ vertex = 3, on = \"floor\" }",
+    ));
     assert!(
         err.contains("state[0].contacts[1]") && err.contains("an end of the face"),
         "{err}"
