@@ -4,21 +4,17 @@
 //! factor, and the time limit stops with a bound that holds.
 
 use gm_core::lattice;
-use gm_core::mfg::{ArcKind, EagerGraph, Expand, Graph, GraphSettings, PoseIndex};
+use gm_core::mfg::{ArcKind, EagerGraph, Expand, Graph, PoseIndex};
 use gm_core::plan::Plan;
 use gm_core::search::{GoalBound, PathCost};
 use gm_core::stability::{CountingSolver, Solver};
 use gm_core::{GraphMode, PlanStatus, Planner, Scene};
 use proptest::prelude::*;
 
-fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let overrides: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    Scene::from_toml_file_with(path, &overrides).unwrap()
-}
+#[path = "common/examples.rs"]
+mod examples;
+
+use examples::{example, example_text, graph_settings};
 
 fn plan(scene: &Scene, mode: GraphMode, uninformed: bool) -> Plan {
     Planner::new(scene)
@@ -39,12 +35,7 @@ fn check_consistency(scene: &Scene) -> usize {
     let silent = gm_core::progress::Silent;
     let poses = lattice::sample_poses(world, scene.states(), &cells).unwrap();
     let index = PoseIndex::new(&poses, scene.length_scale());
-    let settings = GraphSettings {
-        d_min: planner.d_min,
-        regrasp_cost: planner.regrasp_cost,
-        arc_samples: planner.arc_samples,
-        max_memory: planner.max_memory,
-    };
+    let settings = graph_settings(scene);
     let mut graph = Graph::new(
         world,
         scene.states(),
@@ -149,9 +140,7 @@ fn the_bound_is_consistent_on_every_arc() {
 
 /// `name` with its `planner.regrasp_cost` removed (the lexicographic cost).
 fn lexicographic(name: &str, overrides: &[(&str, &str)]) -> Scene {
-    let path = format!("{}/../../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(path).unwrap();
-    let text: String = text
+    let text: String = example_text(name)
         .lines()
         .filter(|l| !l.trim_start().starts_with("regrasp_cost"))
         .map(|l| format!("{l}\n"))
