@@ -27,19 +27,24 @@ use crate::stability::{CountingSolver, Solver};
 
 /// Plans `scene` over its own states (no widening), and adds what the plan
 /// reports whichever the mode: the search mode, the certificate over the
-/// scene's box, the solver's figures and the total time.
+/// scene's box, the solver's figures and the total time. Without
+/// `diagnose`, a search that finds no path says so without the reasons
+/// (for an attempt that a wider one follows).
 pub(super) fn plan_states(
     scene: &Scene,
     settings: &PlanSettings,
     progress: &dyn Progress,
     threads: usize,
     deadline: Option<Instant>,
+    diagnose: bool,
 ) -> Result<Plan> {
     let total = Instant::now();
     let budget = budget_for(scene, settings.graph)?;
     let cells = lattice::finger_cells(scene.world().object(), scene.world().fingers())?;
     let solver = &CountingSolver::new(settings.solver);
-    let mut plan = attempt(scene, settings, &cells, solver, progress, deadline)?;
+    let mut plan = attempt(
+        scene, settings, &cells, solver, progress, deadline, diagnose,
+    )?;
     plan.stats.search = match scene.planner().search {
         SearchMode::Optimal => "optimal",
         SearchMode::Bounded { .. } => "bounded",
@@ -98,6 +103,7 @@ fn attempt(
     solver: &CountingSolver,
     progress: &dyn Progress,
     deadline: Option<Instant>,
+    diagnose: bool,
 ) -> Result<Plan> {
     let mut seconds = BTreeMap::new();
     let (world, states) = (scene.world(), scene.states());
@@ -176,6 +182,7 @@ fn attempt(
                 goal_sets.len(),
                 &|s| empty_state(scene, &poses[s], cells, solver, valid[s]),
                 solver.solver(),
+                diagnose,
             );
             seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
             plan
@@ -400,6 +407,7 @@ fn outcome_plan(
     goals: usize,
     empty_state: &dyn Fn(usize) -> Option<lattice::Outcomes>,
     solver: &Solver,
+    diagnose: bool,
 ) -> Plan {
     let lexicographic = scene.planner().regrasp_cost.is_none();
     let regrasps = |bound: &PathCost| lexicographic.then(|| bound.hub_arcs.div_ceil(2));
@@ -452,6 +460,11 @@ fn outcome_plan(
             });
             plan
         }
+        SearchOutcome::NoPath { .. } if !diagnose => no_plan(
+            scene,
+            PlanStatus::NoPath,
+            "no path in this attempt's states".into(),
+        ),
         SearchOutcome::NoPath { reached } => {
             let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
             Plan {

@@ -28,7 +28,7 @@ pub(super) fn plan_in_pool(
         .time_limit
         .map(|t| Instant::now() + std::time::Duration::from_secs_f64(t));
     let Some(graph) = scene.contact_graph() else {
-        return plan_states(scene, settings, progress, threads, deadline);
+        return plan_states(scene, settings, progress, threads, deadline, true);
     };
     // Generated states: elaborate the states on the k shortest paths of the
     // contact-state graph, doubling k (and at last taking every state) until
@@ -102,7 +102,16 @@ pub(super) fn plan_in_pool(
                 "no path of the contact-state graph joins a state of the start pose to one of the goal pose".into(),
             )
         } else {
-            plan_states(&sub, settings, progress, threads, deadline)?
+            // A wider attempt follows one that finds no path, unless this
+            // one takes every state: only the last is diagnosed.
+            plan_states(
+                &sub,
+                settings,
+                progress,
+                threads,
+                deadline,
+                keep.len() == all,
+            )?
         };
         attempts.push(ContactAttempt {
             k,
