@@ -606,7 +606,7 @@ fn a_file_over_the_size_limit_is_refused_unread() {
         Scene::from_toml_file(&path),
         "over the input limit of 67108864 bytes",
     );
-    let r = gm_core::Plan::from_json_file(&path.display().to_string());
+    let r = gm_core::Plan::from_json_file(&path);
     assert!(
         matches!(r, Err(Error::PlanFile { ref reason, .. }) if reason.contains("input limit")),
         "{r:?}"

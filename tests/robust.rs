@@ -676,7 +676,7 @@ fn finger_slides_and_rolls_are_certified_along_their_whole_path() {
     // vertex whose interior is weaker than both its ends (the contact stays
     // on the vertex while its normal turns).
     let scene = example(
-        "slide-tumble-slide.toml",
+        "slide-tumble-slide",
         &[
             ("friction.environment", "0.2"),
             ("fingers.spacing", "0.2"),

@@ -590,7 +590,7 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Failure> {
         )
         .into());
     }
-    let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
+    let plan = gm_core::Plan::from_json_file(&args.plan)?;
     let settings = RenderSettings {
         stride: args.stride.map(|n| n as usize),
         ..titled(&args.plan)
@@ -611,7 +611,7 @@ fn render(args: &RenderArgs, out: &mut String) -> Result<(), Failure> {
 }
 
 fn export(args: &ExportArgs, out: &mut String) -> Result<(), Failure> {
-    let plan = gm_core::Plan::from_json_file(&args.plan.display().to_string())?;
+    let plan = gm_core::Plan::from_json_file(&args.plan)?;
     let samples = usize::try_from(args.samples).unwrap_or(usize::MAX);
     let trajectory = gm_core::trajectory::trajectory(&plan, samples).map_err(|e| match e {
         Error::Argument { name, reason } => Error::argument(

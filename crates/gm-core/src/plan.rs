@@ -260,6 +260,7 @@ pub struct ReachedPose {
 }
 
 /// A plan's headline figures.
+#[non_exhaustive]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Number of regrasp steps.
@@ -285,6 +286,7 @@ pub struct Summary {
 }
 
 /// Statistics of one planning run.
+#[non_exhaustive]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     /// Candidates (lattice points × finger placements) of all states.
@@ -356,6 +358,7 @@ pub struct Optimality {
 /// their sizes and capacities, so independent of the allocator). Their
 /// whole is `nodes + arcs + graph`; the figures per node divide that whole
 /// by the counts of [`Stats`], so each times its count gives the whole.
+#[non_exhaustive]
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     /// Every lattice point's sample and the finger sets: with the eager
@@ -519,8 +522,11 @@ impl Plan {
 
     /// Reads a plan file (a regular file of at most [`MAX_INPUT_BYTES`]) and
     /// checks it.
-    pub fn from_json_file(path: &str) -> Result<Self> {
-        let text = input::read_text(Path::new(path), MAX_INPUT_BYTES).map_err(|e| match e {
+    pub fn from_json_file(path: impl AsRef<Path>) -> Result<Self> {
+        let file = path.as_ref();
+        let path = file.display().to_string();
+        let path = path.as_str();
+        let text = input::read_text(file, MAX_INPUT_BYTES).map_err(|e| match e {
             ReadFailure::Io(source) => Error::Io {
                 path: path.into(),
                 source,

@@ -199,9 +199,10 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
         contact_states,
         scene,
     } = a;
-    let untimed = |s: &gm_core::plan::Stats| gm_core::plan::Stats {
-        seconds: Default::default(),
-        ..s.clone()
+    let untimed = |s: &gm_core::plan::Stats| {
+        let mut s = s.clone();
+        s.seconds = Default::default();
+        s
     };
     *status == b.status
         && *reason == b.reason

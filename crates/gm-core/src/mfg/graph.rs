@@ -76,6 +76,7 @@ type SetKey = (u16, u32, u64);
 type Evaluated = (Option<(Real, Vec<Real>)>, bool);
 
 /// What the graph evaluated and handed out, for the plan's statistics.
+#[non_exhaustive]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Counts {
     /// Finger sets evaluated (geometry, then an LP where it holds).

@@ -59,6 +59,7 @@ pub enum SearchOutcome {
 }
 
 /// What the search did.
+#[non_exhaustive]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SearchCounts {
     /// Nodes and hubs settled and expanded.
