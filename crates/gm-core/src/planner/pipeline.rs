@@ -141,25 +141,20 @@ fn attempt(
     let mut plan = match endpoints(scene, &mut graph, &index, &poses, cells, solver)? {
         Err(plan) => plan,
         Ok((starts, goal_sets)) => {
-            let result = if eager {
-                let mut frozen = EagerGraph::build(&mut graph, usable)?;
-                seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
-                t = Instant::now();
-                used.arcs = frozen.heap_bytes();
+            let result = {
+                let mut frozen;
+                let searched: &mut dyn Expand = if eager {
+                    frozen = EagerGraph::build(&mut graph, usable)?;
+                    seconds.insert("arcs".to_string(), t.elapsed().as_secs_f64());
+                    t = Instant::now();
+                    used.arcs = frozen.heap_bytes();
+                    &mut frozen
+                } else {
+                    &mut graph
+                };
                 run_search(
                     scene,
-                    &mut frozen,
-                    &starts,
-                    &poses,
-                    cells,
-                    &goal_sets,
-                    deadline,
-                    settings.uninformed,
-                )
-            } else {
-                run_search(
-                    scene,
-                    &mut graph,
+                    searched,
                     &starts,
                     &poses,
                     cells,
