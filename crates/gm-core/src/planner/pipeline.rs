@@ -274,11 +274,9 @@ fn endpoints(
             );
             return Ok(Err(no_plan(scene, PlanStatus::NoPath, reason)));
         }
-        if which == "goal" {
-            graph.set_goal(&points, fingers);
-        }
         usable.push(held);
     }
+    graph.set_goal(&index.at(scene.goal()), scene.goal_fingers());
     let starts = usable[0].iter().map(|&id| graph.handle(id)).collect();
     let goal_sets = usable[1]
         .iter()
