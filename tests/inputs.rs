@@ -4,6 +4,10 @@
 
 #[path = "common/export.rs"]
 mod export;
+#[path = "common/scene.rs"]
+mod scene;
+
+use scene::SceneToml;
 
 use gm_core::contact::FingerPoint;
 use gm_core::plan::{Plan, PlanStatus, StepKind};
@@ -294,6 +298,77 @@ fn theta_is_carried_from_the_start_as_written() {
     let err = bad.check().unwrap_err();
     assert!(err.contains(&format!("steps[{k}].pose")), "{err}");
     assert!(err.contains("does not carry on"), "{err}");
+}
+
+/// A 2 x 2 box alone on a wide table, coarse enough to turn in place
+/// several times within a test, with the goal at `goal`.
+fn box_turned(goal: [f64; 3]) -> Scene {
+    let text = SceneToml::box_on_floor()
+        .workspace([-4.5, -0.5], [4.5, 4.0])
+        .fingers(2, 0.3, 2.0, 0.5)
+        .planner("theta_step", "15.0")
+        .planner("slide_step", "1.0")
+        .start([0.0, 1.0, 0.0])
+        .goal(goal)
+        .toml();
+    Scene::from_toml_str(&text).unwrap()
+}
+
+fn thetas(p: &Plan) -> Vec<f64> {
+    p.steps.iter().map(|s| s.stability.pose[2]).collect()
+}
+
+#[test]
+fn a_plan_ends_at_the_goal_theta_as_written_counting_whole_turns() {
+    // One orientation, written four ways: each plan turns the object as
+    // written, never the other way round.
+    for (goal, lo, hi) in [
+        ([2.0, 1.0, -90.0], -90.0, 0.0),
+        ([2.0, 1.0, 270.0], 0.0, 270.0),
+        ([0.0, 1.0, 180.0], 0.0, 180.0),
+        ([0.0, 1.0, -180.0], -180.0, 0.0),
+    ] {
+        let scene = box_turned(goal);
+        let lazy = plan(&scene, GraphMode::Lazy);
+        assert_eq!(
+            lazy.status,
+            PlanStatus::Found,
+            "{goal:?}: {:?}",
+            lazy.reason
+        );
+        let t = thetas(&lazy);
+        assert_eq!(t[0], 0.0);
+        assert_eq!(*t.last().unwrap(), goal[2], "{goal:?}");
+        assert!(t.iter().all(|&x| (lo..=hi).contains(&x)), "{goal:?}: {t:?}");
+        assert!(t.windows(2).all(|w| (w[1] - w[0]).abs() <= 15.0 + 1e-9));
+        lazy.check().unwrap();
+        export::check_export(&scene, &lazy, 2);
+        // Both modes and both thread counts give this plan.
+        let eager = plan(&scene, GraphMode::Eager);
+        assert_eq!(eager.summary.cost, lazy.summary.cost, "{goal:?}");
+        assert_eq!(thetas(&eager), t, "{goal:?}");
+        let one = Planner::new(&scene).threads(1).plan().unwrap();
+        assert_eq!(one.summary.cost, lazy.summary.cost, "{goal:?}");
+        assert_eq!(thetas(&one), t, "{goal:?}");
+    }
+    // 270 counter-clockwise costs more than 90 clockwise: three tumbles and
+    // the slides back, against one tumble.
+    let cw = plan(&box_turned([2.0, 1.0, -90.0]), GraphMode::Lazy);
+    let ccw = plan(&box_turned([2.0, 1.0, 270.0]), GraphMode::Lazy);
+    assert!(ccw.summary.cost.unwrap() > cw.summary.cost.unwrap());
+}
+
+#[test]
+fn a_goal_turn_that_no_plan_makes_is_no_path_naming_the_turn_that_is_reached() {
+    // The tumbling box stands against a wall: it turns clockwise only.
+    for mode in [GraphMode::Lazy, GraphMode::Eager] {
+        let text = TUMBLING.replacen("pose = [3.0, 2.0, -90.0]", "pose = [3.0, 2.0, 270.0]", 1);
+        let p = plan(&Scene::from_toml_str(&text).unwrap(), mode);
+        assert_eq!(p.status, PlanStatus::NoPath);
+        let reason = p.reason.unwrap();
+        assert!(reason.contains("goal θ = 270 as written"), "{reason}");
+        assert!(reason.contains("reached at θ = -90"), "{reason}");
+    }
 }
 
 #[test]

@@ -37,6 +37,30 @@ pub fn sin_cos_deg(deg: Real) -> (Real, Real) {
     }
 }
 
+/// The signed turn from orientation `a` to `b` (degrees) in (-180, 180].
+pub fn turn_between(a: Real, b: Real) -> Real {
+    180.0 - (180.0 - (b - a)).rem_euclid(360.0)
+}
+
+/// Carries θ continuously (degrees): the object is at `carried`, which is
+/// the lattice orientation `from` up to whole turns, and moves to the
+/// lattice orientation `to` by the shorter turn, in (-180°, 180°]. The
+/// result is `to` up to whole turns, and exactly `to` where they agree.
+///
+/// This is the one rule by which a plan's θ is carried along its steps
+/// (`plan::carry_theta`) and by which the search counts whole turns
+/// (`search::turns`).
+pub fn carry_turn(carried: Real, from: Real, to: Real) -> Real {
+    let next = carried + turn_between(from, to);
+    to + 360.0 * ((next - to) / 360.0).round()
+}
+
+/// The whole turns by which the carried orientation `carried` differs from
+/// the lattice orientation `lattice` (degrees).
+pub fn whole_turns(carried: Real, lattice: Real) -> i64 {
+    ((carried - lattice) / 360.0).round() as i64
+}
+
 /// A rotation by `theta`, stored as its sine and cosine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rotation {

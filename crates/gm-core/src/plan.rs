@@ -976,17 +976,15 @@ fn neighbours(
     })
 }
 
-/// The signed turn from orientation `a` to `b` (degrees) in (-180, 180].
-pub fn turn_between(a: Real, b: Real) -> Real {
-    180.0 - (180.0 - (b - a)).rem_euclid(360.0)
-}
+pub use crate::math::turn_between;
 
 /// Carries θ continuously along a plan's steps: the first step's θ is the
 /// start orientation as written (`start`, degrees; the step's lattice θ is
 /// the same orientation), and each step's θ is the previous step's plus
 /// the turn between their lattice orientations, in (-180°, 180°] (one
-/// lattice step of a displacement, none for a transition or finger move).
-/// Coordinates (`coords`) keep the state's lattice values.
+/// lattice step of a displacement, none for a transition or finger move;
+/// [`crate::math::carry_turn`]). Coordinates (`coords`) keep the state's
+/// lattice values.
 pub fn carry_theta(steps: &mut [Step], start: Real) {
     let Some(first) = steps.first() else {
         return;
@@ -995,11 +993,8 @@ pub fn carry_theta(steps: &mut [Step], start: Real) {
     let mut carried = lattice + 360.0 * ((start - lattice) / 360.0).round();
     for step in steps.iter_mut() {
         let here = step.stability.pose[2];
-        carried += turn_between(lattice, here);
+        carried = crate::math::carry_turn(carried, lattice, here);
         lattice = here;
-        // Whole turns only: the lattice value itself where they agree.
-        let whole = 360.0 * ((carried - here) / 360.0).round();
-        carried = here + whole;
         step.stability.pose[2] = carried;
     }
 }

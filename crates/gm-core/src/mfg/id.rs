@@ -9,7 +9,8 @@
 /// graph of labelled nodes is N! copies of this one, joined nowhere, with the
 /// same arc costs). A regrasp hub is the hold that remains when one finger
 /// lifts: the other cells, again in increasing order. Nodes order by (state,
-/// lattice point, cells); a hub comes after the nodes of its lattice point.
+/// lattice point, cells); a hub comes after the nodes of its lattice point,
+/// and copies of one node at different whole turns by their turns.
 /// [`label_path`] gives the fingers of a found path their identities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Id {
@@ -26,6 +27,9 @@ pub struct Id {
     /// A hub's part of the hold's free space, where the lifted finger
     /// travels ([`crate::contact::travel`]); 0 for a node.
     pub part: u16,
+    /// Whole turns of the object beyond its lattice orientation, where the
+    /// search counts them ([`crate::search::turns`]); 0 in the graphs.
+    pub turns: i16,
 }
 
 impl Id {
@@ -38,6 +42,7 @@ impl Id {
             hub: 0,
             cells: cells_code(cells, cell_count),
             part: 0,
+            turns: 0,
         }
     }
 

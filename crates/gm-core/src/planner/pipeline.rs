@@ -15,13 +15,14 @@ use super::{GraphMode, PlanSettings};
 use crate::contact::FingerPoint;
 use crate::error::{Result, SceneError};
 use crate::lattice::{self, LatticeSize, PoseSample};
-use crate::math::Real;
+use crate::math::{self, Real};
 use crate::mfg::{self, Counts, EagerGraph, Expand, Graph, GraphSettings, Id, PoseIndex};
 use crate::plan::{
     ArcStats, Memory, Optimality, Plan, PlanStatus, StateStats, Stats, Summary, TransitionStats,
 };
 use crate::progress::Progress;
 use crate::scene::{PlannerSettings, Scene, SearchMode};
+use crate::search::turns::Turns;
 use crate::search::{self, GoalBound, Order, PathCost, SearchCounts, SearchOptions, SearchOutcome};
 use crate::stability::{CountingSolver, Solver};
 
@@ -164,12 +165,12 @@ fn attempt(
                 )
             };
             progress.finish();
-            let outcome;
-            (outcome, used.search) = result?;
+            let (outcome, turned);
+            (outcome, used.search, turned) = result?;
             seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
             let t = Instant::now();
             let valid = &graph.counts.valid;
-            let plan = outcome_plan(
+            let mut plan = outcome_plan(
                 scene,
                 cells,
                 &poses,
@@ -177,8 +178,11 @@ fn attempt(
                 goal_sets.len(),
                 &|s| empty_state(scene, &poses[s], cells, solver, valid[s]),
                 solver.solver(),
-                diagnose,
+                diagnose && turned.is_none(),
             );
+            if let (Some((end, cost)), true) = (turned, diagnose) {
+                plan.reason = Some(turns_reason(scene, end, cost));
+            }
             seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
             plan
         }
@@ -195,6 +199,15 @@ fn attempt(
         ..graph_stats(scene, settings.graph, &graph.counts, cells.len(), &used)
     };
     Ok(plan)
+}
+
+/// Why no plan ends at the goal as written when one ends there up to whole
+/// turns: that one's end θ (`end`) and cost.
+fn turns_reason(scene: &Scene, end: Real, cost: Real) -> String {
+    let (start, goal) = (scene.start().theta_deg, scene.goal().theta_deg);
+    format!(
+        "no plan turns the object from θ = {start} to the goal θ = {goal} as written (the search keeps θ within one whole turn beyond them); the goal orientation is reached at θ = {end} (cost {cost:.6}): write goal.pose θ = {end} to take that plan"
+    )
 }
 
 /// What an attempt held and did beside the graph's counts.
@@ -474,8 +487,15 @@ fn outcome_plan(
     }
 }
 
+/// Where no plan ends at the goal θ as written: the end θ and the cost of
+/// the least plan to the goal orientation up to whole turns.
+type Turned = (Real, Real);
+
 /// The search of one attempt over either graph: the A* bound towards the
 /// goal's usable finger sets `goal_sets`, the scene's order, the deadline.
+/// A path that reaches the goal orientation only up to whole turns is
+/// searched again with the turns counted ([`search::turns`]); where that
+/// finds none, the last element holds the first path's end θ and cost.
 #[allow(clippy::too_many_arguments)]
 fn run_search(
     scene: &Scene,
@@ -486,7 +506,7 @@ fn run_search(
     goal_sets: &[Vec<u16>],
     deadline: Option<Instant>,
     uninformed: bool,
-) -> Result<(SearchOutcome, SearchCounts)> {
+) -> Result<(SearchOutcome, SearchCounts, Option<Turned>)> {
     let planner = scene.planner();
     let bound = GoalBound::new(
         scene.world(),
@@ -508,7 +528,74 @@ fn run_search(
         deadline,
         ..SearchOptions::default()
     };
-    search::search(graph, starts, &options)
+    let (outcome, counts) = search::search(graph, starts, &options)?;
+    let (start, goal) = (scene.start().theta_deg, scene.goal().theta_deg);
+    let theta = |id: &Id| poses[id.state as usize][id.point as usize].coords.theta;
+    let SearchOutcome::Found { path, cost, .. } = &outcome else {
+        return Ok((outcome, counts, None));
+    };
+    let end = search::turns::end_theta(path, &theta, start).expect("a path has a node");
+    let last = theta(path.last().expect("a path has a node"));
+    if math::whole_turns(end, last) == math::whole_turns(goal, last) {
+        return Ok((outcome, counts, None));
+    }
+    let first = (end, cost.sum);
+    let (mut lifted, lifted_starts) = Turns::new(graph, &theta, starts, start, goal);
+    let (outcome, more) = search::search(&mut lifted, &lifted_starts, &options)?;
+    let counts = SearchCounts {
+        expanded: counts.expanded + more.expanded,
+        batches: counts.batches + more.batches,
+        bytes: counts.bytes.max(more.bytes),
+    };
+    let plain = |ids: Vec<Id>| -> Vec<Id> {
+        let mut ids: Vec<Id> = ids.into_iter().map(|id| Id { turns: 0, ..id }).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    };
+    Ok(match outcome {
+        SearchOutcome::Found {
+            cost,
+            lower_bound,
+            path,
+            arcs,
+        } => {
+            let path = path.into_iter().map(|id| Id { turns: 0, ..id }).collect();
+            let arcs = arcs
+                .into_iter()
+                .map(|a| mfg::Arc {
+                    from: lifted.inner_handle(a.from),
+                    to: lifted.inner_handle(a.to),
+                    ..a
+                })
+                .collect();
+            let found = SearchOutcome::Found {
+                cost,
+                lower_bound,
+                path,
+                arcs,
+            };
+            (found, counts, None)
+        }
+        SearchOutcome::NoPath { reached } => (
+            SearchOutcome::NoPath {
+                reached: plain(reached),
+            },
+            counts,
+            Some(first),
+        ),
+        SearchOutcome::TimedOut {
+            lower_bound,
+            reached,
+        } => (
+            SearchOutcome::TimedOut {
+                lower_bound,
+                reached: plain(reached),
+            },
+            counts,
+            None,
+        ),
+    })
 }
 
 fn transition_stats(scene: &Scene, pairs: &BTreeMap<(u16, u16), u64>) -> Vec<TransitionStats> {

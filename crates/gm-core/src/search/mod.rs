@@ -17,6 +17,7 @@ use std::collections::BinaryHeap;
 
 pub mod bound;
 pub mod objective;
+pub mod turns;
 
 use crate::error::Result;
 use crate::math::Real;
