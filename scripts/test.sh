@@ -18,9 +18,13 @@ python3 -m venv .venv
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip
 # Uninstalling first makes pip build this tree even when the version is
-# unchanged. maturin builds the release wheel in its own target folder.
+# unchanged. maturin builds the wheel in the dev profile (dependencies and
+# gm-core optimised, see Cargo.toml) into the same target folder as the
+# tests, so it reuses their artifacts instead of compiling everything again
+# with release's link-time optimisation.
 python -m pip uninstall --quiet --yes graspless 2>/dev/null || true
-CARGO_TARGET_DIR="$PWD/target-py" python -m pip install --quiet ".[test,dask,sim]"
+MATURIN_PEP517_ARGS="--profile dev" CARGO_TARGET_DIR="$PWD/target" \
+    python -m pip install --quiet ".[test,dask,sim]"
 # From tests/python, `import graspless` finds the installed package, not python/.
 export GM="$PWD/target/debug/gm"
 cd tests/python
