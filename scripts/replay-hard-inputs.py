@@ -105,6 +105,10 @@ def main():
         ("theta_step = 90", ["check", "examples/generated-tumbling.toml", "--set", "planner.theta_step=90"]),
         ("scene given as a plan", ["render", "examples/tumbling.toml", "--svg", os.devnull]),
         ("a NUL byte after a number", ["check", edited("nul", "weight = 1.0", "weight = 1.0\0")]),
+        ("goal θ = 270 (turned as written)", ["plan", "-q", edited("goal270", "pose = [3.0, 2.0, -90.0]",
+                                                                  "pose = [3.0, 2.0, 270.0]"), "--out", os.devnull]),
+        ("goal θ = 180 in place", ["plan", "-q", edited("goal180", "pose = [2.0, 1.0, -90.0]", "pose = [0.0, 1.0, 180.0]",
+                                                        base="tasks/box-quarter-turn"), "--out", os.devnull]),
     ]
     for name, change in lies.items():
         cases.append((f"plan: {name}", ["export", lie(good, name.replace(" ", "-"), change), "--csv", os.devnull]))
