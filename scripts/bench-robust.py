@@ -10,7 +10,7 @@ of radius 2 % of the object's size (both against the scene's own values). Prints
 `repeats` runs of each, the ratio and the regrasps found (`-`: no plan or
 a scene error).
 
-Usage: scripts/bench-robust.py [GM_BINARY] [repeats]
+Usage: scripts/bench-robust.py [GM_BINARY] [repeats] [EXAMPLE ...]   (names without .toml; default all)
 """
 
 import pathlib
@@ -23,6 +23,7 @@ import tomllib
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 GM = sys.argv[1] if len(sys.argv) > 1 else str(ROOT / "target" / "debug" / "gm")
 REPEATS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+ONLY = set(sys.argv[3:])
 
 
 def run(scene, sets):
@@ -42,6 +43,8 @@ def run(scene, sets):
 def main():
     print(f"{'example':34} {'nominal':>10} {'at 0.8 mu':>10} {'mu box':>16} {'mu+W box':>16} {'W box':>16} {'CoM region':>16}")
     for scene in sorted((ROOT / "examples").glob("*.toml")):
+        if ONLY and scene.stem not in ONLY:
+            continue
         spec = tomllib.loads(scene.read_text())
         mu = spec["friction"]["environment"]
         w = spec["object"]["weight"]

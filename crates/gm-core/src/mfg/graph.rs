@@ -273,6 +273,19 @@ impl<'a> Graph<'a> {
         h
     }
 
+    /// The travel parts of the hold `key` (state, lattice point, the cells
+    /// code of the fingers that stay) as the graph evaluated it: the part of
+    /// each cell, `Some(None)` where the hold itself does not hold (d ≤
+    /// d_min), `None` where it was never evaluated.
+    pub(crate) fn hold_parts(&self, key: &SetKey) -> Option<Option<&[u16]>> {
+        let d = *self.holds.get(key)?;
+        Some(if d > self.settings.d_min {
+            self.parts.get(key).map(Vec::as_slice)
+        } else {
+            None
+        })
+    }
+
     /// Bytes held by the maps and vectors of the graph (entries at their
     /// sizes, maps at their capacity plus a control byte per slot).
     pub fn heap_bytes(&self) -> u64 {

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use crate::contact::FingerPoint;
 use crate::lattice;
 use crate::math::{Pose, Real};
-use crate::mfg::{self, Id, checker};
+use crate::mfg::{self, Graph, Id, checker};
 use crate::plan::{REACHED_SAMPLES, Reached, ReachedPose, ReachedState};
 use crate::scene::Scene;
 use crate::stability::CountingSolver;
@@ -147,6 +147,7 @@ pub(super) fn travel_note(
     cells: &[FingerPoint],
     poses: &[Vec<lattice::PoseSample>],
     reached: &[Id],
+    graph: &Graph,
 ) -> Option<String> {
     let world = scene.world();
     let n = world.fingers().count();
@@ -156,25 +157,36 @@ pub(super) fn travel_note(
     let curves = crate::contact::travel::TravelCurves::of_world(world, cells);
     let mut at_points: BTreeMap<(u16, u32), crate::contact::travel::Travel> = BTreeMap::new();
     let mut per_state: BTreeMap<u16, u64> = BTreeMap::new();
+    let apart = |labels: &[u16], own: u16| {
+        labels
+            .iter()
+            .any(|&l| l != own && l != crate::contact::travel::UNREACHABLE)
+    };
     for id in reached.iter().filter(|id| id.hub == 0) {
         let sample = &poses[id.state as usize][id.point as usize];
         if sample.pose.is_err() {
             continue;
         }
         let labelled = Id::decode(id.cells, n, cells.len());
-        let at_point = at_points
-            .entry((id.state, id.point))
-            .or_insert_with(|| checker::pose_travel(world, &curves, sample));
         let kept = (0..n).any(|j| {
             let mut others = labelled.clone();
             others.remove(j);
             others.sort_unstable();
-            let space = checker::hold_travel(world, &curves, at_point, sample, &others);
-            let labels = space.labels();
-            let own = labels[labelled[j] as usize];
-            labels
-                .iter()
-                .any(|&l| l != own && l != crate::contact::travel::UNREACHABLE)
+            let key = (id.state, id.point, mfg::cells_code(&others, cells.len()));
+            // The search evaluated the holds of every node it reached; a
+            // hold that does not hold keeps no finger back by travel.
+            match graph.hold_parts(&key) {
+                Some(Some(labels)) => apart(labels, labels[labelled[j] as usize]),
+                Some(None) => false,
+                None => {
+                    let at_point = at_points
+                        .entry((id.state, id.point))
+                        .or_insert_with(|| checker::pose_travel(world, &curves, sample));
+                    let space = checker::hold_travel(world, &curves, at_point, sample, &others);
+                    let labels = space.labels();
+                    apart(labels, labels[labelled[j] as usize])
+                }
+            }
         });
         if kept {
             *per_state.entry(id.state).or_insert(0) += 1;

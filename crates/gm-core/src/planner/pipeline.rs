@@ -172,6 +172,7 @@ fn attempt(
             let valid = &graph.counts.valid;
             let mut plan = outcome_plan(
                 scene,
+                &graph,
                 cells,
                 &poses,
                 outcome,
@@ -311,15 +312,24 @@ fn empty_state(
     if valid > 0 {
         return None;
     }
-    let per_point: Vec<lattice::Outcomes> = poses
-        .par_iter()
-        .map(|sample| lattice::pose_outcomes(scene.world(), sample, cells, solver))
-        .collect();
+    // Lattice points in chunks, so that the search for a stable set stops
+    // early (most states have one) and evaluates the same points whatever
+    // the number of threads.
+    const CHUNK: usize = 64;
     let mut all = lattice::Outcomes::default();
-    for o in &per_point {
-        all.add(o);
+    for chunk in poses.chunks(CHUNK) {
+        let per_point: Vec<lattice::Outcomes> = chunk
+            .par_iter()
+            .map(|sample| lattice::pose_outcomes(scene.world(), sample, cells, solver))
+            .collect();
+        for o in &per_point {
+            all.add(o);
+        }
+        if all.stable > 0 {
+            return None;
+        }
     }
-    (all.stable == 0).then_some(all)
+    Some(all)
 }
 
 /// The plan's statistics from what the graph evaluated (`c`), as the
@@ -407,6 +417,7 @@ fn eager_estimate(
 #[allow(clippy::too_many_arguments)]
 fn outcome_plan(
     scene: &Scene,
+    graph: &Graph,
     cells: &[FingerPoint],
     poses: &[Vec<lattice::PoseSample>],
     outcome: SearchOutcome,
@@ -477,7 +488,7 @@ fn outcome_plan(
                 reached: reached_poses(scene, poses, &reached),
                 ..no_plan(scene, PlanStatus::NoPath, {
                     let reason = no_path_reason(scene, &reached, goals, empty_state);
-                    match travel_note(scene, cells, poses, &reached) {
+                    match travel_note(scene, cells, poses, &reached, graph) {
                         Some(note) => format!("{reason}; {note}"),
                         None => reason,
                     }
