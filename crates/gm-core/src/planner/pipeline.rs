@@ -315,7 +315,7 @@ fn empty_state(
     // Lattice points in chunks, so that the search for a stable set stops
     // early (most states have one) and evaluates the same points whatever
     // the number of threads.
-    const CHUNK: usize = 64;
+    const CHUNK: usize = 4;
     let mut all = lattice::Outcomes::default();
     for chunk in poses.chunks(CHUNK) {
         let per_point: Vec<lattice::Outcomes> = chunk
