@@ -369,6 +369,17 @@ fn a_goal_turn_that_no_plan_makes_is_no_path_naming_the_turn_that_is_reached() {
         assert!(reason.contains("goal θ = 270 as written"), "{reason}");
         assert!(reason.contains("reached at θ = -90"), "{reason}");
     }
+    // More whole turns than the search looks for: refused by its budget,
+    // at once, naming it.
+    let p = plan(
+        &box_turned([2.0, 1.0, 270.0 + 5.0 * 360.0]),
+        GraphMode::Lazy,
+    );
+    assert_eq!(p.status, PlanStatus::NoPath);
+    let reason = p.reason.unwrap();
+    assert!(reason.contains("asks for 6 whole turns more"), "{reason}");
+    assert!(reason.contains("at most 4 more"), "{reason}");
+    assert!(reason.contains("reached at θ = -90"), "{reason}");
 }
 
 #[test]

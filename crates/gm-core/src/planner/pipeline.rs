@@ -181,8 +181,8 @@ fn attempt(
                 solver.solver(),
                 diagnose && turned.is_none(),
             );
-            if let (Some((end, cost)), true) = (turned, diagnose) {
-                plan.reason = Some(turns_reason(scene, end, cost));
+            if let (Some(turned), true) = (turned, diagnose) {
+                plan.reason = Some(turns_reason(scene, &turned));
             }
             seconds.insert("report".to_string(), t.elapsed().as_secs_f64());
             plan
@@ -203,11 +203,22 @@ fn attempt(
 }
 
 /// Why no plan ends at the goal as written when one ends there up to whole
-/// turns: that one's end θ (`end`) and cost.
-fn turns_reason(scene: &Scene, end: Real, cost: Real) -> String {
+/// turns.
+fn turns_reason(scene: &Scene, turned: &Turned) -> String {
     let (start, goal) = (scene.start().theta_deg, scene.goal().theta_deg);
+    let Turned { end, cost, extra } = *turned;
+    let why = if extra > search::turns::MAX_EXTRA_TURNS {
+        format!(
+            "the goal θ = {goal} as written asks for {extra} whole turns more than the least plan to its orientation makes, and the planner searches at most {} more",
+            search::turns::MAX_EXTRA_TURNS
+        )
+    } else {
+        format!(
+            "no plan turns the object from θ = {start} to the goal θ = {goal} as written (the search keeps θ within one whole turn beyond them)"
+        )
+    };
     format!(
-        "no plan turns the object from θ = {start} to the goal θ = {goal} as written (the search keeps θ within one whole turn beyond them); the goal orientation is reached at θ = {end} (cost {cost:.6}): write goal.pose θ = {end} to take that plan"
+        "{why}; the goal orientation is reached at θ = {end} (cost {cost:.6}): write goal.pose θ = {end} to take that plan"
     )
 }
 
@@ -499,8 +510,15 @@ fn outcome_plan(
 }
 
 /// Where no plan ends at the goal θ as written: the end θ and the cost of
-/// the least plan to the goal orientation up to whole turns.
-type Turned = (Real, Real);
+/// the least plan to the goal orientation up to whole turns, and how many
+/// whole turns it falls short by.
+#[derive(Clone, Copy)]
+struct Turned {
+    end: Real,
+    cost: Real,
+    /// Whole turns between `end` and the goal as written.
+    extra: i64,
+}
 
 /// The search of one attempt over either graph: the A* bound towards the
 /// goal's usable finger sets `goal_sets`, the scene's order, the deadline.
@@ -547,10 +565,19 @@ fn run_search(
     };
     let end = search::turns::end_theta(path, &theta, start).expect("a path has a node");
     let last = theta(path.last().expect("a path has a node"));
-    if math::whole_turns(end, last) == math::whole_turns(goal, last) {
+    let extra = (math::whole_turns(goal, last) - math::whole_turns(end, last)).abs();
+    if extra == 0 {
         return Ok((outcome, counts, None));
     }
-    let first = (end, cost.sum);
+    let first = Turned {
+        end,
+        cost: cost.sum,
+        extra,
+    };
+    if extra > search::turns::MAX_EXTRA_TURNS {
+        let reached = path.clone();
+        return Ok((SearchOutcome::NoPath { reached }, counts, Some(first)));
+    }
     let (mut lifted, lifted_starts) = Turns::new(graph, &theta, starts, start, goal);
     let (outcome, more) = search::search(&mut lifted, &lifted_starts, &options)?;
     let counts = SearchCounts {

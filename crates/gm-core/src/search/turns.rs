@@ -25,6 +25,11 @@
 //! over the plans that stay in that window; a plan that leaves it turns the
 //! object a whole turn more than the task spans and back.
 //!
+//! **A budget.** Each whole turn asked for beyond the least plan's adds about
+//! one more copy of the graph to search, so at most [`MAX_EXTRA_TURNS`] are
+//! searched; a goal that asks for more gets `no_path` naming the limit and
+//! the θ at which the least plan reaches the goal orientation.
+//!
 //! **When it runs.** The planner searches the graph itself first: the least
 //! plan up to whole turns costs no more than the least with the turns
 //! prescribed, so when it already ends at the goal as written it is the
@@ -37,6 +42,10 @@ use std::collections::HashMap;
 use crate::error::Result;
 use crate::math::{Real, carry_turn, whole_turns};
 use crate::mfg::{Expand, Id, Successor};
+
+/// The most whole turns beyond those of the least plan up to whole turns
+/// that the lifted search looks for (see the [module docs](self)).
+pub const MAX_EXTRA_TURNS: i64 = 4;
 
 /// The lattice orientation (degrees) of a node or hub of the inner graph.
 pub type LatticeTheta<'a> = &'a dyn Fn(&Id) -> Real;
