@@ -97,10 +97,10 @@ pub struct Trajectory {
     pub notes: Vec<String>,
 }
 
-/// The trajectory of a found plan with `samples` samples per phase (see the
-/// module docs). An argument error for `samples == 0` or a plan that was not
-/// found.
-pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
+/// Refuses a request the trajectory cannot answer: no samples, a plan that
+/// was not found, or more samples or cells than a trajectory may hold
+/// (checked before anything is allocated).
+fn check_request(plan: &Plan, samples: usize) -> Result<()> {
     if samples == 0 {
         return Err(Error::argument(
             "samples",
@@ -136,6 +136,14 @@ pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The trajectory of a found plan with `samples` samples per phase (see the
+/// module docs). An argument error for `samples == 0` or a plan that was not
+/// found.
+pub fn trajectory(plan: &Plan, samples: usize) -> Result<Trajectory> {
+    check_request(plan, samples)?;
     let scene = Scene::from_spec(plan.scene.clone())?;
     let solver = plan.stats.solver;
     let world = scene.world();

@@ -458,15 +458,7 @@ impl Figure {
             .flat_map(|a| vertices.iter().map(move |b| (*a - *b).length()))
             .fold(0.0, Real::max)
             .max(1e-9);
-        let largest_force = steps
-            .iter()
-            .flat_map(|s| {
-                let moving = s.motion.iter().flat_map(|m| &m.contacts);
-                s.stability.contacts.iter().chain(moving)
-            })
-            .filter_map(|c| c.force)
-            .map(|f| vector(f[0], f[1]).length())
-            .fold(scene.object.weight.bounds().1, Real::max);
+        let largest_force = largest_force(scene, steps);
         // The largest force is drawn half as long as the object is wide.
         let force_scale = 0.5 * size / largest_force;
         let moves = steps.len().saturating_sub(1);
@@ -492,45 +484,8 @@ impl Figure {
             format!("states {}", names.join(", "))
         });
 
-        let states: Vec<StateColour> = scene
-            .state
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let c = STATE_COLOURS[i % STATE_COLOURS.len()];
-                StateColour {
-                    name: s.name.clone(),
-                    stroke: c.to_string(),
-                    fill: c.tint(FILL_SHARE).to_string(),
-                }
-            })
-            .collect();
-        let state_paint = |state: &str| {
-            let c = state_colour(&states, state);
-            Paint {
-                fill: c.tint(FILL_SHARE).to_string(),
-                stroke: c.to_string(),
-            }
-        };
-        let found = status == Some(PlanStatus::Found);
-        let colours = Colours {
-            finger: paint(FINGER_FILL, FINGER_STROKE),
-            regrasp: paint(REGRASP.tint(0.3), REGRASP),
-            finger_force: FINGER_FORCE.to_string(),
-            environment_force: ENVIRONMENT_FORCE.to_string(),
-            environment: paint(SOLID, GROUND),
-            hatch: HATCH.to_string(),
-            background: BACKGROUND.to_string(),
-            ink: INK.to_string(),
-            muted: MUTED.to_string(),
-            status: match status {
-                Some(PlanStatus::Found) => FOUND,
-                Some(_) => NOT_FOUND,
-                None => MUTED,
-            }
-            .to_string(),
-            states: states.clone(),
-        };
+        let states = state_colours(scene);
+        let colours = colours(status, &states);
 
         let r = scene.fingers.radius;
         let mut regrasps = 0;
@@ -540,323 +495,55 @@ impl Figure {
             .any(|s| matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll))
             .then(|| crate::Scene::from_spec(scene.clone()).ok())
             .flatten();
+        let style = StepStyle {
+            states: &states,
+            vertices: &vertices,
+            built: built.as_ref(),
+            largest_force,
+            force_scale,
+            radius: r,
+        };
         let figure_steps: Vec<FigureStep> = steps
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                let a = &s.stability;
                 let number = (s.kind == StepKind::Regrasp).then(|| {
                     regrasps += 1;
                     regrasps
                 });
-                let regrasp = number.and_then(|number| {
-                    let f = s.finger_moved?;
-                    let old = steps.get(i.checked_sub(1)?)?.stability.fingers.get(f)?;
-                    let new = a.fingers.get(f)?;
-                    Some(RegraspMove {
-                        number,
-                        finger: f,
-                        old: old.center,
-                        new: new.center,
-                        colour: REGRASP.to_string(),
-                    })
-                });
-                let finger_move = built.as_ref().and_then(|built| {
-                    let f = s.finger_moved?;
-                    let prev = steps.get(i.checked_sub(1)?)?;
-                    finger_move_figure(built, prev, s, f)
-                });
-                let moving = motion_differs(s, largest_force);
-                let (border, label, caption) = match s.kind {
-                    StepKind::Start => (MUTED, "start".to_string(), "start ·".to_string()),
-                    StepKind::Displace if moving => (
-                        PANEL_BORDER,
-                        "displace, forces during motion".to_string(),
-                        "displace (moving) ·".to_string(),
-                    ),
-                    StepKind::Displace => (
-                        PANEL_BORDER,
-                        "displace".to_string(),
-                        "displace ·".to_string(),
-                    ),
-                    StepKind::Regrasp => {
-                        let what = format!(
-                            "regrasp {} (finger {})",
-                            number.unwrap_or(0),
-                            s.finger_moved.map_or("?".into(), |f| f.to_string())
-                        );
-                        (REGRASP, what.clone(), format!("{what} ·"))
-                    }
-                    StepKind::Transition => (
-                        state_colour(&states, &s.state),
-                        "transition".to_string(),
-                        "transition →".to_string(),
-                    ),
-                    StepKind::FingerSlide | StepKind::FingerRoll => {
-                        let what = format!(
-                            "{} (finger {})",
-                            if s.kind == StepKind::FingerSlide {
-                                "finger slide"
-                            } else {
-                                "finger roll"
-                            },
-                            s.finger_moved.map_or("?".into(), |f| f.to_string())
-                        );
-                        (FINGER_MOVE, what.clone(), format!("{what} ·"))
-                    }
-                };
-                // The margin drawn is the one of the forces drawn.
-                let shown_d = match (&s.motion, moving) {
-                    (Some(m), true) => m.d,
-                    _ => a.d,
-                };
-                let d = shown_d.map_or("-".into(), |d| number_text(d, 3));
-                let fingers = a
-                    .fingers
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, f)| f.center.iter().all(|c| c.is_finite()))
-                    .map(|(f, finger)| {
-                        let moved = s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
-                        let slid = matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll)
-                            && s.finger_moved == Some(f);
-                        let (fill, stroke) = if moved {
-                            (REGRASP.tint(0.3), REGRASP)
-                        } else if slid {
-                            (FINGER_MOVE.tint(0.3), FINGER_MOVE)
-                        } else {
-                            (FINGER_FILL, FINGER_STROKE)
-                        };
-                        Disk {
-                            finger: f,
-                            centre: finger.center,
-                            radius: r,
-                            fill: fill.to_string(),
-                            stroke: stroke.to_string(),
-                            moved,
-                        }
-                    })
-                    .collect();
-                let (shown, forces_shown) = match (&s.motion, moving) {
-                    (Some(m), true) => (&m.contacts, ForcesShown::Motion),
-                    _ => (&a.contacts, ForcesShown::Static),
-                };
-                let forces = shown
-                    .iter()
-                    .filter_map(|c| {
-                        let force = c.force?;
-                        let from = vector(c.point[0], c.point[1]);
-                        let to = from + vector(force[0], force[1]) * force_scale;
-                        let colour = if c.kind == ContactKind::Finger {
-                            FINGER_FORCE
-                        } else {
-                            ENVIRONMENT_FORCE
-                        };
-                        Some(Arrow {
-                            kind: c.kind,
-                            from: c.point,
-                            to: [to.x, to.y],
-                            colour: colour.to_string(),
-                        })
-                    })
-                    .collect();
-                FigureStep {
-                    index: i,
-                    kind: s.kind,
-                    state: s.state.clone(),
-                    colour: state_paint(&s.state),
-                    border: border.to_string(),
-                    title: format!("step {i} · {label} · {} · d {d}", s.state),
-                    caption,
-                    d,
-                    outline: points(&outline(&vertices, a.pose)),
-                    centroid: a.centroid,
-                    fingers,
-                    forces,
-                    forces_shown,
-                    regrasp,
-                    finger_move,
-                    robust: s.robust.as_ref().map(robust_text),
-                }
+                figure_step(steps, i, number, &style)
             })
             .collect();
 
         // Finger paths through every step, broken where a finger is moved.
-        let finger_paths = (0..scene.fingers.count)
-            .map(|f| {
-                let mut paths: Vec<Vec<Point>> = Vec::new();
-                for (i, s) in steps.iter().enumerate() {
-                    let Some(c) = s.stability.fingers.get(f) else {
-                        continue;
-                    };
-                    if !c.center.iter().all(|v| v.is_finite()) {
-                        continue;
-                    }
-                    let jump = i == 0 || s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
-                    match paths.last_mut() {
-                        Some(path) if !jump => path.push(c.center),
-                        _ => paths.push(vec![c.center]),
-                    }
-                }
-                paths
-            })
-            .collect();
+        let finger_paths = finger_paths(scene, steps);
 
-        let poses = [("start", scene.start.pose), ("goal", scene.goal.pose)]
-            .into_iter()
-            .map(|(name, pose)| {
-                let outline = outline(&vertices, pose);
-                let top = outline
-                    .iter()
-                    .map(|p| p.y)
-                    .fold(Real::NEG_INFINITY, Real::max);
-                let cx = outline.iter().map(|p| p.x).sum::<Real>() / outline.len() as Real;
-                MarkedPose {
-                    name: name.to_string(),
-                    outline: points(&outline),
-                    label_at: [cx, top],
-                }
-            })
-            .collect();
+        let poses = marked_poses(scene, &vertices);
 
-        let outlines = extra
-            .iter()
-            .zip(&extra_outlines)
-            .map(|(e, o)| {
-                let top = o.iter().map(|p| p.y).fold(Real::NEG_INFINITY, Real::max);
-                let cx = o.iter().map(|p| p.x).sum::<Real>() / o.len() as Real;
-                Outline {
-                    name: e.name.clone(),
-                    state: e.state.clone(),
-                    outline: points(o),
-                    label_at: [cx, top],
-                    stroke: state_colour(&states, &e.state).to_string(),
-                    emphasis: e.emphasis,
-                }
-            })
-            .collect();
+        let outlines = extra_outline_marks(extra, &extra_outlines, &states);
 
         let environment = environment_shapes(scene, lo, hi);
 
         let description = drawn_description(&kinds, stride, drawn.len());
-        let captions = Captions {
-            overview: match (steps.is_empty(), summary.regrasps) {
-                (true, _) => "Start and goal poses (dashed)",
-                (false, 0) => {
-                    "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
-                }
-                _ => {
-                    "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered"
-                }
-            }
-            .to_string(),
-            steps: (!steps.is_empty()).then(|| format!("Steps: {description}")),
-        };
+        let captions = captions(steps.is_empty(), summary.regrasps, &description);
 
-        let status_text = status.map_or("scene", |s| s.as_str());
-        let (heading, headline) = if let Head::Scene { notes } = head {
-            (format!("scene · {}", notes.join(" · ")), notes)
-        } else if found {
-            let cost = summary.cost.unwrap_or(Real::NAN);
-            let regrasps = summary.regrasps;
-            let terms = match scene.planner.regrasp_cost {
-                Some(x) if regrasps > 0 => format!(
-                    "{regrasps} × X_regr {x:e} + Σ c_disp {}",
-                    number_text(cost - regrasps as Real * x, 3)
-                ),
-                _ => "Σ c_disp".to_string(),
-            };
-            let figures = format!(
-                "{regrasps} regrasp{} · {} steps · cost {}",
-                if regrasps == 1 { "" } else { "s" },
-                summary.steps,
-                number_text(cost, 3),
-            );
-            let mut lines = vec![format!("{figures} ({terms})")];
-            if let Some(mut cert) = summary.certificate.clone() {
-                cert.steps = steps.iter().filter_map(|s| s.robust.clone()).collect();
-                lines.extend(wrap(&format!("certificate: {}", cert.summary()), 130));
-            }
-            if figure_steps
-                .iter()
-                .any(|s| s.forces_shown == ForcesShown::Motion)
-            {
-                lines.push(
-                    "forces hold the object still, except on displacements marked (moving): there they are the forces while it moves"
-                        .to_string(),
-                );
-            }
-            (format!("{status_text} · {figures}"), lines)
-        } else {
-            let reason = reason.unwrap_or("no reason given");
-            let lines = wrap(reason, 130)
-                .into_iter()
-                .enumerate()
-                .map(|(n, l)| if n == 0 { format!("no plan: {l}") } else { l })
-                .collect();
-            (format!("{status_text}: {reason}"), lines)
-        };
-        let parameters = format!(
-            "μ environment {} · μ fingers {} · f_max {} / {} · d_min {} · {} finger{} of radius {} · weight {}",
-            uncertain_text(scene.friction.environment, 3),
-            uncertain_text(scene.friction.fingers, 3),
-            number_text(scene.limits.environment_normal_force, 3),
-            number_text(scene.limits.finger_normal_force, 3),
-            number_text(scene.planner.d_min, 4),
-            scene.fingers.count,
-            if scene.fingers.count == 1 { "" } else { "s" },
-            number_text(scene.fingers.radius, 3),
-            uncertain_text(scene.object.weight, 3)
-        );
-
-        let mut legend: Vec<LegendEntry> = states
+        let motion_shown = figure_steps
             .iter()
-            .map(|s| LegendEntry::State {
-                label: s.name.clone(),
-                fill: s.fill.clone(),
-                stroke: s.stroke.clone(),
-            })
-            .collect();
-        if !steps.is_empty() {
-            legend.push(LegendEntry::Finger {
-                label: "finger".into(),
-                fill: colours.finger.fill.clone(),
-                stroke: colours.finger.stroke.clone(),
-            });
-            if summary.regrasps > 0 {
-                legend.push(LegendEntry::Finger {
-                    label: "finger regrasped (old place dashed)".into(),
-                    fill: colours.regrasp.fill.clone(),
-                    stroke: colours.regrasp.stroke.clone(),
-                });
-            }
-            for (label, colour) in [
-                ("finger force", FINGER_FORCE),
-                ("environment force", ENVIRONMENT_FORCE),
-            ] {
-                legend.push(LegendEntry::Force {
-                    label: label.into(),
-                    colour: colour.to_string(),
-                });
-            }
-            // A round force near 40 % of the largest, its arrow at least
-            // `KEY_PIXELS` long in the SVG's filmstrip.
-            let k = super::layout::filmstrip_scale(
-                bounds.hi[0] - bounds.lo[0],
-                bounds.hi[1] - bounds.lo[1],
-            );
-            let force = round_up((0.4 * largest_force).max(KEY_PIXELS / (force_scale * k)));
-            legend.push(LegendEntry::Scale {
-                label: format!(
-                    "force {} (weight {})",
-                    number_text(force, 3),
-                    uncertain_text(scene.object.weight, 3)
-                ),
-                colour: INK.to_string(),
-                force,
-                length: force * force_scale,
-            });
-        }
+            .any(|s| s.forces_shown == ForcesShown::Motion);
+        let (heading, headline) =
+            heading(head, status, reason, summary, scene, steps, motion_shown);
+        let parameters = parameters(scene);
+
+        let legend = legend(
+            &states,
+            steps.is_empty(),
+            summary.regrasps,
+            &colours,
+            &bounds,
+            largest_force,
+            force_scale,
+            scene,
+        );
 
         Figure {
             title,
@@ -1294,6 +981,453 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
         }
     }
     lines
+}
+
+/// A step panel's border colour, its label and its caption; `number` is a
+/// regrasp's count, `moving` whether forces during motion are drawn.
+fn step_label(
+    s: &Step,
+    number: Option<usize>,
+    moving: bool,
+    states: &[StateColour],
+) -> (Rgb, String, String) {
+    match s.kind {
+        StepKind::Start => (MUTED, "start".to_string(), "start ·".to_string()),
+        StepKind::Displace if moving => (
+            PANEL_BORDER,
+            "displace, forces during motion".to_string(),
+            "displace (moving) ·".to_string(),
+        ),
+        StepKind::Displace => (
+            PANEL_BORDER,
+            "displace".to_string(),
+            "displace ·".to_string(),
+        ),
+        StepKind::Regrasp => {
+            let what = format!(
+                "regrasp {} (finger {})",
+                number.unwrap_or(0),
+                s.finger_moved.map_or("?".into(), |f| f.to_string())
+            );
+            (REGRASP, what.clone(), format!("{what} ·"))
+        }
+        StepKind::Transition => (
+            state_colour(states, &s.state),
+            "transition".to_string(),
+            "transition →".to_string(),
+        ),
+        StepKind::FingerSlide | StepKind::FingerRoll => {
+            let what = format!(
+                "{} (finger {})",
+                if s.kind == StepKind::FingerSlide {
+                    "finger slide"
+                } else {
+                    "finger roll"
+                },
+                s.finger_moved.map_or("?".into(), |f| f.to_string())
+            );
+            (FINGER_MOVE, what.clone(), format!("{what} ·"))
+        }
+    }
+}
+
+/// The finger disks of step `s` (radius `r`), the moved one marked.
+fn finger_disks(s: &Step, r: Real) -> Vec<Disk> {
+    s.stability
+        .fingers
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.center.iter().all(|c| c.is_finite()))
+        .map(|(f, finger)| {
+            let moved = s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+            let slid = matches!(s.kind, StepKind::FingerSlide | StepKind::FingerRoll)
+                && s.finger_moved == Some(f);
+            let (fill, stroke) = if moved {
+                (REGRASP.tint(0.3), REGRASP)
+            } else if slid {
+                (FINGER_MOVE.tint(0.3), FINGER_MOVE)
+            } else {
+                (FINGER_FILL, FINGER_STROKE)
+            };
+            Disk {
+                finger: f,
+                centre: finger.center,
+                radius: r,
+                fill: fill.to_string(),
+                stroke: stroke.to_string(),
+                moved,
+            }
+        })
+        .collect()
+}
+
+/// The force arrows of `contacts`, drawn `force_scale` long per unit force.
+fn force_arrows(contacts: &[crate::assess::ContactReport], force_scale: Real) -> Vec<Arrow> {
+    contacts
+        .iter()
+        .filter_map(|c| {
+            let force = c.force?;
+            let from = vector(c.point[0], c.point[1]);
+            let to = from + vector(force[0], force[1]) * force_scale;
+            let colour = if c.kind == ContactKind::Finger {
+                FINGER_FORCE
+            } else {
+                ENVIRONMENT_FORCE
+            };
+            Some(Arrow {
+                kind: c.kind,
+                from: c.point,
+                to: [to.x, to.y],
+                colour: colour.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// Each finger's paths through every step, broken where it is regrasped.
+fn finger_paths(scene: &SceneSpec, steps: &[Step]) -> Vec<Vec<Vec<Point>>> {
+    (0..scene.fingers.count)
+        .map(|f| {
+            let mut paths: Vec<Vec<Point>> = Vec::new();
+            for (i, s) in steps.iter().enumerate() {
+                let Some(c) = s.stability.fingers.get(f) else {
+                    continue;
+                };
+                if !c.center.iter().all(|v| v.is_finite()) {
+                    continue;
+                }
+                let jump = i == 0 || s.kind == StepKind::Regrasp && s.finger_moved == Some(f);
+                match paths.last_mut() {
+                    Some(path) if !jump => path.push(c.center),
+                    _ => paths.push(vec![c.center]),
+                }
+            }
+            paths
+        })
+        .collect()
+}
+
+/// The start and goal outlines of the object (`vertices`), labelled.
+fn marked_poses(scene: &SceneSpec, vertices: &[Vector]) -> Vec<MarkedPose> {
+    [("start", scene.start.pose), ("goal", scene.goal.pose)]
+        .into_iter()
+        .map(|(name, pose)| {
+            let outline = outline(vertices, pose);
+            let top = outline
+                .iter()
+                .map(|p| p.y)
+                .fold(Real::NEG_INFINITY, Real::max);
+            let cx = outline.iter().map(|p| p.x).sum::<Real>() / outline.len() as Real;
+            MarkedPose {
+                name: name.to_string(),
+                outline: points(&outline),
+                label_at: [cx, top],
+            }
+        })
+        .collect()
+}
+
+/// The scene's parameters, one line.
+fn parameters(scene: &SceneSpec) -> String {
+    format!(
+        "μ environment {} · μ fingers {} · f_max {} / {} · d_min {} · {} finger{} of radius {} · weight {}",
+        uncertain_text(scene.friction.environment, 3),
+        uncertain_text(scene.friction.fingers, 3),
+        number_text(scene.limits.environment_normal_force, 3),
+        number_text(scene.limits.finger_normal_force, 3),
+        number_text(scene.planner.d_min, 4),
+        scene.fingers.count,
+        if scene.fingers.count == 1 { "" } else { "s" },
+        number_text(scene.fingers.radius, 3),
+        uncertain_text(scene.object.weight, 3)
+    )
+}
+
+/// The figure's heading and headline lines: the scene's notes, a found
+/// plan's figures and certificate, or why there is no plan.
+fn heading(
+    head: Head,
+    status: Option<PlanStatus>,
+    reason: Option<&str>,
+    summary: &Summary,
+    scene: &SceneSpec,
+    steps: &[Step],
+    motion_shown: bool,
+) -> (String, Vec<String>) {
+    let found = status == Some(PlanStatus::Found);
+    let status_text = status.map_or("scene", |s| s.as_str());
+    if let Head::Scene { notes } = head {
+        (format!("scene · {}", notes.join(" · ")), notes)
+    } else if found {
+        let cost = summary.cost.unwrap_or(Real::NAN);
+        let regrasps = summary.regrasps;
+        let terms = match scene.planner.regrasp_cost {
+            Some(x) if regrasps > 0 => format!(
+                "{regrasps} × X_regr {x:e} + Σ c_disp {}",
+                number_text(cost - regrasps as Real * x, 3)
+            ),
+            _ => "Σ c_disp".to_string(),
+        };
+        let figures = format!(
+            "{regrasps} regrasp{} · {} steps · cost {}",
+            if regrasps == 1 { "" } else { "s" },
+            summary.steps,
+            number_text(cost, 3),
+        );
+        let mut lines = vec![format!("{figures} ({terms})")];
+        if let Some(mut cert) = summary.certificate.clone() {
+            cert.steps = steps.iter().filter_map(|s| s.robust.clone()).collect();
+            lines.extend(wrap(&format!("certificate: {}", cert.summary()), 130));
+        }
+        if motion_shown {
+            lines.push(
+                    "forces hold the object still, except on displacements marked (moving): there they are the forces while it moves"
+                        .to_string(),
+                );
+        }
+        (format!("{status_text} · {figures}"), lines)
+    } else {
+        let reason = reason.unwrap_or("no reason given");
+        let lines = wrap(reason, 130)
+            .into_iter()
+            .enumerate()
+            .map(|(n, l)| if n == 0 { format!("no plan: {l}") } else { l })
+            .collect();
+        (format!("{status_text}: {reason}"), lines)
+    }
+}
+
+/// The legend: the states' colours and, where there are steps, the fingers,
+/// the forces and a force scale (`largest_force` drawn `force_scale` long
+/// per unit).
+#[allow(clippy::too_many_arguments)]
+fn legend(
+    states: &[StateColour],
+    no_steps: bool,
+    regrasps: usize,
+    colours: &Colours,
+    bounds: &Bounds,
+    largest_force: Real,
+    force_scale: Real,
+    scene: &SceneSpec,
+) -> Vec<LegendEntry> {
+    let mut legend: Vec<LegendEntry> = states
+        .iter()
+        .map(|s| LegendEntry::State {
+            label: s.name.clone(),
+            fill: s.fill.clone(),
+            stroke: s.stroke.clone(),
+        })
+        .collect();
+    if !no_steps {
+        legend.push(LegendEntry::Finger {
+            label: "finger".into(),
+            fill: colours.finger.fill.clone(),
+            stroke: colours.finger.stroke.clone(),
+        });
+        if regrasps > 0 {
+            legend.push(LegendEntry::Finger {
+                label: "finger regrasped (old place dashed)".into(),
+                fill: colours.regrasp.fill.clone(),
+                stroke: colours.regrasp.stroke.clone(),
+            });
+        }
+        for (label, colour) in [
+            ("finger force", FINGER_FORCE),
+            ("environment force", ENVIRONMENT_FORCE),
+        ] {
+            legend.push(LegendEntry::Force {
+                label: label.into(),
+                colour: colour.to_string(),
+            });
+        }
+        // A round force near 40 % of the largest, its arrow at least
+        // `KEY_PIXELS` long in the SVG's filmstrip.
+        let k = super::layout::filmstrip_scale(
+            bounds.hi[0] - bounds.lo[0],
+            bounds.hi[1] - bounds.lo[1],
+        );
+        let force = round_up((0.4 * largest_force).max(KEY_PIXELS / (force_scale * k)));
+        legend.push(LegendEntry::Scale {
+            label: format!(
+                "force {} (weight {})",
+                number_text(force, 3),
+                uncertain_text(scene.object.weight, 3)
+            ),
+            colour: INK.to_string(),
+            force,
+            length: force * force_scale,
+        });
+    }
+    legend
+}
+
+/// A state's fill and stroke.
+fn state_paint(states: &[StateColour], state: &str) -> Paint {
+    let c = state_colour(states, state);
+    Paint {
+        fill: c.tint(FILL_SHARE).to_string(),
+        stroke: c.to_string(),
+    }
+}
+
+/// What drawing a step needs of the figure.
+struct StepStyle<'a> {
+    states: &'a [StateColour],
+    vertices: &'a [Vector],
+    /// The scene, where fingers move along the object.
+    built: Option<&'a crate::Scene>,
+    largest_force: Real,
+    force_scale: Real,
+    radius: Real,
+}
+
+/// The panel of step `i` of `steps`; `number` counts a regrasp.
+fn figure_step(steps: &[Step], i: usize, number: Option<usize>, style: &StepStyle) -> FigureStep {
+    let s = &steps[i];
+    let a = &s.stability;
+    let regrasp = number.and_then(|number| {
+        let f = s.finger_moved?;
+        let old = steps.get(i.checked_sub(1)?)?.stability.fingers.get(f)?;
+        let new = a.fingers.get(f)?;
+        Some(RegraspMove {
+            number,
+            finger: f,
+            old: old.center,
+            new: new.center,
+            colour: REGRASP.to_string(),
+        })
+    });
+    let finger_move = style.built.and_then(|built| {
+        let f = s.finger_moved?;
+        let prev = steps.get(i.checked_sub(1)?)?;
+        finger_move_figure(built, prev, s, f)
+    });
+    let moving = motion_differs(s, style.largest_force);
+    let (border, label, caption) = step_label(s, number, moving, style.states);
+    // The margin drawn is the one of the forces drawn.
+    let shown_d = match (&s.motion, moving) {
+        (Some(m), true) => m.d,
+        _ => a.d,
+    };
+    let d = shown_d.map_or("-".into(), |d| number_text(d, 3));
+    let fingers = finger_disks(s, style.radius);
+    let (shown, forces_shown) = match (&s.motion, moving) {
+        (Some(m), true) => (&m.contacts, ForcesShown::Motion),
+        _ => (&a.contacts, ForcesShown::Static),
+    };
+    let forces = force_arrows(shown, style.force_scale);
+    FigureStep {
+        index: i,
+        kind: s.kind,
+        state: s.state.clone(),
+        colour: state_paint(style.states, &s.state),
+        border: border.to_string(),
+        title: format!("step {i} · {label} · {} · d {d}", s.state),
+        caption,
+        d,
+        outline: points(&outline(style.vertices, a.pose)),
+        centroid: a.centroid,
+        fingers,
+        forces,
+        forces_shown,
+        regrasp,
+        finger_move,
+        robust: s.robust.as_ref().map(robust_text),
+    }
+}
+
+/// The largest force drawn (static or during motion), at least the weight.
+fn largest_force(scene: &SceneSpec, steps: &[Step]) -> Real {
+    steps
+        .iter()
+        .flat_map(|s| {
+            let moving = s.motion.iter().flat_map(|m| &m.contacts);
+            s.stability.contacts.iter().chain(moving)
+        })
+        .filter_map(|c| c.force)
+        .map(|f| vector(f[0], f[1]).length())
+        .fold(scene.object.weight.bounds().1, Real::max)
+}
+
+/// Each state's colour, in the scene's order.
+fn state_colours(scene: &SceneSpec) -> Vec<StateColour> {
+    scene
+        .state
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let c = STATE_COLOURS[i % STATE_COLOURS.len()];
+            StateColour {
+                name: s.name.clone(),
+                stroke: c.to_string(),
+                fill: c.tint(FILL_SHARE).to_string(),
+            }
+        })
+        .collect()
+}
+
+/// The extra outlines, labelled and coloured by their states.
+fn extra_outline_marks(
+    extra: &[Extra],
+    outlines: &[Vec<Vector>],
+    states: &[StateColour],
+) -> Vec<Outline> {
+    extra
+        .iter()
+        .zip(outlines)
+        .map(|(e, o)| {
+            let top = o.iter().map(|p| p.y).fold(Real::NEG_INFINITY, Real::max);
+            let cx = o.iter().map(|p| p.x).sum::<Real>() / o.len() as Real;
+            Outline {
+                name: e.name.clone(),
+                state: e.state.clone(),
+                outline: points(o),
+                label_at: [cx, top],
+                stroke: state_colour(states, &e.state).to_string(),
+                emphasis: e.emphasis,
+            }
+        })
+        .collect()
+}
+
+/// The overview's and the steps' captions.
+fn captions(no_steps: bool, regrasps: usize, description: &str) -> Captions {
+    Captions {
+            overview: match (no_steps, regrasps) {
+                (true, _) => "Start and goal poses (dashed)",
+                (false, 0) => {
+                    "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
+                }
+                _ => {
+                    "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered"
+                }
+            }
+            .to_string(),
+            steps: (!no_steps).then(|| format!("Steps: {description}")),
+        }
+}
+
+/// The figure's colours: fixed ones, the status colour, the states'.
+fn colours(status: Option<PlanStatus>, states: &[StateColour]) -> Colours {
+    Colours {
+        finger: paint(FINGER_FILL, FINGER_STROKE),
+        regrasp: paint(REGRASP.tint(0.3), REGRASP),
+        finger_force: FINGER_FORCE.to_string(),
+        environment_force: ENVIRONMENT_FORCE.to_string(),
+        environment: paint(SOLID, GROUND),
+        hatch: HATCH.to_string(),
+        background: BACKGROUND.to_string(),
+        ink: INK.to_string(),
+        muted: MUTED.to_string(),
+        status: match status {
+            Some(PlanStatus::Found) => FOUND,
+            Some(_) => NOT_FOUND,
+            None => MUTED,
+        }
+        .to_string(),
+        states: states.to_vec(),
+    }
 }
 
 #[cfg(test)]

@@ -23,7 +23,7 @@ use super::figure::{
     PANEL_BORDER, STATE_COLOURS, number_text,
 };
 use super::layout::{MARGIN, WIDTH};
-use super::svg::{FONT, View, WHITE, defs, escape, legend, shapes};
+use super::svg::{View, WHITE, escape, legend, shapes, standalone};
 use crate::math::{Real, Vector, vector};
 use crate::plan::ContactStates;
 use crate::scene::Scene;
@@ -99,69 +99,15 @@ pub(super) fn document(scene: &Scene, report: &ContactStates, settings: &RenderS
         .collect();
 
     // Path ranks: the first path a state or an edge is on.
-    let mut state_rank: Vec<Option<usize>> = vec![None; n];
-    let mut edge_rank: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-    let mut order: Vec<usize> = Vec::new();
-    for (rank, path) in report.paths.iter().enumerate() {
-        let ids: Vec<usize> = path.states.iter().filter_map(|s| index(s)).collect();
-        for &s in &ids {
-            if state_rank[s].is_none() {
-                state_rank[s] = Some(rank);
-                order.push(s);
-            }
-        }
-        for w in ids.windows(2) {
-            edge_rank
-                .entry((w[0].min(w[1]), w[0].max(w[1])))
-                .or_insert(rank);
-        }
-    }
-    let mut rest: Vec<usize> = (0..n).filter(|&s| state_rank[s].is_none()).collect();
-    rest.sort_by(|&a, &b| {
-        let (p, q) = (means[a], means[b]);
-        p[0].total_cmp(&q[0]).then(p[2].total_cmp(&q[2]))
-    });
-    order.extend(rest);
+    let (order, state_rank, edge_rank) = path_ranks(report, &means);
 
     let inner = WIDTH - 2.0 * MARGIN;
     // The graph is laid out from y = 0 and placed below the legend at the end.
     let mut body = String::new();
     let mut captions = String::new();
-    let mut y = 0.0;
 
     // Bands by degrees of freedom.
-    let hgap = (inner - COLUMNS as Real * NODE_W) / (COLUMNS - 1) as Real;
-    let mut places: Vec<Option<Place>> = vec![None; n];
-    let mut rows = 0;
-    for dof in [2, 1, 0] {
-        let band: Vec<usize> = order
-            .iter()
-            .copied()
-            .filter(|&s| report.states[s].dof == dof)
-            .collect();
-        if band.is_empty() {
-            continue;
-        }
-        put!(
-            captions,
-            r#"<text x="{MARGIN}" y="{:.1}" class="caption band" stroke="{WHITE}" stroke-width="4" paint-order="stroke">{}</text>"#,
-            y + 11.0,
-            escape(&format!("{} ({})", band_caption(dof), band.len()))
-        );
-        y += BAND_HEAD;
-        for (k, &s) in band.iter().enumerate() {
-            let (col, row) = (k % COLUMNS, k / COLUMNS);
-            places[s] = Some(Place {
-                x: MARGIN + col as Real * (NODE_W + hgap),
-                y: y + row as Real * (NODE_H + NAME_H + ROW_GAP),
-                row: rows + row,
-            });
-        }
-        let band_rows = band.len().div_ceil(COLUMNS);
-        rows += band_rows;
-        y += band_rows as Real * (NODE_H + NAME_H + ROW_GAP) - ROW_GAP + 10.0;
-    }
-    let graph_height = y;
+    let (places, graph_height) = bands(report, &order, &mut captions);
 
     // Edges: those on no path first, the first path's last (on top).
     let mut edges: Vec<(Option<usize>, usize, usize, Real, usize)> = report
@@ -181,11 +127,6 @@ pub(super) fn document(scene: &Scene, report: &ContactStates, settings: &RenderS
         .flatten()
         .map(|p| [p.x, p.y, p.x + NODE_W, p.bottom()])
         .collect();
-    let mut placed: Vec<[Real; 4]> = Vec::new();
-    let overlaps =
-        |a: &[Real; 4], b: &[Real; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
-    let mut labels = String::new();
-    let mut unlabelled = 0;
     body.push_str(r#"<g class="edges">"#);
     let drawn: Vec<_> = edges
         .iter()
@@ -194,48 +135,9 @@ pub(super) fn document(scene: &Scene, report: &ContactStates, settings: &RenderS
             Some((rank, a, b, cost, shared, edge_path(pa, pb)))
         })
         .collect();
-    for (rank, a, b, cost, shared, (d, _)) in &drawn {
-        let (colour, width, class) = match rank {
-            Some(0) => (FINGER_FORCE.to_string(), 5.0, "edge path first"),
-            Some(_) => (FINGER_FORCE.tint(0.45).to_string(), 2.6, "edge path"),
-            None => (EDGE.to_string(), 0.8, "edge"),
-        };
-        put!(
-            body,
-            r#"<path class="{class}" d="{d}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-linecap="round"><title>{}</title></path>"#,
-            escape(&format!(
-                "{} – {}: rough cost {}, {shared} shared lattice points",
-                report.states[*a].name,
-                report.states[*b].name,
-                number_text(*cost, 3)
-            ))
-        );
-    }
+    draw_edges(&mut body, &drawn, report);
     // Path edges' labels first, so that they always find room.
-    let mut by_rank: Vec<&_> = drawn.iter().collect();
-    by_rank.sort_by_key(|e| e.0.unwrap_or(usize::MAX));
-    for (rank, _, _, cost, _, (_, mid)) in by_rank {
-        let text = number_text(*cost, 2);
-        let w = 6.0 * text.chars().count() as Real + 4.0;
-        let bbox = [mid.0 - w / 2.0, mid.1 - 6.0, mid.0 + w / 2.0, mid.1 + 6.0];
-        let free = !node_boxes.iter().any(|n| overlaps(n, &bbox))
-            && !placed.iter().any(|l| overlaps(l, &bbox));
-        if rank.is_none() && !free {
-            unlabelled += 1;
-            continue;
-        }
-        placed.push(bbox);
-        let (weight, colour) = match rank {
-            Some(_) => ("600", FINGER_FORCE.to_string()),
-            None => ("400", MUTED.to_string()),
-        };
-        put!(
-            labels,
-            r#"<text class="edge-cost" x="{:.1}" y="{:.1}" font-size="9.5" font-weight="{weight}" text-anchor="middle" stroke="{WHITE}" stroke-width="3" paint-order="stroke" style="fill:{colour}">{text}</text>"#,
-            mid.0,
-            mid.1 + 3.5,
-        );
-    }
+    let (labels, unlabelled) = edge_labels(&drawn, &node_boxes);
     body.push_str("</g>\n");
 
     // Nodes, in the figures' colours.
@@ -302,26 +204,7 @@ pub(super) fn document(scene: &Scene, report: &ContactStates, settings: &RenderS
     page.push_str("</g>\n");
     let height = y + graph_height + MARGIN;
 
-    let clip = View::of(
-        &Bounds {
-            lo: [0.0, 0.0],
-            hi: [NODE_W, NODE_H],
-        },
-        NODE_W,
-    );
-    let mut out = String::new();
-    put!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height:.0}" viewBox="0 0 {WIDTH} {height:.0}" font-family="{FONT}">"#
-    );
-    out.push('\n');
-    put!(out, "<title>{}</title>\n", escape(&fig.title));
-    out.push_str(&defs(&fig, &[("clip-node", &clip)]));
-    put!(out, r#"<rect width="100%" height="100%" fill="{WHITE}"/>"#);
-    out.push('\n');
-    out.push_str(&page);
-    out.push_str("</svg>\n");
-    out
+    svg_document(&fig, &page, height)
 }
 
 /// The legend's headline: counts, and what the rough costs are.
@@ -591,4 +474,169 @@ impl Node<'_> {
         );
         out.push('\n');
     }
+}
+
+/// An edge as drawn: its rank, ends, rough cost, shared lattice points, and
+/// its path and midpoint.
+type DrawnEdge = (
+    Option<usize>,
+    usize,
+    usize,
+    Real,
+    usize,
+    (String, (Real, Real)),
+);
+
+/// The cost labels of the drawn edges: every path edge's, another's where it
+/// covers no node (`node_boxes`) and no label placed before it; and how many
+/// were left out.
+fn edge_labels(drawn: &[DrawnEdge], node_boxes: &[[Real; 4]]) -> (String, usize) {
+    let mut placed: Vec<[Real; 4]> = Vec::new();
+    let overlaps =
+        |a: &[Real; 4], b: &[Real; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+    let mut labels = String::new();
+    let mut unlabelled = 0;
+    let mut by_rank: Vec<&_> = drawn.iter().collect();
+    by_rank.sort_by_key(|e| e.0.unwrap_or(usize::MAX));
+    for (rank, _, _, cost, _, (_, mid)) in by_rank {
+        let text = number_text(*cost, 2);
+        let w = 6.0 * text.chars().count() as Real + 4.0;
+        let bbox = [mid.0 - w / 2.0, mid.1 - 6.0, mid.0 + w / 2.0, mid.1 + 6.0];
+        let free = !node_boxes.iter().any(|n| overlaps(n, &bbox))
+            && !placed.iter().any(|l| overlaps(l, &bbox));
+        if rank.is_none() && !free {
+            unlabelled += 1;
+            continue;
+        }
+        placed.push(bbox);
+        let (weight, colour) = match rank {
+            Some(_) => ("600", FINGER_FORCE.to_string()),
+            None => ("400", MUTED.to_string()),
+        };
+        put!(
+            labels,
+            r#"<text class="edge-cost" x="{:.1}" y="{:.1}" font-size="9.5" font-weight="{weight}" text-anchor="middle" stroke="{WHITE}" stroke-width="3" paint-order="stroke" style="fill:{colour}">{text}</text>"#,
+            mid.0,
+            mid.1 + 3.5,
+        );
+    }
+    (labels, unlabelled)
+}
+
+/// The standalone SVG around `page` (the legend, key and graph), `height`
+/// tall, titled and styled as `fig`.
+fn svg_document(fig: &Figure, page: &str, height: Real) -> String {
+    let clip = View::of(
+        &Bounds {
+            lo: [0.0, 0.0],
+            hi: [NODE_W, NODE_H],
+        },
+        NODE_W,
+    );
+    standalone(fig, height, &[("clip-node", &clip)], page)
+}
+
+/// The drawn edges' paths, path edges thick and in the force colour, with
+/// their costs as tooltips.
+fn draw_edges(body: &mut String, drawn: &[DrawnEdge], report: &ContactStates) {
+    for (rank, a, b, cost, shared, (d, _)) in drawn {
+        let (colour, width, class) = match rank {
+            Some(0) => (FINGER_FORCE.to_string(), 5.0, "edge path first"),
+            Some(_) => (FINGER_FORCE.tint(0.45).to_string(), 2.6, "edge path"),
+            None => (EDGE.to_string(), 0.8, "edge"),
+        };
+        put!(
+            body,
+            r#"<path class="{class}" d="{d}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-linecap="round"><title>{}</title></path>"#,
+            escape(&format!(
+                "{} – {}: rough cost {}, {shared} shared lattice points",
+                report.states[*a].name,
+                report.states[*b].name,
+                number_text(*cost, 3)
+            ))
+        );
+    }
+}
+
+/// The states in drawing order, each state's rank and each edge's.
+type PathRanks = (
+    Vec<usize>,
+    Vec<Option<usize>>,
+    BTreeMap<(usize, usize), usize>,
+);
+
+/// The states in drawing order (by the first path each is on, then the
+/// rest by their mean pose), and each state's and each edge's rank: the
+/// first path it is on.
+fn path_ranks(report: &ContactStates, means: &[[Real; 3]]) -> PathRanks {
+    let n = report.states.len();
+    let index = |name: &str| report.state(name);
+    let mut state_rank: Vec<Option<usize>> = vec![None; n];
+    let mut edge_rank: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let mut order: Vec<usize> = Vec::new();
+    for (rank, path) in report.paths.iter().enumerate() {
+        let ids: Vec<usize> = path.states.iter().filter_map(|s| index(s)).collect();
+        for &s in &ids {
+            if state_rank[s].is_none() {
+                state_rank[s] = Some(rank);
+                order.push(s);
+            }
+        }
+        for w in ids.windows(2) {
+            edge_rank
+                .entry((w[0].min(w[1]), w[0].max(w[1])))
+                .or_insert(rank);
+        }
+    }
+    let mut rest: Vec<usize> = (0..n).filter(|&s| state_rank[s].is_none()).collect();
+    rest.sort_by(|&a, &b| {
+        let (p, q) = (means[a], means[b]);
+        p[0].total_cmp(&q[0]).then(p[2].total_cmp(&q[2]))
+    });
+    order.extend(rest);
+    (order, state_rank, edge_rank)
+}
+
+/// The nodes' places in bands by degrees of freedom, from y = 0, with the
+/// bands' captions written to `captions`; and the height they take.
+fn bands(
+    report: &ContactStates,
+    order: &[usize],
+    captions: &mut String,
+) -> (Vec<Option<Place>>, Real) {
+    let n = report.states.len();
+    let inner = WIDTH - 2.0 * MARGIN;
+    let mut y = 0.0;
+    let hgap = (inner - COLUMNS as Real * NODE_W) / (COLUMNS - 1) as Real;
+    let mut places: Vec<Option<Place>> = vec![None; n];
+    let mut rows = 0;
+    for dof in [2, 1, 0] {
+        let band: Vec<usize> = order
+            .iter()
+            .copied()
+            .filter(|&s| report.states[s].dof == dof)
+            .collect();
+        if band.is_empty() {
+            continue;
+        }
+        put!(
+            captions,
+            r#"<text x="{MARGIN}" y="{:.1}" class="caption band" stroke="{WHITE}" stroke-width="4" paint-order="stroke">{}</text>"#,
+            y + 11.0,
+            escape(&format!("{} ({})", band_caption(dof), band.len()))
+        );
+        y += BAND_HEAD;
+        for (k, &s) in band.iter().enumerate() {
+            let (col, row) = (k % COLUMNS, k / COLUMNS);
+            places[s] = Some(Place {
+                x: MARGIN + col as Real * (NODE_W + hgap),
+                y: y + row as Real * (NODE_H + NAME_H + ROW_GAP),
+                row: rows + row,
+            });
+        }
+        let band_rows = band.len().div_ceil(COLUMNS);
+        rows += band_rows;
+        y += band_rows as Real * (NODE_H + NAME_H + ROW_GAP) - ROW_GAP + 10.0;
+    }
+    (places, y)
 }

@@ -77,6 +77,23 @@ pub(super) fn document(fig: &Figure) -> String {
     }
     let height = y + MARGIN;
 
+    body.push('\n');
+    standalone(
+        fig,
+        height,
+        &[("clip-overview", &overview), ("clip-panel", &panel)],
+        &body,
+    )
+}
+
+/// A standalone SVG document `height` tall around `body`: the title and the
+/// definitions of `fig` (with the clip paths `clips`) on a white background.
+pub(super) fn standalone(
+    fig: &Figure,
+    height: Real,
+    clips: &[(&str, &View)],
+    body: &str,
+) -> String {
     let mut out = String::new();
     put!(
         out,
@@ -84,14 +101,11 @@ pub(super) fn document(fig: &Figure) -> String {
     );
     out.push('\n');
     put!(out, "<title>{}</title>\n", escape(&fig.title));
-    out.push_str(&defs(
-        fig,
-        &[("clip-overview", &overview), ("clip-panel", &panel)],
-    ));
+    out.push_str(&defs(fig, clips));
     put!(out, r#"<rect width="100%" height="100%" fill="{WHITE}"/>"#);
     out.push('\n');
-    out.push_str(&body);
-    out.push_str("\n</svg>\n");
+    out.push_str(body);
+    out.push_str("</svg>\n");
     out
 }
 

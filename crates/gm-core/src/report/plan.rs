@@ -108,58 +108,7 @@ impl fmt::Display for PlanReport {
                 writeln!(f, "certificate: {}", cert.summary())?;
             }
         }
-        for s in &st.states {
-            writeln!(
-                f,
-                "state {}: {} valid nodes of {} candidates",
-                s.name, s.valid_nodes, s.candidates
-            )?;
-        }
-        writeln!(
-            f,
-            "nodes: {} valid of {} candidates ({} with d > d_min)",
-            st.valid_nodes, st.candidates, st.usable_nodes
-        )?;
-        let finger_arcs = if st.arcs.finger_slide + st.arcs.finger_roll > 0 {
-            format!(
-                ", {} finger slide, {} finger roll",
-                st.arcs.finger_slide, st.arcs.finger_roll
-            )
-        } else {
-            String::new()
-        };
-        writeln!(
-            f,
-            "arcs: {} displace, {} regrasp ({} groups), {} transition{finger_arcs}",
-            st.arcs.displace, st.arcs.regrasp, st.arcs.regrasp_groups, st.arcs.transition
-        )?;
-        if st.arcs.travel_refused + st.arcs.travel_searches > 0 {
-            let per_state: Vec<String> = st
-                .states
-                .iter()
-                .filter(|s| s.travel_refused > 0)
-                .map(|s| format!("{} {}", s.name, s.travel_refused))
-                .collect();
-            writeln!(
-                f,
-                "finger travel: {} regrasps refused ({}), {} lattice points needed the exact search",
-                st.arcs.travel_refused,
-                if per_state.is_empty() {
-                    "none".to_string()
-                } else {
-                    per_state.join(", ")
-                },
-                st.arcs.travel_searches
-            )?;
-        }
-        if !st.transitions.is_empty() {
-            let pairs: Vec<String> = st
-                .transitions
-                .iter()
-                .map(|t| format!("{} -> {} {}", t.from, t.to, t.count))
-                .collect();
-            writeln!(f, "transitions: {}", pairs.join(", "))?;
-        }
+        write_graph(f, st)?;
         writeln!(
             f,
             "LP solves: {} ({} solver, {} fallbacks, {} threads)",
@@ -235,4 +184,62 @@ impl fmt::Display for PlanReport {
         }
         Ok(())
     }
+}
+
+/// The graph's lines of `gm plan`: valid nodes per state and in all, arcs by
+/// kind, finger travel and transitions.
+fn write_graph(f: &mut fmt::Formatter<'_>, st: &Stats) -> fmt::Result {
+    for s in &st.states {
+        writeln!(
+            f,
+            "state {}: {} valid nodes of {} candidates",
+            s.name, s.valid_nodes, s.candidates
+        )?;
+    }
+    writeln!(
+        f,
+        "nodes: {} valid of {} candidates ({} with d > d_min)",
+        st.valid_nodes, st.candidates, st.usable_nodes
+    )?;
+    let finger_arcs = if st.arcs.finger_slide + st.arcs.finger_roll > 0 {
+        format!(
+            ", {} finger slide, {} finger roll",
+            st.arcs.finger_slide, st.arcs.finger_roll
+        )
+    } else {
+        String::new()
+    };
+    writeln!(
+        f,
+        "arcs: {} displace, {} regrasp ({} groups), {} transition{finger_arcs}",
+        st.arcs.displace, st.arcs.regrasp, st.arcs.regrasp_groups, st.arcs.transition
+    )?;
+    if st.arcs.travel_refused + st.arcs.travel_searches > 0 {
+        let per_state: Vec<String> = st
+            .states
+            .iter()
+            .filter(|s| s.travel_refused > 0)
+            .map(|s| format!("{} {}", s.name, s.travel_refused))
+            .collect();
+        writeln!(
+            f,
+            "finger travel: {} regrasps refused ({}), {} lattice points needed the exact search",
+            st.arcs.travel_refused,
+            if per_state.is_empty() {
+                "none".to_string()
+            } else {
+                per_state.join(", ")
+            },
+            st.arcs.travel_searches
+        )?;
+    }
+    if !st.transitions.is_empty() {
+        let pairs: Vec<String> = st
+            .transitions
+            .iter()
+            .map(|t| format!("{} -> {} {}", t.from, t.to, t.count))
+            .collect();
+        writeln!(f, "transitions: {}", pairs.join(", "))?;
+    }
+    Ok(())
 }
