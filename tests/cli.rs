@@ -520,6 +520,26 @@ fn a_tiny_spacing_or_a_huge_lattice_is_refused_with_exit_2() {
     gm(&["check", "examples/tumbling.toml"])
         .expect_exit(0)
         .stdout_contains(&["memory: at most ", "budget 4.0 GiB"]);
+    // A search that reaches the budget part way stops with its own status
+    // and exit code, and says where.
+    let out = std::env::temp_dir().join(format!("gm-over-budget-{}.json", std::process::id()));
+    gm(&[
+        "plan",
+        "examples/step.toml",
+        "--set",
+        "planner.max_memory=20000000",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .expect_exit(8)
+    .stdout_contains(&[
+        "status: over_budget",
+        "in the attempt k = 8 over 8 of 44 states: planner.max_memory: the search holds",
+        "attempts: k = 8: 8 states, over_budget",
+    ]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("\"status\": \"over_budget\""), "{text}");
+    let _ = std::fs::remove_file(&out);
 }
 
 #[cfg(unix)]

@@ -242,6 +242,40 @@ fn a_time_limit_stops_with_a_bound_that_holds() {
 }
 
 #[test]
+fn a_search_past_the_memory_budget_stops_with_a_plan_that_says_where() {
+    // step needs about 25 MiB; at 20 MB its search stops part way.
+    let scene = example("step", &[("planner.max_memory", "20000000")]);
+    {
+        let p = plan(&scene, GraphMode::Lazy, false);
+        assert_eq!(p.status, PlanStatus::OverBudget);
+        assert!(p.steps.is_empty());
+        let reason = p.reason.clone().unwrap();
+        assert!(
+            reason.contains("in the attempt k = 8 over 8 of 44 states"),
+            "{reason}"
+        );
+        assert!(
+            reason.contains("planner.max_memory: the search holds"),
+            "{reason}"
+        );
+        assert!(reason.contains("over the budget of 19.1 MiB"), "{reason}");
+        assert!(p.stats.nodes_expanded > 0 && p.stats.lp_solves > 0);
+        let attempts = &p.contact_states.as_ref().unwrap().attempts;
+        assert_eq!(attempts.last().unwrap().status, PlanStatus::OverBudget);
+        // The plan file is one: it reads back and passes the checks.
+        let back = Plan::from_json(&p.to_json()).unwrap();
+        assert_eq!(back.status, PlanStatus::OverBudget);
+    }
+    // Up front, a lattice whose geometry alone is over the budget is still
+    // refused as bad input, naming the file and the key.
+    let e = Planner::new(&example("step", &[("planner.max_memory", "1000")]))
+        .plan()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("step.toml: planner.max_memory"), "{e}");
+}
+
+#[test]
 fn bad_search_settings_name_the_key() {
     for (key, value, says) in [
         ("planner.search", "\"greedy\"", "planner.search"),

@@ -30,7 +30,7 @@ _Array = npt.NDArray[np.float64]
 _Solver = Literal["dense", "clarabel"]
 _Graph = Literal["lazy", "eager"]
 _Search = Literal["optimal", "bounded"]
-_PlanStatus = Literal["found", "invalid_start", "invalid_goal", "no_path", "timed_out"]
+_PlanStatus = Literal["found", "invalid_start", "invalid_goal", "no_path", "timed_out", "over_budget"]
 
 class GrasplessError(Exception): ...
 

@@ -59,6 +59,16 @@ def test_a_lattice_over_the_memory_budget_is_refused(tumbling):
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss < SMALL_KIB
 
 
+def test_a_search_past_the_memory_budget_is_a_status_not_an_error():
+    scene = graspless.Scene.from_toml(str(example("step"))).with_overrides(
+        {"planner.max_memory": 20_000_000})
+    plan = graspless.plan(scene)
+    assert plan.status == "over_budget"
+    assert "planner.max_memory: the search holds" in plan.reason
+    assert "in the attempt k = 8" in plan.reason
+    assert plan.stats["lp_solves"] > 0
+
+
 def test_gm_refuses_a_huge_lattice_with_a_small_peak(gm):
     r = gm("plan", str(example("tumbling")), "-q", "--set", "fingers.spacing=0.001",
            "--set", "planner.max_candidates=1000000000000")

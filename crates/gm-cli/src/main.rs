@@ -38,6 +38,8 @@ mod exit {
     pub const NO_PATH: u8 = 5;
     /// `gm plan`: the time limit passed before the search ended.
     pub const TIMED_OUT: u8 = 7;
+    /// `gm plan`: the search reached `planner.max_memory` before it ended.
+    pub const OVER_BUDGET: u8 = 8;
     /// `gm certify`: the plan does not hold over the whole box.
     pub const NOT_CERTIFIED: u8 = 6;
 }
@@ -569,6 +571,7 @@ fn plan(args: &PlanArgs, out: &mut String) -> Result<u8, Failure> {
         PlanStatus::InvalidGoal => exit::INVALID_GOAL,
         PlanStatus::NoPath => exit::NO_PATH,
         PlanStatus::TimedOut => exit::TIMED_OUT,
+        PlanStatus::OverBudget => exit::OVER_BUDGET,
     })
 }
 

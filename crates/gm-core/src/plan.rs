@@ -31,6 +31,9 @@ pub enum PlanStatus {
     NoPath,
     /// `planner.time_limit` passed before the search ended.
     TimedOut,
+    /// The search reached `planner.max_memory` before it ended (the
+    /// reason names the attempt and the figure).
+    OverBudget,
 }
 
 impl PlanStatus {
@@ -42,6 +45,7 @@ impl PlanStatus {
             PlanStatus::InvalidGoal => "invalid_goal",
             PlanStatus::NoPath => "no_path",
             PlanStatus::TimedOut => "timed_out",
+            PlanStatus::OverBudget => "over_budget",
         }
     }
 }

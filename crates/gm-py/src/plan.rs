@@ -217,8 +217,9 @@ fn same_but_timings(a: &gm_core::Plan, b: &gm_core::Plan) -> bool {
 #[pymethods]
 impl Plan {
     /// `"found"`, `"invalid_start"` (no usable node has the start pose),
-    /// `"invalid_goal"`, `"no_path"` (the graph does not join them) or
-    /// `"timed_out"` (the time limit passed first).
+    /// `"invalid_goal"`, `"no_path"` (the graph does not join them),
+    /// `"timed_out"` (the time limit passed first) or `"over_budget"` (the
+    /// search reached `planner.max_memory` part way).
     #[getter]
     fn status(&self) -> &'static str {
         self.inner.status.as_str()

@@ -57,6 +57,11 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         .build()
         .map_err(|e| Error::argument("threads", e.to_string()))?;
     pool.install(|| widening::plan_in_pool(scene, settings, progress, pool.current_num_threads()))
+        .map_err(|e| match (e, scene.file()) {
+            // A budget met while planning is the scene's: name its file.
+            (Error::Scene(e), Some(file)) if e.file.is_none() => Error::Scene(e.in_file(file)),
+            (e, _) => e,
+        })
 }
 
 /// The planner for the common case: a scene and its settings.

@@ -166,7 +166,20 @@ fn attempt(
             };
             progress.finish();
             let (outcome, turned);
-            (outcome, used.search, turned) = result?;
+            (outcome, used.search, turned) = match result {
+                // The search measures what it holds: past the budget it
+                // stops, and the plan says so with the figure.
+                Err(crate::Error::Scene(e)) if e.field == "planner.max_memory" => {
+                    seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
+                    let reason = format!("planner.max_memory: {}", e.reason);
+                    used.nodes = graph.heap_bytes() + poses_bytes(&poses);
+                    used.search.expanded = graph.counts.expanded;
+                    return Ok(over_budget(
+                        scene, settings, &graph, cells, &used, reason, seconds,
+                    ));
+                }
+                other => other?,
+            };
             seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
             let t = Instant::now();
             let valid = &graph.counts.valid;
@@ -220,6 +233,25 @@ fn turns_reason(scene: &Scene, turned: &Turned) -> String {
     format!(
         "{why}; the goal orientation is reached at θ = {end} (cost {cost:.6}): write goal.pose θ = {end} to take that plan"
     )
+}
+
+/// The plan of an attempt whose search stopped at `planner.max_memory`
+/// (`reason`), with the statistics of what it evaluated.
+fn over_budget(
+    scene: &Scene,
+    settings: &PlanSettings,
+    graph: &Graph,
+    cells: &[FingerPoint],
+    used: &Used,
+    reason: String,
+    seconds: BTreeMap<String, f64>,
+) -> Plan {
+    let mut plan = no_plan(scene, PlanStatus::OverBudget, reason);
+    plan.stats = Stats {
+        seconds,
+        ..graph_stats(scene, settings.graph, &graph.counts, cells.len(), used)
+    };
+    plan
 }
 
 /// What an attempt held and did beside the graph's counts.

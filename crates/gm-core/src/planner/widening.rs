@@ -118,10 +118,18 @@ pub(super) fn plan_in_pool(
             states: keep.len(),
             status: plan.status,
         });
-        let done =
-            matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) || keep.len() == all;
+        // A search stopped by the time limit or the memory budget ends the
+        // widening: a wider attempt would need more of either.
+        let stopped = matches!(plan.status, PlanStatus::TimedOut | PlanStatus::OverBudget);
+        let done = plan.status == PlanStatus::Found || stopped || keep.len() == all;
         if done {
-            if !matches!(plan.status, PlanStatus::Found | PlanStatus::TimedOut) {
+            if plan.status == PlanStatus::OverBudget {
+                plan.reason = Some(format!(
+                    "in the attempt k = {k} over {} of {all} states: {}",
+                    keep.len(),
+                    plan.reason.unwrap_or_default()
+                ));
+            } else if !(plan.status == PlanStatus::Found || stopped) {
                 let tried: Vec<String> = attempts
                     .iter()
                     .map(|a| format!("k = {}: {} states", a.k, a.states))
