@@ -21,9 +21,10 @@ python -m pip install --quiet --upgrade pip
 # unchanged. maturin builds the wheel in the dev profile (dependencies and
 # gm-core optimised, see Cargo.toml) into the same target folder as the
 # tests, so it reuses their artifacts instead of compiling everything again
-# with release's link-time optimisation.
+# with release's link-time optimisation (the tests then run with debug
+# assertions on); --strip drops the debug information from the library.
 python -m pip uninstall --quiet --yes graspless 2>/dev/null || true
-MATURIN_PEP517_ARGS="--profile dev" CARGO_TARGET_DIR="$PWD/target" \
+MATURIN_PEP517_ARGS="--profile dev --strip" CARGO_TARGET_DIR="$PWD/target" \
     python -m pip install --quiet ".[test,dask,sim]"
 # From tests/python, `import graspless` finds the installed package, not python/.
 export GM="$PWD/target/debug/gm"

@@ -1125,6 +1125,8 @@ mod tests {
             PlanStatus::InvalidStart,
             PlanStatus::InvalidGoal,
             PlanStatus::NoPath,
+            PlanStatus::TimedOut,
+            PlanStatus::OverBudget,
         ] {
             assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
         }

@@ -220,6 +220,8 @@ fn attempt(
 fn turns_reason(scene: &Scene, turned: &Turned) -> String {
     let (start, goal) = (scene.start().theta_deg, scene.goal().theta_deg);
     let Turned { end, cost, extra } = *turned;
+    // Lattice θ come from geometry: to a millionth of a degree.
+    let end = (end * 1e6).round() / 1e6;
     let why = if extra > search::turns::MAX_EXTRA_TURNS {
         format!(
             "the goal θ = {goal} as written asks for {extra} whole turns more than the least plan to its orientation makes, and the planner searches at most {} more",
@@ -355,12 +357,16 @@ fn empty_state(
     if valid > 0 {
         return None;
     }
-    // Lattice points in chunks, so that the search for a stable set stops
-    // early (most states have one) and evaluates the same points whatever
-    // the number of threads.
-    const CHUNK: usize = 4;
+    // Lattice points in chunks of 4, 8, 16, ..., so that the search for a
+    // stable set stops early (most states have one), uses every thread on a
+    // state that has none, and evaluates the same points whatever the
+    // number of threads.
     let mut all = lattice::Outcomes::default();
-    for chunk in poses.chunks(CHUNK) {
+    let (mut from, mut size) = (0, 4);
+    while from < poses.len() {
+        let chunk = &poses[from..(from + size).min(poses.len())];
+        from += chunk.len();
+        size *= 2;
         let per_point: Vec<lattice::Outcomes> = chunk
             .par_iter()
             .map(|sample| lattice::pose_outcomes(scene.world(), sample, cells, solver))
@@ -592,7 +598,13 @@ fn run_search(
     let (outcome, counts) = search::search(graph, starts, &options)?;
     let (start, goal) = (scene.start().theta_deg, scene.goal().theta_deg);
     let theta = |id: &Id| poses[id.state as usize][id.point as usize].coords.theta;
-    let SearchOutcome::Found { path, cost, .. } = &outcome else {
+    let SearchOutcome::Found {
+        path,
+        cost,
+        lower_bound: first_bound,
+        ..
+    } = &outcome
+    else {
         return Ok((outcome, counts, None));
     };
     let end = search::turns::end_theta(path, &theta, start).expect("a path has a node");
@@ -601,6 +613,7 @@ fn run_search(
     if extra == 0 {
         return Ok((outcome, counts, None));
     }
+    let first_bound = *first_bound;
     let first = Turned {
         end,
         cost: cost.sum,
@@ -659,7 +672,8 @@ fn run_search(
             reached,
         } => (
             SearchOutcome::TimedOut {
-                lower_bound,
+                // The first search's bound holds too: turns only restrict.
+                lower_bound: lower_bound.max_with(first_bound),
                 reached: plain(reached),
             },
             counts,

@@ -38,6 +38,15 @@ impl PathCost {
         }
     }
 
+    /// The greater of the two.
+    pub(crate) fn max_with(self, other: PathCost) -> PathCost {
+        if other.key() > self.key() {
+            other
+        } else {
+            self
+        }
+    }
+
     /// A total order for the search's queue: path costs are finite and not
     /// negative, where it agrees with the derived order.
     pub(crate) fn key(&self) -> (u64, OrdReal) {

@@ -25,8 +25,8 @@
 //! over the plans that stay in that window; a plan that leaves it turns the
 //! object a whole turn more than the task spans and back.
 //!
-//! **A budget.** Each whole turn asked for beyond the least plan's adds about
-//! one more copy of the graph to search, so at most [`MAX_EXTRA_TURNS`] are
+//! **A budget.** The window holds a copy of the graph per whole turn it
+//! spans, so at most [`MAX_EXTRA_TURNS`] turns beyond the least plan's are
 //! searched; a goal that asks for more gets `no_path` naming the limit and
 //! the θ at which the least plan reaches the goal orientation.
 //!
@@ -34,8 +34,10 @@
 //! plan up to whole turns costs no more than the least with the turns
 //! prescribed, so when it already ends at the goal as written it is the
 //! answer. Only otherwise is the lifted graph searched
-//! ([`crate::planner`]), on the same evaluated graph, so nothing evaluated
-//! before is evaluated again.
+//! ([`crate::planner`]), on the same graph: what it evaluated stays (nodes,
+//! holds, travel), but the lazy graph drops a node's arc tests once it has
+//! handed out the arcs, so a node that the first search expanded is tested
+//! again once in the second. Its copies at other turns reuse that list.
 
 use std::collections::HashMap;
 
@@ -61,6 +63,9 @@ pub struct Turns<'g, 'a> {
     index: HashMap<(u32, i16), u32>,
     /// Lattice θ of the inner handles seen so far (NaN where not yet seen).
     thetas: Vec<Real>,
+    /// Each inner node's arcs as its first copy's expansion gave them, for
+    /// its other copies: the lazy graph drops a node's tests once used.
+    lists: HashMap<u32, Vec<Successor>>,
 }
 
 impl<'g, 'a> Turns<'g, 'a> {
@@ -81,6 +86,7 @@ impl<'g, 'a> Turns<'g, 'a> {
             handles: Vec::new(),
             index: HashMap::new(),
             thetas: Vec::new(),
+            lists: HashMap::new(),
         };
         let starts = starts
             .iter()
@@ -124,6 +130,19 @@ impl<'g, 'a> Turns<'g, 'a> {
     }
 }
 
+/// Slack on the window's ends (degrees), for lattice θ computed from
+/// geometry.
+const SLACK: Real = 1e-9;
+
+/// The whole turns at which a node of lattice orientation `theta` lies in
+/// `window`: the one test of the window, for the arcs kept and for what
+/// counts as settled.
+fn turns_in(window: (Real, Real), theta: Real) -> std::ops::RangeInclusive<i64> {
+    let lo = ((window.0 - SLACK - theta) / 360.0).ceil() as i64;
+    let hi = ((window.1 + SLACK - theta) / 360.0).floor() as i64;
+    lo..=hi
+}
+
 /// Whether every copy of inner node `v` within `window` is `settled`.
 fn all_settled(
     v: u32,
@@ -138,9 +157,7 @@ fn all_settled(
     if t.is_nan() {
         return false;
     }
-    let lo = ((window.0 - t) / 360.0).ceil() as i64;
-    let hi = ((window.1 - t) / 360.0).floor() as i64;
-    (lo..=hi).all(|k| {
+    turns_in(window, t).all(|k| {
         i16::try_from(k)
             .ok()
             .and_then(|k| index.get(&(v, k)))
@@ -167,7 +184,8 @@ impl Expand for Turns<'_, '_> {
     }
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
-        let inner = self.inner_batch(upcoming);
+        let mut inner = self.inner_batch(upcoming);
+        inner.retain(|i| !self.lists.contains_key(i));
         let (thetas, index, window) = (&self.thetas, &self.index, self.window);
         self.inner
             .prefetch(&inner, &|v| all_settled(v, thetas, index, window, settled))
@@ -178,27 +196,36 @@ impl Expand for Turns<'_, '_> {
         batch: &[u32],
         settled: &dyn Fn(u32) -> bool,
     ) -> Result<Vec<Vec<Successor>>> {
-        let inner = self.inner_batch(batch);
-        let lists = {
-            let (thetas, index, window) = (&self.thetas, &self.index, self.window);
-            self.inner
-                .expand(&inner, &|v| all_settled(v, thetas, index, window, settled))?
-        };
-        let at: HashMap<u32, usize> = inner.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+        // An inner node is expanded once; its other copies reuse its arcs.
+        // An arc it hid led to a node whose every copy was settled, which
+        // stays so.
+        let fresh: Vec<u32> = self
+            .inner_batch(batch)
+            .into_iter()
+            .filter(|i| !self.lists.contains_key(i))
+            .collect();
+        if !fresh.is_empty() {
+            let lists = {
+                let (thetas, index, window) = (&self.thetas, &self.index, self.window);
+                self.inner
+                    .expand(&fresh, &|v| all_settled(v, thetas, index, window, settled))?
+            };
+            self.lists.extend(fresh.into_iter().zip(lists));
+        }
         let mut out = Vec::with_capacity(batch.len());
         for &n in batch {
             let (u, turns) = self.handles[n as usize];
             let from = self.thetas[u as usize];
             let carried = from + 360.0 * Real::from(turns);
-            let list = &lists[at[&u]];
+            let list = self.lists[&u].clone();
             let mut succ = Vec::with_capacity(list.len());
-            for s in list {
+            for s in &list {
                 let to = (self.theta)(&self.inner.id(s.to));
-                let next = carry_turn(carried, from, to);
-                if next < self.window.0 - 1e-9 || next > self.window.1 + 1e-9 {
+                let k = whole_turns(carry_turn(carried, from, to), to);
+                if !turns_in(self.window, to).contains(&k) {
                     continue;
                 }
-                let Ok(k) = i16::try_from(whole_turns(next, to)) else {
+                let Ok(k) = i16::try_from(k) else {
                     continue;
                 };
                 succ.push(Successor {
