@@ -27,6 +27,7 @@ impl<'g, 'a> EagerGraph<'g, 'a> {
     /// Evaluates every finger set at every lattice point of `graph`.
     /// Returns the usable nodes (d > d_min) as handles, in identity order.
     pub fn sample(graph: &mut Graph<'a>) -> Result<Vec<u32>> {
+        graph.index_densely()?;
         let points = graph.points();
         let per_point = lattice::binomial(graph.cell_count(), graph.fingers()).max(1);
         let chunk = (SETS_PER_BATCH / per_point).max(1) as usize;

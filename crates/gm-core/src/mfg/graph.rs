@@ -22,7 +22,6 @@
 //! search has reached.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
@@ -31,49 +30,20 @@ use crate::error::{Error, Result};
 use crate::lattice::{self, Outcomes, PoseSample, for_each_set};
 use crate::math::Real;
 use crate::mfg::checker::{self, ArcEnds};
+use crate::mfg::sets::{Fx, SetIndex, SetKey};
 use crate::mfg::{ArcKind, ArcStats, Expand, GraphSettings, Id, PoseIndex, Successor, cells_code};
 use crate::progress::Progress;
 use crate::stability::CountingSolver;
 use crate::world::World;
 
-/// A fast hasher for the integer keys of the lazy graph (FxHash's multiply
-/// and rotate); the maps' iteration order is never used.
-#[derive(Default, Clone, Copy)]
-pub(crate) struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u8(&mut self, i: u8) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u16(&mut self, i: u16) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-}
-
-type Fx = BuildHasherDefault<FxHasher>;
-
-/// A finger set at a lattice point: (state, point, sorted cells' code).
-type SetKey = (u16, u32, u64);
-
 /// A finger set's d and forces where it is a node, and whether an LP ran.
 type Evaluated = (Option<(Real, Vec<Real>)>, bool);
+
+/// The slot of an evaluated finger set that is no node.
+const NOT_A_NODE: u32 = u32::MAX - 1;
+
+/// The slot of a solved hold whose d ≤ d_min.
+const HOLD_TOO_WEAK: u32 = u32::MAX - 1;
 
 /// What the graph evaluated and handed out, for the plan's statistics.
 #[non_exhaustive]
@@ -114,17 +84,17 @@ pub struct Graph<'a> {
     progress: &'a dyn Progress,
     fingers: usize,
     /// Each evaluated finger set: where its d and finger forces start in
-    /// `values`, or `u32::MAX` where it is not a node (geometry fails, or
-    /// d ≤ 0).
-    sets: HashMap<SetKey, u32, Fx>,
+    /// `values`, or [`NOT_A_NODE`] (geometry fails, or d ≤ 0).
+    sets: SetIndex,
     /// d then |f_j| per finger (in increasing cell order) of each valid set.
     values: Vec<Real>,
-    /// Hold margins by (state, point, sorted remaining cells).
-    holds: HashMap<SetKey, Real, Fx>,
-    /// The finger travel curves and, per hold above d_min, each cell's part
-    /// of the free space ([`travel::Travel::labels`]).
+    /// Each solved hold (state, point, sorted remaining cells): where its
+    /// cells' parts of the free space are in `parts`, or [`HOLD_TOO_WEAK`].
+    holds: SetIndex,
+    /// The finger travel curves and, for each hold above d_min, each cell's
+    /// part of the free space ([`travel::Travel::labels`]), C per hold.
     curves: travel::TravelCurves,
-    parts: HashMap<SetKey, Vec<u16>, Fx>,
+    parts: Vec<u16>,
     /// The free space about the object at each lattice point a hold needed.
     at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Displacement tests evaluated and not yet taken by an expansion.
@@ -171,11 +141,11 @@ impl<'a> Graph<'a> {
             solver,
             progress,
             fingers: world.fingers.count,
-            sets: HashMap::default(),
+            sets: SetIndex::default(),
             values: Vec::new(),
-            holds: HashMap::default(),
+            holds: SetIndex::default(),
             curves: travel::TravelCurves::of_world(world, cells),
-            parts: HashMap::default(),
+            parts: Vec::new(),
             at_points: HashMap::default(),
             tests: HashMap::default(),
             moves: HashMap::default(),
@@ -201,6 +171,15 @@ impl<'a> Graph<'a> {
     /// Records that every finger set at every lattice point is evaluated.
     pub(crate) fn set_complete(&mut self) {
         self.complete = true;
+    }
+
+    /// Keeps the finger sets and holds in dense arrays from now on, for a
+    /// graph that evaluates every one of them ([`SetIndex::make_dense`]).
+    pub(crate) fn index_densely(&mut self) -> Result<()> {
+        let points: Vec<usize> = self.poses.iter().map(Vec::len).collect();
+        let (n, c) = (self.fingers, self.cells.len());
+        self.sets.make_dense(&points, c, n)?;
+        self.holds.make_dense(&points, c, n.saturating_sub(1))
     }
 
     /// The settings the graph was made with.
@@ -278,9 +257,10 @@ impl<'a> Graph<'a> {
     pub fn heap_bytes(&self) -> u64 {
         use std::mem::size_of;
         let map = |cap: usize, entry: usize| (cap * (entry + 1)) as u64;
-        map(self.sets.capacity(), size_of::<(SetKey, u32)>())
+        self.sets.heap_bytes()
             + (self.values.capacity() * size_of::<Real>()) as u64
-            + map(self.holds.capacity(), size_of::<(SetKey, Real)>())
+            + self.holds.heap_bytes()
+            + (self.parts.capacity() * size_of::<u16>()) as u64
             + map(
                 self.tests.capacity(),
                 size_of::<(ArcKey, checker::ArcTest)>(),
@@ -295,7 +275,7 @@ impl<'a> Graph<'a> {
 
     /// Evaluates the finger sets of `keys` not evaluated yet, in parallel.
     fn evaluate(&mut self, mut keys: Vec<SetKey>) -> Result<()> {
-        keys.retain(|k| !self.sets.contains_key(k));
+        keys.retain(|k| !self.sets.contains(k));
         keys.sort_unstable();
         keys.dedup();
         if keys.is_empty() {
@@ -334,7 +314,7 @@ impl<'a> Graph<'a> {
         for (key, (d, solved)) in keys.iter().zip(results) {
             self.counts.sets += 1;
             self.counts.node_lps += u64::from(solved);
-            let mut slot = u32::MAX;
+            let mut slot = NOT_A_NODE;
             if let Some((d, forces)) = d {
                 self.counts.valid[key.0 as usize] += labellings;
                 if d > d_min {
@@ -359,8 +339,15 @@ impl<'a> Graph<'a> {
 
     /// d and the finger forces of a valid evaluated set.
     fn valid(&self, key: &SetKey) -> Option<&[Real]> {
-        let slot = *self.sets.get(key)?;
-        (slot != u32::MAX).then(|| &self.values[slot as usize..slot as usize + 1 + self.fingers])
+        let slot = self.sets.get(key)?;
+        (slot != NOT_A_NODE).then(|| &self.values[slot as usize..slot as usize + 1 + self.fingers])
+    }
+
+    /// Where the parts of the solved hold `key` start in `parts`, if its
+    /// d > d_min.
+    fn hold_parts(&self, key: &SetKey) -> Option<usize> {
+        let slot = self.holds.get(key).expect("a solved hold");
+        (slot != HOLD_TOO_WEAK).then(|| slot as usize * self.cells.len())
     }
 
     fn settled_id(&self, id: &Id, settled: &dyn Fn(u32) -> bool) -> bool {
@@ -530,7 +517,7 @@ impl Graph<'_> {
                         // A hub's identity needs its hold's free space, so
                         // every hold is solved (an unsolved hold has no
                         // settled hub).
-                        if !self.holds.contains_key(hold) {
+                        if !self.holds.contains(hold) {
                             holds.push(*hold);
                         }
                     }
@@ -568,7 +555,7 @@ impl Graph<'_> {
                     .expect("tested arcs have a neighbour");
                 let sorted = Id::decode(code, n, c);
                 let forces = |p: u32| -> &[Real] {
-                    let slot = sets[&(s, p, code)] as usize;
+                    let slot = sets.get(&(s, p, code)).expect("an evaluated end") as usize;
                     &values[slot + 1..slot + 1 + n]
                 };
                 let ends = ArcEnds {
@@ -662,11 +649,17 @@ impl Graph<'_> {
                 })
             })
             .collect();
-        for ((key, d), labels) in holds.into_iter().zip(margins).zip(labels) {
-            self.holds.insert(key, d);
-            if let Some(labels) = labels {
-                self.parts.insert(key, labels);
-            }
+        self.holds.reserve(holds.len());
+        for (key, labels) in holds.into_iter().zip(labels) {
+            let slot = match labels {
+                Some(labels) => {
+                    debug_assert_eq!(labels.len(), c, "a part per cell");
+                    self.parts.extend_from_slice(&labels);
+                    (self.parts.len() / c - 1) as u32
+                }
+                None => HOLD_TOO_WEAK,
+            };
+            self.holds.insert(key, slot);
         }
         Ok(())
     }
@@ -676,10 +669,11 @@ impl Graph<'_> {
     pub(crate) fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
         let (n, c) = (self.fingers, self.cells.len());
         let half = self.settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
-        let d_min = self.settings.d_min;
         let mut succ = Vec::new();
         if id.is_hub() {
-            let parts = self.parts[&(id.state, id.point, id.cells)].clone();
+            let parts = self
+                .hold_parts(&(id.state, id.point, id.cells))
+                .expect("a hub's hold is above d_min");
             let mut refused = 0;
             for (cell, code) in self.hub_members(id) {
                 let to = Id {
@@ -691,8 +685,9 @@ impl Graph<'_> {
                 if self.usable_key(&(id.state, id.point, code)).is_none() {
                     continue;
                 }
-                if parts[cell as usize] != id.part {
-                    refused += u64::from(parts[cell as usize] != travel::UNREACHABLE);
+                let part = self.parts[parts + cell as usize];
+                if part != id.part {
+                    refused += u64::from(part != travel::UNREACHABLE);
                     continue;
                 }
                 if self.settled_id(&to, settled) {
@@ -759,10 +754,10 @@ impl Graph<'_> {
                     succ.push(Successor { to, cost, kind });
                 }
                 Neighbour::Lift { hub, hold, cell } => {
-                    if self.holds[&hold] <= d_min {
+                    let Some(parts) = self.hold_parts(&hold) else {
                         continue;
-                    }
-                    let part = self.parts[&hold][cell as usize];
+                    };
+                    let part = self.parts[parts + cell as usize];
                     let hub = Id { part, ..hub };
                     if part == travel::UNREACHABLE || self.settled_id(&hub, settled) {
                         continue;

@@ -34,6 +34,8 @@
 //!   the search orders ties in either mode, and the fingers' labels along a
 //!   found path.
 //! - [`pose_index`]: lattice points of different states with one pose.
+//! - `sets`: what was evaluated per finger set, in a map (lazy) or in
+//!   dense arrays by the sets' ranks (eager).
 //! - [`checker`]: the tests of displacement, finger-motion and regrasp arcs.
 //! - [`graph`]: the enumeration of a node's arcs and their evaluation.
 //! - [`eager`]: every node and arc evaluated up front.
@@ -45,6 +47,7 @@ pub mod graph;
 pub mod id;
 pub mod memory;
 pub mod pose_index;
+mod sets;
 
 use serde::{Deserialize, Serialize};
 
