@@ -396,7 +396,8 @@ pub fn evaluate_set(
     solver: &CountingSolver,
     out: &mut Outcomes,
 ) -> Option<(Real, Vec<Real>)> {
-    let mut contacts = sample.contacts.clone();
+    let mut contacts = Vec::with_capacity(sample.contacts.len() + chosen.len());
+    contacts.extend_from_slice(&sample.contacts);
     for (k, &cell) in chosen.iter().enumerate() {
         let Some(f) = &sample.fingers[cell] else {
             out.finger_penetrates += 1;

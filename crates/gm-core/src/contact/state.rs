@@ -563,10 +563,9 @@ impl ContactState {
     /// with their derivatives: for each row `(a, b, a', b')` where ' is d/dθ
     /// (per radian) and `b_s` the derivative of b with respect to slide.
     fn rows(&self, object: &Object, q: &Coords, r: &Rotation) -> Vec<Row> {
-        let mut rows: Vec<Row> = self
-            .contacts
-            .iter()
-            .map(|c| match c {
+        // Room for the slide's row too: no second allocation.
+        let mut rows: Vec<Row> = Vec::with_capacity(self.contacts.len() + 1);
+        rows.extend(self.contacts.iter().map(|c| match c {
                 StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
                     // n · (R p + x - a) = 0
                     let p = object.vertex(*i);
@@ -590,8 +589,7 @@ impl ContactState {
                         db_slide: 0.0,
                     }
                 }
-            })
-            .collect();
+            }));
         if let Some(s) = q.slide {
             rows.push(match &self.contacts[0] {
                 StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {

@@ -43,7 +43,7 @@
 
 use crate::contact::geometry::{FingerPoint, GEOMETRY_TOLERANCE, GeometryFault};
 use crate::contact::state::{ContactState, Coords, StateContact};
-use crate::math::{Pose, Real, Vector, cross, segment_distance, vector};
+use crate::math::{Pose, Real, Rotation, Vector, cross, segment_distance, vector};
 use crate::world::{ElementShape, World};
 
 /// The most times an interval of an arc is halved before the arc is refused.
@@ -54,6 +54,8 @@ pub const MAX_DEPTH: u32 = 12;
 struct End {
     s: Real,
     pose: Pose,
+    /// The pose's rotation, computed once: every body point asks for it.
+    rotation: Rotation,
     /// dx/ds of the object frame's origin.
     velocity: Vector,
 }
@@ -184,6 +186,7 @@ impl Sweep<'_> {
             .scaled(step);
         Ok(End {
             s,
+            rotation: pose.rotation(),
             pose,
             velocity: twist.linear,
         })
@@ -258,7 +261,7 @@ impl Sweep<'_> {
 
     /// A body point's world position and velocity (per unit s) at `end`.
     fn motion(&self, p: Vector, end: &End) -> (Vector, Vector) {
-        let r = end.pose.rotation();
+        let r = end.rotation;
         let arm = r.apply(p);
         (
             end.pose.position + arm,
@@ -353,7 +356,7 @@ impl Sweep<'_> {
                 return true;
             }
             let height = |end: &End| {
-                let r = end.pose.rotation();
+                let r = end.rotation;
                 let rel = corner - end.pose.position;
                 let l = r.apply_inverse(rel);
                 // l' = -ω Rᵀ J (q - x) - Rᵀ x'.

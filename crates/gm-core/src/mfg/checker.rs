@@ -131,17 +131,14 @@ pub fn test_arc_between(
                 magnitudes.push(forces.to_vec());
                 continue;
             }
-            let mut contacts: Vec<Contact> = p
-                .contacts
-                .iter()
-                .map(|c| match (c.mode, flip) {
-                    (Mode::Slide { sigma }, true) => Contact {
-                        mode: Mode::Slide { sigma: -sigma },
-                        ..*c
-                    },
-                    _ => *c,
-                })
-                .collect();
+            let mut contacts: Vec<Contact> = Vec::with_capacity(p.contacts.len() + order.len());
+            contacts.extend(p.contacts.iter().map(|c| match (c.mode, flip) {
+                (Mode::Slide { sigma }, true) => Contact {
+                    mode: Mode::Slide { sigma: -sigma },
+                    ..*c
+                },
+                _ => *c,
+            }));
             let env = contacts.len();
             contacts.extend(order.iter().map(|&j| p.fingers[j].contact(&world.fingers)));
             lp_solves += 1;
