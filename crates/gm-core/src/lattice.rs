@@ -396,8 +396,6 @@ pub fn evaluate_set(
     solver: &CountingSolver,
     out: &mut Outcomes,
 ) -> Option<(Real, Vec<Real>)> {
-    let mut contacts = Vec::with_capacity(sample.contacts.len() + chosen.len());
-    contacts.extend_from_slice(&sample.contacts);
     for (k, &cell) in chosen.iter().enumerate() {
         let Some(f) = &sample.fingers[cell] else {
             out.finger_penetrates += 1;
@@ -412,8 +410,14 @@ pub fn evaluate_set(
             }
             return None;
         }
-        contacts.push(f.contact(&world.fingers));
     }
+    // The geometry holds (most sets fail it): the contacts for the LP.
+    let mut contacts = Vec::with_capacity(sample.contacts.len() + chosen.len());
+    contacts.extend_from_slice(&sample.contacts);
+    contacts.extend(chosen.iter().map(|&cell| {
+        let f = sample.fingers[cell].as_ref().expect("checked above");
+        f.contact(&world.fingers)
+    }));
     let env = sample.contacts.len();
     let margin = solver.margin_under(&contacts, env, pose, &world.uncertainty, true);
     match margin.status {

@@ -119,7 +119,7 @@ pub fn check_sweep(
                 .collect()
         })
         .collect();
-    let mut env = Vec::new();
+    let mut env = Vec::with_capacity(world.environment.len() + 4);
     for e in &world.environment {
         match &e.shape {
             ElementShape::HalfPlane { point, normal, .. } => env.push(Piece::Line {
@@ -161,9 +161,9 @@ pub fn check_sweep(
         env,
     };
     let ends = [sweep.end(0.0)?, sweep.end(1.0)?];
-    let mut pending: Vec<(usize, usize)> = (0..sweep.pieces.len() + sweep.disks.len())
-        .flat_map(|part| (0..sweep.env.len()).map(move |e| (part, e)))
-        .collect();
+    let parts = sweep.pieces.len() + sweep.disks.len();
+    let mut pending = Vec::with_capacity(parts * sweep.env.len());
+    pending.extend((0..parts).flat_map(|part| (0..sweep.env.len()).map(move |e| (part, e))));
     sweep.interval(ends[0], ends[1], &mut pending, 0)
 }
 

@@ -103,7 +103,9 @@ pub struct Graph<'a> {
     moves: HashMap<MoveKey, checker::FingerMoveTest, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
-    handles: HashMap<Id, u32, Fx>,
+    /// The handles of nodes by their set's key, and of hubs.
+    node_handles: SetIndex,
+    hub_handles: HashMap<Id, u32, Fx>,
     /// Lattice points (state, point) at the goal pose.
     goal_points: HashSet<(u16, u32), Fx>,
     /// Whether a displacement test serves both of its arcs (eager), or only
@@ -150,7 +152,8 @@ impl<'a> Graph<'a> {
             tests: HashMap::default(),
             moves: HashMap::default(),
             ids: Vec::new(),
-            handles: HashMap::default(),
+            node_handles: SetIndex::default(),
+            hub_handles: HashMap::default(),
             goal_points: HashSet::default(),
             both_ways: false,
             complete: false,
@@ -173,12 +176,14 @@ impl<'a> Graph<'a> {
         self.complete = true;
     }
 
-    /// Keeps the finger sets and holds in dense arrays from now on, for a
-    /// graph that evaluates every one of them ([`SetIndex::make_dense`]).
+    /// Keeps the finger sets, the nodes' handles and the holds in dense
+    /// arrays from now on, for a graph that evaluates every one of them
+    /// ([`SetIndex::make_dense`]).
     pub(crate) fn index_densely(&mut self) -> Result<()> {
         let points: Vec<usize> = self.poses.iter().map(Vec::len).collect();
         let (n, c) = (self.fingers, self.cells.len());
         self.sets.make_dense(&points, c, n)?;
+        self.node_handles.make_dense(&points, c, n)?;
         self.holds.make_dense(&points, c, n.saturating_sub(1))
     }
 
@@ -243,13 +248,26 @@ impl<'a> Graph<'a> {
 
     /// The handle of `id`, handed out on first use.
     pub fn handle(&mut self, id: Id) -> u32 {
-        if let Some(&h) = self.handles.get(&id) {
+        if let Some(h) = self.handle_of(&id) {
             return h;
         }
         let h = self.ids.len() as u32;
         self.ids.push(id);
-        self.handles.insert(id, h);
+        if id.is_hub() {
+            self.hub_handles.insert(id, h);
+        } else {
+            self.node_handles.insert((id.state, id.point, id.cells), h);
+        }
         h
+    }
+
+    /// The handle of `id`, if it has one.
+    fn handle_of(&self, id: &Id) -> Option<u32> {
+        if id.is_hub() {
+            self.hub_handles.get(id).copied()
+        } else {
+            self.node_handles.get(&(id.state, id.point, id.cells))
+        }
     }
 
     /// Bytes held by the maps and vectors of the graph (entries at their
@@ -269,7 +287,8 @@ impl<'a> Graph<'a> {
                 self.moves.capacity(),
                 size_of::<(MoveKey, checker::FingerMoveTest)>(),
             )
-            + map(self.handles.capacity(), size_of::<(Id, u32)>())
+            + self.node_handles.heap_bytes()
+            + map(self.hub_handles.capacity(), size_of::<(Id, u32)>())
             + (self.ids.capacity() * size_of::<Id>()) as u64
     }
 
@@ -299,8 +318,8 @@ impl<'a> Graph<'a> {
                     return (None, false);
                 };
                 let chosen: Vec<usize> = Id::decode(code, n, c)
-                    .into_iter()
-                    .map(usize::from)
+                    .iter()
+                    .map(|&cell| usize::from(cell))
                     .collect();
                 let mut out = Outcomes::default();
                 let found = lattice::evaluate_set(world, sample, pose, &chosen, solver, &mut out);
@@ -355,7 +374,7 @@ impl<'a> Graph<'a> {
             // Every node is expanded with nothing settled.
             return false;
         }
-        self.handles.get(id).is_some_and(|&h| settled(h))
+        self.handle_of(id).is_some_and(settled)
     }
 }
 
@@ -762,7 +781,7 @@ impl Graph<'_> {
                     if part == travel::UNREACHABLE || self.settled_id(&hub, settled) {
                         continue;
                     }
-                    let fresh = !self.handles.contains_key(&hub);
+                    let fresh = self.handle_of(&hub).is_none();
                     let to = self.handle(hub);
                     self.counts.arcs.regrasp_groups += u64::from(fresh);
                     self.counts.arcs.regrasp += 1;
