@@ -42,6 +42,9 @@ type Evaluated = (Option<(Real, Vec<Real>)>, bool);
 /// The slot of an evaluated finger set that is no node.
 const NOT_A_NODE: u32 = u32::MAX - 1;
 
+/// A valid set's handle before it is handed out.
+const NO_HANDLE: u32 = u32::MAX;
+
 /// The slot of a solved hold whose d ≤ d_min.
 const HOLD_TOO_WEAK: u32 = u32::MAX - 1;
 
@@ -103,8 +106,9 @@ pub struct Graph<'a> {
     moves: HashMap<MoveKey, checker::FingerMoveTest, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
-    /// The handles of nodes by their set's key, and of hubs.
-    node_handles: SetIndex,
+    /// The handle of each valid set, in the order of `values`, or
+    /// [`NO_HANDLE`]; the handles of hubs.
+    node_handles: Vec<u32>,
     hub_handles: HashMap<Id, u32, Fx>,
     /// Lattice points (state, point) at the goal pose.
     goal_points: HashSet<(u16, u32), Fx>,
@@ -152,7 +156,7 @@ impl<'a> Graph<'a> {
             tests: HashMap::default(),
             moves: HashMap::default(),
             ids: Vec::new(),
-            node_handles: SetIndex::default(),
+            node_handles: Vec::new(),
             hub_handles: HashMap::default(),
             goal_points: HashSet::default(),
             both_ways: false,
@@ -176,14 +180,12 @@ impl<'a> Graph<'a> {
         self.complete = true;
     }
 
-    /// Keeps the finger sets, the nodes' handles and the holds in dense
-    /// arrays from now on, for a graph that evaluates every one of them
-    /// ([`SetIndex::make_dense`]).
+    /// Keeps the finger sets and the holds in dense arrays from now on, for
+    /// a graph that evaluates every one of them ([`SetIndex::make_dense`]).
     pub(crate) fn index_densely(&mut self) -> Result<()> {
         let points: Vec<usize> = self.poses.iter().map(Vec::len).collect();
         let (n, c) = (self.fingers, self.cells.len());
         self.sets.make_dense(&points, c, n)?;
-        self.node_handles.make_dense(&points, c, n)?;
         self.holds.make_dense(&points, c, n.saturating_sub(1))
     }
 
@@ -256,7 +258,8 @@ impl<'a> Graph<'a> {
         if id.is_hub() {
             self.hub_handles.insert(id, h);
         } else {
-            self.node_handles.insert((id.state, id.point, id.cells), h);
+            let valid = self.valid_index(&id).expect("a node with a handle is valid");
+            self.node_handles[valid] = h;
         }
         h
     }
@@ -264,10 +267,16 @@ impl<'a> Graph<'a> {
     /// The handle of `id`, if it has one.
     fn handle_of(&self, id: &Id) -> Option<u32> {
         if id.is_hub() {
-            self.hub_handles.get(id).copied()
-        } else {
-            self.node_handles.get(&(id.state, id.point, id.cells))
+            return self.hub_handles.get(id).copied();
         }
+        let h = self.node_handles[self.valid_index(id)?];
+        (h != NO_HANDLE).then_some(h)
+    }
+
+    /// The position of node `id` among the valid sets evaluated, if it is one.
+    fn valid_index(&self, id: &Id) -> Option<usize> {
+        let slot = self.sets.get(&(id.state, id.point, id.cells))?;
+        (slot != NOT_A_NODE).then(|| slot as usize / (1 + self.fingers))
     }
 
     /// Bytes held by the maps and vectors of the graph (entries at their
@@ -287,7 +296,7 @@ impl<'a> Graph<'a> {
                 self.moves.capacity(),
                 size_of::<(MoveKey, checker::FingerMoveTest)>(),
             )
-            + self.node_handles.heap_bytes()
+            + (self.node_handles.capacity() * size_of::<u32>()) as u64
             + map(self.hub_handles.capacity(), size_of::<(Id, u32)>())
             + (self.ids.capacity() * size_of::<Id>()) as u64
     }
@@ -312,20 +321,20 @@ impl<'a> Graph<'a> {
         );
         let results: Vec<Evaluated> = keys
             .par_iter()
-            .map(|&(s, p, code)| {
-                let sample = &poses[s as usize][p as usize];
-                let Ok(pose) = &sample.pose else {
-                    return (None, false);
-                };
-                let chosen: Vec<usize> = Id::decode(code, n, c)
-                    .iter()
-                    .map(|&cell| usize::from(cell))
-                    .collect();
-                let mut out = Outcomes::default();
-                let found = lattice::evaluate_set(world, sample, pose, &chosen, solver, &mut out);
-                let solved = out.geometry_faults() == 0;
-                (found, solved)
-            })
+            .map_init(
+                || vec![0usize; n],
+                |chosen, &(s, p, code)| {
+                    let sample = &poses[s as usize][p as usize];
+                    let Ok(pose) = &sample.pose else {
+                        return (None, false);
+                    };
+                    Id::decode_into(code, c, chosen);
+                    let mut out = Outcomes::default();
+                    let found = lattice::evaluate_set(world, sample, pose, chosen, solver, &mut out);
+                    let solved = out.geometry_faults() == 0;
+                    (found, solved)
+                },
+            )
             .collect();
         let labellings: u64 = (1..=n as u64).product();
         let d_min = self.settings.d_min;
@@ -342,6 +351,7 @@ impl<'a> Graph<'a> {
                 slot = self.values.len() as u32;
                 self.values.push(d);
                 self.values.extend_from_slice(&forces);
+                self.node_handles.push(NO_HANDLE);
             }
             self.sets.insert(*key, slot);
         }

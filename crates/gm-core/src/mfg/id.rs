@@ -65,12 +65,18 @@ impl Id {
     /// The `n` cells of `cells` (base-`cell_count` digits), first finger first.
     pub fn decode(code: u64, n: usize, cell_count: usize) -> Vec<u16> {
         let mut out = vec![0u16; n];
+        Self::decode_into(code, cell_count, &mut out);
+        out
+    }
+
+    /// The cells of `code`, as many as `out` holds, into `out`: [`Self::decode`]
+    /// into a buffer the caller keeps.
+    pub fn decode_into<T: From<u16>>(code: u64, cell_count: usize, out: &mut [T]) {
         let mut k = code;
         for c in out.iter_mut().rev() {
-            *c = (k % cell_count as u64) as u16;
+            *c = T::from((k % cell_count as u64) as u16);
             k /= cell_count as u64;
         }
-        out
     }
 }
 
