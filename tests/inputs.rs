@@ -346,7 +346,9 @@ fn a_collision_between_the_arc_samples_is_found() {
             "sample {k}"
         );
     }
-    assert!(gm_core::contact::check_sweep(world, state, &q(0.0), &q(-3.0), &[]).is_err());
+    let shapes = gm_core::contact::SweepShapes::of_world(world);
+    let sweep = gm_core::contact::check_sweep(world, &shapes, state, &q(0.0), &q(-3.0), &[]);
+    assert!(sweep.is_err());
     // Every plan turns the box through that arc: none is left.
     let p = plan(&scene, GraphMode::Lazy);
     assert_eq!(p.status, PlanStatus::NoPath, "{:?}", p.summary);
@@ -355,7 +357,9 @@ fn a_collision_between_the_arc_samples_is_found() {
     let clear = with_pebble(-1.125, 0.01, 0.004);
     let world = clear.world();
     let state = &clear.states()[0];
-    assert!(gm_core::contact::check_sweep(world, state, &q(0.0), &q(-3.0), &[]).is_ok());
+    let shapes = gm_core::contact::SweepShapes::of_world(world);
+    let sweep = gm_core::contact::check_sweep(world, &shapes, state, &q(0.0), &q(-3.0), &[]);
+    assert!(sweep.is_ok());
     // Out of the finger disks' reach too (6.3 from the pivot), the plan is
     // the plain tumbling plan.
     let far = with_pebble(-1.125, 2.5, 0.004);

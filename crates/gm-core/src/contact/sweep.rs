@@ -4,7 +4,7 @@
 //! only at sample points.
 //!
 //! Entry point: [`check_sweep`], called by the arc test both graph modes
-//! share.
+//! share, over a world's [`SweepShapes`] computed once.
 //!
 //! **Why it is sound.** Let s in [0, 1] run along the segment and x(s) be
 //! the object frame's origin, θ(s) affine in s (turning by ω radians over
@@ -66,6 +66,68 @@ enum Piece {
     Polygon(Vec<Vector>),
 }
 
+/// The object's pieces and the environment's, as the sweep tests them:
+/// the same for every arc of a world, so computed once ([`Self::of_world`]).
+pub struct SweepShapes {
+    /// Object pieces: vertices (object frame) with their object vertex index.
+    pieces: Vec<Vec<(Vector, Option<usize>)>>,
+    /// The environment's convex pieces, then the workspace's four sides.
+    env: Vec<Piece>,
+    tol: Real,
+}
+
+impl SweepShapes {
+    /// The shapes of `world`.
+    pub fn of_world(world: &World) -> Self {
+        let object = &world.object;
+        let tol = GEOMETRY_TOLERANCE * object.size;
+        let near = |p: Vector, q: Vector| (p - q).length() <= tol;
+        let pieces = object
+            .pieces
+            .iter()
+            .map(|piece| {
+                piece
+                    .points()
+                    .iter()
+                    .map(|&p| {
+                        (
+                            p,
+                            (0..object.edge_count()).find(|&i| near(object.vertex(i), p)),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut env = Vec::with_capacity(world.environment.len() + 4);
+        for e in &world.environment {
+            match &e.shape {
+                ElementShape::HalfPlane { point, normal, .. } => env.push(Piece::Line {
+                    normal: *normal,
+                    offset: normal.dot(*point),
+                }),
+                ElementShape::Polygon { pieces, .. } => {
+                    env.extend(pieces.iter().map(|p| Piece::Polygon(p.clone())));
+                }
+            }
+        }
+        if let Some(w) = &world.workspace {
+            for (normal, at) in [
+                (vector(1.0, 0.0), w.min),
+                (vector(0.0, 1.0), w.min),
+                (vector(-1.0, 0.0), w.max),
+                (vector(0.0, -1.0), w.max),
+            ] {
+                // The inside of the box is the free side of each wall.
+                env.push(Piece::Line {
+                    normal,
+                    offset: normal.dot(at),
+                });
+            }
+        }
+        Self { pieces, env, tol }
+    }
+}
+
 /// What stays fixed over one arc.
 struct Sweep<'a> {
     world: &'a World,
@@ -78,73 +140,30 @@ struct Sweep<'a> {
     accel: Real,
     tol: Real,
     /// Object pieces: vertices (object frame) with their object vertex index.
-    pieces: Vec<Vec<(Vector, Option<usize>)>>,
+    pieces: &'a [Vec<(Vector, Option<usize>)>],
     /// Finger disk centres, object frame.
     disks: Vec<Vector>,
     radius: Real,
-    env: Vec<Piece>,
+    env: &'a [Piece],
 }
 
 /// Checks that the object with fingers at `fingers` (their cells) moves from
 /// coordinates `a` to `b` of `state` (one coordinate changing) without
 /// penetrating the environment or leaving the workspace by more than the
 /// geometric tolerance at any point between (see the module docs). The ends
-/// themselves are the nodes' and are checked where nodes are.
+/// themselves are the nodes' and are checked where nodes are. `shapes` are
+/// `world`'s ([`SweepShapes::of_world`]).
 pub fn check_sweep(
     world: &World,
+    shapes: &SweepShapes,
     state: &ContactState,
     a: &Coords,
     b: &Coords,
     fingers: &[FingerPoint],
 ) -> Result<(), GeometryFault> {
-    let object = &world.object;
     let (speed, accel) = state
-        .segment_bounds(object, a, b)
+        .segment_bounds(&world.object, a, b)
         .ok_or(GeometryFault::Undetermined)?;
-    let tol = GEOMETRY_TOLERANCE * object.size;
-    let near = |p: Vector, q: Vector| (p - q).length() <= tol;
-    let pieces = object
-        .pieces
-        .iter()
-        .map(|piece| {
-            piece
-                .points()
-                .iter()
-                .map(|&p| {
-                    (
-                        p,
-                        (0..object.edge_count()).find(|&i| near(object.vertex(i), p)),
-                    )
-                })
-                .collect()
-        })
-        .collect();
-    let mut env = Vec::with_capacity(world.environment.len() + 4);
-    for e in &world.environment {
-        match &e.shape {
-            ElementShape::HalfPlane { point, normal, .. } => env.push(Piece::Line {
-                normal: *normal,
-                offset: normal.dot(*point),
-            }),
-            ElementShape::Polygon { pieces, .. } => {
-                env.extend(pieces.iter().map(|p| Piece::Polygon(p.clone())));
-            }
-        }
-    }
-    if let Some(w) = &world.workspace {
-        for (normal, at) in [
-            (vector(1.0, 0.0), w.min),
-            (vector(0.0, 1.0), w.min),
-            (vector(-1.0, 0.0), w.max),
-            (vector(0.0, -1.0), w.max),
-        ] {
-            // The inside of the box is the free side of each wall.
-            env.push(Piece::Line {
-                normal,
-                offset: normal.dot(at),
-            });
-        }
-    }
     let r = world.fingers.radius;
     let sweep = Sweep {
         world,
@@ -154,11 +173,11 @@ pub fn check_sweep(
         omega: (b.theta - a.theta).to_radians(),
         speed,
         accel,
-        tol,
-        pieces,
+        tol: shapes.tol,
+        pieces: &shapes.pieces,
         disks: fingers.iter().map(|f| f.point + f.normal * r).collect(),
         radius: r,
-        env,
+        env: &shapes.env,
     };
     let ends = [sweep.end(0.0)?, sweep.end(1.0)?];
     let parts = sweep.pieces.len() + sweep.disks.len();

@@ -3,7 +3,7 @@
 //! regrasp group's hold and the free space its lifted finger travels in.
 
 use crate::contact::finger::{FingerMotion, FingerPathPoint, finger_path, slide_sigma};
-use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, travel};
+use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, SweepShapes, travel};
 use crate::lattice::PoseSample;
 use crate::math::{Pose, Real};
 use crate::mfg::GraphSettings;
@@ -55,6 +55,7 @@ pub struct ArcEnds<'a> {
 #[allow(clippy::too_many_arguments)]
 pub fn test_arc_between(
     world: &World,
+    shapes: &SweepShapes,
     state: &ContactState,
     settings: &GraphSettings,
     cells: &[FingerPoint],
@@ -108,7 +109,7 @@ pub fn test_arc_between(
     }
     // Between the points too: a swept check of the object and its disks.
     let placed: Vec<FingerPoint> = finger_cells.iter().map(|&c| cells[c as usize]).collect();
-    if contact::check_sweep(world, state, &pa.coords, &pb.coords, &placed).is_err() {
+    if contact::check_sweep(world, shapes, state, &pa.coords, &pb.coords, &placed).is_err() {
         return fail(0);
     }
     let sliding = points

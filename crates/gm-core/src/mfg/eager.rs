@@ -63,9 +63,9 @@ impl<'g, 'a> EagerGraph<'g, 'a> {
         while done < graph.len() {
             let end = graph.len().min(done + NODES_PER_BATCH);
             let ids: Vec<Id> = (done..end).map(|h| graph.id(h as u32)).collect();
-            graph.prepare(&ids, &never)?;
-            for id in &ids {
-                targets.extend(graph.arcs_of(id, &never));
+            let lists = graph.prepare(&ids, &never)?;
+            for (id, list) in ids.iter().zip(lists) {
+                targets.extend(graph.arcs_of(id, list, &never));
                 offsets.push(targets.len());
             }
             let held = graph.heap_bytes()

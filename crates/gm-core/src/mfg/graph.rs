@@ -25,7 +25,7 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 
 use rayon::prelude::*;
 
-use crate::contact::{Axis, ContactState, FingerPoint, finger, travel};
+use crate::contact::{Axis, ContactState, FingerPoint, SweepShapes, finger, travel};
 use crate::error::{Error, Result};
 use crate::lattice::{self, Outcomes, PoseSample, for_each_set};
 use crate::math::Real;
@@ -98,6 +98,8 @@ pub struct Graph<'a> {
     /// part of the free space ([`travel::Travel::labels`]), C per hold.
     curves: travel::TravelCurves,
     parts: Vec<u16>,
+    /// The world's shapes for the swept check of displacement arcs.
+    shapes: SweepShapes,
     /// The free space about the object at each lattice point a hold needed.
     at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Displacement tests evaluated and not yet taken by an expansion.
@@ -152,6 +154,7 @@ impl<'a> Graph<'a> {
             holds: SetIndex::default(),
             curves: travel::TravelCurves::of_world(world, cells),
             parts: Vec::new(),
+            shapes: SweepShapes::of_world(world),
             at_points: HashMap::default(),
             tests: HashMap::default(),
             moves: HashMap::default(),
@@ -410,7 +413,7 @@ type MoveKey = (u16, u32, u64, u16, u16);
 ///
 /// One enumeration serves the preparation of a batch (what to evaluate) and
 /// the arcs handed to the search, so the two cannot disagree.
-enum Neighbour {
+pub(crate) enum Neighbour {
     /// A displacement to lattice point `to` (test key `key`).
     Displace { to: u32, key: ArcKey },
     /// A finger motion to the set `head` (test key `key`).
@@ -485,20 +488,29 @@ impl Graph<'_> {
     /// finger-motion tests and the holds of their hubs. Results are kept
     /// until [`Self::arcs_of`] takes them, so preparing nodes ahead of their
     /// expansion changes only when the work is done, never its outcome.
-    pub(crate) fn prepare(&mut self, ids: &[Id], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+    pub(crate) fn prepare(
+        &mut self,
+        ids: &[Id],
+        settled: &dyn Fn(u32) -> bool,
+    ) -> Result<Vec<Vec<Neighbour>>> {
         let (n, c) = (self.fingers, self.cells.len());
         let mut wanted: Vec<SetKey> = Vec::new();
         let mut lists = Vec::with_capacity(ids.len());
         for id in ids {
-            let set = id.cells(n, c);
             if id.is_hub() {
-                for (_, code) in self.hub_members(id) {
-                    wanted.push((id.state, id.point, code));
+                if !self.complete {
+                    for (_, code) in self.hub_members(id) {
+                        wanted.push((id.state, id.point, code));
+                    }
                 }
                 lists.push(Vec::new());
                 continue;
             }
-            let list = self.neighbours(id, &set);
+            let list = self.neighbours(id, &id.cells(n, c));
+            if self.complete {
+                lists.push(list);
+                continue;
+            }
             for nb in &list {
                 match nb {
                     Neighbour::Displace { to, .. } => wanted.push((id.state, *to, id.cells)),
@@ -561,7 +573,7 @@ impl Graph<'_> {
         holds.sort_unstable();
         holds.dedup();
         if tests.is_empty() && moves.is_empty() && holds.is_empty() {
-            return Ok(());
+            return Ok(lists);
         }
         if self.progress.cancelled() {
             return Err(Error::Cancelled);
@@ -575,6 +587,7 @@ impl Graph<'_> {
             self.states,
         );
         let (sets, values, both_ways) = (&self.sets, &self.values, self.both_ways);
+        let shapes = &self.shapes;
         let tested: Vec<checker::ArcTest> = tests
             .par_iter()
             .map(|&(s, lower, axis, code, forward)| {
@@ -596,6 +609,7 @@ impl Graph<'_> {
                 };
                 checker::test_arc_between(
                     world,
+                    shapes,
                     state,
                     &settings,
                     cells,
@@ -690,12 +704,18 @@ impl Graph<'_> {
             };
             self.holds.insert(key, slot);
         }
-        Ok(())
+        Ok(lists)
     }
 
     /// The arcs out of `id` into nodes not `settled`, from what
-    /// [`Self::prepare`] evaluated; the node's tests are dropped once used.
-    pub(crate) fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
+    /// [`Self::prepare`] evaluated and the neighbours it listed for `id`;
+    /// the node's tests are dropped once used.
+    pub(crate) fn arcs_of(
+        &mut self,
+        id: &Id,
+        neighbours: Vec<Neighbour>,
+        settled: &dyn Fn(u32) -> bool,
+    ) -> Vec<Successor> {
         let (n, c) = (self.fingers, self.cells.len());
         let half = self.settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
         let mut succ = Vec::new();
@@ -737,7 +757,7 @@ impl Graph<'_> {
             return succ;
         }
         let set = id.cells(n, c);
-        for nb in self.neighbours(id, &set) {
+        for nb in neighbours {
             match nb {
                 Neighbour::Displace { to, key } => {
                     let Some(test) = self.tests.remove(&key) else {
@@ -845,7 +865,7 @@ impl Expand for Graph<'_> {
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
         let ids: Vec<Id> = upcoming.iter().map(|&h| self.ids[h as usize]).collect();
-        self.prepare(&ids, settled)
+        self.prepare(&ids, settled).map(drop)
     }
 
     fn expand(
@@ -855,7 +875,7 @@ impl Expand for Graph<'_> {
     ) -> Result<Vec<Vec<Successor>>> {
         let ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
         self.counts.expanded += batch.len() as u64;
-        self.prepare(&ids, settled)?;
+        let lists = self.prepare(&ids, settled)?;
         let held = self.heap_bytes();
         if held > self.settings.max_memory {
             return Err(crate::error::SceneError::new(
@@ -870,6 +890,10 @@ impl Expand for Graph<'_> {
             )
             .into());
         }
-        Ok(ids.iter().map(|id| self.arcs_of(id, settled)).collect())
+        Ok(ids
+            .iter()
+            .zip(lists)
+            .map(|(id, list)| self.arcs_of(id, list, settled))
+            .collect())
     }
 }
