@@ -27,4 +27,5 @@ pub use geometry::{
     check_geometry, check_object, check_object_within, neighbouring_cells,
 };
 pub use state::{Axis, ContactState, Coordinate, Coords, EnvEdge, Range, StateContact};
+pub(crate) use sweep::check_sweep_between;
 pub use sweep::{SweepShapes, check_sweep};

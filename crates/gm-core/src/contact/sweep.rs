@@ -161,29 +161,78 @@ pub fn check_sweep(
     b: &Coords,
     fingers: &[FingerPoint],
 ) -> Result<(), GeometryFault> {
-    let (speed, accel) = state
-        .segment_bounds(&world.object, a, b)
-        .ok_or(GeometryFault::Undetermined)?;
-    let r = world.fingers.radius;
-    let sweep = Sweep {
-        world,
-        state,
-        a: *a,
-        b: *b,
-        omega: (b.theta - a.theta).to_radians(),
-        speed,
-        accel,
-        tol: shapes.tol,
-        pieces: &shapes.pieces,
-        disks: fingers.iter().map(|f| f.point + f.normal * r).collect(),
-        radius: r,
-        env: &shapes.env,
-    };
+    let sweep = Sweep::new(world, shapes, state, a, b, fingers)?;
     let ends = [sweep.end(0.0)?, sweep.end(1.0)?];
-    let parts = sweep.pieces.len() + sweep.disks.len();
-    let mut pending = Vec::with_capacity(parts * sweep.env.len());
-    pending.extend((0..parts).flat_map(|part| (0..sweep.env.len()).map(move |e| (part, e))));
-    sweep.interval(ends[0], ends[1], &mut pending, 0)
+    sweep.run(ends)
+}
+
+/// [`check_sweep`] where the poses of `a` and `b` and the velocities dx/ds
+/// of the object frame's origin there (the state's twist along the segment)
+/// are known already, as the arc test knows them at its first and last
+/// points.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn check_sweep_between(
+    world: &World,
+    shapes: &SweepShapes,
+    state: &ContactState,
+    a: &Coords,
+    b: &Coords,
+    ends: [(Pose, Vector); 2],
+    fingers: &[FingerPoint],
+) -> Result<(), GeometryFault> {
+    let sweep = Sweep::new(world, shapes, state, a, b, fingers)?;
+    let [(pa, va), (pb, vb)] = ends;
+    sweep.run([End::new(0.0, pa, va), End::new(1.0, pb, vb)])
+}
+
+impl End {
+    fn new(s: Real, pose: Pose, velocity: Vector) -> Self {
+        Self {
+            s,
+            rotation: pose.rotation(),
+            pose,
+            velocity,
+        }
+    }
+}
+
+impl<'a> Sweep<'a> {
+    /// What stays fixed over the arc from `a` to `b`.
+    fn new(
+        world: &'a World,
+        shapes: &'a SweepShapes,
+        state: &'a ContactState,
+        a: &Coords,
+        b: &Coords,
+        fingers: &[FingerPoint],
+    ) -> Result<Self, GeometryFault> {
+        let (speed, accel) = state
+            .segment_bounds(&world.object, a, b)
+            .ok_or(GeometryFault::Undetermined)?;
+        let r = world.fingers.radius;
+        Ok(Sweep {
+            world,
+            state,
+            a: *a,
+            b: *b,
+            omega: (b.theta - a.theta).to_radians(),
+            speed,
+            accel,
+            tol: shapes.tol,
+            pieces: &shapes.pieces,
+            disks: fingers.iter().map(|f| f.point + f.normal * r).collect(),
+            radius: r,
+            env: &shapes.env,
+        })
+    }
+
+    /// Proves every pair (body part, environment piece) between `ends`.
+    fn run(&self, ends: [End; 2]) -> Result<(), GeometryFault> {
+        let parts = self.pieces.len() + self.disks.len();
+        let mut pending = Vec::with_capacity(parts * self.env.len());
+        pending.extend((0..parts).flat_map(|part| (0..self.env.len()).map(move |e| (part, e))));
+        self.interval(ends[0], ends[1], &mut pending, 0)
+    }
 }
 
 impl Sweep<'_> {
@@ -203,12 +252,7 @@ impl Sweep<'_> {
             .state
             .twist(&self.world.object, &q, &pose, axis)
             .scaled(step);
-        Ok(End {
-            s,
-            rotation: pose.rotation(),
-            pose,
-            velocity: twist.linear,
-        })
+        Ok(End::new(s, pose, twist.linear))
     }
 
     /// Proves every pair in `pending` (body part, environment piece) on the

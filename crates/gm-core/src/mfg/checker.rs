@@ -5,7 +5,7 @@
 use crate::contact::finger::{FingerMotion, FingerPathPoint, finger_path, slide_sigma};
 use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, SweepShapes, travel};
 use crate::lattice::PoseSample;
-use crate::math::{Pose, Real};
+use crate::math::{Pose, Real, Vector};
 use crate::mfg::GraphSettings;
 use crate::stability::{Contact, CountingSolver, Mode};
 use crate::world::World;
@@ -26,6 +26,8 @@ pub struct ArcTest {
 /// One sample point of an arc.
 struct ArcPoint {
     pose: Pose,
+    /// dx/ds of the object frame's origin along the arc.
+    velocity: Vector,
     fingers: Vec<PlacedFinger>,
     /// Environment contacts under the forward motion.
     contacts: Vec<Contact>,
@@ -103,13 +105,24 @@ pub fn test_arc_between(
         }
         points.push(ArcPoint {
             pose,
+            velocity: twist.linear,
             fingers,
             contacts,
         });
     }
     // Between the points too: a swept check of the object and its disks.
     let placed: Vec<FingerPoint> = finger_cells.iter().map(|&c| cells[c as usize]).collect();
-    if contact::check_sweep(world, shapes, state, &pa.coords, &pb.coords, &placed).is_err() {
+    let (first, last) = (&points[0], &points[m + 1]);
+    let swept = contact::check_sweep_between(
+        world,
+        shapes,
+        state,
+        &pa.coords,
+        &pb.coords,
+        [(first.pose, first.velocity), (last.pose, last.velocity)],
+        &placed,
+    );
+    if swept.is_err() {
         return fail(0);
     }
     let sliding = points

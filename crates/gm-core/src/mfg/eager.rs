@@ -6,7 +6,9 @@
 //! in identity order, then the hubs their lifts lead to, in batches: each
 //! batch is prepared in parallel as a lazy expansion is, and its arcs are
 //! taken with nothing settled. A displacement test serves both of its arcs
-//! here (an expansion needs only one), so each is tested once.
+//! here (an expansion needs only one), so each is tested once. Since every
+//! set is evaluated, the graph keeps its sets and holds in dense arrays
+//! indexed by lattice point and rank ([`Graph`]'s `index_densely`).
 
 use crate::error::{Error, Result, SceneError};
 use crate::lattice::{self, SETS_PER_BATCH};

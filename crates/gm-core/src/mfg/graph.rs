@@ -16,10 +16,12 @@
 //! with rayon, and used in that order: the result does not depend on the
 //! number of threads.
 //!
-//! **What is stored.** Only evaluated finger sets, one entry each for all
-//! their labellings (a key and the margin d, 16 bytes before the map's
-//! overhead), the hold margins solved, and the identity of each node the
-//! search has reached.
+//! **What is stored.** Each evaluated finger set once for all its
+//! labellings: a slot in a `SetIndex` (a map entry in the lazy mode, four
+//! bytes of a dense array in the eager mode, which evaluates every set),
+//! with d, the finger forces and a handle where it is a node; each hold
+//! solved, with its cells' parts of the free space where it is above d_min;
+//! and the identity of each node and hub handed to the search.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 
