@@ -566,30 +566,30 @@ impl ContactState {
         // Room for the slide's row too: no second allocation.
         let mut rows: Vec<Row> = Vec::with_capacity(self.contacts.len() + 1);
         rows.extend(self.contacts.iter().map(|c| match c {
-                StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
-                    // n · (R p + x - a) = 0
-                    let p = object.vertex(*i);
-                    Row {
-                        a: on.normal,
-                        b: on.normal.dot(on.origin) - on.normal.dot(r.apply(p)),
-                        da: vector(0.0, 0.0),
-                        db: -on.normal.dot(r.derivative(p)),
-                        db_slide: 0.0,
-                    }
+            StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {
+                // n · (R p + x - a) = 0
+                let p = object.vertex(*i);
+                Row {
+                    a: on.normal,
+                    b: on.normal.dot(on.origin) - on.normal.dot(r.apply(p)),
+                    da: vector(0.0, 0.0),
+                    db: -on.normal.dot(r.derivative(p)),
+                    db_slide: 0.0,
                 }
-                StateContact::EnvVertex { corner, edge, .. } => {
-                    // (R m) · (c - R v_j - x) = 0, m the edge's outward normal.
-                    let m = object.edge_normal(*edge);
-                    let rm = r.apply(m);
-                    Row {
-                        a: rm,
-                        b: rm.dot(*corner) - m.dot(object.vertex(*edge)),
-                        da: r.derivative(m),
-                        db: r.derivative(m).dot(*corner),
-                        db_slide: 0.0,
-                    }
+            }
+            StateContact::EnvVertex { corner, edge, .. } => {
+                // (R m) · (c - R v_j - x) = 0, m the edge's outward normal.
+                let m = object.edge_normal(*edge);
+                let rm = r.apply(m);
+                Row {
+                    a: rm,
+                    b: rm.dot(*corner) - m.dot(object.vertex(*edge)),
+                    da: r.derivative(m),
+                    db: r.derivative(m).dot(*corner),
+                    db_slide: 0.0,
                 }
-            }));
+            }
+        }));
         if let Some(s) = q.slide {
             rows.push(match &self.contacts[0] {
                 StateContact::Vertex { vertex: i, on } | StateContact::Edge { edge: i, on } => {

@@ -263,7 +263,9 @@ impl<'a> Graph<'a> {
         if id.is_hub() {
             self.hub_handles.insert(id, h);
         } else {
-            let valid = self.valid_index(&id).expect("a node with a handle is valid");
+            let valid = self
+                .valid_index(&id)
+                .expect("a node with a handle is valid");
             self.node_handles[valid] = h;
         }
         h
@@ -335,7 +337,8 @@ impl<'a> Graph<'a> {
                     };
                     Id::decode_into(code, c, chosen);
                     let mut out = Outcomes::default();
-                    let found = lattice::evaluate_set(world, sample, pose, chosen, solver, &mut out);
+                    let found =
+                        lattice::evaluate_set(world, sample, pose, chosen, solver, &mut out);
                     let solved = out.geometry_faults() == 0;
                     (found, solved)
                 },
@@ -568,11 +571,11 @@ impl Graph<'_> {
                 }
             }
         }
-        tests.sort_unstable();
+        tests.par_sort_unstable();
         tests.dedup();
-        moves.sort_unstable();
+        moves.par_sort_unstable();
         moves.dedup();
-        holds.sort_unstable();
+        holds.par_sort_unstable();
         holds.dedup();
         if tests.is_empty() && moves.is_empty() && holds.is_empty() {
             return Ok(lists);
