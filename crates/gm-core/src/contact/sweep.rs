@@ -4,7 +4,7 @@
 //! only at sample points.
 //!
 //! Entry point: [`check_sweep`], called by the arc test both graph modes
-//! share.
+//! share, over a world's [`SweepShapes`] computed once.
 //!
 //! **Why it is sound.** Let s in [0, 1] run along the segment and x(s) be
 //! the object frame's origin, θ(s) affine in s (turning by ω radians over
@@ -43,7 +43,7 @@
 
 use crate::contact::geometry::{FingerPoint, GEOMETRY_TOLERANCE, GeometryFault};
 use crate::contact::state::{ContactState, Coords, StateContact};
-use crate::math::{Pose, Real, Vector, cross, segment_distance, vector};
+use crate::math::{Pose, Real, Rotation, Vector, cross, segment_distance, vector};
 use crate::world::{ElementShape, World};
 
 /// The most times an interval of an arc is halved before the arc is refused.
@@ -54,6 +54,8 @@ pub const MAX_DEPTH: u32 = 12;
 struct End {
     s: Real,
     pose: Pose,
+    /// The pose's rotation, computed once: every body point asks for it.
+    rotation: Rotation,
     /// dx/ds of the object frame's origin.
     velocity: Vector,
 }
@@ -62,6 +64,68 @@ struct End {
 enum Piece {
     Line { normal: Vector, offset: Real },
     Polygon(Vec<Vector>),
+}
+
+/// The object's pieces and the environment's, as the sweep tests them:
+/// the same for every arc of a world, so computed once ([`Self::of_world`]).
+pub struct SweepShapes {
+    /// Object pieces: vertices (object frame) with their object vertex index.
+    pieces: Vec<Vec<(Vector, Option<usize>)>>,
+    /// The environment's convex pieces, then the workspace's four sides.
+    env: Vec<Piece>,
+    tol: Real,
+}
+
+impl SweepShapes {
+    /// The shapes of `world`.
+    pub fn of_world(world: &World) -> Self {
+        let object = &world.object;
+        let tol = GEOMETRY_TOLERANCE * object.size;
+        let near = |p: Vector, q: Vector| (p - q).length() <= tol;
+        let pieces = object
+            .pieces
+            .iter()
+            .map(|piece| {
+                piece
+                    .points()
+                    .iter()
+                    .map(|&p| {
+                        (
+                            p,
+                            (0..object.edge_count()).find(|&i| near(object.vertex(i), p)),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut env = Vec::with_capacity(world.environment.len() + 4);
+        for e in &world.environment {
+            match &e.shape {
+                ElementShape::HalfPlane { point, normal, .. } => env.push(Piece::Line {
+                    normal: *normal,
+                    offset: normal.dot(*point),
+                }),
+                ElementShape::Polygon { pieces, .. } => {
+                    env.extend(pieces.iter().map(|p| Piece::Polygon(p.clone())));
+                }
+            }
+        }
+        if let Some(w) = &world.workspace {
+            for (normal, at) in [
+                (vector(1.0, 0.0), w.min),
+                (vector(0.0, 1.0), w.min),
+                (vector(-1.0, 0.0), w.max),
+                (vector(0.0, -1.0), w.max),
+            ] {
+                // The inside of the box is the free side of each wall.
+                env.push(Piece::Line {
+                    normal,
+                    offset: normal.dot(at),
+                });
+            }
+        }
+        Self { pieces, env, tol }
+    }
 }
 
 /// What stays fixed over one arc.
@@ -76,93 +140,99 @@ struct Sweep<'a> {
     accel: Real,
     tol: Real,
     /// Object pieces: vertices (object frame) with their object vertex index.
-    pieces: Vec<Vec<(Vector, Option<usize>)>>,
+    pieces: &'a [Vec<(Vector, Option<usize>)>],
     /// Finger disk centres, object frame.
     disks: Vec<Vector>,
     radius: Real,
-    env: Vec<Piece>,
+    env: &'a [Piece],
 }
 
 /// Checks that the object with fingers at `fingers` (their cells) moves from
 /// coordinates `a` to `b` of `state` (one coordinate changing) without
 /// penetrating the environment or leaving the workspace by more than the
 /// geometric tolerance at any point between (see the module docs). The ends
-/// themselves are the nodes' and are checked where nodes are.
+/// themselves are the nodes' and are checked where nodes are. `shapes` are
+/// `world`'s ([`SweepShapes::of_world`]).
 pub fn check_sweep(
     world: &World,
+    shapes: &SweepShapes,
     state: &ContactState,
     a: &Coords,
     b: &Coords,
     fingers: &[FingerPoint],
 ) -> Result<(), GeometryFault> {
-    let object = &world.object;
-    let (speed, accel) = state
-        .segment_bounds(object, a, b)
-        .ok_or(GeometryFault::Undetermined)?;
-    let tol = GEOMETRY_TOLERANCE * object.size;
-    let near = |p: Vector, q: Vector| (p - q).length() <= tol;
-    let pieces = object
-        .pieces
-        .iter()
-        .map(|piece| {
-            piece
-                .points()
-                .iter()
-                .map(|&p| {
-                    (
-                        p,
-                        (0..object.edge_count()).find(|&i| near(object.vertex(i), p)),
-                    )
-                })
-                .collect()
-        })
-        .collect();
-    let mut env = Vec::new();
-    for e in &world.environment {
-        match &e.shape {
-            ElementShape::HalfPlane { point, normal, .. } => env.push(Piece::Line {
-                normal: *normal,
-                offset: normal.dot(*point),
-            }),
-            ElementShape::Polygon { pieces, .. } => {
-                env.extend(pieces.iter().map(|p| Piece::Polygon(p.clone())));
-            }
-        }
-    }
-    if let Some(w) = &world.workspace {
-        for (normal, at) in [
-            (vector(1.0, 0.0), w.min),
-            (vector(0.0, 1.0), w.min),
-            (vector(-1.0, 0.0), w.max),
-            (vector(0.0, -1.0), w.max),
-        ] {
-            // The inside of the box is the free side of each wall.
-            env.push(Piece::Line {
-                normal,
-                offset: normal.dot(at),
-            });
-        }
-    }
-    let r = world.fingers.radius;
-    let sweep = Sweep {
-        world,
-        state,
-        a: *a,
-        b: *b,
-        omega: (b.theta - a.theta).to_radians(),
-        speed,
-        accel,
-        tol,
-        pieces,
-        disks: fingers.iter().map(|f| f.point + f.normal * r).collect(),
-        radius: r,
-        env,
-    };
+    let sweep = Sweep::new(world, shapes, state, a, b, fingers)?;
     let ends = [sweep.end(0.0)?, sweep.end(1.0)?];
-    let mut pending: Vec<(usize, usize)> = (0..sweep.pieces.len() + sweep.disks.len())
-        .flat_map(|part| (0..sweep.env.len()).map(move |e| (part, e)))
-        .collect();
-    sweep.interval(ends[0], ends[1], &mut pending, 0)
+    sweep.run(ends)
+}
+
+/// [`check_sweep`] where the poses of `a` and `b` and the velocities dx/ds
+/// of the object frame's origin there (the state's twist along the segment)
+/// are known already, as the arc test knows them at its first and last
+/// points.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn check_sweep_between(
+    world: &World,
+    shapes: &SweepShapes,
+    state: &ContactState,
+    a: &Coords,
+    b: &Coords,
+    ends: [(Pose, Vector); 2],
+    fingers: &[FingerPoint],
+) -> Result<(), GeometryFault> {
+    let sweep = Sweep::new(world, shapes, state, a, b, fingers)?;
+    let [(pa, va), (pb, vb)] = ends;
+    sweep.run([End::new(0.0, pa, va), End::new(1.0, pb, vb)])
+}
+
+impl End {
+    fn new(s: Real, pose: Pose, velocity: Vector) -> Self {
+        Self {
+            s,
+            rotation: pose.rotation(),
+            pose,
+            velocity,
+        }
+    }
+}
+
+impl<'a> Sweep<'a> {
+    /// What stays fixed over the arc from `a` to `b`.
+    fn new(
+        world: &'a World,
+        shapes: &'a SweepShapes,
+        state: &'a ContactState,
+        a: &Coords,
+        b: &Coords,
+        fingers: &[FingerPoint],
+    ) -> Result<Self, GeometryFault> {
+        let (speed, accel) = state
+            .segment_bounds(&world.object, a, b)
+            .ok_or(GeometryFault::Undetermined)?;
+        let r = world.fingers.radius;
+        Ok(Sweep {
+            world,
+            state,
+            a: *a,
+            b: *b,
+            omega: (b.theta - a.theta).to_radians(),
+            speed,
+            accel,
+            tol: shapes.tol,
+            pieces: &shapes.pieces,
+            disks: fingers.iter().map(|f| f.point + f.normal * r).collect(),
+            radius: r,
+            env: &shapes.env,
+        })
+    }
+
+    /// Proves every pair (body part, environment piece) between `ends`.
+    fn run(&self, ends: [End; 2]) -> Result<(), GeometryFault> {
+        let parts = self.pieces.len() + self.disks.len();
+        let mut pending = Vec::with_capacity(parts * self.env.len());
+        pending.extend((0..parts).flat_map(|part| (0..self.env.len()).map(move |e| (part, e))));
+        self.interval(ends[0], ends[1], &mut pending, 0)
+    }
 }
 
 impl Sweep<'_> {
@@ -182,11 +252,7 @@ impl Sweep<'_> {
             .state
             .twist(&self.world.object, &q, &pose, axis)
             .scaled(step);
-        Ok(End {
-            s,
-            pose,
-            velocity: twist.linear,
-        })
+        Ok(End::new(s, pose, twist.linear))
     }
 
     /// Proves every pair in `pending` (body part, environment piece) on the
@@ -258,7 +324,7 @@ impl Sweep<'_> {
 
     /// A body point's world position and velocity (per unit s) at `end`.
     fn motion(&self, p: Vector, end: &End) -> (Vector, Vector) {
-        let r = end.pose.rotation();
+        let r = end.rotation;
         let arm = r.apply(p);
         (
             end.pose.position + arm,
@@ -353,7 +419,7 @@ impl Sweep<'_> {
                 return true;
             }
             let height = |end: &End| {
-                let r = end.pose.rotation();
+                let r = end.rotation;
                 let rel = corner - end.pose.position;
                 let l = r.apply_inverse(rel);
                 // l' = -ω Rᵀ J (q - x) - Rᵀ x'.

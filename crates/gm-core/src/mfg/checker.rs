@@ -3,9 +3,9 @@
 //! regrasp group's hold and the free space its lifted finger travels in.
 
 use crate::contact::finger::{FingerMotion, FingerPathPoint, finger_path, slide_sigma};
-use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, travel};
+use crate::contact::{self, Axis, ContactState, FingerPoint, PlacedFinger, SweepShapes, travel};
 use crate::lattice::PoseSample;
-use crate::math::{Pose, Real};
+use crate::math::{Pose, Real, Vector};
 use crate::mfg::GraphSettings;
 use crate::stability::{Contact, CountingSolver, Mode};
 use crate::world::World;
@@ -26,6 +26,8 @@ pub struct ArcTest {
 /// One sample point of an arc.
 struct ArcPoint {
     pose: Pose,
+    /// dx/ds of the object frame's origin along the arc.
+    velocity: Vector,
     fingers: Vec<PlacedFinger>,
     /// Environment contacts under the forward motion.
     contacts: Vec<Contact>,
@@ -55,6 +57,7 @@ pub struct ArcEnds<'a> {
 #[allow(clippy::too_many_arguments)]
 pub fn test_arc_between(
     world: &World,
+    shapes: &SweepShapes,
     state: &ContactState,
     settings: &GraphSettings,
     cells: &[FingerPoint],
@@ -102,13 +105,24 @@ pub fn test_arc_between(
         }
         points.push(ArcPoint {
             pose,
+            velocity: twist.linear,
             fingers,
             contacts,
         });
     }
     // Between the points too: a swept check of the object and its disks.
     let placed: Vec<FingerPoint> = finger_cells.iter().map(|&c| cells[c as usize]).collect();
-    if contact::check_sweep(world, state, &pa.coords, &pb.coords, &placed).is_err() {
+    let (first, last) = (&points[0], &points[m + 1]);
+    let swept = contact::check_sweep_between(
+        world,
+        shapes,
+        state,
+        &pa.coords,
+        &pb.coords,
+        [(first.pose, first.velocity), (last.pose, last.velocity)],
+        &placed,
+    );
+    if swept.is_err() {
         return fail(0);
     }
     let sliding = points
@@ -131,17 +145,14 @@ pub fn test_arc_between(
                 magnitudes.push(forces.to_vec());
                 continue;
             }
-            let mut contacts: Vec<Contact> = p
-                .contacts
-                .iter()
-                .map(|c| match (c.mode, flip) {
-                    (Mode::Slide { sigma }, true) => Contact {
-                        mode: Mode::Slide { sigma: -sigma },
-                        ..*c
-                    },
-                    _ => *c,
-                })
-                .collect();
+            let mut contacts: Vec<Contact> = Vec::with_capacity(p.contacts.len() + order.len());
+            contacts.extend(p.contacts.iter().map(|c| match (c.mode, flip) {
+                (Mode::Slide { sigma }, true) => Contact {
+                    mode: Mode::Slide { sigma: -sigma },
+                    ..*c
+                },
+                _ => *c,
+            }));
             let env = contacts.len();
             contacts.extend(order.iter().map(|&j| p.fingers[j].contact(&world.fingers)));
             lp_solves += 1;

@@ -6,7 +6,9 @@
 //! in identity order, then the hubs their lifts lead to, in batches: each
 //! batch is prepared in parallel as a lazy expansion is, and its arcs are
 //! taken with nothing settled. A displacement test serves both of its arcs
-//! here (an expansion needs only one), so each is tested once.
+//! here (an expansion needs only one), so each is tested once. Since every
+//! set is evaluated, the graph keeps its sets and holds in dense arrays
+//! indexed by lattice point and rank ([`Graph`]'s `index_densely`).
 
 use crate::error::{Error, Result, SceneError};
 use crate::lattice::{self, SETS_PER_BATCH};
@@ -27,6 +29,7 @@ impl<'g, 'a> EagerGraph<'g, 'a> {
     /// Evaluates every finger set at every lattice point of `graph`.
     /// Returns the usable nodes (d > d_min) as handles, in identity order.
     pub fn sample(graph: &mut Graph<'a>) -> Result<Vec<u32>> {
+        graph.index_densely()?;
         let points = graph.points();
         let per_point = lattice::binomial(graph.cell_count(), graph.fingers()).max(1);
         let chunk = (SETS_PER_BATCH / per_point).max(1) as usize;
@@ -62,9 +65,9 @@ impl<'g, 'a> EagerGraph<'g, 'a> {
         while done < graph.len() {
             let end = graph.len().min(done + NODES_PER_BATCH);
             let ids: Vec<Id> = (done..end).map(|h| graph.id(h as u32)).collect();
-            graph.prepare(&ids, &never)?;
-            for id in &ids {
-                targets.extend(graph.arcs_of(id, &never));
+            let lists = graph.prepare(&ids, &never)?;
+            for (id, list) in ids.iter().zip(lists) {
+                targets.extend(graph.arcs_of(id, list, &never));
                 offsets.push(targets.len());
             }
             let held = graph.heap_bytes()

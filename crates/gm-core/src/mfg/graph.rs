@@ -16,64 +16,39 @@
 //! with rayon, and used in that order: the result does not depend on the
 //! number of threads.
 //!
-//! **What is stored.** Only evaluated finger sets, one entry each for all
-//! their labellings (a key and the margin d, 16 bytes before the map's
-//! overhead), the hold margins solved, and the identity of each node the
-//! search has reached.
+//! **What is stored.** Each evaluated finger set once for all its
+//! labellings: a slot in a `SetIndex` (a map entry in the lazy mode, four
+//! bytes of a dense array in the eager mode, which evaluates every set),
+//! with d, the finger forces and a handle where it is a node; each hold
+//! solved, with its cells' parts of the free space where it is above d_min;
+//! and the identity of each node and hub handed to the search.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
-use crate::contact::{Axis, ContactState, FingerPoint, finger, travel};
+use crate::contact::{Axis, ContactState, FingerPoint, SweepShapes, finger, travel};
 use crate::error::{Error, Result};
 use crate::lattice::{self, Outcomes, PoseSample, for_each_set};
 use crate::math::Real;
 use crate::mfg::checker::{self, ArcEnds};
+use crate::mfg::sets::{Fx, SetIndex, SetKey};
 use crate::mfg::{ArcKind, ArcStats, Expand, GraphSettings, Id, PoseIndex, Successor, cells_code};
 use crate::progress::Progress;
 use crate::stability::CountingSolver;
 use crate::world::World;
 
-/// A fast hasher for the integer keys of the lazy graph (FxHash's multiply
-/// and rotate); the maps' iteration order is never used.
-#[derive(Default, Clone, Copy)]
-pub(crate) struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u8(&mut self, i: u8) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u16(&mut self, i: u16) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-}
-
-type Fx = BuildHasherDefault<FxHasher>;
-
-/// A finger set at a lattice point: (state, point, sorted cells' code).
-type SetKey = (u16, u32, u64);
-
 /// A finger set's d and forces where it is a node, and whether an LP ran.
 type Evaluated = (Option<(Real, Vec<Real>)>, bool);
+
+/// The slot of an evaluated finger set that is no node.
+const NOT_A_NODE: u32 = u32::MAX - 1;
+
+/// A valid set's handle before it is handed out.
+const NO_HANDLE: u32 = u32::MAX;
+
+/// The slot of a solved hold whose d ≤ d_min.
+const HOLD_TOO_WEAK: u32 = u32::MAX - 1;
 
 /// What the graph evaluated and handed out, for the plan's statistics.
 #[non_exhaustive]
@@ -114,17 +89,19 @@ pub struct Graph<'a> {
     progress: &'a dyn Progress,
     fingers: usize,
     /// Each evaluated finger set: where its d and finger forces start in
-    /// `values`, or `u32::MAX` where it is not a node (geometry fails, or
-    /// d ≤ 0).
-    sets: HashMap<SetKey, u32, Fx>,
+    /// `values`, or [`NOT_A_NODE`] (geometry fails, or d ≤ 0).
+    sets: SetIndex,
     /// d then |f_j| per finger (in increasing cell order) of each valid set.
     values: Vec<Real>,
-    /// Hold margins by (state, point, sorted remaining cells).
-    holds: HashMap<SetKey, Real, Fx>,
-    /// The finger travel curves and, per hold above d_min, each cell's part
-    /// of the free space ([`travel::Travel::labels`]).
+    /// Each solved hold (state, point, sorted remaining cells): where its
+    /// cells' parts of the free space are in `parts`, or [`HOLD_TOO_WEAK`].
+    holds: SetIndex,
+    /// The finger travel curves and, for each hold above d_min, each cell's
+    /// part of the free space ([`travel::Travel::labels`]), C per hold.
     curves: travel::TravelCurves,
-    parts: HashMap<SetKey, Vec<u16>, Fx>,
+    parts: Vec<u16>,
+    /// The world's shapes for the swept check of displacement arcs.
+    shapes: SweepShapes,
     /// The free space about the object at each lattice point a hold needed.
     at_points: HashMap<(u16, u32), travel::Travel, Fx>,
     /// Displacement tests evaluated and not yet taken by an expansion.
@@ -133,7 +110,10 @@ pub struct Graph<'a> {
     moves: HashMap<MoveKey, checker::FingerMoveTest, Fx>,
     /// Handles: their identities and the reverse map.
     ids: Vec<Id>,
-    handles: HashMap<Id, u32, Fx>,
+    /// The handle of each valid set, in the order of `values`, or
+    /// [`NO_HANDLE`]; the handles of hubs.
+    node_handles: Vec<u32>,
+    hub_handles: HashMap<Id, u32, Fx>,
     /// Lattice points (state, point) at the goal pose.
     goal_points: HashSet<(u16, u32), Fx>,
     /// Whether a displacement test serves both of its arcs (eager), or only
@@ -171,16 +151,18 @@ impl<'a> Graph<'a> {
             solver,
             progress,
             fingers: world.fingers.count,
-            sets: HashMap::default(),
+            sets: SetIndex::default(),
             values: Vec::new(),
-            holds: HashMap::default(),
+            holds: SetIndex::default(),
             curves: travel::TravelCurves::of_world(world, cells),
-            parts: HashMap::default(),
+            parts: Vec::new(),
+            shapes: SweepShapes::of_world(world),
             at_points: HashMap::default(),
             tests: HashMap::default(),
             moves: HashMap::default(),
             ids: Vec::new(),
-            handles: HashMap::default(),
+            node_handles: Vec::new(),
+            hub_handles: HashMap::default(),
             goal_points: HashSet::default(),
             both_ways: false,
             complete: false,
@@ -201,6 +183,15 @@ impl<'a> Graph<'a> {
     /// Records that every finger set at every lattice point is evaluated.
     pub(crate) fn set_complete(&mut self) {
         self.complete = true;
+    }
+
+    /// Keeps the finger sets and the holds in dense arrays from now on, for
+    /// a graph that evaluates every one of them ([`SetIndex::make_dense`]).
+    pub(crate) fn index_densely(&mut self) -> Result<()> {
+        let points: Vec<usize> = self.poses.iter().map(Vec::len).collect();
+        let (n, c) = (self.fingers, self.cells.len());
+        self.sets.make_dense(&points, c, n)?;
+        self.holds.make_dense(&points, c, n.saturating_sub(1))
     }
 
     /// The settings the graph was made with.
@@ -264,12 +255,19 @@ impl<'a> Graph<'a> {
 
     /// The handle of `id`, handed out on first use.
     pub fn handle(&mut self, id: Id) -> u32 {
-        if let Some(&h) = self.handles.get(&id) {
+        if let Some(h) = self.handle_of(&id) {
             return h;
         }
         let h = self.ids.len() as u32;
         self.ids.push(id);
-        self.handles.insert(id, h);
+        if id.is_hub() {
+            self.hub_handles.insert(id, h);
+        } else {
+            let valid = self
+                .valid_index(&id)
+                .expect("a node with a handle is valid");
+            self.node_handles[valid] = h;
+        }
         h
     }
 
@@ -277,13 +275,28 @@ impl<'a> Graph<'a> {
     /// code of the fingers that stay) as the graph evaluated it: the part of
     /// each cell, `Some(None)` where the hold itself does not hold (d ≤
     /// d_min), `None` where it was never evaluated.
-    pub(crate) fn hold_parts(&self, key: &SetKey) -> Option<Option<&[u16]>> {
-        let d = *self.holds.get(key)?;
-        Some(if d > self.settings.d_min {
-            self.parts.get(key).map(Vec::as_slice)
-        } else {
-            None
-        })
+    pub(crate) fn travel_parts(&self, key: &SetKey) -> Option<Option<&[u16]>> {
+        let slot = self.holds.get(key)?;
+        let c = self.cells.len();
+        Some(
+            (slot != HOLD_TOO_WEAK)
+                .then(|| &self.parts[slot as usize * c..(slot as usize + 1) * c]),
+        )
+    }
+
+    /// The handle of `id`, if it has one.
+    fn handle_of(&self, id: &Id) -> Option<u32> {
+        if id.is_hub() {
+            return self.hub_handles.get(id).copied();
+        }
+        let h = self.node_handles[self.valid_index(id)?];
+        (h != NO_HANDLE).then_some(h)
+    }
+
+    /// The position of node `id` among the valid sets evaluated, if it is one.
+    fn valid_index(&self, id: &Id) -> Option<usize> {
+        let slot = self.sets.get(&(id.state, id.point, id.cells))?;
+        (slot != NOT_A_NODE).then(|| slot as usize / (1 + self.fingers))
     }
 
     /// Bytes held by the maps and vectors of the graph (entries at their
@@ -291,9 +304,10 @@ impl<'a> Graph<'a> {
     pub fn heap_bytes(&self) -> u64 {
         use std::mem::size_of;
         let map = |cap: usize, entry: usize| (cap * (entry + 1)) as u64;
-        map(self.sets.capacity(), size_of::<(SetKey, u32)>())
+        self.sets.heap_bytes()
             + (self.values.capacity() * size_of::<Real>()) as u64
-            + map(self.holds.capacity(), size_of::<(SetKey, Real)>())
+            + self.holds.heap_bytes()
+            + (self.parts.capacity() * size_of::<u16>()) as u64
             + map(
                 self.tests.capacity(),
                 size_of::<(ArcKey, checker::ArcTest)>(),
@@ -302,13 +316,14 @@ impl<'a> Graph<'a> {
                 self.moves.capacity(),
                 size_of::<(MoveKey, checker::FingerMoveTest)>(),
             )
-            + map(self.handles.capacity(), size_of::<(Id, u32)>())
+            + (self.node_handles.capacity() * size_of::<u32>()) as u64
+            + map(self.hub_handles.capacity(), size_of::<(Id, u32)>())
             + (self.ids.capacity() * size_of::<Id>()) as u64
     }
 
     /// Evaluates the finger sets of `keys` not evaluated yet, in parallel.
     fn evaluate(&mut self, mut keys: Vec<SetKey>) -> Result<()> {
-        keys.retain(|k| !self.sets.contains_key(k));
+        keys.retain(|k| !self.sets.contains(k));
         keys.sort_unstable();
         keys.dedup();
         if keys.is_empty() {
@@ -326,20 +341,21 @@ impl<'a> Graph<'a> {
         );
         let results: Vec<Evaluated> = keys
             .par_iter()
-            .map(|&(s, p, code)| {
-                let sample = &poses[s as usize][p as usize];
-                let Ok(pose) = &sample.pose else {
-                    return (None, false);
-                };
-                let chosen: Vec<usize> = Id::decode(code, n, c)
-                    .into_iter()
-                    .map(usize::from)
-                    .collect();
-                let mut out = Outcomes::default();
-                let found = lattice::evaluate_set(world, sample, pose, &chosen, solver, &mut out);
-                let solved = out.geometry_faults() == 0;
-                (found, solved)
-            })
+            .map_init(
+                || vec![0usize; n],
+                |chosen, &(s, p, code)| {
+                    let sample = &poses[s as usize][p as usize];
+                    let Ok(pose) = &sample.pose else {
+                        return (None, false);
+                    };
+                    Id::decode_into(code, c, chosen);
+                    let mut out = Outcomes::default();
+                    let found =
+                        lattice::evaluate_set(world, sample, pose, chosen, solver, &mut out);
+                    let solved = out.geometry_faults() == 0;
+                    (found, solved)
+                },
+            )
             .collect();
         let labellings: u64 = (1..=n as u64).product();
         let d_min = self.settings.d_min;
@@ -347,7 +363,7 @@ impl<'a> Graph<'a> {
         for (key, (d, solved)) in keys.iter().zip(results) {
             self.counts.sets += 1;
             self.counts.node_lps += u64::from(solved);
-            let mut slot = u32::MAX;
+            let mut slot = NOT_A_NODE;
             if let Some((d, forces)) = d {
                 self.counts.valid[key.0 as usize] += labellings;
                 if d > d_min {
@@ -356,6 +372,7 @@ impl<'a> Graph<'a> {
                 slot = self.values.len() as u32;
                 self.values.push(d);
                 self.values.extend_from_slice(&forces);
+                self.node_handles.push(NO_HANDLE);
             }
             self.sets.insert(*key, slot);
         }
@@ -372,8 +389,15 @@ impl<'a> Graph<'a> {
 
     /// d and the finger forces of a valid evaluated set.
     fn valid(&self, key: &SetKey) -> Option<&[Real]> {
-        let slot = *self.sets.get(key)?;
-        (slot != u32::MAX).then(|| &self.values[slot as usize..slot as usize + 1 + self.fingers])
+        let slot = self.sets.get(key)?;
+        (slot != NOT_A_NODE).then(|| &self.values[slot as usize..slot as usize + 1 + self.fingers])
+    }
+
+    /// Where the parts of the solved hold `key` start in `parts`, if its
+    /// d > d_min.
+    fn hold_parts(&self, key: &SetKey) -> Option<usize> {
+        let slot = self.holds.get(key).expect("a solved hold");
+        (slot != HOLD_TOO_WEAK).then(|| slot as usize * self.cells.len())
     }
 
     fn settled_id(&self, id: &Id, settled: &dyn Fn(u32) -> bool) -> bool {
@@ -381,7 +405,7 @@ impl<'a> Graph<'a> {
             // Every node is expanded with nothing settled.
             return false;
         }
-        self.handles.get(id).is_some_and(|&h| settled(h))
+        self.handle_of(id).is_some_and(settled)
     }
 }
 
@@ -407,7 +431,7 @@ type MoveKey = (u16, u32, u64, u16, u16);
 ///
 /// One enumeration serves the preparation of a batch (what to evaluate) and
 /// the arcs handed to the search, so the two cannot disagree.
-enum Neighbour {
+pub(crate) enum Neighbour {
     /// A displacement to lattice point `to` (test key `key`).
     Displace { to: u32, key: ArcKey },
     /// A finger motion to the set `head` (test key `key`).
@@ -482,20 +506,29 @@ impl Graph<'_> {
     /// finger-motion tests and the holds of their hubs. Results are kept
     /// until [`Self::arcs_of`] takes them, so preparing nodes ahead of their
     /// expansion changes only when the work is done, never its outcome.
-    pub(crate) fn prepare(&mut self, ids: &[Id], settled: &dyn Fn(u32) -> bool) -> Result<()> {
+    pub(crate) fn prepare(
+        &mut self,
+        ids: &[Id],
+        settled: &dyn Fn(u32) -> bool,
+    ) -> Result<Vec<Vec<Neighbour>>> {
         let (n, c) = (self.fingers, self.cells.len());
         let mut wanted: Vec<SetKey> = Vec::new();
         let mut lists = Vec::with_capacity(ids.len());
         for id in ids {
-            let set = id.cells(n, c);
             if id.is_hub() {
-                for (_, code) in self.hub_members(id) {
-                    wanted.push((id.state, id.point, code));
+                if !self.complete {
+                    for (_, code) in self.hub_members(id) {
+                        wanted.push((id.state, id.point, code));
+                    }
                 }
                 lists.push(Vec::new());
                 continue;
             }
-            let list = self.neighbours(id, &set);
+            let list = self.neighbours(id, &id.cells(n, c));
+            if self.complete {
+                lists.push(list);
+                continue;
+            }
             for nb in &list {
                 match nb {
                     Neighbour::Displace { to, .. } => wanted.push((id.state, *to, id.cells)),
@@ -543,7 +576,7 @@ impl Graph<'_> {
                         // A hub's identity needs its hold's free space, so
                         // every hold is solved (an unsolved hold has no
                         // settled hub).
-                        if !self.holds.contains_key(hold) {
+                        if !self.holds.contains(hold) {
                             holds.push(*hold);
                         }
                     }
@@ -551,14 +584,14 @@ impl Graph<'_> {
                 }
             }
         }
-        tests.sort_unstable();
+        tests.par_sort_unstable();
         tests.dedup();
-        moves.sort_unstable();
+        moves.par_sort_unstable();
         moves.dedup();
-        holds.sort_unstable();
+        holds.par_sort_unstable();
         holds.dedup();
         if tests.is_empty() && moves.is_empty() && holds.is_empty() {
-            return Ok(());
+            return Ok(lists);
         }
         if self.progress.cancelled() {
             return Err(Error::Cancelled);
@@ -572,6 +605,7 @@ impl Graph<'_> {
             self.states,
         );
         let (sets, values, both_ways) = (&self.sets, &self.values, self.both_ways);
+        let shapes = &self.shapes;
         let tested: Vec<checker::ArcTest> = tests
             .par_iter()
             .map(|&(s, lower, axis, code, forward)| {
@@ -581,7 +615,7 @@ impl Graph<'_> {
                     .expect("tested arcs have a neighbour");
                 let sorted = Id::decode(code, n, c);
                 let forces = |p: u32| -> &[Real] {
-                    let slot = sets[&(s, p, code)] as usize;
+                    let slot = sets.get(&(s, p, code)).expect("an evaluated end") as usize;
                     &values[slot + 1..slot + 1 + n]
                 };
                 let ends = ArcEnds {
@@ -593,6 +627,7 @@ impl Graph<'_> {
                 };
                 checker::test_arc_between(
                     world,
+                    shapes,
                     state,
                     &settings,
                     cells,
@@ -675,24 +710,37 @@ impl Graph<'_> {
                 })
             })
             .collect();
-        for ((key, d), labels) in holds.into_iter().zip(margins).zip(labels) {
-            self.holds.insert(key, d);
-            if let Some(labels) = labels {
-                self.parts.insert(key, labels);
-            }
+        self.holds.reserve(holds.len());
+        for (key, labels) in holds.into_iter().zip(labels) {
+            let slot = match labels {
+                Some(labels) => {
+                    debug_assert_eq!(labels.len(), c, "a part per cell");
+                    self.parts.extend_from_slice(&labels);
+                    (self.parts.len() / c - 1) as u32
+                }
+                None => HOLD_TOO_WEAK,
+            };
+            self.holds.insert(key, slot);
         }
-        Ok(())
+        Ok(lists)
     }
 
     /// The arcs out of `id` into nodes not `settled`, from what
-    /// [`Self::prepare`] evaluated; the node's tests are dropped once used.
-    pub(crate) fn arcs_of(&mut self, id: &Id, settled: &dyn Fn(u32) -> bool) -> Vec<Successor> {
+    /// [`Self::prepare`] evaluated and the neighbours it listed for `id`;
+    /// the node's tests are dropped once used.
+    pub(crate) fn arcs_of(
+        &mut self,
+        id: &Id,
+        neighbours: Vec<Neighbour>,
+        settled: &dyn Fn(u32) -> bool,
+    ) -> Vec<Successor> {
         let (n, c) = (self.fingers, self.cells.len());
         let half = self.settings.regrasp_cost.map_or(0.0, |x| x / 2.0);
-        let d_min = self.settings.d_min;
         let mut succ = Vec::new();
         if id.is_hub() {
-            let parts = self.parts[&(id.state, id.point, id.cells)].clone();
+            let parts = self
+                .hold_parts(&(id.state, id.point, id.cells))
+                .expect("a hub's hold is above d_min");
             let mut refused = 0;
             for (cell, code) in self.hub_members(id) {
                 let to = Id {
@@ -704,8 +752,9 @@ impl Graph<'_> {
                 if self.usable_key(&(id.state, id.point, code)).is_none() {
                     continue;
                 }
-                if parts[cell as usize] != id.part {
-                    refused += u64::from(parts[cell as usize] != travel::UNREACHABLE);
+                let part = self.parts[parts + cell as usize];
+                if part != id.part {
+                    refused += u64::from(part != travel::UNREACHABLE);
                     continue;
                 }
                 if self.settled_id(&to, settled) {
@@ -726,7 +775,7 @@ impl Graph<'_> {
             return succ;
         }
         let set = id.cells(n, c);
-        for nb in self.neighbours(id, &set) {
+        for nb in neighbours {
             match nb {
                 Neighbour::Displace { to, key } => {
                     let Some(test) = self.tests.remove(&key) else {
@@ -772,15 +821,15 @@ impl Graph<'_> {
                     succ.push(Successor { to, cost, kind });
                 }
                 Neighbour::Lift { hub, hold, cell } => {
-                    if self.holds[&hold] <= d_min {
+                    let Some(parts) = self.hold_parts(&hold) else {
                         continue;
-                    }
-                    let part = self.parts[&hold][cell as usize];
+                    };
+                    let part = self.parts[parts + cell as usize];
                     let hub = Id { part, ..hub };
                     if part == travel::UNREACHABLE || self.settled_id(&hub, settled) {
                         continue;
                     }
-                    let fresh = !self.handles.contains_key(&hub);
+                    let fresh = self.handle_of(&hub).is_none();
                     let to = self.handle(hub);
                     self.counts.arcs.regrasp_groups += u64::from(fresh);
                     self.counts.arcs.regrasp += 1;
@@ -834,7 +883,7 @@ impl Expand for Graph<'_> {
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
         let ids: Vec<Id> = upcoming.iter().map(|&h| self.ids[h as usize]).collect();
-        self.prepare(&ids, settled)
+        self.prepare(&ids, settled).map(drop)
     }
 
     fn expand(
@@ -844,7 +893,7 @@ impl Expand for Graph<'_> {
     ) -> Result<Vec<Vec<Successor>>> {
         let ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
         self.counts.expanded += batch.len() as u64;
-        self.prepare(&ids, settled)?;
+        let lists = self.prepare(&ids, settled)?;
         let held = self.heap_bytes();
         if held > self.settings.max_memory {
             return Err(crate::error::SceneError::new(
@@ -859,6 +908,10 @@ impl Expand for Graph<'_> {
             )
             .into());
         }
-        Ok(ids.iter().map(|id| self.arcs_of(id, settled)).collect())
+        Ok(ids
+            .iter()
+            .zip(lists)
+            .map(|(id, list)| self.arcs_of(id, list, settled))
+            .collect())
     }
 }

@@ -175,7 +175,7 @@ pub(super) fn travel_note(
             let key = (id.state, id.point, mfg::cells_code(&others, cells.len()));
             // The search evaluated the holds of every node it reached; a
             // hold that does not hold keeps no finger back by travel.
-            match graph.hold_parts(&key) {
+            match graph.travel_parts(&key) {
                 Some(Some(labels)) => apart(labels, labels[labelled[j] as usize]),
                 Some(None) => false,
                 None => {
