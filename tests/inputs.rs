@@ -19,7 +19,12 @@ const TUMBLING: &str = include_str!("../examples/tumbling.toml");
 /// The tumbling box (edges 0 bottom, 1 right, 2 top, 3 left; u in [0, 4),
 /// [4, 6), [6, 10), [10, 12)) with `keys` added to its tables.
 fn tumbling(fingers: &str, start: &str, goal: &str) -> Result<Scene, Error> {
-    let text = TUMBLING
+    scene_with(TUMBLING, fingers, start, goal)
+}
+
+/// `base` (the tumbling scene's text) with `keys` added to its tables.
+fn scene_with(base: &str, fingers: &str, start: &str, goal: &str) -> Result<Scene, Error> {
+    let text = base
         .replacen("[fingers]", &format!("[fingers]\n{fingers}"), 1)
         .replacen(
             "pose = [0.0, 1.0, 0.0]",
@@ -239,19 +244,7 @@ fn bad_finger_keys_are_errors_naming_file_and_key() {
             "",
             usize::from(fingers.contains("spacing")),
         );
-        let text = text
-            .replacen("[fingers]", &format!("[fingers]\n{fingers}"), 1)
-            .replacen(
-                "pose = [0.0, 1.0, 0.0]",
-                &format!("pose = [0.0, 1.0, 0.0]\n{start}"),
-                1,
-            )
-            .replacen(
-                "pose = [3.0, 2.0, -90.0]",
-                &format!("pose = [3.0, 2.0, -90.0]\n{goal}"),
-                1,
-            );
-        match Scene::from_toml_str_with(&text, Some("tumbling.toml".into()), &[]) {
+        match scene_with(&text, fingers, start, goal) {
             Ok(_) => panic!("accepted {fingers:?} {start:?} {goal:?}"),
             Err(Error::Scene(e)) => {
                 assert_eq!(e.field, field, "{e}");

@@ -265,7 +265,7 @@ pub struct ReachedPose {
 
 /// A plan's headline figures.
 #[non_exhaustive]
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Number of regrasp steps.
     pub regrasps: usize,

@@ -431,14 +431,7 @@ impl Figure {
         extra: &[Extra],
         settings: &RenderSettings,
     ) -> Self {
-        let no_summary = Summary {
-            regrasps: 0,
-            finger_slides: 0,
-            finger_rolls: 0,
-            steps: 0,
-            cost: None,
-            certificate: None,
-        };
+        let no_summary = Summary::default();
         let (status, reason, summary) = match &head {
             Head::Plan {
                 status,
@@ -1393,19 +1386,19 @@ fn extra_outline_marks(
 
 /// The overview's and the steps' captions.
 fn captions(no_steps: bool, regrasps: usize, description: &str) -> Captions {
-    Captions {
-            overview: match (no_steps, regrasps) {
-                (true, _) => "Start and goal poses (dashed)",
-                (false, 0) => {
-                    "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
-                }
-                _ => {
-                    "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered"
-                }
-            }
-            .to_string(),
-            steps: (!no_steps).then(|| format!("Steps: {description}")),
+    let overview = match (no_steps, regrasps) {
+        (true, _) => "Start and goal poses (dashed)",
+        (false, 0) => {
+            "Overview: the object at each drawn step, fading in from start to goal, and the fingers' paths"
         }
+        _ => {
+            "Overview: the object at each drawn step, fading in from start to goal, the fingers' paths and the regrasps, numbered"
+        }
+    };
+    Captions {
+        overview: overview.to_string(),
+        steps: (!no_steps).then(|| format!("Steps: {description}")),
+    }
 }
 
 /// The figure's colours: fixed ones, the status colour, the states'.

@@ -52,17 +52,55 @@ pub const MAX_EXTRA_TURNS: i64 = 4;
 /// The lattice orientation (degrees) of a node or hub of the inner graph.
 pub type LatticeTheta<'a> = &'a dyn Fn(&Id) -> Real;
 
+/// The lifted nodes: each a copy of an inner node at some whole turns.
+#[derive(Default)]
+struct Copies {
+    /// Lifted handle → (inner handle, turns).
+    handles: Vec<(u32, i16)>,
+    index: HashMap<(u32, i16), u32>,
+    /// Lattice θ of the inner handles seen so far (NaN where not yet seen).
+    thetas: Vec<Real>,
+}
+
+impl Copies {
+    /// The handle of inner node `inner` (lattice θ `theta`) at `turns`.
+    fn handle(&mut self, inner: u32, turns: i16, theta: Real) -> u32 {
+        let i = inner as usize;
+        if self.thetas.len() <= i {
+            self.thetas.resize(i + 1, Real::NAN);
+        }
+        self.thetas[i] = theta;
+        *self.index.entry((inner, turns)).or_insert_with(|| {
+            self.handles.push((inner, turns));
+            (self.handles.len() - 1) as u32
+        })
+    }
+
+    /// Whether every copy of inner node `v` within `window` is `settled`.
+    fn all_settled(&self, v: u32, window: (Real, Real), settled: &dyn Fn(u32) -> bool) -> bool {
+        let Some(&t) = self.thetas.get(v as usize) else {
+            return false;
+        };
+        if t.is_nan() {
+            return false;
+        }
+        turns_in(window, t).all(|k| {
+            i16::try_from(k)
+                .ok()
+                .and_then(|k| self.index.get(&(v, k)))
+                .is_some_and(|&h| settled(h))
+        })
+    }
+}
+
 /// A graph lifted by whole turns (see the [module docs](self)).
 pub struct Turns<'g, 'a> {
     inner: &'g mut dyn Expand,
     theta: LatticeTheta<'a>,
     goal: Real,
     window: (Real, Real),
-    /// Lifted handle → (inner handle, turns).
-    handles: Vec<(u32, i16)>,
-    index: HashMap<(u32, i16), u32>,
-    /// Lattice θ of the inner handles seen so far (NaN where not yet seen).
-    thetas: Vec<Real>,
+    /// The lifted nodes handed out so far.
+    copies: Copies,
     /// Each inner node's arcs as its first copy's expansion gave them, for
     /// its other copies: the lazy graph drops a node's tests once used.
     lists: HashMap<u32, Vec<Successor>>,
@@ -83,9 +121,7 @@ impl<'g, 'a> Turns<'g, 'a> {
             theta,
             goal,
             window: (start.min(goal) - 360.0, start.max(goal) + 360.0),
-            handles: Vec::new(),
-            index: HashMap::new(),
-            thetas: Vec::new(),
+            copies: Copies::default(),
             lists: HashMap::new(),
         };
         let starts = starts
@@ -93,7 +129,7 @@ impl<'g, 'a> Turns<'g, 'a> {
             .filter_map(|&s| {
                 let t = (lifted.theta)(&lifted.inner.id(s));
                 let turns = i16::try_from(whole_turns(start, t)).ok()?;
-                Some(lifted.handle(s, turns, t))
+                Some(lifted.copies.handle(s, turns, t))
             })
             .collect();
         (lifted, starts)
@@ -101,19 +137,7 @@ impl<'g, 'a> Turns<'g, 'a> {
 
     /// The inner handle of lifted handle `n`.
     pub fn inner_handle(&self, n: u32) -> u32 {
-        self.handles[n as usize].0
-    }
-
-    fn handle(&mut self, inner: u32, turns: i16, theta: Real) -> u32 {
-        let i = inner as usize;
-        if self.thetas.len() <= i {
-            self.thetas.resize(i + 1, Real::NAN);
-        }
-        self.thetas[i] = theta;
-        *self.index.entry((inner, turns)).or_insert_with(|| {
-            self.handles.push((inner, turns));
-            (self.handles.len() - 1) as u32
-        })
+        self.copies.handles[n as usize].0
     }
 
     /// The inner nodes of `batch`, each once, first appearance first.
@@ -121,7 +145,7 @@ impl<'g, 'a> Turns<'g, 'a> {
         let mut inner: Vec<u32> = Vec::with_capacity(batch.len());
         let mut seen = std::collections::HashSet::new();
         for &n in batch {
-            let i = self.handles[n as usize].0;
+            let i = self.copies.handles[n as usize].0;
             if seen.insert(i) {
                 inner.push(i);
             }
@@ -143,35 +167,13 @@ fn turns_in(window: (Real, Real), theta: Real) -> std::ops::RangeInclusive<i64> 
     lo..=hi
 }
 
-/// Whether every copy of inner node `v` within `window` is `settled`.
-fn all_settled(
-    v: u32,
-    thetas: &[Real],
-    index: &HashMap<(u32, i16), u32>,
-    window: (Real, Real),
-    settled: &dyn Fn(u32) -> bool,
-) -> bool {
-    let Some(&t) = thetas.get(v as usize) else {
-        return false;
-    };
-    if t.is_nan() {
-        return false;
-    }
-    turns_in(window, t).all(|k| {
-        i16::try_from(k)
-            .ok()
-            .and_then(|k| index.get(&(v, k)))
-            .is_some_and(|&h| settled(h))
-    })
-}
-
 impl Expand for Turns<'_, '_> {
     fn len(&self) -> usize {
-        self.handles.len()
+        self.copies.handles.len()
     }
 
     fn id(&self, n: u32) -> Id {
-        let (i, turns) = self.handles[n as usize];
+        let (i, turns) = self.copies.handles[n as usize];
         Id {
             turns,
             ..self.inner.id(i)
@@ -179,16 +181,17 @@ impl Expand for Turns<'_, '_> {
     }
 
     fn is_goal(&self, n: u32) -> bool {
-        let (i, turns) = self.handles[n as usize];
-        self.inner.is_goal(i) && whole_turns(self.goal, self.thetas[i as usize]) == i64::from(turns)
+        let (i, turns) = self.copies.handles[n as usize];
+        self.inner.is_goal(i)
+            && whole_turns(self.goal, self.copies.thetas[i as usize]) == i64::from(turns)
     }
 
     fn prefetch(&mut self, upcoming: &[u32], settled: &dyn Fn(u32) -> bool) -> Result<()> {
         let mut inner = self.inner_batch(upcoming);
         inner.retain(|i| !self.lists.contains_key(i));
-        let (thetas, index, window) = (&self.thetas, &self.index, self.window);
+        let (copies, window) = (&self.copies, self.window);
         self.inner
-            .prefetch(&inner, &|v| all_settled(v, thetas, index, window, settled))
+            .prefetch(&inner, &|v| copies.all_settled(v, window, settled))
     }
 
     fn expand(
@@ -206,20 +209,20 @@ impl Expand for Turns<'_, '_> {
             .collect();
         if !fresh.is_empty() {
             let lists = {
-                let (thetas, index, window) = (&self.thetas, &self.index, self.window);
+                let (copies, window) = (&self.copies, self.window);
                 self.inner
-                    .expand(&fresh, &|v| all_settled(v, thetas, index, window, settled))?
+                    .expand(&fresh, &|v| copies.all_settled(v, window, settled))?
             };
             self.lists.extend(fresh.into_iter().zip(lists));
         }
         let mut out = Vec::with_capacity(batch.len());
         for &n in batch {
-            let (u, turns) = self.handles[n as usize];
-            let from = self.thetas[u as usize];
+            let (u, turns) = self.copies.handles[n as usize];
+            let from = self.copies.thetas[u as usize];
             let carried = from + 360.0 * Real::from(turns);
-            let list = self.lists[&u].clone();
+            let list = &self.lists[&u];
             let mut succ = Vec::with_capacity(list.len());
-            for s in &list {
+            for s in list {
                 let to = (self.theta)(&self.inner.id(s.to));
                 let k = whole_turns(carry_turn(carried, from, to), to);
                 if !turns_in(self.window, to).contains(&k) {
@@ -229,7 +232,7 @@ impl Expand for Turns<'_, '_> {
                     continue;
                 };
                 succ.push(Successor {
-                    to: self.handle(s.to, k, to),
+                    to: self.copies.handle(s.to, k, to),
                     ..*s
                 });
             }
