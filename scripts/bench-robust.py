@@ -6,9 +6,10 @@ friction.environment = 0.8 mu, then with friction.environment =
 [0.8 mu, mu] (against planning at 0.8 mu, whose plan a box whose low end
 decides must match), with that and object.weight = [0.9 W, 1.1 W] (against
 the same), with the weight interval alone and with a centre-of-mass region
-of radius 2 % of the object's size (both against the scene's own values). Prints the median total seconds of
-`repeats` runs of each, the ratio and the regrasps found (`-`: no plan or
-a scene error).
+of radius 2 % of the object's size (both against the scene's own values).
+Prints the README's table in markdown: the median of `gm plan`'s total
+seconds over `repeats` runs of each, the ratio, and the regrasps found (or
+`no plan`, or `scene error`).
 
 Usage: scripts/bench-robust.py [GM_BINARY] [repeats] [EXAMPLE ...]   (names without .toml; default all)
 """
@@ -30,18 +31,21 @@ def run(scene, sets):
     args = [GM, "plan", str(scene)]
     for k, v in sets:
         args += ["--set", f"{k}={v}"]
-    times, regrasps = [], None
+    times, outcome = [], None
     for _ in range(REPEATS):
         out = subprocess.run(args, capture_output=True, text=True).stdout
         m = re.search(r"total ([0-9.]+)", out)
-        times.append(float(m.group(1)) if m else float("nan"))
+        if not m:
+            return None, "scene error"
+        times.append(float(m.group(1)))
         r = re.search(r"plan: (\d+) regrasps", out)
-        regrasps = r.group(1) if r else "-"
-    return statistics.median(times), regrasps
+        outcome = f"r {r.group(1)}" if r else "no plan"
+    return statistics.median(times), outcome
 
 
 def main():
-    print(f"{'example':34} {'nominal':>10} {'at 0.8 mu':>10} {'mu box':>16} {'mu+W box':>16} {'W box':>16} {'CoM region':>16}")
+    print("| example | nominal, s | at 0.8 μ, s | μ box [0.8 μ, μ] | μ and weight box | weight box [0.9 W, 1.1 W] | CoM region (2 %) |")
+    print("|---|---|---|---|---|---|---|")
     for scene in sorted((ROOT / "examples").glob("*.toml")):
         if ONLY and scene.stem not in ONLY:
             continue
@@ -62,11 +66,15 @@ def main():
             [("object.center_of_mass_region", f"{0.02 * size:.4f}")],
         ]
         results = [run(scene, c) for c in cases]
-        own, low = results[0][0], results[1][0]
-        cells = [f"{own:6.3f} r{results[0][1]:>2}", f"{low:6.3f} r{results[1][1]:>2}"]
-        for (t, r), base in zip(results[2:], [low, low, own, own]):
-            cells.append(f"{t:7.3f} {t / base:4.1f}x r{r:>2}")
-        print(f"{scene.name:34} " + " ".join(f"{c:>10}" for c in cells[:2]) + " " + " ".join(f"{c:>16}" for c in cells[2:]))
+        cells = []
+        for k, (t, outcome) in enumerate(results):
+            if t is None:
+                cells.append(outcome)
+                continue
+            base = [None, None, results[1][0], results[1][0], results[0][0], results[0][0]][k]
+            ratio = f"{t / base:.1f}x, " if base else ""
+            cells.append(f"{t:.3f} ({ratio}{outcome})")
+        print(f"| {scene.stem} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -298,6 +298,79 @@ fn sliding_and_sticking_sharing_mu_get_a_proved_lower_bound() {
     }
 }
 
+#[test]
+fn several_wrenches_sharing_mu_are_bounded_by_the_corners() {
+    // Fact 4: a box in a corner whose floor and wall contacts slide (two
+    // friction wrenches), or one slides and one sticks, with random fingers
+    // and intervals. Wherever the bound certifies, dense sampling of the
+    // true μ by clarabel agrees; the bound is never above the sampled least;
+    // and enough cases certify that the test has something to check.
+    let mut rng = StdRng::seed_from_u64(4);
+    let (mut certified, mut cases, mut interior) = (0, 0, 0);
+    while cases < 120 {
+        let floor_mode = Mode::Slide {
+            sigma: if rng.random_bool(0.5) { 1.0 } else { -1.0 },
+        };
+        let wall_mode = if rng.random_bool(0.7) {
+            Mode::Slide {
+                sigma: if rng.random_bool(0.5) { 1.0 } else { -1.0 },
+            }
+        } else {
+            Mode::Stick
+        };
+        let contacts = [
+            floor(rng.random_range(-2.0..2.0), floor_mode),
+            Contact {
+                point: vector(-2.0, rng.random_range(0.2..1.8)),
+                normal: vector(1.0, 0.0),
+                ..floor(0.0, wall_mode)
+            },
+            finger(
+                vector(rng.random_range(-1.5..1.5), 2.0),
+                vector(rng.random_range(-0.5..0.5), -1.0).normalize(),
+            ),
+            finger(
+                vector(2.0, rng.random_range(0.2..1.8)),
+                vector(-1.0, rng.random_range(-0.5..0.5)).normalize(),
+            ),
+        ];
+        let lo = rng.random_range(0.1..0.6);
+        let interval = Interval::new(lo, lo + rng.random_range(0.05..0.4));
+        let u = Uncertainty {
+            d_min: 0.01,
+            ..mu_box(interval)
+        };
+        let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
+        let (at_lo, at_hi) = (d(interval.lo), d(interval.hi));
+        if at_lo.min(at_hi) <= u.d_min {
+            // Fails at an end: nothing to certify.
+            continue;
+        }
+        cases += 1;
+        let r = worst_on_box(&contacts, &u);
+        assert_eq!(r.bound, Bound::Lower);
+        let sampled = sampled_min(interval, 200, d);
+        interior += usize::from(sampled < at_lo.min(at_hi) - 1e-6);
+        assert!(
+            r.d <= sampled + 1e-7,
+            "case {cases}: bound {} above sampled {sampled} on {interval:?}",
+            r.d
+        );
+        if r.d > u.d_min {
+            certified += 1;
+            assert!(
+                sampled > u.d_min,
+                "case {cases}: certified, sampled {sampled}"
+            );
+        }
+    }
+    assert!(certified >= 40, "{certified} of {cases} certified");
+    // Cases whose least lies inside the interval, where the interval's two
+    // ends alone would claim too much.
+    assert!(interior >= 2, "{interior} cases with an interior least");
+    eprintln!("{certified} of {cases} certified, {interior} least inside the interval");
+}
+
 /// Every configuration `certify` checks for a step, as (state, coords,
 /// fingers, twist): the node, the displacement arc's points under its
 /// motion, a regrasp's hold.
@@ -508,6 +581,21 @@ fn sliding_plans_hold_by_sampling() {
         ],
     );
     let p = plan(&scene);
+    check_by_sampling(&scene, &p);
+}
+
+#[test]
+fn a_box_sliding_into_a_corner_holds_by_sampling() {
+    // Floor and wall contacts slide at once (two friction wrenches sharing
+    // μ_env): those steps rest on fact 4's corners, a lower bound.
+    let scene = example("corner", &[("friction.environment", "[0.4, 0.5]")]);
+    let p = plan(&scene);
+    let lower = p
+        .steps
+        .iter()
+        .filter(|s| s.robust.as_ref().is_some_and(|r| r.bound == Bound::Lower))
+        .count();
+    assert!(lower > 0, "no step takes fact 4");
     check_by_sampling(&scene, &p);
 }
 

@@ -85,12 +85,33 @@
 //! one coefficient has its least at an end, so the corners decide; with
 //! Fact 2 (for fixed μ), the corners of the whole box decide, exactly.
 //!
-//! # Everything else: a proved lower bound on pieces
+//! # Fact 4: several wrenches, or sticking contacts sharing μ: corners bound a piece
 //! Sliding contacts of one μ with different friction wrenches, or sliding
 //! and sticking contacts sharing μ, break Fact 3 (the feasible μ need not
-//! form an interval). For such a coefficient, on a piece [a, b] of its
-//! interval, the *piece LP* keeps each sliding contact's normal force N_i
-//! the same over the piece and lets every other force be affine in μ: it
+//! form an interval), but a bound from the dense LP remains. On a piece
+//! [a, b] of the interval, group the coefficient's sliding contacts by
+//! friction wrench, give group g its own coefficient μ_g, and hold the
+//! sticking contacts at μ = a; write D'(μ_1, …, μ_k) for that LP's d.
+//! - D(μ) ≥ D'(μ, …, μ) wherever the right side is ≥ 0: a force feasible
+//!   for D' with every margin ≥ δ ≥ 0 has f_y ≥ δ at every contact, so at
+//!   the true μ ≥ a its sticking contacts' margins are no smaller (Fact 1,
+//!   for a fixed force), while balance and the sliding contacts are the
+//!   same.
+//! - Along any one μ_g, the others fixed, only group g's contacts vary
+//!   with it and they share one wrench: by Fact 3 every superlevel set
+//!   {D' ≥ δ}, δ > 0, meets that line in an interval, so on a segment D' is
+//!   least at an end. Applied to one coordinate after another, D' on the
+//!   cube [a, b]^k is at least the least of its 2^k corners, where that
+//!   least is positive.
+//!
+//! So min D over the piece ≥ the least of D' at the cube's corners, when it
+//! is positive: 2^k LPs of the dense solver (k ≤ [`MAX_GROUPS`]), the first
+//! corner being D(a). The bound tightens as pieces shrink, towards D.
+//!
+//! # Where the corners do not clear d_min: the piece LP
+//! On a piece whose Fact 4 bound does not exceed d_min (or with more
+//! groups than [`MAX_GROUPS`]) the *piece LP* keeps each sliding contact's
+//! normal force N_i the same over the piece and lets every other force be affine in μ: it
 //! chooses forces F^a and F^b balancing gravity at μ = a and at μ = b with
 //! the common N_i. At μ = (1-λ)a + λb the forces N_i and
 //! F(μ) = (1-λ)F^a + λF^b balance exactly (both sides are affine in μ).
@@ -120,6 +141,10 @@ pub const DISK_SIDES: usize = 16;
 
 /// The most pieces an interval is split into by the piece LP.
 pub const MAX_PIECES: usize = 32;
+
+/// The most groups of sliding contacts of one friction wrench that Fact 4
+/// takes (2^groups LPs per piece); more go to the piece LP.
+pub const MAX_GROUPS: usize = 3;
 
 /// The largest balance residual, in weights, of a piece LP's forces.
 pub const PIECE_RESIDUAL: Real = 1e-7;
@@ -314,24 +339,11 @@ impl Kind {
         if sliding.len() < contacts.len() {
             return Kind::Pieces(i);
         }
-        // One friction wrench per unit normal force for every sliding contact
-        // (Fact 3): the same direction σ t, and the points on one line along it.
-        let wrench = |c: &Contact| {
-            let Mode::Slide { sigma } = c.mode else {
-                unreachable!("sliding contacts only")
-            };
-            (c.axes().0 * sigma, c.point)
-        };
-        let (t0, p0) = wrench(sliding[0]);
-        let spread = sliding
-            .iter()
-            .map(|c| (c.point - p0).length())
-            .fold(0.0, Real::max);
-        let same = sliding.iter().all(|c| {
-            let (t, p) = wrench(c);
-            (t - t0).length() <= 1e-9 && cross(p - p0, t0).abs() <= 1e-9 * spread.max(1e-300)
-        });
-        if same { Kind::Ends(i) } else { Kind::Pieces(i) }
+        if one_wrench(&sliding) {
+            Kind::Ends(i)
+        } else {
+            Kind::Pieces(i)
+        }
     }
 
     /// The values of μ whose LPs decide (empty for the piece LP and `Own`).
@@ -344,6 +356,27 @@ impl Kind {
             Kind::Pieces(i) => vec![Some(i.lo), Some(i.hi)],
         }
     }
+}
+
+/// Whether the sliding contacts `sliding` (at least one) have one friction
+/// wrench per unit normal force (Fact 3): the same direction σ t, and the
+/// points on one line along it.
+fn one_wrench(sliding: &[&Contact]) -> bool {
+    let wrench = |c: &Contact| {
+        let Mode::Slide { sigma } = c.mode else {
+            unreachable!("sliding contacts only")
+        };
+        (c.axes().0 * sigma, c.point)
+    };
+    let (t0, p0) = wrench(sliding[0]);
+    let spread = sliding
+        .iter()
+        .map(|c| (c.point - p0).length())
+        .fold(0.0, Real::max);
+    sliding.iter().all(|c| {
+        let (t, p) = wrench(c);
+        (t - t0).length() <= 1e-9 && cross(p - p0, t0).abs() <= 1e-9 * spread.max(1e-300)
+    })
 }
 
 /// `contacts` with μ set: the first `environment` to `mu_env`, the rest to
@@ -608,8 +641,13 @@ fn certify_pieces(
     let mut least: Option<(Real, Real)> = None;
     let mut pieces = 1;
     while let Some((a, b)) = todo.pop() {
-        let bound =
-            piece_bound(contacts, range.clone(), a, b, point, weight).unwrap_or(Real::NEG_INFINITY);
+        // The two LPs of Fact 4 first; the piece LP where they do not clear
+        // d_min.
+        let bound = match corners_bound(solver, contacts, &range, (a, b), point, weight, d_min) {
+            Some(d) if d > d_min => d,
+            _ => piece_bound(contacts, range.clone(), a, b, point, weight)
+                .unwrap_or(Real::NEG_INFINITY),
+        };
         if bound <= d_min && pieces < MAX_PIECES {
             let mid = 0.5 * (a + b);
             // A genuine failure at the midpoint ends the search: no split
@@ -632,6 +670,57 @@ fn certify_pieces(
         }
     }
     least.expect("at least one piece")
+}
+
+/// Fact 4 of the module docs on μ ∈ [a, b] for the contacts in `range`:
+/// the least of D over the corners of the groups' coefficients, each
+/// sliding group of one friction wrench at a or b and the sticking contacts
+/// at a. A lower bound of D over the piece wherever it is positive; the
+/// first corner at or below `d_min` is returned as soon as it is found.
+/// `None` for more than [`MAX_GROUPS`] groups.
+fn corners_bound(
+    solver: &Solver,
+    contacts: &[Contact],
+    range: &std::ops::Range<usize>,
+    (a, b): (Real, Real),
+    point: Vector,
+    weight: Real,
+    d_min: Real,
+) -> Option<Real> {
+    // Each sliding contact of the coefficient joins the first group whose
+    // first contact has its wrench.
+    let mut group = vec![usize::MAX; contacts.len()];
+    let mut firsts: Vec<usize> = Vec::new();
+    for i in range.clone() {
+        if contacts[i].mode == Mode::Stick {
+            continue;
+        }
+        let g = firsts
+            .iter()
+            .position(|&f| one_wrench(&[&contacts[f], &contacts[i]]))
+            .unwrap_or_else(|| {
+                firsts.push(i);
+                firsts.len() - 1
+            });
+        group[i] = g;
+    }
+    if firsts.len() > MAX_GROUPS {
+        return None;
+    }
+    let mut least = Real::INFINITY;
+    let mut corner = contacts.to_vec();
+    for mask in 0..1usize << firsts.len() {
+        for i in range.clone() {
+            let high = group[i] != usize::MAX && mask & (1 << group[i]) != 0;
+            corner[i].mu = if high { b } else { a };
+        }
+        let d = solver.margin(&corner, point, weight, false).value();
+        least = least.min(d);
+        if least <= d_min {
+            break;
+        }
+    }
+    Some(least)
 }
 
 /// `contacts` with μ = `mu` for those in `range`.
