@@ -298,15 +298,28 @@ fn sliding_and_sticking_sharing_mu_get_a_proved_lower_bound() {
     }
 }
 
+/// The LP's d by clarabel with each contact's own μ.
+fn reference_each(contacts: &[Contact], mu: &[Real], com: Vector, w: Real) -> Real {
+    let c: Vec<Contact> = contacts
+        .iter()
+        .zip(mu)
+        .map(|(c, &mu)| Contact { mu, ..*c })
+        .collect();
+    stability_margin(&c, com, w, false).value()
+}
+
 #[test]
 fn several_wrenches_sharing_mu_are_bounded_by_the_corners() {
     // Fact 4: a box in a corner whose floor and wall contacts slide (two
     // friction wrenches), or one slides and one sticks, with random fingers
-    // and intervals. Wherever the bound certifies, dense sampling of the
-    // true μ by clarabel agrees; the bound is never above the sampled least;
-    // and enough cases certify that the test has something to check.
+    // and intervals. The bound is never above dense sampling of the true μ
+    // by clarabel. On the whole interval it is the least of the corners'
+    // LPs (each contact's μ at an end, sticking ones at the low end), also
+    // by clarabel: the corners decided, not the piece LP. With d_min set
+    // between that bound and the sampled least, the interval must be split,
+    // and what is then certified must still hold.
     let mut rng = StdRng::seed_from_u64(4);
-    let (mut certified, mut cases, mut interior) = (0, 0, 0);
+    let (mut cases, mut by_corners, mut interior, mut split) = (0, 0, 0, 0);
     while cases < 120 {
         let floor_mode = Mode::Slide {
             sigma: if rng.random_bool(0.5) { 1.0 } else { -1.0 },
@@ -336,39 +349,73 @@ fn several_wrenches_sharing_mu_are_bounded_by_the_corners() {
         ];
         let lo = rng.random_range(0.1..0.6);
         let interval = Interval::new(lo, lo + rng.random_range(0.05..0.4));
-        let u = Uncertainty {
-            d_min: 0.01,
-            ..mu_box(interval)
-        };
-        let d = |mu| reference(&contacts, 2, mu, 0.5, vector(0.0, 1.0), 1.0);
+        let com = vector(0.0, 1.0);
+        let d = |mu| reference(&contacts, 2, mu, 0.5, com, 1.0);
         let (at_lo, at_hi) = (d(interval.lo), d(interval.hi));
-        if at_lo.min(at_hi) <= u.d_min {
+        if at_lo.min(at_hi) <= 0.01 {
             // Fails at an end: nothing to certify.
             continue;
         }
         cases += 1;
-        let r = worst_on_box(&contacts, &u);
-        assert_eq!(r.bound, Bound::Lower);
         let sampled = sampled_min(interval, 200, d);
         interior += usize::from(sampled < at_lo.min(at_hi) - 1e-6);
+        let u = Uncertainty {
+            d_min: 0.01,
+            ..mu_box(interval)
+        };
+        let r = worst_on_box(&contacts, &u);
+        assert_eq!(r.bound, Bound::Lower);
         assert!(
             r.d <= sampled + 1e-7,
             "case {cases}: bound {} above sampled {sampled} on {interval:?}",
             r.d
         );
-        if r.d > u.d_min {
-            certified += 1;
+        // The corners: the floor's μ and (if it slides) the wall's at
+        // either end, a sticking wall at the low end.
+        let ends = [interval.lo, interval.hi];
+        let walls: &[Real] = if wall_mode == Mode::Stick {
+            &ends[..1]
+        } else {
+            &ends
+        };
+        let corners = ends
+            .iter()
+            .flat_map(|&f| walls.iter().map(move |&w| [f, w, 0.5, 0.5]))
+            .map(|mu| reference_each(&contacts, &mu, com, 1.0))
+            .fold(Real::INFINITY, Real::min);
+        if r.d > u.d_min && (r.d - corners).abs() < 1e-6 {
+            by_corners += 1;
+        }
+        // Between the whole interval's bound and the sampled least: only
+        // pieces can certify.
+        if sampled - r.d > 1e-3 {
+            let tight = Uncertainty {
+                d_min: 0.5 * (r.d + sampled),
+                ..u
+            };
+            let r2 = worst_on_box(&contacts, &tight);
             assert!(
-                sampled > u.d_min,
-                "case {cases}: certified, sampled {sampled}"
+                r2.d <= sampled + 1e-7,
+                "case {cases}: split bound {} above {sampled}",
+                r2.d
             );
+            if r2.d > tight.d_min {
+                split += 1;
+                assert!(sampled > tight.d_min);
+            }
         }
     }
-    assert!(certified >= 40, "{certified} of {cases} certified");
+    eprintln!(
+        "{by_corners} of {cases} by the corners, {split} after splitting, {interior} with an interior least"
+    );
+    assert!(
+        by_corners >= 60,
+        "{by_corners} of {cases} decided by the corners"
+    );
+    assert!(split >= 20, "{split} certified after splitting");
     // Cases whose least lies inside the interval, where the interval's two
     // ends alone would claim too much.
     assert!(interior >= 2, "{interior} cases with an interior least");
-    eprintln!("{certified} of {cases} certified, {interior} least inside the interval");
 }
 
 /// Every configuration `certify` checks for a step, as (state, coords,
@@ -595,7 +642,7 @@ fn a_box_sliding_into_a_corner_holds_by_sampling() {
         .iter()
         .filter(|s| s.robust.as_ref().is_some_and(|r| r.bound == Bound::Lower))
         .count();
-    assert!(lower > 0, "no step takes fact 4");
+    assert!(lower > 0, "no step rests on a lower bound");
     check_by_sampling(&scene, &p);
 }
 

@@ -235,19 +235,52 @@ impl<'a> Graph<'a> {
     pub fn nodes_at(&mut self, points: &[(u16, u32)]) -> Result<Vec<(Id, Real)>> {
         let n = self.fingers;
         let c = self.cells.len();
+        // A set with a finger that penetrates the environment fails its
+        // geometry before any LP. Where the index is dense (the eager mode
+        // samples every set once) such sets are only counted, and their
+        // slots stay unseen, which reads as invalid; in a map they are
+        // entered as evaluated and invalid. The rest are evaluated in
+        // parallel.
         let mut keys = Vec::new();
+        let mut failed = 0;
+        let dense = self.sets.is_dense();
+        let mut set = vec![0u16; n];
         for &(s, p) in points {
-            for_each_set(n, c, |set| keys.push((s, p, cells_code(set, c))));
-        }
-        self.evaluate(keys)?;
-        let mut out = Vec::new();
-        for &(s, p) in points {
+            let sample = &self.poses[s as usize][p as usize];
+            let placed: Vec<u16> = (0..c as u16)
+                .filter(|&k| sample.pose.is_ok() && sample.fingers[k as usize].is_some())
+                .collect();
+            if dense {
+                if !self.complete {
+                    failed += lattice::binomial(c, n) - lattice::binomial(placed.len(), n);
+                }
+                for_each_set(n, placed.len(), |at| {
+                    for (x, &k) in set.iter_mut().zip(at) {
+                        *x = placed[k as usize];
+                    }
+                    keys.push((s, p, cells_code(&set, c)));
+                });
+                continue;
+            }
             for_each_set(n, c, |set| {
                 let key = (s, p, cells_code(set, c));
-                if let Some(d) = self.valid(&key).map(|v| v[0]) {
-                    out.push((Id::node(s, p, set, c), d));
+                if set.iter().all(|k| placed.binary_search(k).is_ok()) {
+                    keys.push(key);
+                } else if !self.sets.contains(&key) {
+                    self.sets.insert(key, NOT_A_NODE);
+                    failed += 1;
                 }
             });
+        }
+        self.counts.sets += failed;
+        self.progress.advance(failed);
+        self.evaluate(keys.clone())?;
+        let mut out = Vec::new();
+        for key in keys {
+            if let Some(d) = self.valid(&key).map(|v| v[0]) {
+                let (s, p, code) = key;
+                out.push((Id::node(s, p, &Id::decode(code, n, c), c), d));
+            }
         }
         out.sort_by_key(|a| a.0);
         Ok(out)

@@ -110,6 +110,11 @@ impl SetIndex {
         }
     }
 
+    /// Whether the index has a slot for every set (see [`Self::make_dense`]).
+    pub(crate) fn is_dense(&self) -> bool {
+        matches!(self, SetIndex::Dense(_))
+    }
+
     /// Whether `key` has a slot.
     pub(crate) fn contains(&self, key: &SetKey) -> bool {
         self.get(key).is_some()

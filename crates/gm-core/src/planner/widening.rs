@@ -54,6 +54,8 @@ pub(super) fn plan_in_pool(
     let mut attempts = Vec::new();
     let mut last_count = None;
     let mut last_keep: Option<Vec<usize>> = None;
+    // Seconds spent in the attempts before the current one.
+    let mut earlier = 0.0;
     // After a first attempt on the paths alone, every state that holds the
     // start or the goal takes part: the paths may pass through only some of
     // them, and the start may be stable only in another.
@@ -95,6 +97,7 @@ pub(super) fn plan_in_pool(
             continue;
         }
         let sub = scene.with_states(&keep);
+        let this = Instant::now();
         let mut plan = if keep.is_empty() {
             no_plan(
                 scene,
@@ -140,12 +143,19 @@ pub(super) fn plan_in_pool(
                     tried.join(", ")
                 ));
             }
+            let several = attempts.len() > 1;
             plan.contact_states = Some(ContactStates::new(scene, &keep, &paths, k, attempts));
             plan.stats
                 .seconds
                 .insert("total".to_string(), total.elapsed().as_secs_f64());
+            if several {
+                plan.stats
+                    .seconds
+                    .insert("earlier_attempts".to_string(), earlier);
+            }
             return Ok(plan);
         }
+        earlier += this.elapsed().as_secs_f64();
         if ends
             || graph
                 .start

@@ -63,7 +63,7 @@
 //! values as the full enumeration chooses it (the first least in a fixed
 //! order). Skipping a vertex never lowers the least, so the skip is sound
 //! whatever the LPs' rounding; the margin only serves to pick the same
-//! corner. Where a coefficient takes the piece LP (below), whose bounds
+//! corner. Where a coefficient takes pieces (Fact 4 and below), whose bounds
 //! are not exact values of D, every centre is solved and bounded as
 //! without Fact 2b, so that the bound and its corner stay those of the
 //! full enumeration.
@@ -99,8 +99,9 @@
 //!   same.
 //! - Along any one μ_g, the others fixed, only group g's contacts vary
 //!   with it and they share one wrench: by Fact 3 every superlevel set
-//!   {D' ≥ δ}, δ > 0, meets that line in an interval, so on a segment D' is
-//!   least at an end. Applied to one coordinate after another, D' on the
+//!   {D' ≥ δ}, δ > 0, meets that line in an interval, so on a segment
+//!   whose ends have D' ≥ δ > 0, D' ≥ δ throughout. Applied to one
+//!   coordinate after another at the level δ of the least corner, D' on the
 //!   cube [a, b]^k is at least the least of its 2^k corners, where that
 //!   least is positive.
 //!
@@ -139,7 +140,7 @@ use crate::math::{Pose, Real, Vector, cross, vector};
 /// Sides of the polygon that replaces a disk-shaped centre-of-mass region.
 pub const DISK_SIDES: usize = 16;
 
-/// The most pieces an interval is split into by the piece LP.
+/// The most pieces an interval is split into (Fact 4 and the piece LP).
 pub const MAX_PIECES: usize = 32;
 
 /// The most groups of sliding contacts of one friction wrench that Fact 4
@@ -193,7 +194,7 @@ pub struct Uncertainty {
     /// Object frame: the centre of mass, or the vertices of the convex
     /// region it may lie in.
     pub centers: Vec<Vector>,
-    /// d_min: the piece LP splits until its bound exceeds it.
+    /// d_min: pieces are split until their bound exceeds it.
     pub d_min: Real,
 }
 
@@ -274,7 +275,7 @@ pub struct Corner {
 pub enum Bound {
     /// The least d over the box (Facts 1-3).
     Exact,
-    /// A proved lower bound of d over the box (the piece LP).
+    /// A proved lower bound of d over the box (Fact 4 or the piece LP).
     Lower,
     /// Certification was refused (two coefficients outside Facts 1-3); d is
     /// the least found at the box's corners, an upper bound only.
@@ -346,7 +347,7 @@ impl Kind {
         }
     }
 
-    /// The values of μ whose LPs decide (empty for the piece LP and `Own`).
+    /// The values of μ whose LPs decide (for pieces, the interval's ends).
     fn values(&self) -> Vec<Option<Real>> {
         match *self {
             Kind::Own => vec![None],
@@ -625,9 +626,10 @@ pub fn worst_margin_until(
 }
 
 /// Splits `interval` of the coefficient of `contacts[range]` into pieces
-/// until the piece LP's bound on each exceeds `d_min`, or [`MAX_PIECES`],
-/// or the LP at a piece's midpoint fails (d ≤ d_min there, a genuine
-/// failure): the least bound (or that midpoint's d) and where.
+/// until the bound on each (Fact 4's corners, else the piece LP) exceeds
+/// `d_min`, or [`MAX_PIECES`], or the LP at a piece's midpoint fails
+/// (d ≤ d_min there, a genuine failure): the least bound (or that
+/// midpoint's d) and where.
 fn certify_pieces(
     solver: &Solver,
     contacts: &[Contact],
@@ -641,7 +643,7 @@ fn certify_pieces(
     let mut least: Option<(Real, Real)> = None;
     let mut pieces = 1;
     while let Some((a, b)) = todo.pop() {
-        // The two LPs of Fact 4 first; the piece LP where they do not clear
+        // Fact 4's 2^k corner LPs first; the piece LP where they do not clear
         // d_min.
         let bound = match corners_bound(solver, contacts, &range, (a, b), point, weight, d_min) {
             Some(d) if d > d_min => d,
