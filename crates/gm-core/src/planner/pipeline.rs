@@ -153,16 +153,24 @@ fn attempt(
                 } else {
                     &mut graph
                 };
-                run_search(
-                    scene,
-                    searched,
-                    &starts,
-                    &poses,
-                    cells,
-                    &goal_sets,
-                    deadline,
-                    settings.uninformed,
-                )
+                let mut search = || {
+                    run_search(
+                        scene,
+                        searched,
+                        &starts,
+                        &poses,
+                        cells,
+                        &goal_sets,
+                        deadline,
+                        settings.uninformed,
+                    )
+                };
+                // The eager graph's search has no parallel steps.
+                if eager {
+                    search()
+                } else {
+                    with_polling_workers(search)
+                }
             };
             progress.finish();
             let (outcome, turned);
@@ -545,6 +553,48 @@ fn outcome_plan(
             }
         }
     }
+}
+
+/// Runs `f` on this thread while the pool's other workers poll for work
+/// instead of parking.
+///
+/// The lazy search alternates serial bookkeeping with parallel steps of a
+/// fraction of a millisecond each (a few thousand per second). Between
+/// them rayon parks its idle workers, and waking a parked worker takes tens
+/// of microseconds, more on a virtual machine whose idle processor halts:
+/// on `step` that kept 2 threads at 1.2x one. Rayon has no setting for how
+/// long idle workers spin, so here each other worker runs a task that takes
+/// whatever work is queued ([`rayon::yield_now`]) and otherwise spins,
+/// until `f` returns or unwinds. What is evaluated does not change, only
+/// when; the cost is that those workers keep their processors busy for the
+/// whole search.
+fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let workers = rayon::current_num_threads();
+    if workers < 2 {
+        return f();
+    }
+    /// Ends the polling when `f` returns, and when it panics.
+    struct Stop<'a>(&'a AtomicBool);
+    impl Drop for Stop<'_> {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Release);
+        }
+    }
+    let stop = AtomicBool::new(false);
+    rayon::in_place_scope(|scope| {
+        for _ in 1..workers {
+            scope.spawn(|_| {
+                while !stop.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
+                }
+            });
+        }
+        let _stop = Stop(&stop);
+        f()
+    })
 }
 
 /// Where no plan ends at the goal θ as written: the end θ and the cost of
