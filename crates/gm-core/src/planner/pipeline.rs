@@ -564,10 +564,11 @@ fn outcome_plan(
 /// of microseconds, more on a virtual machine whose idle processor halts:
 /// on `step` that kept 2 threads at 1.2x one. Rayon has no setting for how
 /// long idle workers spin, so here each other worker runs a task that takes
-/// whatever work is queued ([`rayon::yield_now`]) and otherwise spins,
+/// whatever work is queued ([`rayon::yield_now`]) and otherwise yields its
+/// processor to any other thread that wants it ([`std::thread::yield_now`]),
 /// until `f` returns or unwinds. What is evaluated does not change, only
-/// when; the cost is that those workers keep their processors busy for the
-/// whole search.
+/// when; the cost is that those workers keep otherwise idle processors
+/// busy for the whole search.
 fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
     let workers = rayon::current_num_threads();
@@ -587,7 +588,9 @@ fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
             scope.spawn(|_| {
                 while !stop.load(Ordering::Acquire) {
                     if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                        std::hint::spin_loop();
+                        // Not a pure spin: where other threads wait for
+                        // the processor, they get it.
+                        std::thread::yield_now();
                     }
                 }
             });
