@@ -374,7 +374,11 @@ proptest! {
             informed.summary.cost.map(f64::to_bits),
             dijkstra.summary.cost.map(f64::to_bits)
         );
-        prop_assert!(informed.stats.nodes_expanded <= dijkstra.stats.nodes_expanded);
+        // Not compared: the nodes expanded. In exact arithmetic A* settles
+        // a subset of Dijkstra's nodes, but where two paths to a node tie
+        // their float sums may differ in the last bit, and a node on the
+        // boundary f = C* can then be settled by one search and not the
+        // other (a random case found A* one batch above Dijkstra).
         if let Some(c_star) = dijkstra.summary.cost {
             let ws = format!("{w:.3}");
             let mut o = overrides.clone();

@@ -251,6 +251,8 @@ impl<'a> Graph<'a> {
                 .filter(|&k| sample.pose.is_ok() && sample.fingers[k as usize].is_some())
                 .collect();
             if dense {
+                // Before `set_complete` each lattice point comes here once
+                // (the eager sampling), so the sets it skips are counted once.
                 if !self.complete {
                     failed += lattice::binomial(c, n) - lattice::binomial(placed.len(), n);
                 }
