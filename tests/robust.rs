@@ -49,15 +49,10 @@ fn reference(
     com: Vector,
     w: Real,
 ) -> Real {
-    let c: Vec<Contact> = contacts
-        .iter()
-        .enumerate()
-        .map(|(i, c)| Contact {
-            mu: if i < env { mu_env } else { mu_f },
-            ..*c
-        })
+    let mu: Vec<Real> = (0..contacts.len())
+        .map(|i| if i < env { mu_env } else { mu_f })
         .collect();
-    stability_margin(&c, com, w, false).value()
+    reference_each(contacts, &mu, com, w)
 }
 
 fn floor(x: Real, mode: Mode) -> Contact {

@@ -276,7 +276,7 @@ impl<'a> Graph<'a> {
         }
         self.counts.sets += failed;
         self.progress.advance(failed);
-        self.evaluate(keys.clone())?;
+        self.evaluate(&keys)?;
         let mut out = Vec::new();
         for key in keys {
             if let Some(d) = self.valid(&key).map(|v| v[0]) {
@@ -357,8 +357,12 @@ impl<'a> Graph<'a> {
     }
 
     /// Evaluates the finger sets of `keys` not evaluated yet, in parallel.
-    fn evaluate(&mut self, mut keys: Vec<SetKey>) -> Result<()> {
-        keys.retain(|k| !self.sets.contains(k));
+    fn evaluate(&mut self, keys: &[SetKey]) -> Result<()> {
+        let mut keys: Vec<SetKey> = keys
+            .iter()
+            .filter(|k| !self.sets.contains(k))
+            .copied()
+            .collect();
         keys.sort_unstable();
         keys.dedup();
         if keys.is_empty() {
@@ -577,7 +581,7 @@ impl Graph<'_> {
             lists.push(list);
         }
         if !self.complete {
-            self.evaluate(wanted)?;
+            self.evaluate(&wanted)?;
         }
 
         let mut tests: Vec<ArcKey> = Vec::new();
