@@ -194,12 +194,25 @@ fn a_star_finds_dijkstras_least_cost_and_expands_fewer_nodes() {
     }
 }
 
+/// The states a plan's widening elaborated (generated states), by name.
+fn elaborated(plan: &Plan) -> Option<Vec<String>> {
+    let cs = plan.contact_states.as_ref()?;
+    Some(
+        cs.states
+            .iter()
+            .filter(|s| s.elaborated)
+            .map(|s| s.name.clone())
+            .collect(),
+    )
+}
+
 #[test]
 fn the_bounded_search_is_within_its_factor() {
     for (name, w) in [
         ("slide-tumble-slide", "1.5"),
         ("generated-tumbling", "1.5"),
         ("corner", "2"),
+        ("book", "1.5"),
     ] {
         let exact = plan(&example(name, &[]), GraphMode::Lazy, false);
         let scene = example(
@@ -215,7 +228,30 @@ fn the_bounded_search_is_within_its_factor() {
         assert_eq!(bounded.status, PlanStatus::Found);
         let (c, c_star) = (bounded.summary.cost.unwrap(), exact.summary.cost.unwrap());
         let w: f64 = w.parse().unwrap();
-        assert!(c >= c_star * (1.0 - 1e-12), "{name}: {c} < {c_star}");
+        // Generated states: the bounded search skips the optimal search's
+        // first attempt (the paths' states alone) and so elaborates every
+        // state the optimal plan had, and maybe more, where its least cost
+        // can only be lower (`planner::widening`).
+        let same_states = match (elaborated(&exact), elaborated(&bounded)) {
+            (Some(e), Some(b)) => {
+                assert!(e.iter().all(|s| b.contains(s)), "{name}: {e:?} ⊄ {b:?}");
+                let (ea, ba) = (
+                    &exact.contact_states.as_ref().unwrap().attempts,
+                    &bounded.contact_states.as_ref().unwrap().attempts,
+                );
+                // Where the optimal search's second attempt kept k, it only
+                // added the start's and goal's states: the bounded search's
+                // first attempt.
+                if ea.len() > 1 && ea[1].k == ea[0].k {
+                    assert_eq!(ba[..], ea[1..], "{name}");
+                }
+                e == b
+            }
+            _ => true,
+        };
+        if same_states {
+            assert!(c >= c_star * (1.0 - 1e-12), "{name}: {c} < {c_star}");
+        }
         assert!(
             c <= w * c_star * (1.0 + 1e-12),
             "{name}: {c} > {w} × {c_star}"

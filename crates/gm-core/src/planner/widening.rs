@@ -2,6 +2,19 @@
 //! contact-state graph (the paper's step 1), k doubling, and at last every
 //! state, until a plan is found; an attempt whose states were all tried
 //! already is skipped.
+//!
+//! **The bounded search starts one attempt later.** The optimal search's
+//! first attempt takes the paths' states alone (S₁); its second adds every
+//! state of the start and the goal to the same paths (S₂ ⊇ S₁), and from
+//! there the attempts go on in one sequence. The bounded search skips S₁
+//! and runs that same sequence from S₂. Its plan is within w of the optimal
+//! search's: where the optimal search finds its plan in S₁, the bounded
+//! search's first attempt S₂ holds that plan's states too, so its least
+//! cost is no greater, and the bounded plan costs at most w times it; where
+//! it finds its plan later, both searches find it in the same states. A
+//! first attempt that holds no plan must exhaust what its start reaches to
+//! prove it; where S₁ holds none (the start is stable only in a state off
+//! the paths, say) the bounded search spends nothing on that proof.
 
 use std::time::Instant;
 
@@ -12,7 +25,7 @@ use super::pipeline::{no_plan, plan_states};
 use crate::error::Result;
 use crate::plan::{ContactAttempt, ContactStates, Plan, PlanStatus};
 use crate::progress::Progress;
-use crate::scene::Scene;
+use crate::scene::{Scene, SearchMode};
 use crate::states::MAX_CONTACT_PATHS;
 
 /// Plans `scene` on the current thread pool: over its own states, or by
@@ -59,7 +72,7 @@ pub(super) fn plan_in_pool(
     // After a first attempt on the paths alone, every state that holds the
     // start or the goal takes part: the paths may pass through only some of
     // them, and the start may be stable only in another.
-    let mut ends = false;
+    let mut ends = matches!(scene.planner().search, SearchMode::Bounded { .. });
     loop {
         // Tied paths come along only where the lattice, the start's and the
         // goal's states included, stays in budget.
