@@ -340,7 +340,9 @@ pub struct PlannerSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_paths: Option<usize>,
     /// `"optimal"` (the default: the least-cost plan on the lattice, exactly)
-    /// or `"bounded"` (a plan proved within `suboptimality` times the least).
+    /// or `"bounded"` (a plan proved within `suboptimality` times the least;
+    /// with generated states it elaborates the start's and goal's states
+    /// from its first attempt, see [`crate::planner`]'s widening).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub search: Option<String>,
     /// w of the bounded search (default [`DEFAULT_SUBOPTIMALITY`]).
