@@ -244,6 +244,8 @@ fn the_bounded_search_is_within_its_factor() {
                 // first attempt.
                 if ea.len() > 1 && ea[1].k == ea[0].k {
                     assert_eq!(ba[..], ea[1..], "{name}");
+                } else {
+                    assert!(ba[0].states >= ea[0].states, "{name}: {ea:?} then {ba:?}");
                 }
                 e == b
             }

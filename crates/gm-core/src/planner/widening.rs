@@ -4,17 +4,24 @@
 //! already is skipped.
 //!
 //! **The bounded search starts one attempt later.** The optimal search's
-//! first attempt takes the paths' states alone (S₁); its second adds every
-//! state of the start and the goal to the same paths (S₂ ⊇ S₁), and from
-//! there the attempts go on in one sequence. The bounded search skips S₁
-//! and runs that same sequence from S₂. Its plan is within w of the optimal
-//! search's: where the optimal search finds its plan in S₁, the bounded
-//! search's first attempt S₂ holds that plan's states too, so its least
-//! cost is no greater, and the bounded plan costs at most w times it; where
-//! it finds its plan later, both searches find it in the same states. A
-//! first attempt that holds no plan must exhaust what its start reaches to
-//! prove it; where S₁ holds none (the start is stable only in a state off
-//! the paths, say) the bounded search spends nothing on that proof.
+//! first attempt takes the paths' states alone (S₁); where S₁ lacks a state
+//! of the start or the goal, its second adds every such state to the same
+//! paths (S₂ ⊇ S₁: whether tied paths come along is decided alike in both,
+//! on the states with the start's and goal's), and from there the attempts
+//! go on in one sequence. The bounded search's first attempt is S₂ (S₁
+//! itself where S₁ holds every start and goal state), and it runs the same
+//! sequence from there. Its plan is within w of the optimal search's: where
+//! the optimal search finds its plan in S₁, the bounded search's first
+//! attempt holds that plan's states too, so its least cost is no greater
+//! (a state's lattice and the transitions between two states do not depend
+//! on the other states taken), and the bounded plan costs at most w times
+//! it; where it finds its plan later, both searches find it in the same
+//! states. A first attempt that holds no plan must exhaust what its start
+//! reaches to prove it; where S₁ holds none (the start is stable only in a
+//! state off the paths, say) the bounded search spends nothing on that
+//! proof. The price: S₂ is larger than S₁, so where S₁ holds a plan the
+//! bounded search may take longer, or meet the memory budget or the time
+//! limit where the optimal search would not.
 
 use std::time::Instant;
 
@@ -75,20 +82,25 @@ pub(super) fn plan_in_pool(
     let mut ends = matches!(scene.planner().search, SearchMode::Bounded { .. });
     loop {
         // Tied paths come along only where the lattice, the start's and the
-        // goal's states included, stays in budget.
+        // goal's states included, stays in budget: in every attempt, the
+        // first on the paths alone too, so that the first two attempts
+        // decide it alike (the bounded search's first attempt is the
+        // optimal search's second).
         let mut ties = true;
         let (mut keep, mut paths, exhausted) = loop {
             let (mut keep, paths, exhausted) = graph.elaborated_with(k, ties);
-            if ends {
-                keep.extend(graph.start.iter().chain(&graph.goal));
-                keep.sort_unstable();
-                keep.dedup();
-            }
+            let mut with_ends = keep.clone();
+            with_ends.extend(graph.start.iter().chain(&graph.goal));
+            with_ends.sort_unstable();
+            with_ends.dedup();
             // The eager bound, in both modes, so that both elaborate the
             // same states.
-            if ties && budget(&scene.with_states(&keep)).is_err() {
+            if ties && budget(&scene.with_states(&with_ends)).is_err() {
                 ties = false;
                 continue;
+            }
+            if ends {
+                keep = with_ends;
             }
             break (keep, paths, exhausted);
         };
