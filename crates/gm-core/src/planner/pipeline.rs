@@ -566,15 +566,18 @@ fn outcome_plan(
 /// long idle workers spin, so here each other worker runs a task that takes
 /// whatever work is queued ([`rayon::yield_now`]) and otherwise yields its
 /// processor to any other thread that wants it ([`std::thread::yield_now`]),
-/// until `f` returns or unwinds. What is evaluated does not change, only
-/// when; the cost is that those workers keep otherwise idle processors
-/// busy for the whole search.
+/// until `f` returns or unwinds. The tasks are a broadcast
+/// ([`rayon::Scope::spawn_broadcast`]): each worker runs its own and no
+/// other, so with any number of threads every other worker polls, once
+/// (spawned tasks could be stolen and nested, one worker running two). What
+/// is evaluated does not change, only when; the cost is that those workers
+/// keep otherwise idle processors busy for the whole search.
 fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
     let workers = rayon::current_num_threads();
-    if workers < 2 {
+    let Some(this) = rayon::current_thread_index().filter(|_| workers >= 2) else {
         return f();
-    }
+    };
     /// Ends the polling when `f` returns, and when it panics.
     struct Stop<'a>(&'a AtomicBool);
     impl Drop for Stop<'_> {
@@ -584,17 +587,19 @@ fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
     }
     let stop = AtomicBool::new(false);
     rayon::in_place_scope(|scope| {
-        for _ in 1..workers {
-            scope.spawn(|_| {
-                while !stop.load(Ordering::Acquire) {
-                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                        // Not a pure spin: where other threads wait for
-                        // the processor, they get it.
-                        std::thread::yield_now();
-                    }
+        scope.spawn_broadcast(|_, worker| {
+            // This thread runs `f`: its own task has nothing to do.
+            if worker.index() == this {
+                return;
+            }
+            while !stop.load(Ordering::Acquire) {
+                if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                    // Not a pure spin: where other threads wait for the
+                    // processor, they get it.
+                    std::thread::yield_now();
                 }
-            });
-        }
+            }
+        });
         let _stop = Stop(&stop);
         f()
     })
