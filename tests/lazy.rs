@@ -128,16 +128,19 @@ fn invalid_endpoints_and_states_without_nodes_give_the_same_reason() {
 
 #[test]
 fn the_lazy_plan_does_not_depend_on_the_threads() {
+    // 3 and 4 threads: more polling workers than this machine's cores, each
+    // running its own polling task, and the search still ends.
     let scene = example("slide-tumble-slide", &[]);
-    let one = plan(&scene, GraphMode::Lazy, 1);
-    let two = plan(&scene, GraphMode::Lazy, 2);
-    let mut a = serde_json::to_value(&one).unwrap();
-    let mut b = serde_json::to_value(&two).unwrap();
-    for v in [&mut a, &mut b] {
+    let value = |threads: usize| {
+        let mut v = serde_json::to_value(plan(&scene, GraphMode::Lazy, threads)).unwrap();
         v["stats"]["seconds"] = serde_json::Value::Null;
         v["stats"]["threads"] = serde_json::Value::Null;
+        v
+    };
+    let one = value(1);
+    for threads in [2, 3, 4] {
+        assert_eq!(one, value(threads), "{threads} threads");
     }
-    assert_eq!(a, b);
 }
 
 #[test]
