@@ -70,6 +70,33 @@ mod tests {
     }
 
     const TUMBLING: &str = include_str!("../../../../examples/tumbling.toml");
+    const BOOK: &str = include_str!("../../../../examples/book.toml");
+
+    #[test]
+    fn a_long_first_attempt_without_a_plan_points_to_the_bounded_search() {
+        // `book`'s first attempt (its paths' 4 states) has no valid start;
+        // the second, with the start's and goal's states, plans.
+        let scene = crate::Scene::from_toml_str(BOOK).unwrap();
+        let plan = crate::Planner::new(&scene).plan().unwrap();
+        let attempts = &plan.contact_states.as_ref().unwrap().attempts;
+        assert_eq!(attempts.len(), 2, "{attempts:?}");
+        let with = |search: &str, earlier: Real| {
+            let mut report = PlanReport::of(&plan, None);
+            report.stats.search = search.to_string();
+            report
+                .stats
+                .seconds
+                .insert("earlier_attempts".to_string(), earlier);
+            report.to_string()
+        };
+        let text = with("optimal", 2.0);
+        assert!(
+            text.contains("note: 2.0 s went to attempts that held no plan, the first over the paths' 4 states alone; planner.search = \"bounded\""),
+            "{text}"
+        );
+        assert!(!with("optimal", 0.1).contains("note:"));
+        assert!(!with("bounded", 2.0).contains("note:"));
+    }
 
     #[test]
     fn reports_round_trip_through_json_and_keep_their_text() {

@@ -178,11 +178,39 @@ impl fmt::Display for PlanReport {
                 },
                 attempts.join(", ")
             )?;
+            if let Some(hint) = self.skip_hint() {
+                writeln!(f, "{hint}")?;
+            }
         }
         for path in &self.wrote {
             writeln!(f, "wrote {path}")?;
         }
         Ok(())
+    }
+}
+
+/// The least seconds of a first attempt without a plan for which `gm plan`
+/// points to the bounded search.
+const SKIP_HINT_SECONDS: Real = 0.5;
+
+impl PlanReport {
+    /// Where the optimal search spent long on a first widening attempt over
+    /// the paths' states alone that held no plan: a line saying that the
+    /// bounded search does not make it (see `planner::widening`).
+    fn skip_hint(&self) -> Option<String> {
+        let cs = self.contact_states.as_ref()?;
+        let earlier = *self.stats.seconds.get("earlier_attempts")?;
+        let (first, second) = (cs.attempts.first()?, cs.attempts.get(1)?);
+        // The second attempt kept k: the first lacked a start or goal state.
+        let skippable = self.stats.search == "optimal"
+            && first.k == second.k
+            && first.status != PlanStatus::Found;
+        (skippable && earlier >= SKIP_HINT_SECONDS).then(|| {
+            format!(
+                "note: {earlier:.1} s went to attempts that held no plan, the first over the paths' {} states alone; planner.search = \"bounded\" starts with the start's and goal's states and does not make it (its plan is within planner.suboptimality of the optimal search's)",
+                first.states
+            )
+        })
     }
 }
 
