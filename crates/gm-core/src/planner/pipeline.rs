@@ -572,6 +572,13 @@ fn outcome_plan(
 /// (spawned tasks could be stolen and nested, one worker running two). What
 /// is evaluated does not change, only when; the cost is that those workers
 /// keep otherwise idle processors busy for the whole search.
+///
+/// Never nest it, nor call it from two threads of one pool at once: a
+/// thread running one call's `f` could take the other call's polling task
+/// while it waits in a join, and poll until that call ends, which may wait
+/// on it. The attempts of a plan run one after another, each `plan` builds
+/// its own pool, and the search does not call it again. (The same holds for
+/// the thread running `f` with its own task: that one returns at once.)
 fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
     let workers = rayon::current_num_threads();
