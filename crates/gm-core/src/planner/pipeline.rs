@@ -577,8 +577,9 @@ fn outcome_plan(
 /// thread running one call's `f` could take the other call's polling task
 /// while it waits in a join, and poll until that call ends, which may wait
 /// on it. The attempts of a plan run one after another, each `plan` builds
-/// its own pool, and the search does not call it again. (The same holds for
-/// the thread running `f` with its own task: that one returns at once.)
+/// its own pool, and the search does not call it again. The thread running
+/// `f` may take its own polling task the same way; that task returns at
+/// once.
 fn with_polling_workers<R>(f: impl FnOnce() -> R) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
     let workers = rayon::current_num_threads();

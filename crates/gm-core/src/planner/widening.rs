@@ -76,16 +76,16 @@ pub(super) fn plan_in_pool(
     let mut last_keep: Option<Vec<usize>> = None;
     // Seconds spent in the attempts before the current one.
     let mut earlier = 0.0;
-    // After a first attempt on the paths alone, every state that holds the
-    // start or the goal takes part: the paths may pass through only some of
-    // them, and the start may be stable only in another.
+    // After a first attempt on the paths alone (the optimal search only; see
+    // the module docs), every state that holds the start or the goal takes
+    // part: the paths may pass through only some of them, and the start may
+    // be stable only in another.
     let mut ends = matches!(scene.planner().search, SearchMode::Bounded { .. });
     loop {
         // Tied paths come along only where the lattice, the start's and the
         // goal's states included, stays in budget: in every attempt, the
-        // first on the paths alone too, so that the first two attempts
-        // decide it alike (the bounded search's first attempt is the
-        // optimal search's second).
+        // first on the paths alone too, so that the optimal search's first
+        // two attempts and the bounded search's first decide it alike.
         let mut ties = true;
         let (mut keep, mut paths, exhausted) = loop {
             let (mut keep, paths, exhausted) = graph.elaborated_with(k, ties);
