@@ -2,12 +2,16 @@
 """Plans every example with two builds of `gm` and compares the plan files.
 
     python3 scripts/compare-plans.py OLD_GM NEW_GM [--graph lazy,eager] [--threads 2] [--skip a,b]
+                                     [--plans-only]
 
 Every `examples/*.toml` and `examples/tasks/*.toml` is planned by both
 binaries in each graph mode; the plan files are compared as JSON, byte for
 byte apart from what measures time (`stats.seconds`) and the timestamps of a
 run. A table lists each scene: `same`, or the first fields that differ. The
-exit status is 1 when any plan differs.
+exit status is 1 when any plan differs. With `--plans-only` the search's
+statistics (`stats`: nodes expanded, LP solves, memory, ...) may differ, as
+they do when only the search order changes: a scene whose plan is the same
+reads `same plan` and the number of statistics that differ.
 """
 import argparse
 import json
@@ -73,6 +77,7 @@ def main():
     p.add_argument("--graph", default="lazy,eager")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--skip", default="", help="comma-separated scene names (no .toml) to leave out")
+    p.add_argument("--plans-only", action="store_true", help="let the search statistics (stats) differ")
     a = p.parse_args()
     same = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -86,8 +91,16 @@ def main():
                 old = strip(plan(a.old, scene, graph, a.threads, os.path.join(tmp, f"old-{name}.json")))
                 new = strip(plan(a.new, scene, graph, a.threads, os.path.join(tmp, f"new-{name}.json")))
                 diff = differences(old, new)
+                stats = [d for d in diff if d.startswith(".stats.") or d == ".stats"]
+                if a.plans_only:
+                    diff = [d for d in diff if d not in stats]
                 same &= not diff
-                shown = "same" if not diff else ", ".join(diff[:4]) + (f" (+{len(diff) - 4})" if len(diff) > 4 else "")
+                if diff:
+                    shown = ", ".join(diff[:4]) + (f" (+{len(diff) - 4})" if len(diff) > 4 else "")
+                elif a.plans_only and stats:
+                    shown = f"same plan ({len(stats)} statistics differ)"
+                else:
+                    shown = "same"
                 print(f"{scene:44s} {graph:6s} {shown}", flush=True)
     sys.exit(0 if same else 1)
 

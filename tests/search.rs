@@ -124,6 +124,17 @@ fn the_bound_is_consistent_on_every_arc() {
                 ("fingers.motion", "[\"slide\", \"roll\"]"),
             ],
         ),
+        // The cone factor of the force floor at μ above 1, over an
+        // interval of finger friction, and with sliding fingers at low μ.
+        ("tumbling", vec![("friction.fingers", "1.5")]),
+        ("tumbling", vec![("friction.fingers", "[0.4, 0.7]")]),
+        (
+            "tumbling",
+            vec![
+                ("friction.fingers", "0.3"),
+                ("fingers.motion", "[\"slide\"]"),
+            ],
+        ),
     ];
     for (name, overrides) in cases {
         for weighted in [true, false] {

@@ -13,8 +13,8 @@
 //! pose on the same cell.
 //!
 //! **Load.** Every sample point of a displacement arc (its ends included) or
-//! of a finger motion has d > d_min, so every finger presses with a normal
-//! force of at least d − δ > d_min − δ there, and |f_j| ≥ k. Its cost
+//! of a finger motion has d > d_min, so every margin row of every finger is
+//! at least d − δ > d_min − δ there, and with its cone rows |f_j| ≥ k. Its cost
 //! Σ_j Σ_w ½(|f_j,w| + |f_j,w+1|) |p_j,w+1 − p_j,w| (the trapezoidal rule of
 //! eq. 11) is then at least k Σ_j Σ_w |p_j,w+1 − p_j,w| ≥ k Σ_j |p_j(v) −
 //! p_j(u)| by the triangle inequality. Transitions keep pose and cells, and
@@ -74,16 +74,47 @@ use crate::stability::{FMAX_CAP, FORCE_RULE_TOLERANCE};
 use crate::world::World;
 
 /// The least finger force any evaluated point of an arc can report, k
-/// above: d_min less the force rule's tolerance δ = 10⁻⁶ F (F the largest
-/// f_max, at most 1024 W), taken twice over for the solvers' own accuracy,
-/// and 10⁻⁹ of it less again for rounding. Never negative.
+/// above: every margin row of a finger is at least d − δ > d_min − δ, δ =
+/// 10⁻⁶ F (F the largest f_max, at most 1024 W), taken twice over for the
+/// solvers' own accuracy; times the cone factor of [`cone_factor`]; and 10⁻⁹
+/// of it less again for rounding. Never negative.
 pub fn force_floor(world: &World, d_min: Real) -> Real {
     let weight = world.object.weight;
     let f = world
         .fmax_environment
         .max(world.fingers.fmax)
         .min(FMAX_CAP * weight);
-    ((d_min - 2.0 * FORCE_RULE_TOLERANCE * f) * (1.0 - 1e-9)).max(0.0)
+    let margin = (d_min - 2.0 * FORCE_RULE_TOLERANCE * f).max(0.0);
+    margin * cone_factor(world) * (1.0 - 1e-9)
+}
+
+/// How much larger than its least margin row a finger's force is at least.
+///
+/// A sticking finger's rows (eq. 1-3) include the two cone sides
+/// (μ f_y ∓ f_x)/√(1+μ²) ≥ m; their sum gives f_y ≥ m √(1+μ²)/μ, and
+/// |f| ≥ f_y. A sliding finger (finger motion) has f_x = σ μ f_y and
+/// f_y ≥ m, so |f| = f_y √(1+μ²) ≥ m √(1+μ²). The first factor falls and
+/// the second grows with μ, so over the μ a margin may be taken at (the
+/// finger's own, or any in `uncertainty.mu_fingers`) the least is
+/// √(1+μ_hi²)/μ_hi for sticking fingers and, where fingers may slide, the
+/// smaller of that and √(1+μ_lo²). The row f_y ≥ m alone gives 1, the
+/// floor of the result (and the value where μ = 0, which leaves no valid
+/// node at all).
+pub fn cone_factor(world: &World) -> Real {
+    let own = world.fingers.mu;
+    let (lo, hi) = match world.uncertainty.mu_fingers {
+        Some(i) => (own.min(i.lo), own.max(i.hi)),
+        None => (own, own),
+    };
+    let mut factor = Real::hypot(1.0, hi) / hi;
+    if world.fingers.slides() {
+        factor = factor.min(Real::hypot(1.0, lo));
+    }
+    if factor.is_finite() {
+        factor.max(1.0)
+    } else {
+        1.0
+    }
 }
 
 /// The consistent lower bound of the module docs for one search.
