@@ -410,7 +410,8 @@ fn a_lattice_over_the_node_budget_is_refused_before_sampling() {
         "arc_samples = 3\nmax_candidates = 1000",
     )
     .unwrap();
-    match Planner::new(&scene).plan() {
+    // The eager graph evaluates every candidate: the lattice's count decides.
+    match Planner::new(&scene).graph(gm_core::GraphMode::Eager).plan() {
         Err(Error::Scene(e)) => {
             assert_eq!(e.field, "planner.max_candidates");
             assert!(
@@ -421,6 +422,52 @@ fn a_lattice_over_the_node_budget_is_refused_before_sampling() {
         }
         other => panic!("{other:?}"),
     }
+    // The lazy one evaluates before its search only the finger sets at the
+    // start's and goal's lattice points: C(60, 2) = 1770 at each.
+    match Planner::new(&scene).plan() {
+        Err(Error::Scene(e)) => {
+            assert_eq!(e.field, "planner.max_candidates");
+            assert!(
+                e.reason.contains(
+                    "the finger sets at the start's and goal's lattice points alone number 3540"
+                ),
+                "{e}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_lazy_search_measures_the_finger_sets_it_evaluates() {
+    // The plan evaluates 4994 finger sets of 111,600 candidates.
+    let with = |budget: u64| {
+        let scene = edit(
+            TUMBLING,
+            "arc_samples = 3",
+            &format!("arc_samples = 3\nmax_candidates = {budget}"),
+        )
+        .unwrap();
+        Planner::new(&scene).threads(2).plan().unwrap()
+    };
+    let full = with(111_600);
+    assert_eq!(full.status, gm_core::PlanStatus::Found);
+    let evaluated = full.stats.nodes_evaluated;
+    assert!(evaluated < 10_000, "{evaluated}");
+    // At exactly what it evaluates, the same plan.
+    let same = with(evaluated);
+    assert_eq!(same.status, gm_core::PlanStatus::Found);
+    assert_eq!(same.summary.cost, full.summary.cost);
+    // Under it, the search stops with a plan that gives the figure.
+    let stopped = with(evaluated - 1);
+    assert_eq!(stopped.status, gm_core::PlanStatus::OverBudget);
+    let reason = stopped.reason.unwrap();
+    assert!(
+        reason.contains("planner.max_candidates: the search evaluated")
+            && reason.contains(&format!("more than the budget of {}", evaluated - 1)),
+        "{reason}"
+    );
+    assert!(stopped.steps.is_empty());
 }
 
 #[test]
@@ -976,6 +1023,42 @@ fn contact_paths_are_bounded_and_the_widening_stops() {
     for w in cs.attempts.windows(2) {
         assert!(w[0].states < w[1].states, "{:?}", cs.attempts);
     }
+    // A wider attempt over a budget is refused before it runs, with a plan
+    // that names the attempt and the figure, after the attempts before it:
+    // the eager graph's last attempt (every state) holds 151,536 candidates.
+    let tight = book
+        .with_overrides(&[("planner.max_candidates".into(), "100000".into())])
+        .unwrap();
+    let plan = Planner::new(&tight)
+        .graph(gm_core::GraphMode::Eager)
+        .plan()
+        .unwrap();
+    assert_eq!(plan.status, gm_core::plan::PlanStatus::OverBudget);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains(&format!(
+            "over {0} of {0} states: refused before it ran: planner.max_candidates: the lattice has 151536 candidates",
+            book.states().len()
+        )),
+        "{reason}"
+    );
+    let attempts = plan.contact_states.unwrap().attempts;
+    assert!(attempts.len() > 2, "{attempts:?}");
+    let (last, before) = attempts.split_last().unwrap();
+    assert_eq!(last.status, gm_core::plan::PlanStatus::OverBudget);
+    assert!(
+        before
+            .iter()
+            .all(|a| a.status != gm_core::plan::PlanStatus::Found)
+    );
+    // A first attempt over it is the scene's refusal, as before.
+    let first = book
+        .with_overrides(&[("planner.max_candidates".into(), "1000".into())])
+        .unwrap();
+    assert!(matches!(
+        Planner::new(&first).graph(gm_core::GraphMode::Eager).plan(),
+        Err(Error::Scene(e)) if e.field == "planner.max_candidates"
+    ));
 }
 
 /// A star with `spikes` spikes (2 × spikes vertices) resting on the floor.

@@ -137,7 +137,7 @@ fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
     ] {
         assert!(text.contains(label), "{label}");
     }
-    assert!(text.contains("gm plan` will refuse it"));
+    assert!(text.contains("gm plan --graph eager` will refuse it"));
     // The budget itself is not over it.
     let Run { out, .. } = gm(&[
         "check",
@@ -147,7 +147,19 @@ fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
     ])
     .expect_exit(0);
     assert!(!out.contains("warning"), "{out}");
-    // `gm plan` refuses what `gm check` warned of.
+    // The eager graph refuses what `gm check` warned of; the lazy search
+    // evaluates far fewer finger sets and plans.
+    gm(&[
+        "plan",
+        "examples/slide-tumble-slide.toml",
+        "--set",
+        "planner.max_candidates=190799",
+        "--graph",
+        "eager",
+        "-q",
+    ])
+    .expect_exit(2)
+    .stderr_contains(&["planner.max_candidates"]);
     gm(&[
         "plan",
         "examples/slide-tumble-slide.toml",
@@ -155,8 +167,7 @@ fn check_draws_the_scene_and_warns_of_a_lattice_over_the_budget() {
         "planner.max_candidates=190799",
         "-q",
     ])
-    .expect_exit(2)
-    .stderr_contains(&["planner.max_candidates"]);
+    .expect_exit(0);
 }
 
 #[test]

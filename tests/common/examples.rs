@@ -33,11 +33,5 @@ pub fn example(name: &str, overrides: &[(&str, &str)]) -> Scene {
 /// The graph settings of `scene`'s `[planner]` keys, as the planner takes
 /// them, for tests and benchmarks that build the graph themselves.
 pub fn graph_settings(scene: &Scene) -> gm_core::mfg::GraphSettings {
-    let planner = scene.planner();
-    gm_core::mfg::GraphSettings {
-        d_min: planner.d_min,
-        regrasp_cost: planner.regrasp_cost,
-        arc_samples: planner.arc_samples,
-        max_memory: planner.max_memory,
-    }
+    gm_core::planner::graph_settings(scene.planner())
 }

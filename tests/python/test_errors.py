@@ -173,9 +173,26 @@ def test_unknown_graph_mode(tumbling):
 def test_lattice_over_the_budget_is_refused_before_work(tumbling):
     d = tumbling.to_dict()
     d["planner"]["max_candidates"] = 1000
+    scene = graspless.Scene.from_dict(d)
+    # Eager: every candidate of the lattice counts.
     with pytest.raises(graspless.SceneError) as e:
-        graspless.plan(graspless.Scene.from_dict(d))
+        graspless.plan(scene, graph="eager")
     assert e.value.field == "planner.max_candidates"
+    assert "111600 candidates" in e.value.reason
+    # Lazy: the finger sets at the start's and goal's lattice points.
+    with pytest.raises(graspless.SceneError) as e:
+        graspless.plan(scene)
+    assert e.value.field == "planner.max_candidates"
+    assert "lattice points alone number 3540" in e.value.reason
+
+
+def test_a_lazy_search_past_the_node_budget_stops_with_a_plan(tumbling):
+    d = tumbling.to_dict()
+    d["planner"]["max_candidates"] = 4000
+    plan = graspless.plan(graspless.Scene.from_dict(d))
+    assert plan.status == "over_budget"
+    assert "planner.max_candidates: the search evaluated" in plan.reason
+    assert not plan.steps
 
 
 @pytest.mark.parametrize("text", ["", "{", "{}", '{"status": "lost"}', "[]"])

@@ -55,7 +55,9 @@ def test_check_warns_of_a_lattice_over_the_node_budget(gm, tumbling):
     scene = tumbling.with_overrides({"planner.max_candidates": 1000})
     report = graspless.check(scene)
     assert report.memory is None
-    assert "warning: the lattice has 111600 candidates, more than planner.max_candidates = 1000" in str(report)
+    assert ("warning: the lattice has 111600 candidates, more than planner.max_candidates = 1000: "
+            "`gm plan --graph eager` will refuse it; the lazy search (the default) stops once it "
+            "has evaluated 1000 finger sets") in str(report)
     run = gm("check", str(example("tumbling")), "--set", "planner.max_candidates=1000")
     assert str(report) == run.stdout
 

@@ -133,13 +133,17 @@ impl LatticeSize {
     /// its key, its entry and its d and forces. `None` when it overflows.
     pub fn lazy_bytes(&self) -> Option<u64> {
         let per_set = 128 + 8 * self.fingers as u64;
-        let endpoints = self
-            .sets_per_point?
-            .checked_mul(2 * self.states.max(1))?
-            .checked_mul(per_set)?;
+        let endpoints = self.endpoint_sets()?.checked_mul(per_set)?;
         self.point_bytes()?
             .checked_mul(self.lattice_points)?
             .checked_add(endpoints)
+    }
+
+    /// The finger sets the lazy graph evaluates before its search: those at
+    /// the start's and the goal's lattice points, at most one point per state
+    /// each (in practice). `None` when it overflows.
+    pub fn endpoint_sets(&self) -> Option<u64> {
+        self.sets_per_point?.checked_mul(2 * self.states.max(1))
     }
 
     /// A lattice point's sample: the sample, its finger placements and at

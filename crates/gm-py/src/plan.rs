@@ -50,7 +50,9 @@ impl Progress for Cancel {
 /// and `planner.time_limit` for this call.
 /// The GIL is released while planning, so other Python threads run. Every
 /// outcome is a `Plan` (see `Plan.status`); bad input raises `SceneError`
-/// (e.g. a lattice over `planner.max_candidates`) or `ArgumentError`.
+/// (e.g. an eager lattice over `planner.max_candidates`) or `ArgumentError`;
+/// a lazy search past `planner.max_candidates` finger sets evaluated or
+/// `planner.max_memory` bytes held stops with status `"over_budget"`.
 /// Called from the main thread, Ctrl-C (SIGINT) stops planning within
 /// milliseconds and raises `KeyboardInterrupt`, or whatever the Python signal
 /// handler raises.

@@ -84,7 +84,9 @@ impl Check {
     }
 
     /// The candidates planning starts with (those of the elaborated states
-    /// when states are generated), which `planner.max_candidates` bounds.
+    /// when states are generated), which `planner.max_candidates` bounds in
+    /// the eager mode; the lazy search evaluates only the finger sets it
+    /// reaches, and `planner.max_candidates` bounds those.
     #[getter]
     fn planned_candidates(&self) -> u64 {
         self.inner.planned_candidates

@@ -933,6 +933,16 @@ impl Expand for Graph<'_> {
         let ids: Vec<Id> = batch.iter().map(|&h| self.ids[h as usize]).collect();
         self.counts.expanded += batch.len() as u64;
         let lists = self.prepare(&ids, settled)?;
+        if self.counts.sets > self.settings.max_sets {
+            return Err(crate::error::SceneError::new(
+                "planner.max_candidates",
+                format!(
+                    "the search evaluated {} finger sets after {} nodes expanded, more than the budget of {}; coarsen the lattice, raise the budget, or set planner.time_limit",
+                    self.counts.sets, self.counts.expanded, self.settings.max_sets
+                ),
+            )
+            .into());
+        }
         let held = self.heap_bytes();
         if held > self.settings.max_memory {
             return Err(crate::error::SceneError::new(

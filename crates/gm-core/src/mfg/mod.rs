@@ -171,6 +171,8 @@ pub struct GraphSettings {
     pub arc_samples: usize,
     /// The bytes the graph may hold.
     pub max_memory: u64,
+    /// The finger sets the graph may evaluate (`planner.max_candidates`).
+    pub max_sets: u64,
 }
 
 /// Arc counts by kind.

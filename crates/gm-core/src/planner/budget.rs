@@ -38,10 +38,14 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
     budget_for(scene, GraphMode::Eager)
 }
 
-/// [`budget`] for planning in `mode`. The lazy graph samples only the
-/// lattice points' geometry up front, so only that (an exact figure) is
-/// checked before planning; its search then measures what it holds and stops
-/// at `planner.max_memory` with the figure.
+/// [`budget`] for planning in `mode`. The eager graph evaluates every
+/// candidate, so the lattice's candidates and the bytes of sampling them are
+/// checked. The lazy graph samples only the lattice points' geometry up
+/// front and evaluates the finger sets at the start's and goal's lattice
+/// points, so only those (exact figures, at most one point per state each)
+/// are checked before planning; its search then measures the finger sets it
+/// has evaluated and what it holds, and stops at `planner.max_candidates`
+/// or `planner.max_memory` with the figure.
 pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     let world = scene.world();
     let planner = scene.planner();
@@ -54,19 +58,35 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
         }
         .into()
     };
-    let candidates = match size.candidates {
-        Some(c) if c <= planner.max_candidates => c,
-        c => {
+    let count = |c: Option<u64>| c.map_or("more than 2^64".to_string(), |c| c.to_string());
+    // Every candidate in the eager mode; the start's and goal's finger sets
+    // in the lazy one, whose lattice may count more than 2^64 candidates.
+    match (mode, size.candidates) {
+        (GraphMode::Eager, Some(c)) if c <= planner.max_candidates => {}
+        (GraphMode::Eager, c) => {
             return Err(over(
                 "planner.max_candidates",
                 format!(
                     "the lattice has {} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
-                    c.map_or("more than 2^64".to_string(), |c| c.to_string()),
+                    count(c),
                     planner.max_candidates
                 ),
             ));
         }
-    };
+        (GraphMode::Lazy, _) => match size.endpoint_sets() {
+            Some(e) if e <= planner.max_candidates => {}
+            e => {
+                return Err(over(
+                    "planner.max_candidates",
+                    format!(
+                        "the finger sets at the start's and goal's lattice points alone number {} (at one point per state each), more than the budget of {}; coarsen the finger cells or raise the budget",
+                        count(e),
+                        planner.max_candidates
+                    ),
+                ));
+            }
+        },
+    }
     // Node arrays index lattice points as u32 and finger cells as u16.
     if size.largest_state > u64::from(u32::MAX) {
         return Err(over(
@@ -89,7 +109,8 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
         return Err(over(
             "planner.max_memory",
             format!(
-                "{what} {candidates} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+                "{what} {} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+                count(size.candidates),
                 needed.map_or("more than 2^64 bytes".to_string(), bytes),
                 bytes(planner.max_memory)
             ),
@@ -108,6 +129,13 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
 }
 
 pub use crate::lattice::bytes;
+
+/// Whether an error's `field` names one of the two budgets. Past one, a
+/// search that measures it ends its attempt with an `over_budget` plan, and
+/// so does a widening attempt that it refuses before it runs.
+pub(super) fn is_budget(field: &str) -> bool {
+    matches!(field, "planner.max_memory" | "planner.max_candidates")
+}
 
 /// Bytes held by every lattice point's sample.
 pub(super) fn poses_bytes(poses: &[Vec<lattice::PoseSample>]) -> u64 {

@@ -20,6 +20,7 @@ mod widening;
 pub use crate::mfg::GraphMode;
 pub use budget::{Budget, budget, budget_for, bytes};
 pub use diagnose::untouched_reason;
+pub use pipeline::graph_settings;
 
 use crate::error::{Error, Result};
 use crate::plan::Plan;

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::budget::{budget_for, poses_bytes};
+use super::budget::{budget_for, is_budget, poses_bytes};
 use super::diagnose::{endpoint_reason, no_path_reason, reached_poses, travel_note};
 use super::report::report;
 use super::{GraphMode, PlanSettings};
@@ -59,7 +59,8 @@ pub(super) fn plan_states(
         }
         plan.summary.certificate = Some(cert);
     }
-    plan.stats.candidates = budget.size.candidates.expect("checked by the budget");
+    // Checked by the eager budget; a lazy lattice may count more than 2^64.
+    plan.stats.candidates = budget.size.candidates.unwrap_or(u64::MAX);
     plan.stats.fallbacks = solver.fallbacks();
     plan.stats.threads = threads;
     plan.stats.solver = *solver.solver();
@@ -69,13 +70,15 @@ pub(super) fn plan_states(
     Ok(plan)
 }
 
-/// What the graph needs of the planner's settings.
-fn graph_settings(p: &PlannerSettings) -> GraphSettings {
+/// What the graph needs of the planner's settings: the one translation,
+/// for tests and benchmarks that build the graph themselves too.
+pub fn graph_settings(p: &PlannerSettings) -> GraphSettings {
     GraphSettings {
         d_min: p.d_min,
         regrasp_cost: p.regrasp_cost,
         arc_samples: p.arc_samples,
         max_memory: p.max_memory,
+        max_sets: p.max_candidates,
     }
 }
 
@@ -177,9 +180,9 @@ fn attempt(
             (outcome, used.search, turned) = match result {
                 // The search measures what it holds: past the budget it
                 // stops, and the plan says so with the figure.
-                Err(crate::Error::Scene(e)) if e.field == "planner.max_memory" => {
+                Err(crate::Error::Scene(e)) if is_budget(&e.field) => {
                     seconds.insert("search".to_string(), t.elapsed().as_secs_f64());
-                    let reason = format!("planner.max_memory: {}", e.reason);
+                    let reason = format!("{}: {}", e.field, e.reason);
                     used.nodes = graph.heap_bytes() + poses_bytes(&poses);
                     used.search.expanded = graph.counts.expanded;
                     return Ok(over_budget(
@@ -245,8 +248,9 @@ fn turns_reason(scene: &Scene, turned: &Turned) -> String {
     )
 }
 
-/// The plan of an attempt whose search stopped at `planner.max_memory`
-/// (`reason`), with the statistics of what it evaluated.
+/// The plan of an attempt whose search stopped at `planner.max_memory` or
+/// `planner.max_candidates` (`reason`), with the statistics of what it
+/// evaluated.
 fn over_budget(
     scene: &Scene,
     settings: &PlanSettings,

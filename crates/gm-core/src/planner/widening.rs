@@ -26,10 +26,10 @@
 use std::time::Instant;
 
 use super::PlanSettings;
-use super::budget::budget;
+use super::budget::{budget, is_budget};
 use super::diagnose::untouched_reason;
 use super::pipeline::{no_plan, plan_states};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::plan::{ContactAttempt, ContactStates, Plan, PlanStatus};
 use crate::progress::Progress;
 use crate::scene::{Scene, SearchMode};
@@ -132,14 +132,24 @@ pub(super) fn plan_in_pool(
         } else {
             // A wider attempt follows one that finds no path, unless this
             // one takes every state: only the last is diagnosed.
-            plan_states(
+            match plan_states(
                 &sub,
                 settings,
                 progress,
                 threads,
                 deadline,
                 keep.len() == all,
-            )?
+            ) {
+                // A wider attempt over a budget is refused before it runs,
+                // with a plan that says which and why; the first attempt's
+                // refusal is the scene's.
+                Err(Error::Scene(e)) if !attempts.is_empty() && is_budget(&e.field) => no_plan(
+                    scene,
+                    PlanStatus::OverBudget,
+                    format!("refused before it ran: {}: {}", e.field, e.reason),
+                ),
+                other => other?,
+            }
         };
         attempts.push(ContactAttempt {
             k,

@@ -325,7 +325,8 @@ impl CheckReport {
     }
 
     /// Whether the planned lattice is over `planner.max_candidates`, so that
-    /// `gm plan` will refuse it.
+    /// the eager graph will refuse it (the lazy one measures what it
+    /// evaluates against the budget).
     pub fn over_candidates(&self) -> bool {
         self.planned_candidates > self.max_candidates
     }
@@ -343,7 +344,7 @@ impl CheckReport {
         )];
         if self.over_candidates() {
             notes.push(format!(
-                "over the budget planner.max_candidates = {}: `gm plan` will refuse it",
+                "over the budget planner.max_candidates = {}: `gm plan --graph eager` will refuse it",
                 self.max_candidates
             ));
         }
@@ -460,8 +461,8 @@ impl fmt::Display for CheckReport {
         if self.over_candidates() {
             writeln!(
                 f,
-                "warning: the lattice has {} candidates, more than planner.max_candidates = {}: `gm plan` will refuse it",
-                self.planned_candidates, self.max_candidates
+                "warning: the lattice has {} candidates, more than planner.max_candidates = {}: `gm plan --graph eager` will refuse it; the lazy search (the default) stops once it has evaluated {} finger sets",
+                self.planned_candidates, self.max_candidates, self.max_candidates
             )?;
         }
         for m in &self.near_misses {

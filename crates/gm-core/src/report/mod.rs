@@ -99,6 +99,27 @@ mod tests {
     }
 
     #[test]
+    fn a_long_list_of_contact_paths_is_cut_short_in_the_text() {
+        let scene = crate::Scene::from_toml_str(BOOK).unwrap();
+        let plan = crate::Planner::new(&scene).plan().unwrap();
+        let mut report = PlanReport::of(&plan, None);
+        let cs = report.contact_states.as_mut().unwrap();
+        assert!(cs.paths.len() < 12, "{:?}", cs.paths);
+        assert!(!report.to_string().contains("more in the plan file"));
+        let cs = report.contact_states.as_mut().unwrap();
+        cs.paths = (0..300)
+            .map(|i| vec![format!("s{i}"), "t".into()])
+            .collect();
+        let text = report.to_string();
+        assert!(text.contains("s0 > t | s1 > t"), "{text}");
+        assert!(
+            text.contains("s11 > t | 288 more in the plan file's contact_states.paths)"),
+            "{text}"
+        );
+        assert!(!text.contains("s12 > t"), "{text}");
+    }
+
+    #[test]
     fn reports_round_trip_through_json_and_keep_their_text() {
         let scene = crate::Scene::from_toml_str(TUMBLING).unwrap();
         let check = CheckReport::of(&scene, "tumbling.toml").unwrap();

@@ -8,6 +8,9 @@ use crate::lattice::bytes;
 use crate::math::Real;
 use crate::plan::{ContactAttempt, Plan, PlanStatus, Stats, Summary};
 
+/// The contact-state paths the text lists before it says how many more.
+const SHOWN_PATHS: usize = 12;
+
 /// What `gm plan` reports about a plan.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -159,7 +162,20 @@ impl fmt::Display for PlanReport {
                 .map_or(String::new(), |b| format!("; process peak {}", mib(b)))
         )?;
         if let Some(cs) = &self.contact_states {
-            let paths: Vec<String> = cs.paths.iter().map(|p| p.join(" > ")).collect();
+            // The cheapest paths; past a screenful, how many more there were
+            // (the plan file lists them all).
+            let mut paths: Vec<String> = cs
+                .paths
+                .iter()
+                .take(SHOWN_PATHS)
+                .map(|p| p.join(" > "))
+                .collect();
+            if cs.paths.len() > SHOWN_PATHS {
+                paths.push(format!(
+                    "{} more in the plan file's contact_states.paths",
+                    cs.paths.len() - SHOWN_PATHS
+                ));
+            }
             let attempts: Vec<String> = cs
                 .attempts
                 .iter()
