@@ -422,20 +422,19 @@ fn a_lattice_over_the_node_budget_is_refused_before_sampling() {
         }
         other => panic!("{other:?}"),
     }
-    // The lazy one evaluates before its search only the finger sets at the
-    // start's and goal's lattice points: C(60, 2) = 1770 at each.
-    match Planner::new(&scene).plan() {
-        Err(Error::Scene(e)) => {
-            assert_eq!(e.field, "planner.max_candidates");
-            assert!(
-                e.reason.contains(
-                    "the finger sets at the start's and goal's lattice points alone number 3540"
-                ),
-                "{e}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+    // The lazy one counts what it evaluates, first the finger sets at the
+    // start's and goal's lattice points, C(60, 2) = 1770 at each: over the
+    // budget, it stops before evaluating any, with a plan that says so.
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, gm_core::PlanStatus::OverBudget);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains(
+            "planner.max_candidates: the finger sets at the start's and goal's 2 lattice points number 3540, more than the budget of 1000"
+        ),
+        "{reason}"
+    );
+    assert_eq!(plan.stats.nodes_evaluated, 0);
 }
 
 #[test]

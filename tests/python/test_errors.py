@@ -179,16 +179,17 @@ def test_lattice_over_the_budget_is_refused_before_work(tumbling):
         graspless.plan(scene, graph="eager")
     assert e.value.field == "planner.max_candidates"
     assert "111600 candidates" in e.value.reason
-    # Lazy: the finger sets at the start's and goal's lattice points.
-    with pytest.raises(graspless.SceneError) as e:
-        graspless.plan(scene)
-    assert e.value.field == "planner.max_candidates"
-    assert "lattice points alone number 3540" in e.value.reason
+    # Lazy: it counts what it evaluates, first the finger sets at the
+    # start's and goal's lattice points, and stops with a plan.
+    plan = graspless.plan(scene)
+    assert plan.status == "over_budget"
+    assert "start's and goal's 2 lattice points number 3540" in plan.reason
 
 
 def test_a_lazy_search_past_the_node_budget_stops_with_a_plan(tumbling):
+    evaluated = graspless.plan(tumbling).stats["nodes_evaluated"]
     d = tumbling.to_dict()
-    d["planner"]["max_candidates"] = 4000
+    d["planner"]["max_candidates"] = evaluated - 1
     plan = graspless.plan(graspless.Scene.from_dict(d))
     assert plan.status == "over_budget"
     assert "planner.max_candidates: the search evaluated" in plan.reason

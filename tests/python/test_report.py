@@ -57,7 +57,7 @@ def test_check_warns_of_a_lattice_over_the_node_budget(gm, tumbling):
     assert report.memory is None
     assert ("warning: the lattice has 111600 candidates, more than planner.max_candidates = 1000: "
             "`gm plan --graph eager` will refuse it; the lazy search (the default) stops once it "
-            "has evaluated 1000 finger sets") in str(report)
+            "has evaluated 1000 finger sets in an attempt") in str(report)
     run = gm("check", str(example("tumbling")), "--set", "planner.max_candidates=1000")
     assert str(report) == run.stdout
 

@@ -38,7 +38,9 @@ mod exit {
     pub const NO_PATH: u8 = 5;
     /// `gm plan`: the time limit passed before the search ended.
     pub const TIMED_OUT: u8 = 7;
-    /// `gm plan`: the search reached `planner.max_memory` before it ended.
+    /// `gm plan`: the search reached `planner.max_memory` or
+    /// `planner.max_candidates` before it ended, or a wider contact-state
+    /// attempt was over one before it ran.
     pub const OVER_BUDGET: u8 = 8;
     /// `gm certify`: the plan does not hold over the whole box.
     pub const NOT_CERTIFIED: u8 = 6;
@@ -53,7 +55,8 @@ mod exit {
 tumbled and slid over a polygonal environment by N disk fingers, with regrasps where needed \
 (Maeda, Kijimoto, Aiyama and Arai, ICRA 2001).",
     after_help = "Exit codes: 0 success (a plan was found), 1 failure (e.g. an output file could not be written), \
-2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path, 6 `gm certify`: the plan does not hold over the box, 7 `gm plan`: timed out."
+2 bad input (scene, plan file or argument), 3 invalid start, 4 invalid goal, 5 no path, 6 `gm certify`: the plan does not hold over the box, 7 `gm plan`: timed out, 8 `gm plan`: over budget \
+(planner.max_memory or planner.max_candidates reached part way; the plan file says where)."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -160,7 +163,9 @@ struct PlanArgs {
     solver: SolverArg,
     /// How the graph is evaluated: as the search reaches its nodes and arcs
     /// (lazy, the default), or all of it before the search (eager). The plan
-    /// does not depend on it.
+    /// does not depend on it, but the budgets do: `planner.max_candidates`
+    /// bounds the eager lattice's candidates and the finger sets the lazy
+    /// search evaluates.
     #[arg(long, value_enum, default_value_t = GraphArg::Lazy)]
     graph: GraphArg,
     /// Seconds the search may take (the same as `--set planner.time_limit=S`):

@@ -41,11 +41,13 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
 /// [`budget`] for planning in `mode`. The eager graph evaluates every
 /// candidate, so the lattice's candidates and the bytes of sampling them are
 /// checked. The lazy graph samples only the lattice points' geometry up
-/// front and evaluates the finger sets at the start's and goal's lattice
-/// points, so only those (exact figures, at most one point per state each)
-/// are checked before planning; its search then measures the finger sets it
-/// has evaluated and what it holds, and stops at `planner.max_candidates`
-/// or `planner.max_memory` with the figure.
+/// front, so only those bytes (with the finger sets at the start and goal,
+/// at most one point per state each) are checked here; the finger sets it
+/// evaluates are counted against `planner.max_candidates` as it goes, from
+/// the start's and goal's (counted exactly once their lattice points are
+/// known, before any is evaluated) to the search's, and its search measures
+/// what it holds against `planner.max_memory`: past either, the attempt
+/// stops with an `over_budget` plan that gives the figure.
 pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     let world = scene.world();
     let planner = scene.planner();
@@ -59,8 +61,8 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
         .into()
     };
     let count = |c: Option<u64>| c.map_or("more than 2^64".to_string(), |c| c.to_string());
-    // Every candidate in the eager mode; the start's and goal's finger sets
-    // in the lazy one, whose lattice may count more than 2^64 candidates.
+    // Every candidate in the eager mode. The lazy mode counts the finger
+    // sets it evaluates (its lattice may count more than 2^64 candidates).
     match (mode, size.candidates) {
         (GraphMode::Eager, Some(c)) if c <= planner.max_candidates => {}
         (GraphMode::Eager, c) => {
@@ -73,19 +75,7 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
                 ),
             ));
         }
-        (GraphMode::Lazy, _) => match size.endpoint_sets() {
-            Some(e) if e <= planner.max_candidates => {}
-            e => {
-                return Err(over(
-                    "planner.max_candidates",
-                    format!(
-                        "the finger sets at the start's and goal's lattice points alone number {} (at one point per state each), more than the budget of {}; coarsen the finger cells or raise the budget",
-                        count(e),
-                        planner.max_candidates
-                    ),
-                ));
-            }
-        },
+        (GraphMode::Lazy, _) => {}
     }
     // Node arrays index lattice points as u32 and finger cells as u16.
     if size.largest_state > u64::from(u32::MAX) {

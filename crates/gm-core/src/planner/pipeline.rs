@@ -297,6 +297,22 @@ fn endpoints(
 ) -> Result<std::result::Result<Ends, Plan>> {
     let d_min = scene.planner().d_min;
     let n = scene.world().fingers().count();
+    // The lazy graph evaluates every finger set at these points first: the
+    // first figure `planner.max_candidates` bounds (the eager lattice's
+    // count, which holds them, passed the budget before sampling).
+    let points = index.at(scene.start()).len() + index.at(scene.goal()).len();
+    let per_point = LatticeSize::of(scene.world(), scene.states()).sets_per_point;
+    let max = scene.planner().max_candidates;
+    match per_point.and_then(|p| p.checked_mul(points as u64)) {
+        Some(sets) if sets <= max => {}
+        sets => {
+            let reason = format!(
+                "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number {}, more than the budget of {max}; coarsen the finger cells or raise the budget",
+                sets.map_or("more than 2^64".to_string(), |s| s.to_string())
+            );
+            return Ok(Err(no_plan(scene, PlanStatus::OverBudget, reason)));
+        }
+    }
     let mut usable = Vec::new();
     for (which, pose, fingers, status) in [
         (

@@ -26,7 +26,7 @@
 use std::time::Instant;
 
 use super::PlanSettings;
-use super::budget::{budget, is_budget};
+use super::budget::{budget, budget_for, is_budget};
 use super::diagnose::untouched_reason;
 use super::pipeline::{no_plan, plan_states};
 use crate::error::{Error, Result};
@@ -132,14 +132,7 @@ pub(super) fn plan_in_pool(
         } else {
             // A wider attempt follows one that finds no path, unless this
             // one takes every state: only the last is diagnosed.
-            match plan_states(
-                &sub,
-                settings,
-                progress,
-                threads,
-                deadline,
-                keep.len() == all,
-            ) {
+            match budget_for(&sub, settings.graph) {
                 // A wider attempt over a budget is refused before it runs,
                 // with a plan that says which and why; the first attempt's
                 // refusal is the scene's.
@@ -148,7 +141,14 @@ pub(super) fn plan_in_pool(
                     PlanStatus::OverBudget,
                     format!("refused before it ran: {}: {}", e.field, e.reason),
                 ),
-                other => other?,
+                _ => plan_states(
+                    &sub,
+                    settings,
+                    progress,
+                    threads,
+                    deadline,
+                    keep.len() == all,
+                )?,
             }
         };
         attempts.push(ContactAttempt {

@@ -461,7 +461,7 @@ impl fmt::Display for CheckReport {
         if self.over_candidates() {
             writeln!(
                 f,
-                "warning: the lattice has {} candidates, more than planner.max_candidates = {}: `gm plan --graph eager` will refuse it; the lazy search (the default) stops once it has evaluated {} finger sets",
+                "warning: the lattice has {} candidates, more than planner.max_candidates = {}: `gm plan --graph eager` will refuse it; the lazy search (the default) stops once it has evaluated {} finger sets in an attempt",
                 self.planned_candidates, self.max_candidates, self.max_candidates
             )?;
         }

@@ -240,10 +240,16 @@ fn write_graph(f: &mut fmt::Formatter<'_>, st: &Stats) -> fmt::Result {
             s.name, s.valid_nodes, s.candidates
         )?;
     }
+    // A lazy lattice's count saturates at 2^64 - 1.
+    let candidates = if st.candidates == u64::MAX {
+        "more than 2^64".to_string()
+    } else {
+        st.candidates.to_string()
+    };
     writeln!(
         f,
-        "nodes: {} valid of {} candidates ({} with d > d_min)",
-        st.valid_nodes, st.candidates, st.usable_nodes
+        "nodes: {} valid of {candidates} candidates ({} with d > d_min)",
+        st.valid_nodes, st.usable_nodes
     )?;
     let finger_arcs = if st.arcs.finger_slide + st.arcs.finger_roll > 0 {
         format!(

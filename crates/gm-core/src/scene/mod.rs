@@ -40,7 +40,8 @@ pub struct PlannerSettings {
     pub regrasp_cost: Option<Real>,
     /// Interior sample points per displacement arc.
     pub arc_samples: usize,
-    /// Node budget (candidates).
+    /// Node budget: the eager lattice's candidates, or the finger sets the
+    /// lazy search evaluates in one attempt.
     pub max_candidates: u64,
     /// Memory budget in bytes.
     pub max_memory: u64,

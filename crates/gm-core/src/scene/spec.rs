@@ -318,8 +318,10 @@ pub struct PlannerSpec {
     /// [`DEFAULT_ARC_SAMPLES`]).
     #[serde(default = "default_arc_samples")]
     pub arc_samples: usize,
-    /// Node budget: scenes with more candidates than this are refused before
-    /// any allocation.
+    /// Node budget: in the eager mode, lattices with more candidates than
+    /// this are refused before any allocation; the lazy search stops (status
+    /// `over_budget`) once it has evaluated more finger sets than this in one
+    /// attempt.
     #[serde(default = "default_max_candidates")]
     pub max_candidates: u64,
     /// Memory budget in bytes: scenes whose planning could need more (by a

@@ -75,15 +75,17 @@ use crate::world::World;
 
 /// The least finger force any evaluated point of an arc can report, k
 /// above: every margin row of a finger is at least d − δ > d_min − δ, δ =
-/// 10⁻⁶ F (F the largest f_max, at most 1024 W), taken twice over for the
-/// solvers' own accuracy; times the cone factor of [`cone_factor`]; and 10⁻⁹
-/// of it less again for rounding. Never negative.
+/// 10⁻⁶ F (F the largest f_max, at most 1024 W in the solver's force unit,
+/// the power of two nearest the weight solved at: at most √2 times the
+/// largest weight of the box), taken twice over for the solvers' own
+/// accuracy; times the cone factor of [`cone_factor`]; and 10⁻⁹ of it less
+/// again for rounding. Never negative.
 pub fn force_floor(world: &World, d_min: Real) -> Real {
-    let weight = world.object.weight;
+    let weight = world.object.weight.max(world.uncertainty.weight.hi);
     let f = world
         .fmax_environment
         .max(world.fingers.fmax)
-        .min(FMAX_CAP * weight);
+        .min(FMAX_CAP * std::f64::consts::SQRT_2 * weight);
     let margin = (d_min - 2.0 * FORCE_RULE_TOLERANCE * f).max(0.0);
     margin * cone_factor(world) * (1.0 - 1e-9)
 }
@@ -110,7 +112,9 @@ pub fn cone_factor(world: &World) -> Real {
     if world.fingers.slides() {
         factor = factor.min(Real::hypot(1.0, lo));
     }
-    if factor.is_finite() {
+    // A factor so large that k could overflow comes only with μ near 0,
+    // where no node is valid: 1 then, as at μ = 0.
+    if factor.is_finite() && factor < 1e100 {
         factor.max(1.0)
     } else {
         1.0

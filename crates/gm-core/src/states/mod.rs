@@ -275,7 +275,7 @@ impl Draft {
 
 /// The most lattice points a generated state may have before any is
 /// placed: generation refuses finer steps with a scene error, as planning
-/// refuses lattices over `planner.max_candidates`.
+/// refuses eager lattices over `planner.max_candidates`.
 pub const MAX_STATE_POINTS: usize = 1 << 22;
 
 /// Roughly how many grid values `[lo, hi]` holds at `step`, counted without
