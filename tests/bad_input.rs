@@ -528,13 +528,25 @@ fn a_lattice_over_the_memory_budget_is_refused_up_front() {
     // Distinct cells only: 12000 · 11999 placements, half of them as sets.
     assert_eq!(size.max_nodes, Some(31 * 12000 * 11999));
     assert_eq!(size.max_sets, Some(31 * 12000 * 11999 / 2));
-    match Planner::new(&scene).plan() {
+    match Planner::new(&scene).graph(gm_core::GraphMode::Eager).plan() {
         Err(Error::Scene(e)) => {
             assert_eq!(e.field, "planner.max_memory", "{e}");
             assert!(e.reason.contains("over the budget of 4.0 GiB"), "{e}");
         }
         other => panic!("{other:?}"),
     }
+    // The lazy graph holds the lattice points' geometry (15 MiB), then
+    // counts the finger sets at the start's and goal's lattice points,
+    // C(12000, 2) at each, and stops before evaluating any.
+    let plan = Planner::new(&scene).plan().unwrap();
+    assert_eq!(plan.status, gm_core::PlanStatus::OverBudget);
+    let reason = plan.reason.unwrap();
+    assert!(
+        reason.contains("planner.max_memory: the lattice points' geometry and the finger sets at the start's and goal's 2 lattice points could take up to")
+            && reason.contains("over the budget of 4.0 GiB"),
+        "{reason}"
+    );
+    assert_eq!(plan.stats.nodes_evaluated, 0);
     // A budget below what the shipped scene needs refuses it too.
     let small = edit(
         TUMBLING,

@@ -54,8 +54,13 @@ def test_a_lattice_over_the_memory_budget_is_refused(tumbling):
     d["planner"]["max_candidates"] = 10**12
     scene = graspless.Scene.from_dict(d)
     with pytest.raises(graspless.SceneError) as e:
-        graspless.plan(scene)
+        graspless.plan(scene, graph="eager")
     assert e.value.field == "planner.max_memory"
+    # Lazily: the finger sets at the start and goal are counted before any
+    # is evaluated.
+    plan = graspless.plan(scene)
+    assert plan.status == "over_budget"
+    assert plan.reason.startswith("planner.max_memory: the lattice points' geometry and the finger sets")
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss < SMALL_KIB
 
 
@@ -72,8 +77,8 @@ def test_a_search_past_the_memory_budget_is_a_status_not_an_error():
 def test_gm_refuses_a_huge_lattice_with_a_small_peak(gm):
     r = gm("plan", str(example("tumbling")), "-q", "--set", "fingers.spacing=0.001",
            "--set", "planner.max_candidates=1000000000000")
-    assert r.returncode == 2, r.stderr
-    assert "planner.max_memory" in r.stderr
+    assert r.returncode == 8, r.stderr
+    assert "planner.max_memory" in r.stdout
     r = gm("check", str(example("tumbling")), "--set", "fingers.spacing=1e-9")
     assert r.returncode == 2 and "fingers.spacing" in r.stderr, r.stderr
     assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < SMALL_KIB

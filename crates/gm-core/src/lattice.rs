@@ -127,23 +127,20 @@ impl LatticeSize {
         }
     }
 
-    /// The bytes the lazy graph holds before its search: every lattice
-    /// point's sample, and every finger set evaluated at the start's and the
-    /// goal's lattice points (at most one per state each, in practice) with
-    /// its key, its entry and its d and forces. `None` when it overflows.
+    /// The bytes the lazy graph holds before it evaluates a finger set:
+    /// every lattice point's sample. `None` when it overflows.
     pub fn lazy_bytes(&self) -> Option<u64> {
-        let per_set = 128 + 8 * self.fingers as u64;
-        let endpoints = self.endpoint_sets()?.checked_mul(per_set)?;
-        self.point_bytes()?
-            .checked_mul(self.lattice_points)?
-            .checked_add(endpoints)
+        self.point_bytes()?.checked_mul(self.lattice_points)
     }
 
-    /// The finger sets the lazy graph evaluates before its search: those at
-    /// the start's and the goal's lattice points, at most one point per state
-    /// each (in practice). `None` when it overflows.
-    pub fn endpoint_sets(&self) -> Option<u64> {
-        self.sets_per_point?.checked_mul(2 * self.states.max(1))
+    /// The finger sets at `points` lattice points, which the lazy graph
+    /// evaluates at the start's and goal's before its search, and an upper
+    /// bound on the bytes they hold (each with its key, its entry and its d
+    /// and forces). `None` when either overflows.
+    pub fn sets_at(&self, points: u64) -> Option<(u64, u64)> {
+        let sets = self.sets_per_point?.checked_mul(points)?;
+        let per_set = 128 + 8 * self.fingers as u64;
+        Some((sets, sets.checked_mul(per_set)?))
     }
 
     /// A lattice point's sample: the sample, its finger placements and at

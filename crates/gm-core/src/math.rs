@@ -189,6 +189,18 @@ pub fn segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
     (a + d * s - p).length()
 }
 
+/// A number for text output: at most 6 decimals, no trailing zeros, no `-0`;
+/// in exponent form (shortest round trip) from 1e9 in magnitude and for
+/// infinities and NaN.
+pub fn number(v: Real) -> String {
+    if !v.is_finite() || v.abs() >= 1e9 {
+        return format!("{v:e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

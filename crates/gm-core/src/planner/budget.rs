@@ -90,10 +90,7 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     }
     let (needed, what) = match mode {
         GraphMode::Eager => (size.sampling_bytes(), "sampling the"),
-        GraphMode::Lazy => (
-            size.lazy_bytes(),
-            "the lattice points' geometry and the finger sets at the start and goal of the",
-        ),
+        GraphMode::Lazy => (size.lazy_bytes(), "the lattice points' geometry of the"),
     };
     let Some(sampling_bytes) = needed.filter(|&b| b <= planner.max_memory) else {
         return Err(over(

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use crate::contact::FingerPoint;
 use crate::lattice;
-use crate::math::{Pose, Real};
+use crate::math::{self, Pose, Real};
 use crate::mfg::{self, Graph, Id, checker};
 use crate::plan::{REACHED_SAMPLES, Reached, ReachedPose, ReachedState};
 use crate::scene::Scene;
@@ -103,7 +103,7 @@ pub(super) fn endpoint_reason(
                     }
                     Ok(_) => format!(
                         "{here} valid nodes (d > 0), {usable} with d > d_min = {}",
-                        scene.planner().d_min
+                        math::number(scene.planner().d_min)
                     ),
                 };
                 on_lattice.push(format!("state `{}`: {why}", st.name()));
@@ -401,8 +401,9 @@ fn why_unstable(scene: &Scene, s: usize, o: &lattice::Outcomes) -> String {
         env_points as Real * world.fmax_environment() + fingers.count() as Real * fingers.fmax();
     if capacity < world.object().weight() {
         why.push(format!(
-            "the normal force limits sum to {capacity}, less than the weight {}",
-            world.object().weight()
+            "the normal force limits sum to {}, less than the weight {}",
+            math::number(capacity),
+            math::number(world.object().weight())
         ));
     }
     let best = o.best_d.map_or("no LP had a margin".to_string(), |d| {

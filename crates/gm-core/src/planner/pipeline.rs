@@ -298,20 +298,33 @@ fn endpoints(
     let d_min = scene.planner().d_min;
     let n = scene.world().fingers().count();
     // The lazy graph evaluates every finger set at these points first: the
-    // first figure `planner.max_candidates` bounds (the eager lattice's
-    // count, which holds them, passed the budget before sampling).
+    // first figures the budgets bound (the eager graph's, which hold them,
+    // passed before sampling).
     let points = index.at(scene.start()).len() + index.at(scene.goal()).len();
-    let per_point = LatticeSize::of(scene.world(), scene.states()).sets_per_point;
-    let max = scene.planner().max_candidates;
-    match per_point.and_then(|p| p.checked_mul(points as u64)) {
-        Some(sets) if sets <= max => {}
-        sets => {
-            let reason = format!(
-                "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number {}, more than the budget of {max}; coarsen the finger cells or raise the budget",
-                sets.map_or("more than 2^64".to_string(), |s| s.to_string())
-            );
-            return Ok(Err(no_plan(scene, PlanStatus::OverBudget, reason)));
-        }
+    let size = LatticeSize::of(scene.world(), scene.states());
+    let planner = scene.planner();
+    let (sets, bytes) = match size.sets_at(points as u64) {
+        Some((sets, bytes)) => (Some(sets), poses_bytes(poses).checked_add(bytes)),
+        None => (None, None),
+    };
+    let over = match (sets, bytes) {
+        (Some(s), _) if s > planner.max_candidates => Some(format!(
+            "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number {s}, more than the budget of {}; coarsen the finger cells or raise the budget",
+            planner.max_candidates
+        )),
+        (None, _) => Some(format!(
+            "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number more than 2^64, more than the budget of {}; coarsen the finger cells or raise the budget",
+            planner.max_candidates
+        )),
+        (_, b) if b.is_none_or(|b| b > planner.max_memory) => Some(format!(
+            "planner.max_memory: the lattice points' geometry and the finger sets at the start's and goal's {points} lattice points could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
+            b.map_or("more than 2^64 bytes".to_string(), lattice::bytes),
+            lattice::bytes(planner.max_memory)
+        )),
+        _ => None,
+    };
+    if let Some(reason) = over {
+        return Ok(Err(no_plan(scene, PlanStatus::OverBudget, reason)));
     }
     let mut usable = Vec::new();
     for (which, pose, fingers, status) in [

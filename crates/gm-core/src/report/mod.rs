@@ -19,18 +19,7 @@ pub use plan::{ContactStatesSummary, PlanReport, process_peak_bytes};
 pub use states::{HandState, StatesReport};
 
 use crate::math::Real;
-
-/// A number for text output: at most 6 decimals, no trailing zeros, no `-0`;
-/// in exponent form (shortest round trip) from 1e9 in magnitude and for
-/// infinities and NaN.
-pub fn number(v: Real) -> String {
-    if !v.is_finite() || v.abs() >= 1e9 {
-        return format!("{v:e}");
-    }
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
+pub use crate::math::number;
 
 /// A coordinate's span in words: `theta -90 to 0` or `slide 2`.
 fn span_text(name: &str, [lo, hi]: [Real; 2]) -> String {
