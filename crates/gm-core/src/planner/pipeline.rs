@@ -546,7 +546,12 @@ fn outcome_plan(
             let reached: Vec<Id> = reached.into_iter().filter(|id| id.hub == 0).collect();
             let limit = scene.planner().time_limit.unwrap_or_default();
             let regrasps_note = regrasps(&lower_bound)
-                .map(|r| format!("at least {r} regrasps, then "))
+                .map(|r| {
+                    format!(
+                        "at least {r} regrasp{}, then ",
+                        if r == 1 { "" } else { "s" }
+                    )
+                })
                 .unwrap_or_default();
             let mut plan = Plan {
                 reached: reached_poses(scene, poses, &reached),
