@@ -134,13 +134,17 @@ impl LatticeSize {
     }
 
     /// The finger sets at `points` lattice points, which the lazy graph
-    /// evaluates at the start's and goal's before its search, and an upper
-    /// bound on the bytes they hold (each with its key, its entry and its d
-    /// and forces). `None` when either overflows.
-    pub fn sets_at(&self, points: u64) -> Option<(u64, u64)> {
-        let sets = self.sets_per_point?.checked_mul(points)?;
-        let per_set = 128 + 8 * self.fingers as u64;
-        Some((sets, sets.checked_mul(per_set)?))
+    /// evaluates at the start's and goal's before its search. `None` when
+    /// it overflows.
+    pub fn sets_at(&self, points: u64) -> Option<u64> {
+        self.sets_per_point?.checked_mul(points)
+    }
+
+    /// An upper bound on the bytes `sets` evaluated finger sets hold in the
+    /// lazy graph, each with its key, its entry and its d and forces.
+    /// `None` when it overflows.
+    pub fn set_bytes(&self, sets: u64) -> Option<u64> {
+        sets.checked_mul(128 + 8 * self.fingers as u64)
     }
 
     /// A lattice point's sample: the sample, its finger placements and at
@@ -186,6 +190,16 @@ pub fn bytes(n: u64) -> String {
     } else {
         format!("{:.1} MiB", n as f64 / (1u64 << 20) as f64)
     }
+}
+
+/// [`bytes`] of a size computed in checked arithmetic: `None` overflowed.
+pub fn bytes_or_more(n: Option<u64>) -> String {
+    n.map_or("more than 2^64 bytes".to_string(), bytes)
+}
+
+/// A count computed in checked arithmetic, for messages: `None` overflowed.
+pub fn count(n: Option<u64>) -> String {
+    n.map_or("more than 2^64".to_string(), |n| n.to_string())
 }
 
 /// Bytes an allocation of `bytes` takes from the allocator, conservatively

@@ -41,13 +41,11 @@ pub fn budget(scene: &Scene) -> Result<Budget> {
 /// [`budget`] for planning in `mode`. The eager graph evaluates every
 /// candidate, so the lattice's candidates and the bytes of sampling them are
 /// checked. The lazy graph samples only the lattice points' geometry up
-/// front, so only those bytes (with the finger sets at the start and goal,
-/// at most one point per state each) are checked here; the finger sets it
-/// evaluates are counted against `planner.max_candidates` as it goes, from
-/// the start's and goal's (counted exactly once their lattice points are
-/// known, before any is evaluated) to the search's, and its search measures
-/// what it holds against `planner.max_memory`: past either, the attempt
-/// stops with an `over_budget` plan that gives the figure.
+/// front, so only those bytes are checked here; the finger sets it
+/// evaluates and the bytes it holds are counted against both budgets as it
+/// goes, from the start's and goal's (counted exactly once their lattice
+/// points are known, before any is evaluated) to the search's: past either,
+/// the attempt stops with an `over_budget` plan that gives the figure.
 pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
     let world = scene.world();
     let planner = scene.planner();
@@ -60,7 +58,6 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
         }
         .into()
     };
-    let count = |c: Option<u64>| c.map_or("more than 2^64".to_string(), |c| c.to_string());
     // Every candidate in the eager mode. The lazy mode counts the finger
     // sets it evaluates (its lattice may count more than 2^64 candidates).
     match (mode, size.candidates) {
@@ -70,7 +67,7 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
                 "planner.max_candidates",
                 format!(
                     "the lattice has {} candidates, more than the budget of {}; coarsen the lattice or raise the budget",
-                    count(c),
+                    lattice::count(c),
                     planner.max_candidates
                 ),
             ));
@@ -97,8 +94,8 @@ pub fn budget_for(scene: &Scene, mode: GraphMode) -> Result<Budget> {
             "planner.max_memory",
             format!(
                 "{what} {} candidates could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
-                count(size.candidates),
-                needed.map_or("more than 2^64 bytes".to_string(), bytes),
+                lattice::count(size.candidates),
+                lattice::bytes_or_more(needed),
                 bytes(planner.max_memory)
             ),
         ));

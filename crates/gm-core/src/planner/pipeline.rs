@@ -303,25 +303,24 @@ fn endpoints(
     let points = index.at(scene.start()).len() + index.at(scene.goal()).len();
     let size = LatticeSize::of(scene.world(), scene.states());
     let planner = scene.planner();
-    let (sets, bytes) = match size.sets_at(points as u64) {
-        Some((sets, bytes)) => (Some(sets), poses_bytes(poses).checked_add(bytes)),
-        None => (None, None),
-    };
-    let over = match (sets, bytes) {
-        (Some(s), _) if s > planner.max_candidates => Some(format!(
-            "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number {s}, more than the budget of {}; coarsen the finger cells or raise the budget",
+    let sets = size.sets_at(points as u64);
+    let held = sets
+        .and_then(|s| size.set_bytes(s))
+        .and_then(|b| b.checked_add(poses_bytes(poses)));
+    let over = if sets.is_none_or(|s| s > planner.max_candidates) {
+        Some(format!(
+            "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number {}, more than the budget of {}; coarsen the finger cells or raise the budget",
+            lattice::count(sets),
             planner.max_candidates
-        )),
-        (None, _) => Some(format!(
-            "planner.max_candidates: the finger sets at the start's and goal's {points} lattice points number more than 2^64, more than the budget of {}; coarsen the finger cells or raise the budget",
-            planner.max_candidates
-        )),
-        (_, b) if b.is_none_or(|b| b > planner.max_memory) => Some(format!(
+        ))
+    } else if held.is_none_or(|b| b > planner.max_memory) {
+        Some(format!(
             "planner.max_memory: the lattice points' geometry and the finger sets at the start's and goal's {points} lattice points could take up to {}, over the budget of {}; coarsen the lattice or raise the budget",
-            b.map_or("more than 2^64 bytes".to_string(), lattice::bytes),
+            lattice::bytes_or_more(held),
             lattice::bytes(planner.max_memory)
-        )),
-        _ => None,
+        ))
+    } else {
+        None
     };
     if let Some(reason) = over {
         return Ok(Err(no_plan(scene, PlanStatus::OverBudget, reason)));

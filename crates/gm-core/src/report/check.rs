@@ -483,8 +483,7 @@ impl fmt::Display for CheckReport {
                 "memory: at most {} to sample the nodes; the graph adds at most {} bytes per valid node ({} if every candidate were valid); budget {}",
                 bytes(m.sampling_bytes),
                 m.graph_bytes_per_node,
-                m.worst_case_bytes
-                    .map_or("more than 2^64 bytes".to_string(), bytes),
+                crate::lattice::bytes_or_more(m.worst_case_bytes),
                 bytes(m.max_memory)
             )?;
         }

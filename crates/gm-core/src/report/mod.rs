@@ -92,7 +92,7 @@ mod tests {
         let scene = crate::Scene::from_toml_str(BOOK).unwrap();
         let plan = crate::Planner::new(&scene).plan().unwrap();
         let mut report = PlanReport::of(&plan, None);
-        let cs = report.contact_states.as_mut().unwrap();
+        let cs = report.contact_states.as_ref().unwrap();
         assert!(cs.paths.len() < 12, "{:?}", cs.paths);
         assert!(!report.to_string().contains("more in the plan file"));
         let cs = report.contact_states.as_mut().unwrap();

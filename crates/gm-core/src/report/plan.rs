@@ -241,11 +241,7 @@ fn write_graph(f: &mut fmt::Formatter<'_>, st: &Stats) -> fmt::Result {
         )?;
     }
     // A lazy lattice's count saturates at 2^64 - 1.
-    let candidates = if st.candidates == u64::MAX {
-        "more than 2^64".to_string()
-    } else {
-        st.candidates.to_string()
-    };
+    let candidates = crate::lattice::count((st.candidates != u64::MAX).then_some(st.candidates));
     writeln!(
         f,
         "nodes: {} valid of {candidates} candidates ({} with d > d_min)",
